@@ -1,0 +1,62 @@
+//! Trajectory-tracking control for differential-drive mobile robots, after
+//! Nurmaini et al. (2017), "Differential-Drive Mobile Robot Control Design
+//! based-on Linear Feedback Control Law".
+//!
+//! The crate is `#![no_std]` and never allocates, so the very same code runs
+//! in a microcontroller's fixed-rate loop, in the Python extension and in
+//! tests. Determinism is a design goal: every transcendental goes through the
+//! pinned [`libm`] crate ([`math`]), and no operation is fused (no `mul_add`),
+//! so a host build and a Cortex-M build produce the same bits. The operation
+//! order of every formula is part of its contract: the NumPy reference in
+//! `python/ddmr/reference` mirrors it, and the parity suites compare bits.
+//!
+//! Units are SI throughout (m, rad, s, rad/s), as in ROS REP-103; revolutions
+//! appear only in [`kinematics::rad_to_rev`] for the motor-driver boundary.
+//!
+//! Layout, one concern a module:
+//! - [`real`], [`math`]: the scalar trait (f32 and f64) and libm routing.
+//! - [`robot`]: validated robot parameters.
+//! - [`kinematics`]: eq. (9) and the wheel/body conversions, eqs. (2)–(7).
+//! - [`integrate`]: a fixed-step RK4 over a [`integrate::Dynamics`] trait.
+//! - [`tracking`]: the error model, eq. (10), with heading wrapping.
+//! - [`gains`]: explicit, pole-placement (eq. 17) and scheduled gains.
+//! - [`law`]: the feed-forward plus linear feedback law, eqs. (12)+(16).
+//! - [`saturation`]: curvature-keeping wheel-speed limits.
+//! - [`trajectory`]: analytic reference trajectories.
+//! - [`controller`]: the fixed-rate step a firmware calls every Ts.
+//! - [`sim`]: the closed loop (controller + RK4 plant) for simulation.
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod controller;
+pub mod error;
+pub mod gains;
+pub mod integrate;
+pub mod kinematics;
+pub mod law;
+pub mod math;
+pub mod real;
+pub mod robot;
+pub mod saturation;
+pub mod sim;
+pub mod tracking;
+pub mod trajectory;
+
+pub use controller::{Command, Controller};
+pub use error::Error;
+pub use gains::{GainSet, Gains};
+pub use law::Law;
+pub use real::Real;
+pub use robot::Robot;
+pub use sim::{Simulation, StepRecord};
+pub use trajectory::{RefPoint, Trajectory};
+
+/// Pose `(x, y, θ)` in m, m, rad: the state `q` of eq. (1).
+pub type Pose<T> = nalgebra::Vector3<T>;
+/// Body speeds `(v, ω)` in m/s and rad/s: the input `u` of eq. (9).
+pub type BodySpeed<T> = nalgebra::Vector2<T>;
+/// Wheel angular speeds `(θ̇_R, θ̇_L)` in rad/s: right first, as eq. (1).
+pub type WheelSpeeds<T> = nalgebra::Vector2<T>;
+/// Tracking error `(e1, e2, e3)` in the robot frame, eq. (10).
+pub type TrackingError<T> = nalgebra::Vector3<T>;

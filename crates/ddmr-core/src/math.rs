@@ -1,0 +1,78 @@
+//! The only way the core calls transcendental functions.
+//!
+//! Free functions so that formulas read like the paper (`math::cos(theta)`)
+//! and so that no call can silently resolve to `RealField`'s methods. A
+//! contributor adding a formula must use these, never `f64::sin` or
+//! `mul_add`: see `docs/parity.md`.
+
+use crate::real::Real;
+
+/// Sine, from the pinned `libm`.
+#[inline]
+pub fn sin<T: Real>(x: T) -> T {
+    x.libm_sin()
+}
+
+/// Cosine, from the pinned `libm`.
+#[inline]
+pub fn cos<T: Real>(x: T) -> T {
+    x.libm_cos()
+}
+
+/// Four-quadrant arctangent of `y/x`, from the pinned `libm`.
+#[inline]
+pub fn atan2<T: Real>(y: T, x: T) -> T {
+    y.libm_atan2(x)
+}
+
+/// Square root (correctly rounded).
+#[inline]
+pub fn sqrt<T: Real>(x: T) -> T {
+    x.libm_sqrt()
+}
+
+/// Largest integer not above `x` (exact).
+#[inline]
+pub fn floor<T: Real>(x: T) -> T {
+    x.libm_floor()
+}
+
+/// Smallest integer not below `x` (exact).
+#[inline]
+pub fn ceil<T: Real>(x: T) -> T {
+    x.libm_ceil()
+}
+
+/// Absolute value by clearing the sign bit (`abs(-0.0) == +0.0`).
+#[inline]
+pub fn abs<T: Real>(x: T) -> T {
+    x.libm_fabs()
+}
+
+/// Sign with `sign(0) = 0` (and `sign(±0) = 0`), as the mathematical signum.
+///
+/// Rust's `f64::signum` returns 1 for +0, which would switch the e2 feedback
+/// of eq. (16) on when the reference stands still, where e2 is not
+/// controllable; 0 switches it off.
+#[inline]
+pub fn sign<T: Real>(x: T) -> T {
+    if x > T::ZERO {
+        T::ONE
+    } else if x < T::ZERO {
+        -T::ONE
+    } else {
+        T::ZERO
+    }
+}
+
+/// `max(a, b)` for non-NaN arguments, returning `a` on ties (NumPy's
+/// `np.maximum` agrees for every non-NaN pair, ±0 aside, which only arises
+/// where both are zero).
+#[inline]
+pub fn max<T: Real>(a: T, b: T) -> T {
+    if b > a {
+        b
+    } else {
+        a
+    }
+}

@@ -1,0 +1,279 @@
+//! Reference trajectories: where the robot should be at time t, and the
+//! feed-forward speeds (v_r, ω_r) that keep it there.
+//!
+//! Every trajectory is analytic (no integration, so no drift over hours) and
+//! a plain `Copy` value (no allocation, no dynamic dispatch).
+
+use crate::error::{finite, positive, Error};
+use crate::real::Real;
+use crate::{math, Pose};
+
+/// The reference at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RefPoint<T> {
+    /// Reference pose (x_r, y_r, θ_r). θ_r is not wrapped: the tracking
+    /// error wraps the difference.
+    pub pose: Pose<T>,
+    /// Reference linear speed v_r (m/s).
+    pub v: T,
+    /// Reference angular speed ω_r (rad/s).
+    pub w: T,
+}
+
+/// A reference trajectory.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Trajectory<T> {
+    /// Driven by constant (v_r, ω_r) from a start pose: the paper's reference
+    /// (an arc, or a line when ω_r = 0).
+    Constant {
+        /// Pose at t = 0.
+        start: Pose<T>,
+        /// v_r (m/s).
+        v: T,
+        /// ω_r (rad/s).
+        w: T,
+    },
+    /// A circle traced at constant speed.
+    Circle {
+        /// Centre (x, y).
+        cx: T,
+        /// Centre y.
+        cy: T,
+        /// Radius (m).
+        radius: T,
+        /// Linear speed (m/s); negative drives it in reverse.
+        speed: T,
+        /// Polar angle of the start point about the centre (rad).
+        phase: T,
+        /// +1 counter-clockwise, −1 clockwise.
+        dir: T,
+    },
+    /// Klančar's figure-eight, x = cx + ax·sin(Ωt), y = cy + ay·sin(2Ωt).
+    FigureEight {
+        /// Centre x.
+        cx: T,
+        /// Centre y.
+        cy: T,
+        /// Half-width (m).
+        ax: T,
+        /// Half-height (m).
+        ay: T,
+        /// Period (s); Ω = 2π/period.
+        period: T,
+    },
+    /// Lemniscate of Gerono, x = cx + a·cos(Ωt), y = cy + a·sin(Ωt)·cos(Ωt).
+    Lemniscate {
+        /// Centre x.
+        cx: T,
+        /// Centre y.
+        cy: T,
+        /// Half-width a (m).
+        a: T,
+        /// Period (s); Ω = 2π/period.
+        period: T,
+    },
+}
+
+/// sin(a)/a with sinc(0) = 1: the chord factor of an arc.
+#[inline]
+fn sinc<T: Real>(a: T) -> T {
+    if a == T::ZERO {
+        T::ONE
+    } else {
+        math::sin(a) / a
+    }
+}
+
+/// Heading and speeds of a planar curve from its first and second
+/// derivatives: θ = atan2(ẏ, ẋ), v = sqrt(ẋ² + ẏ²), ω = (ẋÿ − ẏẍ)/(ẋ² + ẏ²).
+#[inline]
+fn from_derivatives<T: Real>(x: T, y: T, dx: T, dy: T, ddx: T, ddy: T) -> RefPoint<T> {
+    let v2 = dx * dx + dy * dy;
+    RefPoint {
+        pose: Pose::new(x, y, math::atan2(dy, dx)),
+        v: math::sqrt(v2),
+        w: (dx * ddy - dy * ddx) / v2,
+    }
+}
+
+impl<T: Real> Trajectory<T> {
+    /// Constant (v_r, ω_r) from `start`.
+    pub fn constant(v: T, w: T, start: Pose<T>) -> Result<Self, Error> {
+        finite("start.x", start[0])?;
+        finite("start.y", start[1])?;
+        finite("start.theta", start[2])?;
+        Ok(Trajectory::Constant {
+            start,
+            v: finite("v", v)?,
+            w: finite("w", w)?,
+        })
+    }
+
+    /// A straight line from (x, y) along `heading` at `speed`.
+    pub fn line(speed: T, heading: T, x: T, y: T) -> Result<Self, Error> {
+        Self::constant(speed, T::ZERO, Pose::new(x, y, heading))
+    }
+
+    /// A circle of `radius` about (cx, cy), starting at polar angle `phase`.
+    pub fn circle(
+        radius: T,
+        speed: T,
+        cx: T,
+        cy: T,
+        phase: T,
+        clockwise: bool,
+    ) -> Result<Self, Error> {
+        Ok(Trajectory::Circle {
+            cx: finite("center.x", cx)?,
+            cy: finite("center.y", cy)?,
+            radius: positive("radius", radius)?,
+            speed: finite("speed", speed)?,
+            phase: finite("phase", phase)?,
+            dir: if clockwise { -T::ONE } else { T::ONE },
+        })
+    }
+
+    /// Klančar's figure-eight with the given centre, half-extents and period.
+    pub fn figure_eight(cx: T, cy: T, ax: T, ay: T, period: T) -> Result<Self, Error> {
+        Ok(Trajectory::FigureEight {
+            cx: finite("center.x", cx)?,
+            cy: finite("center.y", cy)?,
+            ax: positive("amplitude.x", ax)?,
+            ay: positive("amplitude.y", ay)?,
+            period: positive("period", period)?,
+        })
+    }
+
+    /// Klančar et al. (2017)'s benchmark: centre (1.1, 0.9), half-extents
+    /// 0.7 m, period 30 s (peak speed 0.33 m/s).
+    pub fn klancar_figure_eight() -> Self {
+        let c = T::of_f64;
+        Trajectory::FigureEight {
+            cx: c(1.1),
+            cy: c(0.9),
+            ax: c(0.7),
+            ay: c(0.7),
+            period: c(30.0),
+        }
+    }
+
+    /// A lemniscate of Gerono of half-width `a` and `period`.
+    pub fn lemniscate(a: T, period: T, cx: T, cy: T) -> Result<Self, Error> {
+        Ok(Trajectory::Lemniscate {
+            cx: finite("center.x", cx)?,
+            cy: finite("center.y", cy)?,
+            a: positive("a", a)?,
+            period: positive("period", period)?,
+        })
+    }
+
+    /// The reference at time `t` (s).
+    ///
+    /// The operation order of each arm is mirrored by the NumPy reference;
+    /// change both together.
+    pub fn sample(&self, t: T) -> RefPoint<T> {
+        match *self {
+            Trajectory::Constant { start, v, w } => {
+                // Exact arc: chord v·t·sinc(ωt/2) along the mean heading
+                // θ0 + ωt/2; well-conditioned as ω → 0, unlike (v/ω)·sin.
+                let half = w * t * T::HALF;
+                let dist = v * t * sinc(half);
+                let mid = start[2] + half;
+                RefPoint {
+                    pose: Pose::new(
+                        start[0] + dist * math::cos(mid),
+                        start[1] + dist * math::sin(mid),
+                        start[2] + w * t,
+                    ),
+                    v,
+                    w,
+                }
+            }
+            Trajectory::Circle {
+                cx,
+                cy,
+                radius,
+                speed,
+                phase,
+                dir,
+            } => {
+                let rate = dir * speed / radius;
+                let phi = phase + rate * t;
+                RefPoint {
+                    pose: Pose::new(
+                        cx + radius * math::cos(phi),
+                        cy + radius * math::sin(phi),
+                        phi + dir * (T::PI * T::HALF),
+                    ),
+                    v: speed,
+                    w: rate,
+                }
+            }
+            Trajectory::FigureEight {
+                cx,
+                cy,
+                ax,
+                ay,
+                period,
+            } => {
+                let omega = T::TAU / period;
+                let ph = omega * t;
+                let ph2 = ph * T::TWO;
+                let w2 = omega * T::TWO;
+                let (s1, c1) = (math::sin(ph), math::cos(ph));
+                let (s2, c2) = (math::sin(ph2), math::cos(ph2));
+                from_derivatives(
+                    cx + ax * s1,
+                    cy + ay * s2,
+                    ax * omega * c1,
+                    ay * w2 * c2,
+                    -(ax * omega * omega * s1),
+                    -(ay * w2 * w2 * s2),
+                )
+            }
+            Trajectory::Lemniscate { cx, cy, a, period } => {
+                let omega = T::TAU / period;
+                let ph = omega * t;
+                let (s, c) = (math::sin(ph), math::cos(ph));
+                let aw = a * omega;
+                let aww = aw * omega;
+                from_derivatives(
+                    cx + a * c,
+                    cy + a * s * c,
+                    -(aw * s),
+                    aw * (c * c - s * s),
+                    -(aww * c),
+                    -(aww * T::of_f64(4.0) * (s * c)),
+                )
+            }
+        }
+    }
+
+    /// Converts to another scalar type, validating again.
+    pub fn cast<U: Real>(&self) -> Result<Trajectory<U>, Error> {
+        let c = |x: T| U::of_f64(x.widen());
+        match *self {
+            Trajectory::Constant { start, v, w } => {
+                Trajectory::constant(c(v), c(w), Pose::new(c(start[0]), c(start[1]), c(start[2])))
+            }
+            Trajectory::Circle {
+                cx,
+                cy,
+                radius,
+                speed,
+                phase,
+                dir,
+            } => Trajectory::circle(c(radius), c(speed), c(cx), c(cy), c(phase), dir < T::ZERO),
+            Trajectory::FigureEight {
+                cx,
+                cy,
+                ax,
+                ay,
+                period,
+            } => Trajectory::figure_eight(c(cx), c(cy), c(ax), c(ay), c(period)),
+            Trajectory::Lemniscate { cx, cy, a, period } => {
+                Trajectory::lemniscate(c(a), c(period), c(cx), c(cy))
+            }
+        }
+    }
+}

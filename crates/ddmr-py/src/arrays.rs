@@ -1,0 +1,85 @@
+//! NumPy in and out: shape checks and the float32/float64 dispatch.
+
+use nalgebra::SVector;
+use numpy::{
+    Element, PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods,
+};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+
+/// Calls a generic `fn::<T>(args)` for the `dtype` named by a string.
+macro_rules! dispatch {
+    ($dtype:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
+        match $dtype {
+            "float64" => $f::<f64>($($arg),*),
+            "float32" => $f::<f32>($($arg),*),
+            other => Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "dtype must be 'float64' or 'float32', got {other:?}"
+            ))),
+        }
+    };
+}
+pub(crate) use dispatch;
+
+/// Rows of an (n, N) array of `T` as vectors.
+pub fn read_rows<T: Element + nalgebra::Scalar + Copy, const N: usize>(
+    obj: &Bound<'_, PyAny>,
+    name: &str,
+) -> PyResult<Vec<SVector<T, N>>> {
+    let arr: PyReadonlyArray2<'_, T> = obj.extract().map_err(|_| {
+        PyValueError::new_err(format!("{name} must be a 2-D array of the run's dtype"))
+    })?;
+    let shape = arr.shape();
+    if shape[1] != N {
+        return Err(PyValueError::new_err(format!(
+            "{name} must have shape (n, {N}), got {shape:?}"
+        )));
+    }
+    let view = arr.as_array();
+    Ok(view
+        .rows()
+        .into_iter()
+        .map(|r| SVector::<T, N>::from_fn(|i, _| r[i]))
+        .collect())
+}
+
+/// An (n,) array of `T`.
+pub fn read_vec<T: Element + Copy>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<T>> {
+    let arr: PyReadonlyArray1<'_, T> = obj.extract().map_err(|_| {
+        PyValueError::new_err(format!("{name} must be a 1-D array of the run's dtype"))
+    })?;
+    Ok(arr.as_array().to_vec())
+}
+
+/// Checks that batch arguments agree in length.
+pub fn same_len(lens: &[(&str, usize)]) -> PyResult<usize> {
+    let n = lens[0].1;
+    for (name, len) in lens {
+        if *len != n {
+            return Err(PyValueError::new_err(format!(
+                "{name} has {len} rows but {} has {n}",
+                lens[0].0
+            )));
+        }
+    }
+    Ok(n)
+}
+
+/// Flattened row-major data as an (n, cols) array.
+pub fn to_array2<'py, T: Element>(
+    py: Python<'py>,
+    data: Vec<T>,
+    cols: usize,
+) -> PyResult<Bound<'py, PyAny>> {
+    let n = data.len() / cols;
+    Ok(PyArray1::from_vec(py, data).reshape([n, cols])?.into_any())
+}
+
+/// Vectors as an (n, N) array.
+pub fn rows_to_array<'py, T: Element + nalgebra::Scalar + Copy, const N: usize>(
+    py: Python<'py>,
+    rows: &[SVector<T, N>],
+) -> PyResult<Bound<'py, PyAny>> {
+    let data: Vec<T> = rows.iter().flat_map(|r| r.iter().copied()).collect();
+    to_array2(py, data, N)
+}

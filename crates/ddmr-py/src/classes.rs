@@ -1,0 +1,301 @@
+//! Robot, gains and trajectories as frozen Python classes.
+//!
+//! Each holds the validated `f64` core value; `float32` runs cast it (and
+//! validate again) at call time, so one Python object serves both types.
+
+use crate::errors::IntoPy;
+use ddmr_core::{
+    gains, Gains as CoreGains, Pose, Robot as CoreRobot, Trajectory as CoreTrajectory,
+};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+#[pyclass(frozen, module = "ddmr._core", name = "Robot")]
+#[derive(Clone, Copy)]
+pub struct Robot(pub CoreRobot<f64>);
+
+#[pymethods]
+impl Robot {
+    #[new]
+    #[pyo3(signature = (wheel_radius, half_track, max_wheel_speed=None))]
+    fn new(wheel_radius: f64, half_track: f64, max_wheel_speed: Option<f64>) -> PyResult<Self> {
+        Ok(Robot(
+            CoreRobot::new(wheel_radius, half_track, max_wheel_speed).py()?,
+        ))
+    }
+
+    #[staticmethod]
+    fn turtlebot3_burger() -> Self {
+        Robot(CoreRobot::turtlebot3_burger())
+    }
+
+    #[getter]
+    fn wheel_radius(&self) -> f64 {
+        self.0.wheel_radius()
+    }
+    #[getter]
+    fn half_track(&self) -> f64 {
+        self.0.half_track()
+    }
+    #[getter]
+    fn max_wheel_speed(&self) -> Option<f64> {
+        self.0.max_wheel_speed()
+    }
+
+    fn with_wheel_radius(&self, wheel_radius: f64) -> PyResult<Self> {
+        Ok(Robot(self.0.with_wheel_radius(wheel_radius).py()?))
+    }
+
+    fn unlimited(&self) -> Self {
+        Robot(self.0.unlimited())
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<Robot>().is_ok_and(|o| o.get().0 == self.0)
+    }
+
+    fn __repr__(&self) -> String {
+        let max = match self.0.max_wheel_speed() {
+            Some(w) => format!("{w:?}"),
+            None => "None".into(),
+        };
+        format!(
+            "Robot(wheel_radius={:?}, half_track={:?}, max_wheel_speed={max})",
+            self.0.wheel_radius(),
+            self.0.half_track()
+        )
+    }
+}
+
+#[pyclass(frozen, module = "ddmr._core", name = "Gains")]
+#[derive(Clone, Copy)]
+pub struct Gains(pub CoreGains<f64>);
+
+#[pymethods]
+impl Gains {
+    #[staticmethod]
+    fn explicit(k1: f64, k2: f64, k3: f64) -> PyResult<Self> {
+        Ok(Gains(CoreGains::explicit(k1, k2, k3).py()?))
+    }
+
+    #[staticmethod]
+    #[pyo3(signature = (zeta, omega_n, v_min=gains::DEFAULT_V_MIN))]
+    fn pole_placement(zeta: f64, omega_n: f64, v_min: f64) -> PyResult<Self> {
+        Ok(Gains(
+            CoreGains::pole_placement_with_guard(zeta, omega_n, v_min).py()?,
+        ))
+    }
+
+    #[staticmethod]
+    fn scheduled(zeta: f64, g: f64) -> PyResult<Self> {
+        Ok(Gains(CoreGains::scheduled(zeta, g).py()?))
+    }
+
+    /// (k1, k2, k3) at reference speeds (v_r, ω_r).
+    fn at(&self, v_r: f64, w_r: f64) -> (f64, f64, f64) {
+        let k = self.0.at(v_r, w_r);
+        (k.k1, k.k2, k.k3)
+    }
+
+    #[getter]
+    fn kind(&self) -> &'static str {
+        match self.0 {
+            CoreGains::Explicit(_) => "explicit",
+            CoreGains::PolePlacement { .. } => "pole_placement",
+            CoreGains::Scheduled { .. } => "scheduled",
+        }
+    }
+
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        match self.0 {
+            CoreGains::Explicit(k) => {
+                d.set_item("k1", k.k1)?;
+                d.set_item("k2", k.k2)?;
+                d.set_item("k3", k.k3)?;
+            }
+            CoreGains::PolePlacement {
+                zeta,
+                omega_n,
+                v_min,
+            } => {
+                d.set_item("zeta", zeta)?;
+                d.set_item("omega_n", omega_n)?;
+                d.set_item("v_min", v_min)?;
+            }
+            CoreGains::Scheduled { zeta, g } => {
+                d.set_item("zeta", zeta)?;
+                d.set_item("g", g)?;
+            }
+        }
+        Ok(d)
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<Gains>().is_ok_and(|o| o.get().0 == self.0)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let params = self.params(py)?;
+        let args: Vec<String> = params
+            .iter()
+            .map(|(k, v)| {
+                format!(
+                    "{}={}",
+                    k,
+                    v.repr().map(|r| r.to_string()).unwrap_or_default()
+                )
+            })
+            .collect();
+        Ok(format!("Gains.{}({})", self.kind(), args.join(", ")))
+    }
+}
+
+#[pyclass(frozen, module = "ddmr._core", name = "Trajectory")]
+#[derive(Clone, Copy)]
+pub struct Trajectory(pub CoreTrajectory<f64>);
+
+#[pymethods]
+impl Trajectory {
+    #[staticmethod]
+    fn constant(v: f64, w: f64, start: (f64, f64, f64)) -> PyResult<Self> {
+        Ok(Trajectory(
+            CoreTrajectory::constant(v, w, Pose::new(start.0, start.1, start.2)).py()?,
+        ))
+    }
+
+    #[staticmethod]
+    fn line(speed: f64, heading: f64, start: (f64, f64)) -> PyResult<Self> {
+        Ok(Trajectory(
+            CoreTrajectory::line(speed, heading, start.0, start.1).py()?,
+        ))
+    }
+
+    #[staticmethod]
+    fn circle(
+        radius: f64,
+        speed: f64,
+        center: (f64, f64),
+        phase: f64,
+        clockwise: bool,
+    ) -> PyResult<Self> {
+        Ok(Trajectory(
+            CoreTrajectory::circle(radius, speed, center.0, center.1, phase, clockwise).py()?,
+        ))
+    }
+
+    #[staticmethod]
+    fn figure_eight(center: (f64, f64), amplitude: (f64, f64), period: f64) -> PyResult<Self> {
+        Ok(Trajectory(
+            CoreTrajectory::figure_eight(center.0, center.1, amplitude.0, amplitude.1, period)
+                .py()?,
+        ))
+    }
+
+    #[staticmethod]
+    fn lemniscate(a: f64, period: f64, center: (f64, f64)) -> PyResult<Self> {
+        Ok(Trajectory(
+            CoreTrajectory::lemniscate(a, period, center.0, center.1).py()?,
+        ))
+    }
+
+    /// (x_r, y_r, θ_r, v_r, ω_r) at time t.
+    fn sample(&self, t: f64) -> (f64, f64, f64, f64, f64) {
+        let r = self.0.sample(t);
+        (r.pose[0], r.pose[1], r.pose[2], r.v, r.w)
+    }
+
+    #[getter]
+    fn kind(&self) -> &'static str {
+        match self.0 {
+            CoreTrajectory::Constant { .. } => "constant",
+            CoreTrajectory::Circle { .. } => "circle",
+            CoreTrajectory::FigureEight { .. } => "figure_eight",
+            CoreTrajectory::Lemniscate { .. } => "lemniscate",
+        }
+    }
+
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        match self.0 {
+            CoreTrajectory::Constant { start, v, w } => {
+                d.set_item("v", v)?;
+                d.set_item("w", w)?;
+                d.set_item("start", (start[0], start[1], start[2]))?;
+            }
+            CoreTrajectory::Circle {
+                cx,
+                cy,
+                radius,
+                speed,
+                phase,
+                dir,
+            } => {
+                d.set_item("radius", radius)?;
+                d.set_item("speed", speed)?;
+                d.set_item("center", (cx, cy))?;
+                d.set_item("phase", phase)?;
+                d.set_item("clockwise", dir < 0.0)?;
+            }
+            CoreTrajectory::FigureEight {
+                cx,
+                cy,
+                ax,
+                ay,
+                period,
+            } => {
+                d.set_item("center", (cx, cy))?;
+                d.set_item("amplitude", (ax, ay))?;
+                d.set_item("period", period)?;
+            }
+            CoreTrajectory::Lemniscate { cx, cy, a, period } => {
+                d.set_item("a", a)?;
+                d.set_item("period", period)?;
+                d.set_item("center", (cx, cy))?;
+            }
+        }
+        Ok(d)
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<Trajectory>()
+            .is_ok_and(|o| o.get().0 == self.0)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let params = self.params(py)?;
+        let args: Vec<String> = params
+            .iter()
+            .map(|(k, v)| {
+                format!(
+                    "{}={}",
+                    k,
+                    v.repr().map(|r| r.to_string()).unwrap_or_default()
+                )
+            })
+            .collect();
+        Ok(format!("Trajectory.{}({})", self.kind(), args.join(", ")))
+    }
+}
+
+/// The tracking law a Python object stands for. Only `Gains` today; other
+/// controllers join here as variants of `ddmr_core::Law`.
+pub fn extract_law(obj: &Bound<'_, PyAny>) -> PyResult<ddmr_core::Law<f64>> {
+    if let Ok(g) = obj.cast::<Gains>() {
+        return Ok(ddmr_core::Law::Linear(g.get().0));
+    }
+    Err(pyo3::exceptions::PyTypeError::new_err(format!(
+        "law must be a ddmr.Gains, got {}",
+        obj.get_type().name()?
+    )))
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<Robot>()?;
+    m.add_class::<Gains>()?;
+    m.add_class::<Trajectory>()?;
+    Ok(())
+}

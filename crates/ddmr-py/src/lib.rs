@@ -1,0 +1,25 @@
+//! `ddmr._core`: the thin pyo3 layer over `ddmr-core`.
+//!
+//! Nothing here computes: every number comes from the core. The layer
+//! converts arguments, maps core errors to `ValueError`, releases the GIL for
+//! loops and hands results back as NumPy arrays. Friendly signatures,
+//! defaults and docs live in the Python package (`python/ddmr`).
+
+mod arrays;
+mod classes;
+mod errors;
+mod primitives;
+mod simulate;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("DEFAULT_TS", ddmr_core::controller::DEFAULT_TS)?;
+    m.add("DEFAULT_V_MIN", ddmr_core::gains::DEFAULT_V_MIN)?;
+    classes::register(m)?;
+    primitives::register(m)?;
+    simulate::register(m)?;
+    Ok(())
+}

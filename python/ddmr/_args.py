@@ -1,0 +1,45 @@
+"""Argument checks shared by the Python API.
+
+The core validates every physical parameter itself; these helpers cover what
+only the Python side sees (shapes, dtypes, tuples) and word their errors the
+same way: the argument's name and its allowed range.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+DTYPES = {"float64": np.float64, "float32": np.float32}
+
+
+def dtype_name(dtype: object) -> str:
+    """Normalises ``dtype`` (``np.float32``, ``"float32"``, ...) to its name."""
+    try:
+        name = np.dtype(dtype).name  # type: ignore[call-overload]
+    except TypeError:
+        name = str(dtype)
+    if name not in DTYPES:
+        raise ValueError(f"dtype must be float64 or float32, got {dtype!r}")
+    return name
+
+
+def finite_tuple(name: str, value: Sequence[float], n: int) -> tuple[float, ...]:
+    """A tuple of ``n`` finite floats."""
+    try:
+        items = tuple(float(v) for v in value)
+    except TypeError:
+        raise ValueError(f"{name} must be a sequence of {n} finite numbers, got {value!r}") from None
+    if len(items) != n or not all(math.isfinite(v) for v in items):
+        raise ValueError(f"{name} must be a sequence of {n} finite numbers, got {value!r}")
+    return items
+
+
+def positive(name: str, value: float) -> float:
+    """A finite float > 0."""
+    v = float(value)
+    if not (math.isfinite(v) and v > 0):
+        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+    return v

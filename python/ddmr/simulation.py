@@ -1,0 +1,126 @@
+"""Closed-loop simulation: the Rust core's controller driving an RK4 unicycle.
+
+The whole loop runs in Rust with the GIL released; Python only checks the
+arguments and wraps the arrays.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ddmr import _core
+from ddmr._args import dtype_name, finite_tuple, positive
+from ddmr._core import Gains, Robot, Trajectory
+
+__all__ = ["MAX_SAMPLES", "SimResult", "SimulationError", "simulate"]
+
+#: Upper bound on samples in one run (about 8 GB of float64 results).
+MAX_SAMPLES = 50_000_000
+
+
+@dataclass(frozen=True)
+class SimResult:
+    """One closed-loop run, sampled at ``t_k = k·dt``, ``k = 0 … n``.
+
+    Row ``k`` of every array belongs to ``t[k]``: the pose ``q`` there, the
+    reference, the error, and the command decided there and held over
+    ``[t[k], t[k+1])``.
+    """
+
+    t: NDArray  #: (n+1,) time, s
+    q: NDArray  #: (n+1, 3) pose (x, y, θ); θ not wrapped
+    q_ref: NDArray  #: (n+1, 3) reference pose
+    u_ref: NDArray  #: (n+1, 2) reference speeds (v_r, ω_r)
+    e: NDArray  #: (n+1, 3) tracking error (e1, e2, e3), eq. (10)
+    u_cmd: NDArray  #: (n+1, 2) the law's (v, ω) demand, before saturation
+    wheel: NDArray  #: (n+1, 2) wheel commands (θ̇_R, θ̇_L), rad/s, after saturation
+    u: NDArray  #: (n+1, 2) body speeds (v, ω) the plant's wheels produce
+    saturated: NDArray  #: (n+1,) whether the wheel limit scaled the command
+    dt: float = field(default=0.01)
+
+    @property
+    def position_error(self) -> NDArray:
+        """Distance to the reference, ``sqrt(e1² + e2²)`` (m)."""
+        e = self.e.astype(np.float64)
+        return np.hypot(e[:, 0], e[:, 1])
+
+    @property
+    def time_saturated(self) -> float:
+        """Time during which the wheel-speed limit was active (s)."""
+        return float(np.count_nonzero(self.saturated)) * self.dt
+
+    @property
+    def final_error(self) -> NDArray:
+        """The tracking error at the last sample."""
+        return self.e[-1]
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+class SimulationError(ValueError):
+    """The core refused a step (a non-finite state or command).
+
+    ``result`` holds every sample recorded before the failing ``step``.
+    """
+
+    def __init__(self, message: str, step: int, result: SimResult):
+        super().__init__(message)
+        self.step = step
+        self.result = result
+
+
+def simulate(
+    trajectory: Trajectory,
+    gains: Gains,
+    robot: Robot | None = None,
+    q0: Sequence[float] = (0.0, 0.0, 0.0),
+    duration: float = 10.0,
+    dt: float = _core.DEFAULT_TS,
+    *,
+    plant: Robot | None = None,
+    dtype: object = np.float64,
+) -> SimResult:
+    """Simulates the closed loop from ``q0`` for ``duration`` seconds.
+
+    Args:
+        trajectory: the reference, from :mod:`ddmr.trajectories`.
+        gains: the law's gains (:class:`ddmr.Gains`).
+        robot: the robot the controller assumes; TurtleBot3 Burger by default.
+        q0: initial pose (x, y, θ).
+        duration: simulated time (s); the run has ``round(duration/dt)``
+            steps and one more sample at the end.
+        dt: control period and RK4 step (s), the firmware's Ts.
+        plant: the robot the wheels really belong to, if it differs from
+            ``robot`` (e.g. a wheel-radius mismatch).
+        dtype: ``np.float64`` or ``np.float32`` (the microcontroller's type).
+
+    Raises:
+        ValueError: an argument is out of range (the message names it).
+        SimulationError: the core refused a step; ``.result`` keeps the
+            samples recorded before it.
+    """
+    if not isinstance(trajectory, Trajectory):
+        raise TypeError(f"trajectory must be a ddmr.Trajectory, got {type(trajectory).__name__}")
+    robot = Robot.turtlebot3_burger() if robot is None else robot
+    duration = positive("duration", duration)
+    dt = positive("dt", dt)
+    steps = round(duration / dt)
+    if not 1 <= steps < MAX_SAMPLES:
+        raise ValueError(
+            f"duration/dt must give between 1 and {MAX_SAMPLES - 1} steps, "
+            f"got {duration}/{dt} = {duration / dt:.6g}"
+        )
+    q0 = finite_tuple("q0", q0, 3)
+    d = dtype_name(dtype)
+    out = _core.simulate(trajectory, gains, robot, q0, steps + 1, dt, d, plant)
+    error = out.pop("error")
+    result = SimResult(**out, dt=dt)
+    if error is not None:
+        step, message = error
+        raise SimulationError(f"step {step}: {message}", step, result)
+    return result
