@@ -28,12 +28,13 @@ def dtype_name(dtype: object) -> str:
 
 def finite_tuple(name: str, value: Sequence[float], n: int) -> tuple[float, ...]:
     """A tuple of ``n`` finite floats."""
+    message = f"{name} must be a sequence of {n} finite numbers, got {value!r}"
     try:
         items = tuple(float(v) for v in value)
-    except TypeError:
-        raise ValueError(f"{name} must be a sequence of {n} finite numbers, got {value!r}") from None
+    except (TypeError, ValueError):
+        raise ValueError(message) from None
     if len(items) != n or not all(math.isfinite(v) for v in items):
-        raise ValueError(f"{name} must be a sequence of {n} finite numbers, got {value!r}")
+        raise ValueError(message)
     return items
 
 

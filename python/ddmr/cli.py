@@ -1,16 +1,21 @@
-"""The ``ddmr`` command line: one subcommand a job."""
+"""The ``ddmr`` command line.
+
+Each subcommand lives in its own module, which exposes
+``register(subparsers)``; that function adds its parser and sets
+``func(args) -> int`` as the parser default. Modules are imported lazily by
+name so that ``ddmr --help`` stays fast and a command's dependencies (CAN,
+matplotlib) load only when it runs.
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import sys
 from collections.abc import Sequence
 
-
-def _demo(_args: argparse.Namespace) -> int:
-    from ddmr import demo
-
-    return demo.main()
+#: Modules that each add one subcommand.
+COMMAND_MODULES = ("ddmr.demo",)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -18,9 +23,9 @@ def build_parser() -> argparse.ArgumentParser:
         prog="ddmr", description="Trajectory-tracking control for differential-drive robots."
     )
     parser.add_argument("--version", action="store_true", help="print the version and exit")
-    sub = parser.add_subparsers(dest="command")
-    demo = sub.add_parser("demo", help="show the controller converging on three references")
-    demo.set_defaults(func=_demo)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for name in COMMAND_MODULES:
+        importlib.import_module(name).register(sub)
     return parser
 
 

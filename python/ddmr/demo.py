@@ -7,6 +7,8 @@ original (faster) figure-eight, where saturation keeps the robot on its arc.
 
 from __future__ import annotations
 
+import argparse
+
 import numpy as np
 
 from ddmr import Gains, Robot, simulate, trajectories
@@ -21,7 +23,7 @@ def _table(title: str, res: SimResult) -> str:
     for tc in CHECKPOINTS:
         if tc > res.t[-1] + 1e-9:
             break
-        k = int(round(tc / res.dt))
+        k = round(tc / res.dt)
         e1, e2, e3 = res.e[k]
         lines.append(f"{tc:7.1f} {e1:11.3e} {e2:11.3e} {e3:11.3e} {pos[k]:10.3e}")
     lines.append(
@@ -77,8 +79,13 @@ def run() -> list[tuple[str, SimResult]]:
     return runs
 
 
-def main() -> int:
+def main(_args: argparse.Namespace | None = None) -> int:
     for title, res in run():
         print(_table(title, res))
         print()
     return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("demo", help="show the controller converging on three references")
+    p.set_defaults(func=main)
