@@ -1,0 +1,66 @@
+"""The fixed-rate control step, mirroring ``Controller::step``.
+
+Reference at t, tracking error, law, body-to-wheel conversion, saturation;
+non-finite input or output is refused, in the core's order of checks.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ddmr.reference import gains as gains_mod
+from ddmr.reference import kinematics, law, saturation, tracking, trajectory
+from ddmr.reference.params import GainParams, RobotParams, TrajectoryParams
+from ddmr.reference.vectors import BodySpeed, GainSet, Pose, RefPoint, TrackingError, WheelSpeeds
+
+__all__ = ["FAULTS", "Command", "decide", "fault_codes", "fault_message", "step"]
+
+#: What ``Error::NonFinite`` names, in the order ``Controller::step`` checks;
+#: fault code i + 1 stands for ``FAULTS[i]``.
+FAULTS = ("measured pose", "time", "wheel-speed command")
+
+
+class Command(NamedTuple):
+    """What one control step decides, as ``controller::Command``."""
+
+    reference: RefPoint
+    error: TrackingError
+    demand: BodySpeed
+    wheels: WheelSpeeds
+    saturated: NDArray
+
+
+def decide(robot: RobotParams, reference: RefPoint, k: GainSet, q: Pose) -> Command:
+    """The arithmetic of one step, given the reference and the gains at t."""
+    error = tracking.tracking_error(reference.pose, q)
+    demand = law.linear_feedback(error, reference.v, reference.w, k)
+    wheels, saturated = saturation.saturate(
+        kinematics.body_to_wheels(robot, demand), robot.max_wheel_speed
+    )
+    return Command(reference, error, demand, wheels, saturated)
+
+
+def fault_codes(q: Pose, t: NDArray, wheels: WheelSpeeds) -> NDArray:
+    """0 where a step is accepted, else 1 + the index in :data:`FAULTS` of its first fault."""
+    pose_ok = np.isfinite(q.x) & np.isfinite(q.y) & np.isfinite(q.theta)
+    time_ok = np.isfinite(t)
+    wheels_ok = np.isfinite(wheels.right) & np.isfinite(wheels.left)
+    return np.where(~pose_ok, 1, np.where(~time_ok, 2, np.where(~wheels_ok, 3, 0)))
+
+
+def fault_message(code: int) -> str:
+    """The core's ``Display`` of ``Error::NonFinite`` for a fault code."""
+    return f"{FAULTS[code - 1]} is not finite (NaN or infinite)"
+
+
+def step(
+    robot: RobotParams, gains: GainParams, traj: TrajectoryParams, q: Pose, t: NDArray
+) -> tuple[Command, NDArray]:
+    """One control step per element of (q, t); returns the command and fault codes."""
+    reference = trajectory.sample(traj, t)
+    k = gains_mod.gains_at(gains, reference.v, reference.w)
+    cmd = decide(robot, reference, k, q)
+    return cmd, fault_codes(q, t, cmd.wheels)

@@ -1,0 +1,204 @@
+"""The reference's scalar functions and constants, mirroring ``ddmr_core::math``.
+
+Transcendentals (sin, cos, atan2) come from one of two backends:
+
+- ``"libm"`` (the default): the extension's ``_core.libm_sin``,
+  ``_core.libm_cos`` and ``_core.libm_atan2``, which are the pinned Rust
+  ``libm`` crate the core calls. These three functions are the only part of
+  the core the reference uses; everything else below is NumPy arithmetic.
+  Porting musl's argument reduction and polynomials to NumPy would be a large
+  second copy of code nobody reviews against the paper, and any slip in it
+  would look like a parity failure of the controller. Calling the very same
+  compiled functions makes the reference bit-exact while keeping it small.
+- ``"platform"``: ``np.sin``, ``np.cos``, ``np.arctan2`` (glibc and NumPy's
+  SIMD kernels). Their last bits differ from libm in a few percent of calls,
+  so results agree only to a few ulps a step; the platform mode shows that the
+  reference's arithmetic is right independently of which libm runs.
+
+Select the backend with :func:`backend` (a context manager) or the ``math=``
+argument of :func:`ddmr.reference.simulate`.
+
+``sqrt``, ``floor``, ``ceil`` and ``abs`` are exact (or correctly rounded) in
+IEEE 754, so NumPy's are bit-identical to libm's. ``sign`` and ``maximum``
+are written out because NumPy's differ from the core's at 0 and NaN.
+
+Constants are typed per dtype (:func:`consts`): with float32 arrays a Python
+float would be converted anyway under NumPy 2's NEP 50, but an explicit
+``np.float32`` cannot silently widen a computation to float64.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import contextvars
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "BACKENDS",
+    "Consts",
+    "abs",
+    "atan2",
+    "backend",
+    "ceil",
+    "consts",
+    "cos",
+    "current_backend",
+    "floor",
+    "maximum",
+    "sign",
+    "sin",
+    "sqrt",
+]
+
+_NAMES = {np.dtype(np.float64): "float64", np.dtype(np.float32): "float32"}
+
+
+def dtype_name(dtype: object) -> str:
+    """``'float64'`` or ``'float32'`` for an array's dtype; anything else is refused."""
+    try:
+        return _NAMES[np.dtype(dtype)]  # type: ignore[call-overload]
+    except (KeyError, TypeError):
+        raise TypeError(f"the reference computes in float64 or float32, got {dtype!r}") from None
+
+
+@dataclass(frozen=True)
+class Backend:
+    """One implementation of the three transcendentals."""
+
+    name: str
+    sin: Callable[[NDArray], NDArray]
+    cos: Callable[[NDArray], NDArray]
+    atan2: Callable[[NDArray, NDArray], NDArray]
+
+
+def _libm_unary(fname: str) -> Callable[[NDArray], NDArray]:
+    def f(x: NDArray) -> NDArray:
+        from ddmr import _core
+
+        a = np.asarray(x)
+        return getattr(_core, fname)(a, dtype_name(a.dtype))
+
+    f.__name__ = fname
+    return f
+
+
+def _libm_atan2(y: NDArray, x: NDArray) -> NDArray:
+    from ddmr import _core
+
+    y, x = np.broadcast_arrays(np.asarray(y), np.asarray(x))
+    if y.dtype != x.dtype:
+        raise TypeError(f"atan2 arguments differ in dtype: {y.dtype} and {x.dtype}")
+    d = dtype_name(y.dtype)
+    return _core.libm_atan2(np.ascontiguousarray(y), np.ascontiguousarray(x), d)
+
+
+BACKENDS = {
+    "libm": Backend("libm", _libm_unary("libm_sin"), _libm_unary("libm_cos"), _libm_atan2),
+    "platform": Backend("platform", np.sin, np.cos, np.arctan2),
+}
+
+_current: contextvars.ContextVar[Backend] = contextvars.ContextVar(
+    "ddmr_reference_backend", default=BACKENDS["libm"]
+)
+
+
+def current_backend() -> str:
+    """The name of the backend in force: ``'libm'`` or ``'platform'``."""
+    return _current.get().name
+
+
+@contextlib.contextmanager
+def backend(name: str) -> Iterator[None]:
+    """Evaluates sin/cos/atan2 with backend ``name`` inside the ``with`` block."""
+    if name not in BACKENDS:
+        raise ValueError(f"math backend must be one of {sorted(BACKENDS)}, got {name!r}")
+    token = _current.set(BACKENDS[name])
+    try:
+        yield
+    finally:
+        _current.reset(token)
+
+
+def sin(x: ArrayLike) -> NDArray:
+    """Sine from the backend in force (``math::sin``)."""
+    return _current.get().sin(x)
+
+
+def cos(x: ArrayLike) -> NDArray:
+    """Cosine from the backend in force (``math::cos``)."""
+    return _current.get().cos(x)
+
+
+def atan2(y: ArrayLike, x: ArrayLike) -> NDArray:
+    """Four-quadrant arctangent of y/x from the backend in force (``math::atan2``)."""
+    return _current.get().atan2(y, x)
+
+
+def sqrt(x: ArrayLike) -> NDArray:
+    """Square root: correctly rounded in IEEE 754, so NumPy's equals libm's."""
+    return np.sqrt(x)
+
+
+def floor(x: ArrayLike) -> NDArray:
+    """Largest integer not above x (exact)."""
+    return np.floor(x)
+
+
+def ceil(x: ArrayLike) -> NDArray:
+    """Smallest integer not below x (exact)."""
+    return np.ceil(x)
+
+
+def abs(x: ArrayLike) -> NDArray:
+    """|x| by clearing the sign bit, like libm ``fabs`` (``abs(-0) = +0``)."""
+    return np.abs(x)
+
+
+def sign(x: NDArray) -> NDArray:
+    """``math::sign``: 1, −1, or 0 for ±0 *and NaN* (``np.sign`` returns NaN for NaN)."""
+    c = consts(x)
+    return np.where(x > c.ZERO, c.ONE, np.where(x < c.ZERO, -c.ONE, c.ZERO))
+
+
+def maximum(a: NDArray, b: NDArray) -> NDArray:
+    """``math::max``: ``b`` if ``b > a``, else ``a`` (so NaN in ``b`` is ignored)."""
+    return np.where(b > a, b, a)
+
+
+@dataclass(frozen=True)
+class Consts:
+    """The core's ``Real`` constants, rounded to one dtype.
+
+    ``PI`` and ``TAU`` equal Rust's ``core::f64::consts`` / ``core::f32::consts``
+    bit for bit (π rounded once to the type; 2π is exactly twice that).
+    """
+
+    ZERO: np.floating
+    ONE: np.floating
+    TWO: np.floating
+    FOUR: np.floating
+    SIX: np.floating
+    HALF: np.floating
+    PI: np.floating
+    TAU: np.floating
+
+
+def _make(t: type) -> Consts:
+    return Consts(t(0.0), t(1.0), t(2.0), t(4.0), t(6.0), t(0.5), t(np.pi), t(2.0 * np.pi))
+
+
+_CONSTS = {np.dtype(np.float64): _make(np.float64), np.dtype(np.float32): _make(np.float32)}
+
+
+def consts(like: object) -> Consts:
+    """The constants of the dtype of ``like`` (an array, a scalar or a dtype)."""
+    d = like.dtype if hasattr(like, "dtype") else np.dtype(like)  # type: ignore[call-overload]
+    try:
+        return _CONSTS[d]
+    except KeyError:
+        raise TypeError(f"the reference computes in float64 or float32, got {d}") from None

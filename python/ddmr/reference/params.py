@@ -1,0 +1,186 @@
+"""Parameters of a run, read from the user's objects and rounded to one dtype.
+
+The reference takes the same ``ddmr.Robot``, ``ddmr.Gains`` and
+``ddmr.Trajectory`` objects as ``ddmr.simulate`` and reads only their stored
+``f64`` parameters (``.kind``/``.params`` and the robot's getters): no core
+arithmetic. For a float32 run the core casts each stored parameter with
+``as f32`` (round to nearest even) and validates the result again; NumPy's
+``np.float32(x)`` rounds the same way, field by field. Derived values such as
+Ω = 2π/period are computed later, in the dtype of the run, exactly where the
+core computes them (inside ``Trajectory::sample``).
+
+Any object with the same attributes works, so the reference also runs on
+plain Python parameter records.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+__all__ = [
+    "BURGER",
+    "GainParams",
+    "RobotParams",
+    "TrajectoryParams",
+    "finite",
+    "positive",
+    "stack_robots",
+]
+
+
+def _cast(value: float, t: type) -> np.floating:
+    return t(float(value))
+
+
+def positive(name: str, x: np.floating) -> np.floating:
+    """The core's ``positive``: finite and > 0 in the run's dtype, or ValueError."""
+    if not (np.isfinite(x) and x > 0):
+        raise ValueError(f"{name} must be finite and > 0, got {float(x)!r}")
+    return x
+
+
+def finite(name: str, x: np.floating) -> np.floating:
+    """The core's ``finite``: not NaN nor infinite in the run's dtype, or ValueError."""
+    if not np.isfinite(x):
+        raise ValueError(f"{name} must be finite, got {float(x)!r}")
+    return x
+
+
+def damping(x: np.floating) -> np.floating:
+    """The core's ``damping``: ζ in (0, 1]."""
+    if not (np.isfinite(x) and 0 < x <= 1):
+        raise ValueError(f"zeta must be in (0, 1], got {float(x)!r}")
+    return x
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Wheel radius r, half-track b and the optional wheel-speed limit (rad/s)."""
+
+    wheel_radius: np.floating
+    half_track: np.floating
+    max_wheel_speed: np.floating | None
+
+    @classmethod
+    def of(cls, robot: Any, dtype: type) -> RobotParams:
+        """Reads a ``ddmr.Robot`` (or look-alike), cast and validated as ``Robot::cast``."""
+        w = robot.max_wheel_speed
+        return cls(
+            positive("wheel_radius", _cast(robot.wheel_radius, dtype)),
+            positive("half_track", _cast(robot.half_track, dtype)),
+            None if w is None else positive("max_wheel_speed", _cast(w, dtype)),
+        )
+
+
+@dataclass(frozen=True)
+class _Burger:
+    """``Robot::turtlebot3_burger``'s stored f64 values, computed here in Python.
+
+    0.22/0.033 is one IEEE division, the same in Python as in Rust.
+    """
+
+    wheel_radius: float = 0.033
+    half_track: float = 0.080
+    max_wheel_speed: float | None = 0.22 / 0.033
+
+
+#: The default robot of ``ddmr.simulate``, without asking the core.
+BURGER = _Burger()
+
+
+@dataclass(frozen=True)
+class GainParams:
+    """A gain form (``'explicit'``, ``'pole_placement'``, ``'scheduled'``) and its values."""
+
+    kind: str
+    values: dict
+
+    @classmethod
+    def of(cls, gains: Any, dtype: type) -> GainParams:
+        """Reads a ``ddmr.Gains``, cast and validated as ``Gains::cast``."""
+        kind, p = gains.kind, gains.params
+        c = {k: _cast(v, dtype) for k, v in p.items()}
+        if kind == "explicit":
+            for k in ("k1", "k2", "k3"):
+                positive(k, c[k])
+        elif kind == "pole_placement":
+            damping(c["zeta"])
+            positive("omega_n", c["omega_n"])
+            positive("v_min", c["v_min"])
+        elif kind == "scheduled":
+            damping(c["zeta"])
+            positive("g", c["g"])
+        else:
+            raise ValueError(f"unknown gain form {kind!r}")
+        return cls(kind, c)
+
+
+@dataclass(frozen=True)
+class TrajectoryParams:
+    """A trajectory kind and its stored values, in the order ``Trajectory`` holds them."""
+
+    kind: str
+    values: dict
+
+    @classmethod
+    def of(cls, traj: Any, dtype: type) -> TrajectoryParams:
+        """Reads a ``ddmr.Trajectory``, cast and validated as ``Trajectory::cast``."""
+        kind, p = traj.kind, traj.params
+        c = lambda x: _cast(x, dtype)  # noqa: E731
+        one = dtype(1.0)
+        if kind == "constant":
+            x0, y0, th0 = (c(v) for v in p["start"])
+            v = {
+                "x0": finite("start.x", x0),
+                "y0": finite("start.y", y0),
+                "theta0": finite("start.theta", th0),
+                "v": finite("v", c(p["v"])),
+                "w": finite("w", c(p["w"])),
+            }
+        elif kind == "circle":
+            v = {
+                "cx": finite("center.x", c(p["center"][0])),
+                "cy": finite("center.y", c(p["center"][1])),
+                "radius": positive("radius", c(p["radius"])),
+                "speed": finite("speed", c(p["speed"])),
+                "phase": finite("phase", c(p["phase"])),
+                "dir": -one if p["clockwise"] else one,
+            }
+        elif kind == "figure_eight":
+            v = {
+                "cx": finite("center.x", c(p["center"][0])),
+                "cy": finite("center.y", c(p["center"][1])),
+                "ax": positive("amplitude.x", c(p["amplitude"][0])),
+                "ay": positive("amplitude.y", c(p["amplitude"][1])),
+                "period": positive("period", c(p["period"])),
+            }
+        elif kind == "lemniscate":
+            v = {
+                "cx": finite("center.x", c(p["center"][0])),
+                "cy": finite("center.y", c(p["center"][1])),
+                "a": positive("a", c(p["a"])),
+                "period": positive("period", c(p["period"])),
+            }
+        else:
+            raise ValueError(f"unknown trajectory kind {kind!r}")
+        return cls(kind, v)
+
+
+def stack_robots(robots: list[RobotParams]) -> RobotParams:
+    """Robots of one dtype as one record of ``(B,)`` arrays, for a batch of runs.
+
+    An unlimited robot's limit becomes +inf: ``m > inf`` is false for every
+    m, so :func:`~ddmr.reference.saturation.saturate` then never scales, as
+    the core's ``None`` branch.
+    """
+    t = type(robots[0].wheel_radius)
+    inf = t(np.inf)
+    limits = [inf if r.max_wheel_speed is None else r.max_wheel_speed for r in robots]
+    return RobotParams(
+        np.array([r.wheel_radius for r in robots], dtype=t),
+        np.array([r.half_track for r in robots], dtype=t),
+        None if all(r.max_wheel_speed is None for r in robots) else np.array(limits, dtype=t),
+    )

@@ -1,0 +1,193 @@
+"""The closed loop, mirroring ``sim::Simulation::step``: ``ddmr.simulate`` in NumPy.
+
+At step k: t_k = k·Ts (a product, as ``Controller::time_of``), the command
+decided at (t_k, q_k), the plant's body speeds from the wheel commands
+through the plant's own robot, and q_{k+1} = RK4(q_k, u_k, Ts).
+
+The reference and the gains depend on t alone, so they are sampled for all
+steps at once on the time grid; the state is stepped one period at a time.
+A batch of runs of one dtype steps as one set of ``(B,)`` arrays: every
+operation is elementwise, so each run's bits are those it has alone.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ddmr import _args
+from ddmr.reference import controller, integrate, kinematics, trajectory
+from ddmr.reference import gains as gains_mod
+from ddmr.reference import math as rmath
+from ddmr.reference.params import (
+    BURGER,
+    GainParams,
+    RobotParams,
+    TrajectoryParams,
+    finite,
+    positive,
+    stack_robots,
+)
+from ddmr.reference.vectors import GainSet, Pose, RefPoint, WheelSpeeds
+from ddmr.simulation import MAX_SAMPLES, SimResult, SimulationError
+
+__all__ = ["Run", "simulate", "simulate_many"]
+
+#: ``ddmr.simulate``'s default control period (s); ``controller::DEFAULT_TS``.
+DEFAULT_TS = 0.01
+
+
+@dataclass(frozen=True)
+class Run:
+    """The arguments of one ``ddmr.simulate`` call."""
+
+    trajectory: Any
+    gains: Any
+    robot: Any = None
+    q0: Sequence[float] = (0.0, 0.0, 0.0)
+    duration: float = 10.0
+    dt: float = DEFAULT_TS
+    plant: Any = None
+
+
+@dataclass(frozen=True)
+class _Prepared:
+    """One run's parameters in its dtype, validated as the core does."""
+
+    samples: int
+    dt: float
+    ts: np.floating
+    robot: RobotParams
+    plant: RobotParams
+    gains: GainParams
+    trajectory: TrajectoryParams
+    q0: tuple
+
+
+def _prepare(run: Run, t: type) -> _Prepared:
+    # ddmr.simulate's own argument checks, then the core's casts and checks.
+    duration = _args.positive("duration", run.duration)
+    dt = _args.positive("dt", run.dt)
+    steps = round(duration / dt)
+    if not 1 <= steps < MAX_SAMPLES:
+        raise ValueError(f"duration/dt must give between 1 and {MAX_SAMPLES - 1} steps")
+    q0 = _args.finite_tuple("q0", run.q0, 3)
+    robot = RobotParams.of(BURGER if run.robot is None else run.robot, t)
+    plant = robot if run.plant is None else RobotParams.of(run.plant, t)
+    gains = GainParams.of(run.gains, t)
+    traj = TrajectoryParams.of(run.trajectory, t)
+    ts = positive("dt", t(dt))
+    q0t = tuple(finite(n, t(v)) for n, v in zip(("q0.x", "q0.y", "q0.theta"), q0))
+    return _Prepared(steps + 1, dt, ts, robot, plant, gains, traj, q0t)
+
+
+def simulate_many(
+    runs: Sequence[Run], dtype: object = np.float64, math: str = "libm"
+) -> list[tuple[SimResult, SimulationError | None]]:
+    """Runs every ``Run`` in ``dtype`` as one batch.
+
+    Returns, per run, the result and the :class:`~ddmr.SimulationError`
+    ``ddmr.simulate`` would have raised (``None`` if the run completed); the
+    result then holds the samples before the failing step, as the error's.
+    """
+    t = _args.DTYPES[_args.dtype_name(dtype)]
+    prep = [_prepare(r, t) for r in runs]
+    n = max(p.samples for p in prep)
+    with rmath.backend(math), np.errstate(all="ignore"):
+        return _run(prep, n, t)
+
+
+def _run(prep: list[_Prepared], n: int, t: type) -> list:
+    ts = np.array([p.ts for p in prep], dtype=t)
+    # Controller::time_of: t_k = (k as T)·Ts.
+    times = np.arange(n, dtype=np.int64).astype(t)[None, :] * ts[:, None]
+    refs = [trajectory.sample(p.trajectory, times[b]) for b, p in enumerate(prep)]
+    ks = [gains_mod.gains_at(p.gains, r.v, r.w) for p, r in zip(prep, refs)]
+    ref_cols = [np.stack(c) for c in zip(*(_flat_ref(r) for r in refs))]  # (B, n) each
+    k_cols = [np.stack(c) for c in zip(*ks)]
+    robot = stack_robots([p.robot for p in prep])
+    plant = stack_robots([p.plant for p in prep])
+    q = Pose(*(np.array([p.q0[i] for p in prep], dtype=t) for i in range(3)))
+
+    names = ("q", "e", "u_cmd", "wheel", "u")
+    log: dict[str, list] = {name: [] for name in names}
+    saturated = []
+    for k in range(n):
+        x_r, y_r, th_r, v_r, w_r = (c[:, k] for c in ref_cols)
+        ref = RefPoint(Pose(x_r, y_r, th_r), v_r, w_r)
+        cmd = controller.decide(robot, ref, GainSet(*(c[:, k] for c in k_cols)), q)
+        u = kinematics.wheels_to_body(plant, cmd.wheels)
+        log["q"].append(q)
+        log["e"].append(cmd.error)
+        log["u_cmd"].append(cmd.demand)
+        log["wheel"].append(cmd.wheels)
+        log["u"].append(u)
+        saturated.append(cmd.saturated)
+        q = integrate.rk4_step(kinematics.unicycle, q, u, ts)
+
+    # (B, n, cols) arrays; copying values changes no bits.
+    arrays = {name: _stack_log(log[name]) for name in names}
+    arrays["t"] = times
+    arrays["q_ref"] = np.stack(ref_cols[:3], axis=-1)
+    arrays["u_ref"] = np.stack(ref_cols[3:], axis=-1)
+    arrays["saturated"] = np.stack(saturated, axis=1)
+    # Controller::step refuses the first non-finite pose, time or wheel command.
+    wheel = arrays["wheel"]
+    codes = controller.fault_codes(
+        Pose(*(arrays["q"][..., i] for i in range(3))),
+        times,
+        WheelSpeeds(wheel[..., 0], wheel[..., 1]),
+    )
+    out = []
+    for b, p in enumerate(prep):
+        bad = np.flatnonzero(codes[b, : p.samples])
+        stop = int(bad[0]) if bad.size else p.samples
+        fields = {name: a[b, :stop] for name, a in arrays.items()}
+        res = SimResult(**fields, dt=p.dt)
+        err = None
+        if bad.size:
+            msg = controller.fault_message(int(codes[b, stop]))
+            err = SimulationError(f"step {stop}: {msg}", stop, res)
+        out.append((res, err))
+    return out
+
+
+def _stack_log(steps: list) -> np.ndarray:
+    """Per-step tuples of ``(B,)`` components as one ``(B, n, cols)`` array."""
+    return np.stack([np.stack(comp, axis=1) for comp in zip(*steps)], axis=-1)
+
+
+def _flat_ref(r: RefPoint) -> tuple:
+    return (r.pose.x, r.pose.y, r.pose.theta, r.v, r.w)
+
+
+def simulate(
+    trajectory: Any,
+    gains: Any,
+    robot: Any = None,
+    q0: Sequence[float] = (0.0, 0.0, 0.0),
+    duration: float = 10.0,
+    dt: float = DEFAULT_TS,
+    *,
+    plant: Any = None,
+    dtype: object = np.float64,
+    math: str = "libm",
+) -> SimResult:
+    """``ddmr.simulate`` in NumPy: same arguments, same :class:`~ddmr.SimResult`.
+
+    ``math`` picks the transcendentals (:mod:`ddmr.reference.math`):
+    ``"libm"`` is bit-identical to the core, ``"platform"`` uses NumPy's.
+
+    Raises:
+        ValueError: an argument is out of range.
+        SimulationError: a step was refused; ``.result`` keeps the samples before it.
+    """
+    [(res, err)] = simulate_many(
+        [Run(trajectory, gains, robot, q0, duration, dt, plant)], dtype=dtype, math=math
+    )
+    if err is not None:
+        raise err
+    return res

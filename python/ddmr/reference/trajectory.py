@@ -1,0 +1,158 @@
+"""Reference trajectories, mirroring ``Trajectory::sample`` arm by arm.
+
+Every trajectory is analytic in t, so a whole run's reference can be sampled
+at once on an array of times. Parameters are the stored ones
+(:class:`~ddmr.reference.params.TrajectoryParams`); derived values such as
+Ω = 2π/period are computed here, in the run's dtype, as the core does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ddmr.reference import math
+from ddmr.reference.params import TrajectoryParams
+from ddmr.reference.vectors import Pose, RefPoint
+
+__all__ = [
+    "circle",
+    "constant",
+    "figure_eight",
+    "from_derivatives",
+    "lemniscate",
+    "sample",
+    "sinc",
+]
+
+
+def sinc(a: NDArray) -> NDArray:
+    """sin(a)/a with sinc(0) = 1: the chord factor of an arc."""
+    c = math.consts(a)
+    a = np.asarray(a)
+    return np.where(a == c.ZERO, c.ONE, math.sin(a) / a)
+
+
+def from_derivatives(
+    x: NDArray, y: NDArray, dx: NDArray, dy: NDArray, ddx: NDArray, ddy: NDArray
+) -> RefPoint:
+    """Heading and speeds of a planar curve: θ = atan2(ẏ, ẋ), v = sqrt(ẋ·ẋ + ẏ·ẏ),
+    ω = (ẋ·ÿ − ẏ·ẍ)/(ẋ·ẋ + ẏ·ẏ)."""
+    v2 = dx * dx + dy * dy
+    return RefPoint(Pose(x, y, math.atan2(dy, dx)), math.sqrt(v2), (dx * ddy - dy * ddx) / v2)
+
+
+def _full(value: np.floating, t: NDArray) -> NDArray:
+    return np.full(np.shape(t), value, dtype=np.result_type(value))
+
+
+def constant(
+    x0: np.floating,
+    y0: np.floating,
+    theta0: np.floating,
+    v: np.floating,
+    w: np.floating,
+    t: NDArray,
+) -> RefPoint:
+    """Constant (v_r, ω_r) from (x0, y0, θ0): the exact arc.
+
+    The chord v·t·sinc(ωt/2) along the mean heading θ0 + ωt/2, well
+    conditioned as ω → 0 (unlike (v/ω)·sin): half = (ω·t)·½,
+    dist = (v·t)·sinc(half), mid = θ0 + half.
+    """
+    c = math.consts(t)
+    half = w * t * c.HALF
+    dist = v * t * sinc(half)
+    mid = theta0 + half
+    pose = Pose(x0 + dist * math.cos(mid), y0 + dist * math.sin(mid), theta0 + w * t)
+    return RefPoint(pose, _full(v, t), _full(w, t))
+
+
+def circle(
+    cx: np.floating,
+    cy: np.floating,
+    radius: np.floating,
+    speed: np.floating,
+    phase: np.floating,
+    dir: np.floating,
+    t: NDArray,
+) -> RefPoint:
+    """A circle at constant speed: rate = (dir·speed)/radius, φ = phase + rate·t,
+    pose (cx + radius·cos φ, cy + radius·sin φ, φ + dir·(π·½))."""
+    c = math.consts(t)
+    rate = dir * speed / radius
+    phi = phase + rate * t
+    pose = Pose(
+        cx + radius * math.cos(phi), cy + radius * math.sin(phi), phi + dir * (c.PI * c.HALF)
+    )
+    return RefPoint(pose, _full(speed, t), _full(rate, t))
+
+
+def figure_eight(
+    cx: np.floating,
+    cy: np.floating,
+    ax: np.floating,
+    ay: np.floating,
+    period: np.floating,
+    t: NDArray,
+) -> RefPoint:
+    """Klančar's figure-eight, x = cx + ax·sin(Ωt), y = cy + ay·sin(2Ωt), Ω = 2π/period.
+
+    Derivatives with the core's grouping: ẋ = (ax·Ω)·cos, ẏ = (ay·2Ω)·cos 2Ωt,
+    ẍ = −(((ax·Ω)·Ω)·sin), ÿ = −(((ay·2Ω)·2Ω)·sin 2Ωt); 2Ωt is (Ω·t)·2.
+    """
+    c = math.consts(t)
+    omega = c.TAU / period
+    ph = omega * t
+    ph2 = ph * c.TWO
+    w2 = omega * c.TWO
+    s1, c1 = math.sin(ph), math.cos(ph)
+    s2, c2 = math.sin(ph2), math.cos(ph2)
+    return from_derivatives(
+        cx + ax * s1,
+        cy + ay * s2,
+        ax * omega * c1,
+        ay * w2 * c2,
+        -(ax * omega * omega * s1),
+        -(ay * w2 * w2 * s2),
+    )
+
+
+def lemniscate(
+    cx: np.floating, cy: np.floating, a: np.floating, period: np.floating, t: NDArray
+) -> RefPoint:
+    """Lemniscate of Gerono, x = cx + a·cos(Ωt), y = cy + a·sin(Ωt)·cos(Ωt).
+
+    With aw = a·Ω and aww = aw·Ω: ẋ = −(aw·s), ẏ = aw·(c·c − s·s),
+    ẍ = −(aww·c), ÿ = −((aww·4)·(s·c)); y uses (a·s)·c.
+    """
+    k = math.consts(t)
+    omega = k.TAU / period
+    ph = omega * t
+    s, c = math.sin(ph), math.cos(ph)
+    aw = a * omega
+    aww = aw * omega
+    return from_derivatives(
+        cx + a * c,
+        cy + a * s * c,
+        -(aw * s),
+        aw * (c * c - s * s),
+        -(aww * c),
+        -(aww * k.FOUR * (s * c)),
+    )
+
+
+def sample(traj: TrajectoryParams, t: NDArray) -> RefPoint:
+    """The reference of ``traj`` at times ``t`` (any shape), by the arm of its kind."""
+    t = np.asarray(t)
+    if any(np.result_type(v) != t.dtype for v in traj.values.values()):
+        raise TypeError("trajectory parameters and t must share one dtype")
+    if traj.kind == "constant":
+        return constant(**traj.values, t=t)
+    if traj.kind == "circle":
+        return circle(**traj.values, t=t)
+    if traj.kind == "figure_eight":
+        return figure_eight(**traj.values, t=t)
+    if traj.kind == "lemniscate":
+        return lemniscate(**traj.values, t=t)
+    raise ValueError(f"unknown trajectory kind {traj.kind!r}")
