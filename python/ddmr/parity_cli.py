@@ -1,0 +1,126 @@
+"""``ddmr parity``: the Rust core against the NumPy reference, bit for bit.
+
+With the default ``--math libm`` every array of every run and every output
+of every primitive must be bit-identical; the first difference is printed
+with its step, field and both bit patterns, and the command exits 1. With
+``--math platform`` the reference uses NumPy's own sin/cos/atan2, and the
+command checks the largest position deviation of each run against a
+tolerance instead (1e-9 m for float64 over the default 60 s).
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+#: Largest position deviation (m) allowed in platform mode, per dtype.
+PLATFORM_TOLERANCE = {"float64": 1e-9, "float32": 1e-5}
+
+
+def _dtypes(choice: str) -> list[str]:
+    return ["float64", "float32"] if choice == "both" else [choice]
+
+
+def _bitwise(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from ddmr import parity
+
+    duration = 600.0 if args.duration is None else args.duration
+    t0 = time.perf_counter()
+    comparisons = steps = checks = failures = 0
+    runs = [r for r in parity.standard_runs(duration, args.dt) if args.only in r[0]]
+    print(
+        f"ddmr parity: Rust core vs NumPy reference (libm route), bit for bit; "
+        f"{len(runs)} runs of {duration:g} s at dt = {args.dt:g} s"
+    )
+    for dtype in _dtypes(args.dtype):
+        for c in parity.check_runs(runs, dtype):
+            print(c)
+            comparisons += c.comparisons
+            steps += c.steps
+            checks += 1
+            failures += not c.identical
+        if args.rows:
+            rng = np.random.default_rng(args.seed)
+            for name, kwargs in parity.random_cases(rng, args.rows, dtype):
+                c = parity.check_primitive(name, dtype, **kwargs)
+                print(c)
+                comparisons += c.comparisons
+                checks += 1
+                failures += not c.identical
+    took = time.perf_counter() - t0
+    verdict = "all bit-identical" if not failures else f"{failures} DIFFER"
+    print(
+        f"{checks} checks, {steps} run steps, {comparisons} bitwise comparisons: "
+        f"{verdict} ({took:.1f} s)"
+    )
+    return 1 if failures else 0
+
+
+def _platform(args: argparse.Namespace) -> int:
+    from ddmr import parity, reference
+
+    duration = 60.0 if args.duration is None else args.duration
+    runs = [r for r in parity.standard_runs(duration, args.dt) if args.only in r[0]]
+    print(
+        f"ddmr parity --math platform: reference with NumPy's sin/cos/atan2; "
+        f"{len(runs)} runs of {duration:g} s at dt = {args.dt:g} s"
+    )
+    failures = 0
+    for dtype in _dtypes(args.dtype):
+        tol = PLATFORM_TOLERANCE[dtype] if args.tolerance is None else args.tolerance
+        refs = reference.simulate_many([r for _, r in runs], dtype=dtype, math="platform")
+        worst = 0.0
+        for (name, run), (res, _err) in zip(runs, refs):
+            core, _ = parity._run_core(run, dtype)
+            d = parity.max_deviation(core, res)
+            ok = len(core) == len(res) and d["position"] <= tol
+            failures += not ok
+            worst = max(worst, d["position"])
+            print(
+                f"{dtype:8} {name:34} max |dx|,|dy| {d['position']:.3g} m, "
+                f"|dtheta| {d['heading']:.3g} rad, |de| {d['e']:.3g}  "
+                f"{'ok' if ok else 'EXCEEDS'} (tolerance {tol:g} m)"
+            )
+        print(f"{dtype}: largest position deviation {worst:.3g} m")
+    return 1 if failures else 0
+
+
+def main(args: argparse.Namespace) -> int:
+    return _platform(args) if args.math == "platform" else _bitwise(args)
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "parity",
+        help="check that the Rust core computes exactly what the NumPy reference says",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    p.add_argument("--dtype", choices=("float64", "float32", "both"), default="both")
+    p.add_argument(
+        "--duration",
+        type=float,
+        default=None,
+        help="seconds of robot time per run (default 600 = 60 000 steps; 60 with --math platform)",
+    )
+    p.add_argument("--dt", type=float, default=0.01, help="control period (s), default 0.01")
+    p.add_argument(
+        "--math",
+        choices=("libm", "platform"),
+        default="libm",
+        help="the reference's transcendentals: the core's libm (bitwise) or NumPy's (tolerance)",
+    )
+    p.add_argument(
+        "--rows",
+        type=int,
+        default=1000,
+        help="random rows per primitive for the single-step checks (0 skips them)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the random rows")
+    p.add_argument("--only", default="", help="only runs whose name contains this text")
+    p.add_argument(
+        "--tolerance", type=float, default=None, help="platform mode: allowed deviation (m)"
+    )
+    p.set_defaults(func=main)
