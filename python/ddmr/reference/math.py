@@ -197,8 +197,8 @@ _CONSTS = {np.dtype(np.float64): _make(np.float64), np.dtype(np.float32): _make(
 
 def consts(like: object) -> Consts:
     """The constants of the dtype of ``like`` (an array, a scalar or a dtype)."""
-    d = like.dtype if hasattr(like, "dtype") else np.dtype(like)  # type: ignore[call-overload]
+    d = like if isinstance(like, (type, str, np.dtype)) else getattr(like, "dtype", like)
     try:
-        return _CONSTS[d]
-    except KeyError:
+        return _CONSTS[np.dtype(d)]  # type: ignore[call-overload]
+    except (KeyError, TypeError):
         raise TypeError(f"the reference computes in float64 or float32, got {d}") from None

@@ -25,14 +25,21 @@ __all__ = [
     "GainParams",
     "RobotParams",
     "TrajectoryParams",
+    "cast",
     "finite",
     "positive",
     "stack_robots",
 ]
 
 
-def _cast(value: float, t: type) -> np.floating:
-    return t(float(value))
+def cast(value: float, t: type) -> np.floating:
+    """A stored f64 rounded to the run's type ``t``, as Rust's ``as`` (nearest even).
+
+    A value beyond f32's range becomes inf, as in Rust, and is then refused
+    by validation rather than warned about.
+    """
+    with np.errstate(over="ignore"):
+        return t(float(value))
 
 
 def positive(name: str, x: np.floating) -> np.floating:
@@ -69,9 +76,9 @@ class RobotParams:
         """Reads a ``ddmr.Robot`` (or look-alike), cast and validated as ``Robot::cast``."""
         w = robot.max_wheel_speed
         return cls(
-            positive("wheel_radius", _cast(robot.wheel_radius, dtype)),
-            positive("half_track", _cast(robot.half_track, dtype)),
-            None if w is None else positive("max_wheel_speed", _cast(w, dtype)),
+            positive("wheel_radius", cast(robot.wheel_radius, dtype)),
+            positive("half_track", cast(robot.half_track, dtype)),
+            None if w is None else positive("max_wheel_speed", cast(w, dtype)),
         )
 
 
@@ -102,7 +109,7 @@ class GainParams:
     def of(cls, gains: Any, dtype: type) -> GainParams:
         """Reads a ``ddmr.Gains``, cast and validated as ``Gains::cast``."""
         kind, p = gains.kind, gains.params
-        c = {k: _cast(v, dtype) for k, v in p.items()}
+        c = {k: cast(v, dtype) for k, v in p.items()}
         if kind == "explicit":
             for k in ("k1", "k2", "k3"):
                 positive(k, c[k])
@@ -129,7 +136,7 @@ class TrajectoryParams:
     def of(cls, traj: Any, dtype: type) -> TrajectoryParams:
         """Reads a ``ddmr.Trajectory``, cast and validated as ``Trajectory::cast``."""
         kind, p = traj.kind, traj.params
-        c = lambda x: _cast(x, dtype)  # noqa: E731
+        c = lambda x: cast(x, dtype)  # noqa: E731
         one = dtype(1.0)
         if kind == "constant":
             x0, y0, th0 = (c(v) for v in p["start"])

@@ -27,6 +27,7 @@ from ddmr.reference.params import (
     GainParams,
     RobotParams,
     TrajectoryParams,
+    cast,
     finite,
     positive,
     stack_robots,
@@ -79,8 +80,8 @@ def _prepare(run: Run, t: type) -> _Prepared:
     plant = robot if run.plant is None else RobotParams.of(run.plant, t)
     gains = GainParams.of(run.gains, t)
     traj = TrajectoryParams.of(run.trajectory, t)
-    ts = positive("dt", t(dt))
-    q0t = tuple(finite(n, t(v)) for n, v in zip(("q0.x", "q0.y", "q0.theta"), q0))
+    ts = positive("dt", cast(dt, t))
+    q0t = tuple(finite(n, cast(v, t)) for n, v in zip(("q0.x", "q0.y", "q0.theta"), q0))
     return _Prepared(steps + 1, dt, ts, robot, plant, gains, traj, q0t)
 
 
