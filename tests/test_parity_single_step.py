@@ -211,8 +211,9 @@ def test_controller_step(dtype, robot, g, traj, dt, n, data):
 
 @pytest.mark.parametrize("dtype", DTYPES)
 def test_wrap_angle_edges(dtype):
-    a = np.array(edge_values(dtype), dtype)
+    a = np.array([*edge_values(dtype), np.inf, -np.inf, np.nan], dtype)
     assert_identical(parity.check_primitive("wrap_angle", dtype, a=a))
+    assert np.isnan(ddmr.wrap_angle(a[-3:], dtype=dtype)).all()  # non-finite → NaN
     # The in-range fast path returns (−π, π] bit for bit, π itself included.
     t = np.dtype(dtype).type
     inside = np.array([t(np.pi), np.nextafter(-t(np.pi), t(0)), t(0), t(-1)], dtype)
