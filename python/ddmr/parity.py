@@ -59,6 +59,7 @@ __all__ = [
     "compare_results",
     "max_deviation",
     "standard_runs",
+    "step_digests",
 ]
 
 #: The arrays of a ``SimResult`` in the order one step computes them, so that
@@ -227,6 +228,30 @@ def max_deviation(core: SimResult, reference: SimResult) -> dict[str, float]:
     out["position"] = float(np.max(np.abs(a[:n, :2] - b[:n, :2])))
     out["heading"] = float(np.max(np.abs(a[:n, 2] - b[:n, 2])))
     return out
+
+
+#: The order of a step's 20 words in :func:`step_digests` (and in ddmr-fw-qemu).
+DIGEST_FIELDS = ("t", "q", "q_ref", "u_ref", "e", "u_cmd", "wheel", "u", "saturated")
+
+
+def step_digests(res: SimResult) -> NDArray:
+    """One 64-bit digest per step: h = Σ wᵢ·(2i+1) mod 2⁶⁴ over the step's 20 words.
+
+    wᵢ is the bit pattern of the i-th value (float32 zero-extended, the
+    saturated flag as 0/1), in :data:`DIGEST_FIELDS` order. Any single
+    changed word changes h (2i+1 is odd). The firmware check
+    (``crates/ddmr-fw-qemu``) prints the same digests from a Cortex-M4F, so
+    comparing them compares every bit of every step.
+    """
+    cols = []
+    for name in DIGEST_FIELDS:
+        a = np.asarray(getattr(res, name))
+        a = a.reshape(len(a), -1)
+        cols.append(bits(a).astype(np.uint64))
+    w = np.concatenate(cols, axis=1)
+    odd = (2 * np.arange(w.shape[1], dtype=np.uint64) + 1)[None, :]
+    # Integer arithmetic wraps modulo 2**64, in any order.
+    return (w * odd).sum(axis=1, dtype=np.uint64)
 
 
 # --- the standard matrix of whole runs ------------------------------------------
