@@ -248,3 +248,17 @@ def test_saturation_active_edges(dtype):
     assert_identical(c)
     _, flags = ddmr._core.saturate(robot, wheels, dtype)
     assert flags == [False, True, True, True, False, True]
+
+
+@pytest.mark.parametrize("dtype", DTYPES)
+@pytest.mark.parametrize("seed", range(5))
+def test_random_rows_of_every_primitive(dtype, seed):
+    # Wide sweeps (one in ten values an edge case) alongside hypothesis's
+    # small, shrinkable batches: what `ddmr parity` runs, with more rows.
+    rng = np.random.default_rng(seed)
+    cases = parity.random_cases(rng, 2000, dtype)
+    assert [name for name, _ in cases] == list(parity.PRIMITIVES)
+    for name, kwargs in cases:
+        c = parity.check_primitive(name, dtype, **kwargs)
+        assert c.steps == 2000, c
+        assert_identical(c)
