@@ -78,9 +78,13 @@ impl<T: Real> Gains<T> {
     /// k2 = (ω_n² − ω_r²)/|v_r| grows without bound as the reference slows
     /// down (the limitation the paper's introduction names) and is infinite
     /// at v_r = 0. Below `v_min` the denominator is held at `v_min`, so that
-    /// k2 stays finite and the product k2·|v_r|, which sets the cross-track
-    /// loop's frequency, never exceeds ω_n². At v_r = 0 itself the law's
-    /// sign(v_r) = 0 switches the e2 term off.
+    /// k2 stays finite and |k2·v_r|, the cross-track loop's stiffness, never
+    /// exceeds |ω_n² − ω_r²|. At v_r = 0 itself the law's sign(v_r) = 0
+    /// switches the e2 term off.
+    ///
+    /// When |ω_r| > ω_n, k2 comes out negative. Eq. (17) is still matched
+    /// exactly (the ω_r² terms of the characteristic polynomial carry the
+    /// cross-track loop), so this is the design, not an error.
     pub fn pole_placement_with_guard(zeta: T, omega_n: T, v_min: T) -> Result<Self, Error> {
         Ok(Gains::PolePlacement {
             zeta: damping(zeta)?,
