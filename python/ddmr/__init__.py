@@ -16,10 +16,11 @@ A few lines do what the paper did::
     res.e[-1]          # final tracking error (e1, e2, e3)
 """
 
-from ddmr import trajectories
-from ddmr._core import Gains, Robot, Trajectory
+from ddmr import controllers, trajectories
+from ddmr._core import Gains, Law, Robot, Trajectory
 from ddmr._core import __version__ as __version__
 from ddmr.analysis import closed_loop_matrix, closed_loop_poles, desired_poles
+from ddmr.metrics import Metrics
 from ddmr.primitives import (
     body_to_wheels,
     tracking_error,
@@ -31,6 +32,8 @@ from ddmr.simulation import SimResult, SimulationError, simulate
 
 __all__ = [
     "Gains",
+    "Law",
+    "Metrics",
     "Robot",
     "SimResult",
     "SimulationError",
@@ -38,6 +41,7 @@ __all__ = [
     "body_to_wheels",
     "closed_loop_matrix",
     "closed_loop_poles",
+    "controllers",
     "desired_poles",
     "simulate",
     "tracking_error",

@@ -71,11 +71,11 @@ def body_to_wheels(robot: Robot, u: _Array, dtype: _DType) -> _Array: ...
 def wheels_to_body(robot: Robot, wheels: _Array, dtype: _DType) -> _Array: ...
 def saturate(robot: Robot, wheels: _Array, dtype: _DType) -> tuple[_Array, list[bool]]: ...
 def gains_at(gains: Gains, v_r: _Array, w_r: _Array, dtype: _DType) -> _Array: ...
-def law_command(law: Gains, e: _Array, v_r: _Array, w_r: _Array, dtype: _DType) -> _Array: ...
+def law_command(law: Gains | Law, e: _Array, v_r: _Array, w_r: _Array, dtype: _DType) -> _Array: ...
 def trajectory_sample(trajectory: Trajectory, t: _Array, dtype: _DType) -> _Array: ...
 def controller_step(
     robot: Robot,
-    law: Gains,
+    law: Gains | Law,
     trajectory: Trajectory,
     dt: float,
     q: _Array,
@@ -84,11 +84,46 @@ def controller_step(
 ) -> dict[str, Any]: ...
 def simulate(
     trajectory: Trajectory,
-    law: Gains,
+    law: Gains | Law,
     robot: Robot,
     q0: tuple[float, float, float],
     samples: int,
     dt: float,
     dtype: _DType,
     plant: Robot | None = None,
+) -> dict[str, Any]: ...
+
+class Law:
+    @staticmethod
+    def linear(gains: Gains) -> Law: ...
+    @staticmethod
+    def kanayama(kx: float, ky: float, kth: float) -> Law: ...
+    @staticmethod
+    def ramsete(b: float, zeta: float) -> Law: ...
+    @staticmethod
+    def matrix_gain(k: list[list[float]]) -> Law: ...
+    @property
+    def kind(self) -> Literal["linear", "kanayama", "ramsete", "matrix_gain"]: ...
+    @property
+    def params(self) -> dict[str, Any]: ...
+
+def simulate_batch(
+    runs: list[tuple[Trajectory, Gains | Law, Robot, Robot | None, tuple[float, float, float]]],
+    samples: int,
+    dt: float,
+    dtype: _DType,
+    settle_frac: float = 0.02,
+    settle_floor: float = 1e-9,
+) -> dict[str, Any]: ...
+def run_metrics(
+    t: _Array,
+    e: _Array,
+    q_ref: _Array,
+    q: _Array,
+    wheel: _Array,
+    saturated: list[bool],
+    dt: float,
+    dtype: _DType,
+    settle_frac: float = 0.02,
+    settle_floor: float = 1e-9,
 ) -> dict[str, Any]: ...

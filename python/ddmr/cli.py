@@ -15,7 +15,7 @@ import sys
 from collections.abc import Sequence
 
 #: Modules that each add one subcommand.
-COMMAND_MODULES = ("ddmr.demo",)
+COMMAND_MODULES = ("ddmr.demo", "ddmr.experiments.commands")
 
 
 def build_parser() -> argparse.ArgumentParser:

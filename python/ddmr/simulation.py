@@ -14,7 +14,7 @@ from numpy.typing import NDArray
 
 from ddmr import _core
 from ddmr._args import dtype_name, finite_tuple, positive
-from ddmr._core import Gains, Robot, Trajectory
+from ddmr._core import Gains, Law, Robot, Trajectory
 
 __all__ = ["MAX_SAMPLES", "SimResult", "SimulationError", "simulate"]
 
@@ -44,9 +44,13 @@ class SimResult:
 
     @property
     def position_error(self) -> NDArray:
-        """Distance to the reference, ``sqrt(e1² + e2²)`` (m)."""
+        """Distance to the reference, ``sqrt(e1² + e2²)`` (m), in float64.
+
+        Written as the core's metrics write it (not ``hypot``), so that
+        ``max(position_error)`` equals ``metrics().max_position`` exactly.
+        """
         e = self.e.astype(np.float64)
-        return np.hypot(e[:, 0], e[:, 1])
+        return np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1])
 
     @property
     def time_saturated(self) -> float:
@@ -60,6 +64,12 @@ class SimResult:
 
     def __len__(self) -> int:
         return len(self.t)
+
+    def metrics(self, settle_frac: float = 0.02):
+        """Figures of merit of this run (:func:`ddmr.metrics.metrics`)."""
+        from ddmr.metrics import metrics
+
+        return metrics(self, settle_frac=settle_frac)
 
 
 class SimulationError(ValueError):
@@ -76,7 +86,7 @@ class SimulationError(ValueError):
 
 def simulate(
     trajectory: Trajectory,
-    gains: Gains,
+    gains: Gains | Law,
     robot: Robot | None = None,
     q0: Sequence[float] = (0.0, 0.0, 0.0),
     duration: float = 10.0,
@@ -89,7 +99,8 @@ def simulate(
 
     Args:
         trajectory: the reference, from :mod:`ddmr.trajectories`.
-        gains: the law's gains (:class:`ddmr.Gains`).
+        gains: the paper's law with these :class:`ddmr.Gains`, or any
+            :class:`ddmr.Law` (see :mod:`ddmr.controllers`).
         robot: the robot the controller assumes; TurtleBot3 Burger by default.
         q0: initial pose (x, y, θ).
         duration: simulated time (s); the run has ``round(duration/dt)``

@@ -1,9 +1,16 @@
 //! Tracking laws: feed-forward of the reference speeds plus feedback of the
 //! tracking error.
+//!
+//! Beside the paper's linear law, the classic alternatives a user would
+//! compare it with: Kanayama et al. (1990), the Samson-style nonlinear law in
+//! its RAMSETE form, and the linear law with any 2×3 gain matrix (for gains
+//! from a generic pole placer).
 
+use crate::error::{finite, positive, Error};
 use crate::gains::{GainSet, Gains};
 use crate::real::Real;
 use crate::{math, BodySpeed, TrackingError};
+use nalgebra::Matrix2x3;
 
 /// The paper's law, eqs. (12) and (16):
 /// v = v_r·cos e3 + k1·e1, ω = ω_r + sign(v_r)·k2·e2 + k3·e3.
@@ -22,6 +29,55 @@ pub fn linear_feedback<T: Real>(
     BodySpeed::new(v, w)
 }
 
+/// Kanayama et al. (1990): v = v_r·cos e3 + Kx·e1,
+/// ω = ω_r + v_r·(Ky·e2 + Kθ·sin e3).
+///
+/// Operation order: ω = ω_r + v_r·((Ky·e2) + (Kθ·sin e3)).
+#[inline]
+pub fn kanayama<T: Real>(
+    e: &TrackingError<T>,
+    v_r: T,
+    w_r: T,
+    kx: T,
+    ky: T,
+    kth: T,
+) -> BodySpeed<T> {
+    let v = v_r * math::cos(e[2]) + kx * e[0];
+    let w = w_r + v_r * (ky * e[1] + kth * math::sin(e[2]));
+    BodySpeed::new(v, w)
+}
+
+/// The Samson-style nonlinear law as WPILib's RAMSETE writes it:
+/// k = 2ζ·sqrt(ω_r² + b·v_r²), v = v_r·cos e3 + k·e1,
+/// ω = ω_r + k·e3 + b·v_r·sinc(e3)·e2.
+///
+/// Operation order: k = (2·ζ)·sqrt(ω_r·ω_r + b·(v_r·v_r));
+/// ω = (ω_r + k·e3) + ((b·v_r)·sinc(e3))·e2.
+#[inline]
+pub fn ramsete<T: Real>(e: &TrackingError<T>, v_r: T, w_r: T, b: T, zeta: T) -> BodySpeed<T> {
+    let k = T::TWO * zeta * math::sqrt(w_r * w_r + b * (v_r * v_r));
+    let v = v_r * math::cos(e[2]) + k * e[0];
+    let w = w_r + k * e[2] + b * v_r * math::sinc(e[2]) * e[1];
+    BodySpeed::new(v, w)
+}
+
+/// Feed-forward plus u = K·e for any 2×3 gain matrix:
+/// v = v_r·cos e3 + (K·e)₀, ω = ω_r + (K·e)₁.
+///
+/// The paper's law is the case K = [[k1, 0, 0], [0, sign(v_r)·k2, k3]].
+/// Operation order: row i of K·e is ((K_i0·e1 + K_i1·e2) + K_i2·e3), as
+/// nalgebra's static-size product computes it.
+#[inline]
+pub fn matrix_gain<T: Real>(
+    e: &TrackingError<T>,
+    v_r: T,
+    w_r: T,
+    k: &Matrix2x3<T>,
+) -> BodySpeed<T> {
+    let ke = k * e;
+    BodySpeed::new(v_r * math::cos(e[2]) + ke[0], w_r + ke[1])
+}
+
 /// A selectable tracking law.
 ///
 /// An enum rather than a trait object: the firmware and the batched
@@ -30,23 +86,76 @@ pub fn linear_feedback<T: Real>(
 pub enum Law<T> {
     /// The paper's linear law with one of its gain forms.
     Linear(Gains<T>),
+    /// Kanayama et al. (1990).
+    Kanayama {
+        /// Kx (1/s).
+        kx: T,
+        /// Ky (1/m²).
+        ky: T,
+        /// Kθ (1/m).
+        kth: T,
+    },
+    /// The RAMSETE (Samson-style) nonlinear law.
+    Ramsete {
+        /// Aggressiveness b (1/m², rad²/m² in WPILib's units), > 0.
+        b: T,
+        /// Damping ζ in (0, 1].
+        zeta: T,
+    },
+    /// The linear law with a fixed 2×3 gain matrix.
+    MatrixGain(Matrix2x3<T>),
 }
 
 impl<T: Real> Law<T> {
+    /// Kanayama's law; each gain finite and > 0.
+    pub fn kanayama(kx: T, ky: T, kth: T) -> Result<Self, Error> {
+        Ok(Law::Kanayama {
+            kx: positive("kx", kx)?,
+            ky: positive("ky", ky)?,
+            kth: positive("kth", kth)?,
+        })
+    }
+
+    /// RAMSETE with b > 0 and ζ in (0, 1].
+    pub fn ramsete(b: T, zeta: T) -> Result<Self, Error> {
+        if !(zeta.finite() && zeta > T::ZERO && zeta <= T::ONE) {
+            return Err(Error::invalid("zeta", "in (0, 1]", zeta.widen()));
+        }
+        Ok(Law::Ramsete {
+            b: positive("b", b)?,
+            zeta,
+        })
+    }
+
+    /// A gain matrix; every entry finite.
+    pub fn matrix_gain(k: Matrix2x3<T>) -> Result<Self, Error> {
+        for x in k.iter() {
+            finite("K", *x)?;
+        }
+        Ok(Law::MatrixGain(k))
+    }
+
     /// The body-speed command (before saturation) for tracking error `e`
     /// against a reference moving at (v_r, ω_r).
     #[inline]
     pub fn command(&self, e: &TrackingError<T>, v_r: T, w_r: T) -> BodySpeed<T> {
         match self {
             Law::Linear(g) => linear_feedback(e, v_r, w_r, &g.at(v_r, w_r)),
+            Law::Kanayama { kx, ky, kth } => kanayama(e, v_r, w_r, *kx, *ky, *kth),
+            Law::Ramsete { b, zeta } => ramsete(e, v_r, w_r, *b, *zeta),
+            Law::MatrixGain(k) => matrix_gain(e, v_r, w_r, k),
         }
     }
 
     /// Converts to another scalar type, validating again.
-    pub fn cast<U: Real>(&self) -> Result<Law<U>, crate::Error> {
-        Ok(match self {
-            Law::Linear(g) => Law::Linear(g.cast()?),
-        })
+    pub fn cast<U: Real>(&self) -> Result<Law<U>, Error> {
+        let c = |x: T| U::of_f64(x.widen());
+        match self {
+            Law::Linear(g) => Ok(Law::Linear(g.cast()?)),
+            Law::Kanayama { kx, ky, kth } => Law::kanayama(c(*kx), c(*ky), c(*kth)),
+            Law::Ramsete { b, zeta } => Law::ramsete(c(*b), c(*zeta)),
+            Law::MatrixGain(k) => Law::matrix_gain(k.map(c)),
+        }
     }
 }
 

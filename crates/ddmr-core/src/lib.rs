@@ -36,6 +36,7 @@ pub mod integrate;
 pub mod kinematics;
 pub mod law;
 pub mod math;
+pub mod metrics;
 pub mod real;
 pub mod robot;
 pub mod saturation;

@@ -76,3 +76,15 @@ pub fn max<T: Real>(a: T, b: T) -> T {
         a
     }
 }
+
+/// sin(a)/a with sinc(0) = 1: the chord factor of an arc and the RAMSETE
+/// law's e2 weight. No series near 0: sin(a)/a is already correctly behaved
+/// there (sin(a) = a to within an ulp for |a| < 1e-8).
+#[inline]
+pub fn sinc<T: Real>(a: T) -> T {
+    if a == T::ZERO {
+        T::ONE
+    } else {
+        sin(a) / a
+    }
+}

@@ -74,16 +74,6 @@ pub enum Trajectory<T> {
     },
 }
 
-/// sin(a)/a with sinc(0) = 1: the chord factor of an arc.
-#[inline]
-fn sinc<T: Real>(a: T) -> T {
-    if a == T::ZERO {
-        T::ONE
-    } else {
-        math::sin(a) / a
-    }
-}
-
 /// Heading and speeds of a planar curve from its first and second
 /// derivatives: θ = atan2(ẏ, ẋ), v = sqrt(ẋ² + ẏ²), ω = (ẋÿ − ẏẍ)/(ẋ² + ẏ²).
 #[inline]
@@ -177,7 +167,7 @@ impl<T: Real> Trajectory<T> {
                 // Exact arc: chord v·t·sinc(ωt/2) along the mean heading
                 // θ0 + ωt/2; well-conditioned as ω → 0, unlike (v/ω)·sin.
                 let half = w * t * T::HALF;
-                let dist = v * t * sinc(half);
+                let dist = v * t * math::sinc(half);
                 let mid = start[2] + half;
                 RefPoint {
                     pose: Pose::new(

@@ -281,14 +281,102 @@ impl Trajectory {
     }
 }
 
-/// The tracking law a Python object stands for. Only `Gains` today; other
-/// controllers join here as variants of `ddmr_core::Law`.
+/// A tracking law other than the paper's gain forms (which are `Gains`).
+#[pyclass(frozen, module = "ddmr._core", name = "Law")]
+#[derive(Clone, Copy)]
+pub struct Law(pub ddmr_core::Law<f64>);
+
+#[pymethods]
+impl Law {
+    /// The paper's linear law with `gains` (what passing a `Gains` means).
+    #[staticmethod]
+    fn linear(gains: PyRef<'_, Gains>) -> Self {
+        Law(ddmr_core::Law::Linear(gains.0))
+    }
+
+    #[staticmethod]
+    fn kanayama(kx: f64, ky: f64, kth: f64) -> PyResult<Self> {
+        Ok(Law(ddmr_core::Law::kanayama(kx, ky, kth).py()?))
+    }
+
+    #[staticmethod]
+    fn ramsete(b: f64, zeta: f64) -> PyResult<Self> {
+        Ok(Law(ddmr_core::Law::ramsete(b, zeta).py()?))
+    }
+
+    /// A 2×3 gain matrix, rows (v, ω), columns (e1, e2, e3).
+    #[staticmethod]
+    fn matrix_gain(k: [[f64; 3]; 2]) -> PyResult<Self> {
+        let m = nalgebra::Matrix2x3::new(k[0][0], k[0][1], k[0][2], k[1][0], k[1][1], k[1][2]);
+        Ok(Law(ddmr_core::Law::matrix_gain(m).py()?))
+    }
+
+    #[getter]
+    fn kind(&self) -> &'static str {
+        match self.0 {
+            ddmr_core::Law::Linear(_) => "linear",
+            ddmr_core::Law::Kanayama { .. } => "kanayama",
+            ddmr_core::Law::Ramsete { .. } => "ramsete",
+            ddmr_core::Law::MatrixGain(_) => "matrix_gain",
+        }
+    }
+
+    #[getter]
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        match self.0 {
+            ddmr_core::Law::Linear(g) => d.set_item("gains", Gains(g))?,
+            ddmr_core::Law::Kanayama { kx, ky, kth } => {
+                d.set_item("kx", kx)?;
+                d.set_item("ky", ky)?;
+                d.set_item("kth", kth)?;
+            }
+            ddmr_core::Law::Ramsete { b, zeta } => {
+                d.set_item("b", b)?;
+                d.set_item("zeta", zeta)?;
+            }
+            ddmr_core::Law::MatrixGain(k) => {
+                let rows = [
+                    [k[(0, 0)], k[(0, 1)], k[(0, 2)]],
+                    [k[(1, 0)], k[(1, 1)], k[(1, 2)]],
+                ];
+                d.set_item("K", rows)?;
+            }
+        }
+        Ok(d)
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<Law>().is_ok_and(|o| o.get().0 == self.0)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        let params = self.params(py)?;
+        let args: Vec<String> = params
+            .iter()
+            .map(|(k, v)| {
+                format!(
+                    "{}={}",
+                    k,
+                    v.repr().map(|r| r.to_string()).unwrap_or_default()
+                )
+            })
+            .collect();
+        Ok(format!("Law.{}({})", self.kind(), args.join(", ")))
+    }
+}
+
+/// The tracking law a Python object stands for: a `Gains` (the paper's law)
+/// or a `Law`.
 pub fn extract_law(obj: &Bound<'_, PyAny>) -> PyResult<ddmr_core::Law<f64>> {
     if let Ok(g) = obj.cast::<Gains>() {
         return Ok(ddmr_core::Law::Linear(g.get().0));
     }
+    if let Ok(l) = obj.cast::<Law>() {
+        return Ok(l.get().0);
+    }
     Err(pyo3::exceptions::PyTypeError::new_err(format!(
-        "law must be a ddmr.Gains, got {}",
+        "law must be a ddmr.Gains or a ddmr.Law, got {}",
         obj.get_type().name()?
     )))
 }
@@ -297,5 +385,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Robot>()?;
     m.add_class::<Gains>()?;
     m.add_class::<Trajectory>()?;
+    m.add_class::<Law>()?;
     Ok(())
 }

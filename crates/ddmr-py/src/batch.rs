@@ -1,0 +1,294 @@
+//! Figures of merit: for one recorded run, and for batches of runs that are
+//! simulated and scored in Rust without storing their trajectories.
+
+use crate::arrays::{dispatch, read_rows, read_vec, same_len, to_array2};
+use crate::classes::{extract_law, Robot, Trajectory};
+use ddmr_core::metrics::{settling_time, Accumulator, RunMetrics};
+use ddmr_core::{Controller, Law, Pose, Real, Simulation};
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList, PyTuple};
+
+/// Settling-band parameters.
+#[derive(Clone, Copy)]
+struct Band {
+    frac: f64,
+    floor: f64,
+}
+
+/// One scored run: the streaming metrics plus the two settling times.
+#[derive(Clone, Copy, Default)]
+struct Score {
+    m: RunMetrics,
+    settle_position: f64,
+    settle_heading: f64,
+}
+
+impl Score {
+    fn nan() -> Self {
+        let mut m = RunMetrics::default();
+        m.final_position = f64::NAN;
+        m.final_heading = f64::NAN;
+        Score {
+            m,
+            settle_position: f64::NAN,
+            settle_heading: f64::NAN,
+        }
+    }
+}
+
+/// What a batch run needs, extracted while the GIL is held.
+#[derive(Clone, Copy)]
+struct Spec {
+    trajectory: ddmr_core::Trajectory<f64>,
+    law: Law<f64>,
+    robot: ddmr_core::Robot<f64>,
+    plant: ddmr_core::Robot<f64>,
+    q0: (f64, f64, f64),
+}
+
+/// Simulates and scores one run; `pos`/`head` are scratch buffers reused
+/// across the runs a thread does.
+fn score_run<T: Real>(
+    s: &Spec,
+    samples: usize,
+    dt: f64,
+    band: Band,
+    pos: &mut Vec<f64>,
+    head: &mut Vec<f64>,
+) -> Result<Score, String> {
+    let err = |e: ddmr_core::Error| e.to_string();
+    let ctl = Controller::new(
+        s.robot.cast::<T>().map_err(err)?,
+        s.law.cast::<T>().map_err(err)?,
+        s.trajectory.cast::<T>().map_err(err)?,
+        T::of_f64(dt),
+    )
+    .map_err(err)?;
+    let q0 = Pose::new(T::of_f64(s.q0.0), T::of_f64(s.q0.1), T::of_f64(s.q0.2));
+    let mut sim =
+        Simulation::with_plant(ctl, s.plant.cast::<T>().map_err(err)?, q0).map_err(err)?;
+    let mut acc = Accumulator::new(dt);
+    pos.clear();
+    head.clear();
+    for k in 0..samples {
+        let r = sim.step().map_err(|e| format!("step {k}: {e}"))?;
+        let c = &r.command;
+        acc.push(
+            r.t,
+            &c.error,
+            &c.reference.pose,
+            &r.q,
+            &c.wheels,
+            c.saturated,
+        );
+        let (e1, e2) = (c.error[0].widen(), c.error[1].widen());
+        pos.push((e1 * e1 + e2 * e2).sqrt());
+        head.push(c.error[2].widen().abs());
+    }
+    Ok(Score {
+        m: acc.finish(),
+        settle_position: settling_time(pos, dt, band.frac, band.floor),
+        settle_heading: settling_time(head, dt, band.frac, band.floor),
+    })
+}
+
+fn score_all<T: Real>(
+    specs: &[Spec],
+    samples: usize,
+    dt: f64,
+    band: Band,
+) -> Vec<Result<Score, String>> {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(specs.len().max(1));
+    let chunk = specs.len().div_ceil(threads).max(1);
+    std::thread::scope(|scope| {
+        let handles: Vec<_> = specs
+            .chunks(chunk)
+            .map(|part| {
+                scope.spawn(move || {
+                    let (mut pos, mut head) =
+                        (Vec::with_capacity(samples), Vec::with_capacity(samples));
+                    part.iter()
+                        .map(|s| score_run::<T>(s, samples, dt, band, &mut pos, &mut head))
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        handles
+            .into_iter()
+            .flat_map(|h| h.join().expect("scoring thread panicked"))
+            .collect()
+    })
+}
+
+/// Scores as a dict of arrays, one row a run; `error` lists a message per
+/// run (None where it completed).
+fn scores_dict<'py>(
+    py: Python<'py>,
+    scores: &[Result<Score, String>],
+) -> PyResult<Bound<'py, PyDict>> {
+    let s: Vec<Score> = scores
+        .iter()
+        .map(|r| r.as_ref().copied().unwrap_or_else(|_| Score::nan()))
+        .collect();
+    let d = PyDict::new(py);
+    let col = |f: &dyn Fn(&Score) -> f64| PyArray1::from_vec(py, s.iter().map(f).collect());
+    d.set_item(
+        "mean_e",
+        to_array2(py, s.iter().flat_map(|x| x.m.mean_e).collect(), 3)?,
+    )?;
+    d.set_item(
+        "mean_world",
+        to_array2(py, s.iter().flat_map(|x| x.m.mean_world).collect(), 3)?,
+    )?;
+    d.set_item("iae_position", col(&|x| x.m.position.iae))?;
+    d.set_item("ise_position", col(&|x| x.m.position.ise))?;
+    d.set_item("itae_position", col(&|x| x.m.position.itae))?;
+    d.set_item("rms_position", col(&|x| x.m.rms_position()))?;
+    d.set_item("max_position", col(&|x| x.m.position.max))?;
+    d.set_item("final_position", col(&|x| x.m.final_position))?;
+    d.set_item("iae_heading", col(&|x| x.m.heading.iae))?;
+    d.set_item("ise_heading", col(&|x| x.m.heading.ise))?;
+    d.set_item("itae_heading", col(&|x| x.m.heading.itae))?;
+    d.set_item("rms_heading", col(&|x| x.m.rms_heading()))?;
+    d.set_item("max_heading", col(&|x| x.m.heading.max))?;
+    d.set_item("final_heading", col(&|x| x.m.final_heading))?;
+    d.set_item("settling_position", col(&|x| x.settle_position))?;
+    d.set_item("settling_heading", col(&|x| x.settle_heading))?;
+    d.set_item("time_saturated", col(&|x| x.m.time_saturated))?;
+    d.set_item("peak_wheel_speed", col(&|x| x.m.peak_wheel_speed))?;
+    let errors: Vec<Option<&str>> = scores
+        .iter()
+        .map(|r| r.as_ref().err().map(String::as_str))
+        .collect();
+    d.set_item("error", PyList::new(py, errors)?)?;
+    Ok(d)
+}
+
+/// Simulates every run in `runs` (tuples of trajectory, law, robot, plant or
+/// None, q0) for `samples` samples and returns their metrics, without the
+/// GIL and on all cores.
+#[pyfunction]
+#[pyo3(signature = (runs, samples, dt, dtype, settle_frac=0.02, settle_floor=1e-9))]
+#[allow(clippy::too_many_arguments)]
+fn simulate_batch<'py>(
+    py: Python<'py>,
+    runs: &Bound<'py, PyList>,
+    samples: usize,
+    dt: f64,
+    dtype: &str,
+    settle_frac: f64,
+    settle_floor: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut specs = Vec::with_capacity(runs.len());
+    for (i, item) in runs.iter().enumerate() {
+        let t = item.cast::<PyTuple>().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!(
+                "runs[{i}] must be a tuple (trajectory, law, robot, plant, q0)"
+            ))
+        })?;
+        let trajectory = t.get_item(0)?.cast::<Trajectory>()?.get().0;
+        let law = extract_law(&t.get_item(1)?)?;
+        let robot = t.get_item(2)?.cast::<Robot>()?.get().0;
+        let plant_obj = t.get_item(3)?;
+        let plant = if plant_obj.is_none() {
+            robot
+        } else {
+            plant_obj.cast::<Robot>()?.get().0
+        };
+        let q0: (f64, f64, f64) = t.get_item(4)?.extract()?;
+        specs.push(Spec {
+            trajectory,
+            law,
+            robot,
+            plant,
+            q0,
+        });
+    }
+    let band = Band {
+        frac: settle_frac,
+        floor: settle_floor,
+    };
+    let scores = match dtype {
+        "float64" => py.detach(|| score_all::<f64>(&specs, samples, dt, band)),
+        "float32" => py.detach(|| score_all::<f32>(&specs, samples, dt, band)),
+        other => {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "dtype must be 'float64' or 'float32', got {other:?}"
+            )))
+        }
+    };
+    scores_dict(py, &scores)
+}
+
+fn run_metrics_t<'py, T: Real + numpy::Element>(
+    py: Python<'py>,
+    arrays: [&Bound<'py, PyAny>; 6],
+    dt: f64,
+    band: Band,
+) -> PyResult<Bound<'py, PyDict>> {
+    let [t, e, q_ref, q, wheel, saturated] = arrays;
+    let t = read_vec::<T>(t, "t")?;
+    let e = read_rows::<T, 3>(e, "e")?;
+    let q_ref = read_rows::<T, 3>(q_ref, "q_ref")?;
+    let q = read_rows::<T, 3>(q, "q")?;
+    let wheel = read_rows::<T, 2>(wheel, "wheel")?;
+    let sat: Vec<bool> = saturated.extract()?;
+    same_len(&[
+        ("t", t.len()),
+        ("e", e.len()),
+        ("q_ref", q_ref.len()),
+        ("q", q.len()),
+        ("wheel", wheel.len()),
+        ("saturated", sat.len()),
+    ])?;
+    let mut acc = Accumulator::new(dt);
+    let (mut pos, mut head) = (Vec::with_capacity(t.len()), Vec::with_capacity(t.len()));
+    for k in 0..t.len() {
+        acc.push(t[k], &e[k], &q_ref[k], &q[k], &wheel[k], sat[k]);
+        let (e1, e2) = (e[k][0].widen(), e[k][1].widen());
+        pos.push((e1 * e1 + e2 * e2).sqrt());
+        head.push(e[k][2].widen().abs());
+    }
+    let score = Score {
+        m: acc.finish(),
+        settle_position: settling_time(&pos, dt, band.frac, band.floor),
+        settle_heading: settling_time(&head, dt, band.frac, band.floor),
+    };
+    scores_dict(py, &[Ok(score)])
+}
+
+/// Metrics of one recorded run (the arrays of a `SimResult`).
+#[pyfunction]
+#[pyo3(signature = (t, e, q_ref, q, wheel, saturated, dt, dtype, settle_frac=0.02, settle_floor=1e-9))]
+#[allow(clippy::too_many_arguments)]
+fn run_metrics<'py>(
+    py: Python<'py>,
+    t: &Bound<'py, PyAny>,
+    e: &Bound<'py, PyAny>,
+    q_ref: &Bound<'py, PyAny>,
+    q: &Bound<'py, PyAny>,
+    wheel: &Bound<'py, PyAny>,
+    saturated: &Bound<'py, PyAny>,
+    dt: f64,
+    dtype: &str,
+    settle_frac: f64,
+    settle_floor: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let band = Band {
+        frac: settle_frac,
+        floor: settle_floor,
+    };
+    dispatch!(
+        dtype,
+        run_metrics_t(py, [t, e, q_ref, q, wheel, saturated], dt, band)
+    )
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(run_metrics, m)?)?;
+    Ok(())
+}

@@ -1,0 +1,81 @@
+"""Running many configurations at once, with a progress bar."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ddmr import _core
+from ddmr._args import dtype_name, finite_tuple, positive
+from ddmr._core import Gains, Law, Robot, Trajectory
+from ddmr.metrics import METRIC_NAMES, Metrics
+
+__all__ = ["Run", "run_batch"]
+
+
+@dataclass(frozen=True)
+class Run:
+    """One configuration: what to track, how, with which robot, from where."""
+
+    trajectory: Trajectory
+    law: Gains | Law
+    robot: Robot
+    q0: tuple[float, float, float]
+    plant: Robot | None = None
+
+    def as_tuple(self) -> tuple:
+        return (self.trajectory, self.law, self.robot, self.plant, self.q0)
+
+
+def run_batch(
+    runs: Sequence[Run],
+    duration: float,
+    dt: float = _core.DEFAULT_TS,
+    dtype: object = np.float64,
+    progress: bool = False,
+    chunk: int = 500,
+    settle_frac: float = 0.02,
+) -> dict[str, Any]:
+    """Simulates and scores every run; returns metric arrays, one row a run.
+
+    Runs go to Rust ``chunk`` at a time (each chunk on all cores without the
+    GIL) so that a progress bar can move; results are the same for any
+    chunk size.
+    """
+    duration, dt = positive("duration", duration), positive("dt", dt)
+    steps = round(duration / dt)
+    if steps < 1:
+        raise ValueError(f"duration/dt must give at least 1 step, got {duration}/{dt}")
+    if not 0 < settle_frac < 1:
+        raise ValueError(f"settle_frac must be in (0, 1), got {settle_frac}")
+    d = dtype_name(dtype)
+    if not runs:
+        raise ValueError("runs must hold at least one Run")
+    for i, r in enumerate(runs):
+        finite_tuple(f"runs[{i}].q0", r.q0, 3)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(runs), unit="run", leave=False)
+    parts = []
+    for start in range(0, len(runs), chunk):
+        part = [r.as_tuple() for r in runs[start : start + chunk]]
+        parts.append(_core.simulate_batch(part, steps + 1, dt, d, settle_frac))
+        if bar is not None:
+            bar.update(len(part))
+    if bar is not None:
+        bar.close()
+    out: dict[str, Any] = {}
+    for name in (*METRIC_NAMES, "error"):
+        cols = [p[name] for p in parts]
+        out[name] = [e for c in cols for e in c] if name == "error" else np.concatenate(cols)
+    return out
+
+
+def row(table: dict[str, Any], i: int) -> Metrics:
+    """Row ``i`` of a :func:`run_batch` result as :class:`ddmr.metrics.Metrics`."""
+    return Metrics.from_row(table, i)

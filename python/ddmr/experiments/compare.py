@@ -1,0 +1,160 @@
+"""Every tracking law on the same references, limits and disturbances.
+
+No single peer library puts the paper's law, Kanayama's, the RAMSETE law
+and a generic pole placer side by side under one simulator and one set of
+metrics; this does, with one long table and a ranking per metric.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ddmr import controllers, trajectories
+from ddmr._core import Gains, Law, Robot, Trajectory
+from ddmr.experiments.batch import Run, run_batch
+
+BURGER = Robot.turtlebot3_burger()
+
+#: Metrics ranked (smaller is better for all).
+RANKED = (
+    "rms_position",
+    "max_position",
+    "final_position",
+    "itae_position",
+    "rms_heading",
+    "settling_position",
+    "time_saturated",
+    "peak_wheel_speed",
+)
+
+#: Initial offsets from the reference's start, in its frame: (behind/ahead
+#: along its heading, to its left, heading offset).
+OFFSETS = ((-0.10, 0.10, 0.30), (0.05, -0.15, -0.50))
+
+
+def references() -> dict[str, Trajectory]:
+    """The comparison's references: each one touches the Burger's wheel limit."""
+    return {
+        "circle": trajectories.circle(1.0, 0.2),
+        "figure-eight": trajectories.klancar_figure_eight(),
+        "lemniscate": trajectories.lemniscate(a=1.0, period=40.0),
+    }
+
+
+def laws(reference: Trajectory) -> dict[str, Gains | Law]:
+    """The laws compared, with gains from their authors' papers where given."""
+    _, _, _, v0, w0 = reference.sample(0.0)
+    out: dict[str, Gains | Law] = {
+        "paper, eq. (17)": Gains.pole_placement(0.7, 2.0),
+        "paper, scheduled": Gains.scheduled(0.9, 85.0),
+        "Kanayama": controllers.kanayama(10.0, 64.0, 16.0),
+        "RAMSETE": controllers.ramsete(2.0, 0.7),
+    }
+    try:
+        out["placed K"] = controllers.placed(0.7, 2.0, v0, w0)
+    except ImportError:
+        warnings.warn(
+            "python-control is not installed (pip install 'ddmr[experiments]'): "
+            "the 'placed K' law is left out",
+            stacklevel=2,
+        )
+    return out
+
+
+@dataclass(frozen=True)
+class Condition:
+    name: str
+    limits: bool
+    radius_scale: float  #: plant wheel radius / the controller's assumed radius
+
+
+CONDITIONS = (
+    Condition("unlimited", False, 1.0),
+    Condition("Burger limits", True, 1.0),
+    Condition("Burger + 3 % wheel-radius error", True, 1.03),
+)
+
+
+def offset_start(reference: Trajectory, offset: Sequence[float]) -> tuple[float, float, float]:
+    """The reference's t = 0 pose moved by ``offset`` in its own frame."""
+    x, y, th, _, _ = reference.sample(0.0)
+    a, lat, dth = offset
+    return (
+        x + a * math.cos(th) - lat * math.sin(th),
+        y + a * math.sin(th) + lat * math.cos(th),
+        th + dth,
+    )
+
+
+def cases() -> list[dict[str, Any]]:
+    """Every (reference, condition, offset, law) case with its Run."""
+    out = []
+    for ref_name, ref in references().items():
+        for cond in CONDITIONS:
+            robot = BURGER if cond.limits else BURGER.unlimited()
+            plant = robot.with_wheel_radius(robot.wheel_radius * cond.radius_scale)
+            for oi, off in enumerate(OFFSETS):
+                q0 = offset_start(ref, off)
+                for law_name, law in laws(ref).items():
+                    out.append(
+                        {
+                            "reference": ref_name,
+                            "condition": cond.name,
+                            "offset": oi,
+                            "law": law_name,
+                            "run": Run(ref, law, robot, q0, plant),
+                        }
+                    )
+    return out
+
+
+def run(duration: float = 60.0, dt: float = 0.01, progress: bool = False) -> list[dict[str, Any]]:
+    """Runs the comparison; one record a case."""
+    cs = cases()
+    table = run_batch([c["run"] for c in cs], duration, dt, progress=progress)
+    records = []
+    for i, c in enumerate(cs):
+        rec = {k: v for k, v in c.items() if k != "run"}
+        for name, col in table.items():
+            v = col[i]
+            rec[name] = v.tolist() if hasattr(v, "tolist") else v
+        records.append(rec)
+    return records
+
+
+def ranking(records: Sequence[dict[str, Any]], metric: str) -> list[tuple[str, float, float]]:
+    """Laws ordered by their mean rank on ``metric`` over every scenario.
+
+    A scenario is one (reference, condition, offset); within it the laws are
+    ranked 1 (best) to n, ties sharing the mean rank. Returns (law, mean
+    rank, median of the metric).
+    """
+    by_scenario: dict[tuple, list[tuple[str, float]]] = {}
+    for r in records:
+        key = (r["reference"], r["condition"], r["offset"])
+        by_scenario.setdefault(key, []).append((r["law"], float(r[metric])))
+    ranks: dict[str, list[float]] = {}
+    values: dict[str, list[float]] = {}
+    for entries in by_scenario.values():
+        vals = np.array([v if not math.isnan(v) else math.inf for _, v in entries])
+        order = _mean_ranks(vals)
+        for (law, v), rk in zip(entries, order):
+            ranks.setdefault(law, []).append(rk)
+            values.setdefault(law, []).append(v)
+    out = [(law, float(np.mean(rk)), float(np.median(values[law]))) for law, rk in ranks.items()]
+    return sorted(out, key=lambda t: t[1])
+
+
+def _mean_ranks(vals: np.ndarray) -> list[float]:
+    ranks = []
+    for v in vals:
+        below = np.count_nonzero(vals < v)
+        equal = np.count_nonzero(vals == v)
+        ranks.append(below + (equal + 1) / 2)
+    return ranks

@@ -1,0 +1,219 @@
+"""Controllers, metrics, batched sweeps and the experiment commands."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+import ddmr
+from ddmr import Gains, Robot, controllers, trajectories
+from ddmr.cli import main
+from ddmr.experiments import compare, paper
+from ddmr.experiments.batch import Run, row, run_batch
+
+UNLIMITED = Robot(0.033, 0.080)
+REFERENCES = {
+    "circle": (trajectories.circle(1.0, 0.2), (1.05, -0.1, 1.8)),
+    "figure-eight": (trajectories.klancar_figure_eight(), (1.1, 0.8, 0.0)),
+    "lemniscate": (trajectories.lemniscate(a=1.0, period=40.0), (1.05, 0.1, 1.3)),
+}
+LAWS = {
+    "eq17": Gains.pole_placement(0.7, 2.0),
+    "scheduled": Gains.scheduled(0.9, 85.0),
+    "kanayama": controllers.kanayama(),
+    "ramsete": controllers.ramsete(),
+}
+
+
+@pytest.mark.parametrize("law", LAWS)
+@pytest.mark.parametrize("ref", REFERENCES)
+def test_each_law_converges_on_each_reference_without_limits(law, ref):
+    traj, q0 = REFERENCES[ref]
+    res = ddmr.simulate(traj, LAWS[law], robot=UNLIMITED, q0=q0, duration=120.0)
+    assert res.position_error[0] > 0.05
+    # Down to the zero-order-hold residual (below 2 % of the initial 0.1 m
+    # offset) and staying there over the last 30 s.
+    assert res.position_error[-3000:].max() < 2e-3
+    assert np.abs(res.e[-3000:, 2]).max() < 1e-2
+    assert res.time_saturated == 0.0
+
+
+def test_placed_gain_places_the_eq_17_poles_and_converges():
+    v_r, w_r = 0.01, 0.02
+    law = controllers.placed(0.6, 2.0, v_r, w_r)
+    k = np.array(law.params["K"])
+    a = np.array([[0.0, w_r, 0.0], [-w_r, 0.0, v_r], [0.0, 0.0, 0.0]])
+    b = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+    poles = np.sort_complex(np.linalg.eigvals(a - b @ k))
+    np.testing.assert_allclose(poles, ddmr.desired_poles(0.6, 2.0), atol=1e-9)
+    # python-control returns a K unlike the paper's structured one...
+    paper_k = np.array([[2.4, 0, 0], [0, Gains.pole_placement(0.6, 2.0).at(v_r, w_r)[1], 2.4]])
+    assert np.abs(k - paper_k).max() > 1.0
+    # ...and on the paper's (constant) reference both converge.
+    ref = trajectories.constant(v_r, w_r)
+    res = ddmr.simulate(ref, law, robot=UNLIMITED, q0=paper.START, duration=20.0)
+    assert res.position_error[-1] < 1e-6
+
+
+def test_paper_law_with_its_own_matrix_is_bit_identical():
+    gains = Gains.pole_placement(0.6, 2.0)
+    v_r, w_r = 0.01, 0.02
+    k1, k2, k3 = gains.at(v_r, w_r)
+    as_matrix = controllers.matrix_gain([[k1, 0.0, 0.0], [0.0, k2, k3]])
+    ref = trajectories.constant(v_r, w_r)
+    a = ddmr.simulate(ref, gains, robot=UNLIMITED, q0=paper.START, duration=5.0)
+    b = ddmr.simulate(ref, as_matrix, robot=UNLIMITED, q0=paper.START, duration=5.0)
+    # Same arithmetic up to the zero terms of K·e, which add exact zeros.
+    np.testing.assert_allclose(a.q, b.q, rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: controllers.kanayama(kx=0.0), r"^kx must be finite and > 0"),
+        (lambda: controllers.ramsete(b=-1.0), r"^b must be finite and > 0"),
+        (lambda: controllers.ramsete(zeta=2.0), r"^zeta must be in \(0, 1\]"),
+        (lambda: controllers.matrix_gain(np.ones((3, 2))), r"^K must have shape \(2, 3\)"),
+        (lambda: controllers.matrix_gain([[1, 2, math.nan], [0, 0, 0]]), r"^K must be finite"),
+    ],
+)
+def test_bad_law_parameters(make, message):
+    with pytest.raises(ValueError, match=message):
+        make()
+
+
+def test_metrics_agree_with_numpy_on_a_recorded_run():
+    traj = trajectories.figure_eight(period=60.0)
+    res = ddmr.simulate(
+        traj, LAWS["eq17"], robot=Robot.turtlebot3_burger(), q0=(1.1, 0.8, 0), duration=60
+    )
+    m = res.metrics()
+    pos = res.position_error
+    head = np.abs(res.e[:, 2])
+    t = res.t
+    assert m.iae_position == pytest.approx(np.trapezoid(pos, t), rel=1e-12)
+    assert m.ise_position == pytest.approx(np.trapezoid(pos**2, t), rel=1e-12)
+    assert m.itae_position == pytest.approx(np.trapezoid(t * pos, t), rel=1e-12)
+    assert m.rms_position == pytest.approx(np.sqrt(np.mean(pos**2)), rel=1e-12)
+    assert m.max_position == pos.max()
+    assert m.iae_heading == pytest.approx(np.trapezoid(head, t), rel=1e-12)
+    assert m.rms_heading == pytest.approx(np.sqrt(np.mean(head**2)), rel=1e-12)
+    np.testing.assert_allclose(m.mean_e, res.e.mean(axis=0), rtol=1e-12, atol=1e-18)
+    world = res.q_ref - res.q
+    world[:, 2] = ddmr.wrap_angle(world[:, 2])
+    np.testing.assert_allclose(m.mean_world, world.mean(axis=0), rtol=1e-12, atol=1e-18)
+    assert m.time_saturated == pytest.approx(res.time_saturated)
+    assert m.peak_wheel_speed == np.abs(res.wheel).max()
+    band = max(0.02 * pos.max(), 1e-9)
+    last_out = np.nonzero(pos > band)[0][-1]
+    assert last_out < len(pos) - 1, "this run settles"
+    assert m.settling_position == pytest.approx((last_out + 1) * res.dt)
+    assert 0 < m.time_saturated < 5
+
+
+def test_batch_scores_equal_single_runs():
+    runs = [
+        Run(*REFERENCES["circle"][:1], law, Robot.turtlebot3_burger(), REFERENCES["circle"][1])
+        for law in LAWS.values()
+    ]
+    table = run_batch(runs, duration=10.0)
+    for i, r in enumerate(runs):
+        single = ddmr.simulate(r.trajectory, r.law, robot=r.robot, q0=r.q0, duration=10.0)
+        assert row(table, i) == single.metrics()
+    # Chunking changes nothing.
+    assert (
+        run_batch(runs, duration=10.0, chunk=1)["rms_position"].tolist()
+        == table["rms_position"].tolist()
+    )
+
+
+def test_batch_reports_a_refused_run_and_scores_the_others():
+    good = Run(trajectories.line(0.1), Gains.scheduled(0.7, 1.0), UNLIMITED, (0.0, 0.1, 0.0))
+    bad = Run(trajectories.line(0.1), Gains.explicit(3e38, 1, 1), UNLIMITED, (-0.01, 0, 0))
+    table = run_batch([good, bad, good], duration=1.0, dtype=np.float32)
+    assert table["error"][0] is None and table["error"][2] is None
+    assert table["error"][1].startswith("step 1:")
+    assert math.isnan(table["final_position"][1])
+    assert table["final_position"][0] == table["final_position"][2] < 0.1
+
+
+def test_batch_rejects_bad_arguments():
+    good = Run(trajectories.line(0.1), Gains.scheduled(0.7, 1.0), UNLIMITED, (0.0, 0.1, 0.0))
+    with pytest.raises(ValueError, match=r"^runs must hold at least one Run"):
+        run_batch([], duration=1.0)
+    with pytest.raises(ValueError, match=r"^duration must be finite and > 0"):
+        run_batch([good], duration=-1.0)
+    with pytest.raises(ValueError, match=r"^runs\[0\].q0 must be a sequence of 3 finite"):
+        run_batch([Run(good.trajectory, good.law, good.robot, (0, 0, math.inf))], duration=1.0)
+
+
+def test_paper_reproduction_runs_every_row_and_variant():
+    records = paper.reproduce(duration=20.0)
+    assert len(records) == (len(paper.TABLE1) + len(paper.TABLE2)) * len(paper.VARIANTS)
+    eq17 = [r for r in records if r["variant"] == "eq. (17)"]
+    # The design's gains: k1 = k3 = 2ζω_n, k2 = (ω_n² − ω_r²)/|v_r|.
+    for r in eq17:
+        assert r["k1"] == pytest.approx(2 * r["zeta"] * r["omega_n"]) == r["k3"]
+        assert r["k2"] == pytest.approx((r["omega_n"] ** 2 - 0.02**2) / 0.01)
+        assert r["final_position"] < 1e-6
+    stated = [r for r in records if r["variant"] == "paper gains"]
+    assert all((r["k1"], r["k2"], r["k3"]) == r["paper_k"] for r in stated)
+
+
+def test_sweep_paper_command_writes_tables_plots_and_markdown(tmp_path, capsys):
+    md = tmp_path / "docs" / "paper.md"
+    assert (
+        main(
+            [
+                "sweep",
+                "--paper",
+                "--csv",
+                str(tmp_path / "p.csv"),
+                "--json",
+                str(tmp_path / "p.json"),
+                "--plots",
+                str(tmp_path / "img"),
+                "--markdown",
+                str(md),
+            ]
+        )
+        == 0
+    )
+    out = capsys.readouterr().out
+    assert "paper Δx, Δy, Δθ" in out and "average Δt" in out
+    assert "0.0004, 0.0001, -0.0004" in out  # the paper's ζ = 0.6 row
+    data = json.loads((tmp_path / "p.json").read_text())
+    assert len(data["records"]) == 30 and "interpretation" in data["meta"]
+    assert (tmp_path / "p.csv").read_text().count("\n") == 31
+    text = md.read_text()
+    for png in ("paper-paths", "paper-errors", "paper-wheels", "paper-poles"):
+        assert (tmp_path / "img" / f"{png}.png").stat().st_size > 10_000
+        assert f"](../img/{png}.png)" in text
+
+
+def test_sweep_grid_of_10000_runs(capsys):
+    assert main(["sweep", "--zeta", "0.1:1:100", "--omega-n", "0.5:5:100", "--no-progress"]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith("10000 runs × 2001 samples")
+    assert "best 5 by rms_position" in out
+
+
+def test_compare_ranks_every_law_on_every_metric():
+    records = compare.run(duration=20.0)
+    laws = {r["law"] for r in records}
+    assert laws == {"paper, eq. (17)", "paper, scheduled", "Kanayama", "RAMSETE", "placed K"}
+    scenarios = {(r["reference"], r["condition"], r["offset"]) for r in records}
+    assert len(scenarios) == 3 * len(compare.CONDITIONS) * len(compare.OFFSETS)
+    limited = [r for r in records if r["condition"] != "unlimited"]
+    assert all(r["peak_wheel_speed"] <= 0.22 / 0.033 * (1 + 1e-12) for r in limited)
+    assert any(r["time_saturated"] > 0 for r in limited)
+    unlimited = [r for r in records if r["condition"] == "unlimited"]
+    assert all(r["time_saturated"] == 0 for r in unlimited)
+    for metric in compare.RANKED:
+        ranked = compare.ranking(records, metric)
+        assert {law for law, _, _ in ranked} == laws
+        ranks = [rank for _, rank, _ in ranked]
+        assert ranks == sorted(ranks)
+        # Mean ranks over n laws average to (n + 1) / 2.
+        assert np.mean(ranks) == pytest.approx((len(laws) + 1) / 2)
