@@ -26,9 +26,11 @@ struct Score {
 
 impl Score {
     fn nan() -> Self {
-        let mut m = RunMetrics::default();
-        m.final_position = f64::NAN;
-        m.final_heading = f64::NAN;
+        let m = RunMetrics {
+            final_position: f64::NAN,
+            final_heading: f64::NAN,
+            ..Default::default()
+        };
         Score {
             m,
             settle_position: f64::NAN,
