@@ -64,7 +64,7 @@ PAPER_HEADERS = (
     "paper Δx, Δy, Δθ",
     "ours Δx, Δy, Δθ",
     "paper Δt [s]",
-    "ours t_s |e3| [s]",
+    "ours t_s e3 [s]",
     "ours t_s pos [s]",
     "final pos err [m]",
 )
@@ -189,9 +189,7 @@ def paper_findings(records: list[dict[str, Any]], duration: float) -> str:
   does not give.
 - **"Average Δt"** cannot be matched: the paper's 0.025–0.28 s are far below
   any settling time these poles allow (about 4/(ζω_n) = 3.3 s for ζ = 0.6,
-  ω_n = 2). Reading it as the mean step of a variable-step solver (MATLAB
-  ode45's defaults) was tried outside this tool and does not reproduce the
-  figures either.
+  ω_n = 2); our settling times are of that order.
 """
 
 
@@ -273,7 +271,7 @@ COMPARE_HEADERS = (
     "max pos [m]",
     "final pos [m]",
     "ITAE pos",
-    "rms |e3|",
+    "rms e3 [rad]",
     "t_s pos [s]",
     "t_sat [s]",
     "peak θ̇ [rad/s]",
@@ -323,6 +321,22 @@ def _compare_plots(args: argparse.Namespace) -> list[tuple[str, Path]]:
     return figs
 
 
+def _unconverged(records: list[dict[str, Any]], tol: float = 0.01) -> str:
+    """The (law, reference, condition) cases ending more than ``tol`` metres off."""
+    bad: dict[tuple[str, str, str], list[float]] = {}
+    for r in records:
+        if not r["final_position"] <= tol:
+            bad.setdefault((r["law"], r["reference"], r["condition"]), []).append(
+                r["final_position"]
+            )
+    if not bad:
+        return f"Every run ends within {tol:g} m of its reference."
+    lines = [f"Runs ending more than {tol:g} m from the reference (final error per offset):", ""]
+    for (law, ref, cond), errs in sorted(bad.items()):
+        lines.append(f"- {law} on the {ref}, {cond}: " + ", ".join(f"{e:.3g} m" for e in errs))
+    return "\n".join(lines)
+
+
 def _compare(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     records = cmp.run(args.duration, args.dt, progress=not args.no_progress)
@@ -355,6 +369,8 @@ def _compare(args: argparse.Namespace) -> int:
                 ),
                 "",
             ]
+        md += ["## Runs that do not converge", ""]
+        md += [_unconverged(records), ""]
         md += ["## Every run", "", report.markdown_table(COMPARE_HEADERS, rows), ""]
         for caption, path in figs:
             md += [f"### {caption}", "", f"![{caption}]({_rel(path, args.markdown)})", ""]
@@ -366,9 +382,11 @@ def _compare(args: argparse.Namespace) -> int:
 
 COMPARE_SETUP = f"""## Setup
 
-- References: a circle (r = 1 m at 0.2 m/s), Klančar's figure-eight (period
-  30 s, peak 0.33 m/s) and a lemniscate of Gerono (a = 1 m, period 40 s, peak
-  0.22 m/s): each asks the TurtleBot3 Burger for its wheel limit somewhere.
+- References: a circle (r = 1 m at 0.2 m/s, 98 % of a TurtleBot3 Burger's
+  outer-wheel limit), Klančar's figure-eight (period 30 s, peak 0.33 m/s:
+  faster than a Burger's 0.22 m/s) and a lemniscate of Gerono (a = 1 m,
+  period 40 s, peak 0.22 m/s). With the initial offsets, all three drive a
+  Burger's wheels into their limit.
 - Laws: the paper's with eq. (17) gains (ζ = 0.7, ω_n = 2) and with Klančar's
   scheduled gains (ζ = 0.9, g = 85); Kanayama et al. (Kx = 10, Ky = 64,
   Kθ = 16); RAMSETE (b = 2, ζ = 0.7); and the paper's law with a 2×3 K from
