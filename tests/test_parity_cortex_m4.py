@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from ddmr import parity, reference
 
 CRATE = Path(__file__).resolve().parent.parent / "crates" / "ddmr-fw-qemu"

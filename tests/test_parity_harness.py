@@ -7,9 +7,10 @@ the field that formula produces, with everything before it still identical.
 
 from __future__ import annotations
 
-import ddmr
 import numpy as np
 import pytest
+
+import ddmr
 from ddmr import cli, parity
 from ddmr.reference import integrate, law, math, trajectory
 from ddmr.reference.sim import Run

@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import inspect
 
-import ddmr
 import numpy as np
 import pytest
+
+import ddmr
 from ddmr import parity, reference
 from ddmr.reference.sim import Run
 

@@ -10,13 +10,14 @@ Every component of every output is compared as uint64/uint32.
 
 from __future__ import annotations
 
-import ddmr
 import numpy as np
 import pytest
-from ddmr import parity
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+
+import ddmr
+from ddmr import parity
 
 DTYPES = ("float64", "float32")
 SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])

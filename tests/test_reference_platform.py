@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from ddmr import _core, parity, reference
-from ddmr.parity_cli import PLATFORM_TOLERANCE
-from ddmr.reference import math
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
+
+from ddmr import _core, parity, reference
+from ddmr.parity_cli import PLATFORM_TOLERANCE
+from ddmr.reference import math
 
 DTYPES = ("float64", "float32")
 

@@ -10,9 +10,10 @@ from __future__ import annotations
 import ast
 from pathlib import Path
 
-import ddmr
 import numpy as np
 import pytest
+
+import ddmr
 from ddmr import reference
 from ddmr.reference import math, params, tracking
 from ddmr.reference.vectors import Pose
