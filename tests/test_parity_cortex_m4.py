@@ -80,6 +80,7 @@ def test_cortex_m4f_matches_host_core_and_reference_at_every_step(firmware_outpu
     runs = parity.standard_runs(duration=60.0)
     refs = reference.simulate_many([r for _, r in runs], dtype=dtype)
     assert firmware_output.rstrip().endswith("done")
+    assert {name for d, name in fw if d == dtype} == {name for name, _ in runs}
     for (name, run), (ref, ref_err) in zip(runs, refs):
         digests, end = fw[(dtype, name)]
         assert end == "end ok 6001", (name, end)

@@ -87,6 +87,19 @@ def test_reassociated_rk4_sum_is_caught_in_q(monkeypatch, dtype):
 
 
 @pytest.mark.parametrize("dtype", DTYPES)
+def test_regrouped_matrix_gain_row_is_caught(monkeypatch, dtype):
+    # K·e row by hand as K00·e1 + (K01·e2 + K02·e3): not nalgebra's order.
+    def matrix_gain(e, v_r, w_r, k):
+        (k00, k01, k02), (k10, k11, k12) = k
+        ke0 = k00 * e.e1 + (k01 * e.e2 + k02 * e.e3)
+        ke1 = k10 * e.e1 + (k11 * e.e2 + k12 * e.e3)
+        return BodySpeed(v_r * math.cos(e.e3) + ke0, w_r + ke1)
+
+    monkeypatch.setattr(law, "matrix_gain", matrix_gain)
+    _check_report(_run("figure_eight/matrix_gain"), dtype, "u_cmd", None)
+
+
+@pytest.mark.parametrize("dtype", DTYPES)
 def test_regrouped_arc_chord_is_caught_in_q_ref(monkeypatch, dtype):
     def constant(x0, y0, theta0, v, w, t):
         c = math.consts(t)
@@ -162,7 +175,9 @@ def test_cli_passes_and_fails_loudly(monkeypatch, capsys):
     assert cli.main(argv) == 0
     out = capsys.readouterr().out
     assert "all bit-identical" in out
-    assert out.count("bit-identical") == 2 * 3 + 2 * len(parity.PRIMITIVES) + 1
+    runs = [n for n, _ in parity.standard_runs() if "lemniscate" in n]
+    cases = parity.random_cases(np.random.default_rng(0), 10, "float64")
+    assert out.count("bit-identical") == 2 * len(runs) + 2 * len(cases) + 1
 
     def reordered(e, v_r, w_r, k):
         return BodySpeed(v_r * math.cos(e.e3) + k.k1 * e.e1, w_r + (k.k2 * e.e2 + k.k3 * e.e3))

@@ -1,8 +1,9 @@
 """Whole-run parity: ``ddmr.simulate`` against ``ddmr.reference``, bit for bit.
 
-Every trajectory × every gain form × both scalar types, 60 000 steps each
-(10 minutes of robot time at 100 Hz), every array of the result compared as
-uint64/uint32. The reference steps all 15 runs of one dtype as one batch.
+Every trajectory × every gain form (and every other law of the core) × both
+scalar types, 60 000 steps each (10 minutes of robot time at 100 Hz), every
+array of the result compared as uint64/uint32. The reference steps the runs
+of one dtype and one kind of law as one batch.
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ STEPS = 60_000
 
 
 @pytest.mark.parametrize("dtype", ["float64", "float32"])
-def test_every_trajectory_and_gain_form_is_bit_identical_for_60000_steps(dtype):
+def test_every_trajectory_and_law_is_bit_identical_for_60000_steps(dtype):
     runs = parity.standard_runs(duration=STEPS * 0.01, dt=0.01)
     assert {n.split("/")[0] for n, _ in runs} == {
         "arc",
@@ -29,7 +30,14 @@ def test_every_trajectory_and_gain_form_is_bit_identical_for_60000_steps(dtype):
         "figure_eight",
         "lemniscate",
     }
-    assert {n.split("/")[1] for n, _ in runs} == {"explicit", "pole_placement", "scheduled"}
+    assert {n.split("/")[1] for n, _ in runs} == {
+        "explicit",
+        "pole_placement",
+        "scheduled",
+        "kanayama",
+        "ramsete",
+        "matrix_gain",
+    }
     results = parity.check_runs(runs, dtype)
     for c in results:
         assert c.steps == STEPS + 1, c

@@ -91,6 +91,13 @@ gains = st.one_of(
     st.builds(ddmr.Gains.pole_placement, zetas, pos, st.floats(1e-9, 1.0)),
     st.builds(ddmr.Gains.scheduled, zetas, pos | any_pos),
 )
+matrices = st.lists(st.floats(-1e3, 1e3), min_size=6, max_size=6).map(lambda k: [k[:3], k[3:]])
+laws = st.one_of(
+    gains,
+    st.builds(ddmr.controllers.kanayama, pos, pos, pos | any_pos),
+    st.builds(ddmr.controllers.ramsete, pos | any_pos, zetas),
+    st.builds(ddmr.controllers.matrix_gain, matrices),
+)
 coords = st.floats(-100, 100)
 xy = st.tuples(coords, coords)
 t_ = ddmr.trajectories
@@ -178,11 +185,11 @@ def test_gains_at(dtype, g, n, data):
 
 
 @SETTINGS
-@given(dtypes, gains, st.integers(1, 16), st.data())
-def test_law_command(dtype, g, n, data):
+@given(dtypes, laws, st.integers(1, 16), st.data())
+def test_law_command(dtype, law, n, data):
     e = data.draw(poses(dtype, n))
     v_r, w_r = data.draw(v_refs(dtype, n)), data.draw(v_refs(dtype, n))
-    c = parity.check_primitive("law_command", dtype, gains=g, e=e, v_r=v_r, w_r=w_r)
+    c = parity.check_primitive("law_command", dtype, law=law, e=e, v_r=v_r, w_r=w_r)
     assert_identical(c)
 
 
@@ -194,15 +201,15 @@ def test_trajectory_sample(dtype, traj, n, data):
 
 
 @SETTINGS
-@given(dtypes, robots, gains, trajectories, st.floats(1e-4, 1.0), st.integers(1, 12), st.data())
-def test_controller_step(dtype, robot, g, traj, dt, n, data):
+@given(dtypes, robots, laws, trajectories, st.floats(1e-4, 1.0), st.integers(1, 12), st.data())
+def test_controller_step(dtype, robot, law, traj, dt, n, data):
     q = data.draw(poses(dtype, n))
     t = data.draw(times(dtype, n))
     if data.draw(st.booleans()):  # a refused row: the same error on both sides
         i = data.draw(st.integers(0, n - 1))
         q[i, data.draw(st.integers(0, 2))] = data.draw(st.sampled_from([np.nan, np.inf, -np.inf]))
     c = parity.check_primitive(
-        "controller_step", dtype, robot=robot, gains=g, trajectory=traj, dt=dt, q=q, t=t
+        "controller_step", dtype, robot=robot, law=law, trajectory=traj, dt=dt, q=q, t=t
     )
     assert_identical(c)
 
@@ -231,7 +238,7 @@ def test_gains_guard_and_sign_edges(dtype):
     e = np.tile(np.array([0.3, -0.2, 3.1], dtype), (len(v), 1))
     for g in (ddmr.Gains.pole_placement(0.6, 2.0), ddmr.Gains.scheduled(0.9, 85.0)):
         assert_identical(parity.check_primitive("gains_at", dtype, gains=g, v_r=v, w_r=w))
-        assert_identical(parity.check_primitive("law_command", dtype, gains=g, e=e, v_r=v, w_r=w))
+        assert_identical(parity.check_primitive("law_command", dtype, law=g, e=e, v_r=v, w_r=w))
     # sign(±0) = 0 switches the e2 term off: ω = ω_r + k3·e3 exactly.
     u = ddmr._core.law_command(ddmr.Gains.explicit(1.0, 5.0, 2.0), e[:2], v[:2], w[:2], dtype)
     assert np.all(u[:, 1] == w[:2] + t(2.0) * e[:2, 2])
@@ -258,7 +265,9 @@ def test_random_rows_of_every_primitive(dtype, seed):
     # small, shrinkable batches: what `ddmr parity` runs, with more rows.
     rng = np.random.default_rng(seed)
     cases = parity.random_cases(rng, 2000, dtype)
-    assert [name for name, _ in cases] == list(parity.PRIMITIVES)
+    assert {name for name, _ in cases} == set(parity.PRIMITIVES)
+    kinds = [kw["law"].kind for name, kw in cases if name == "law_command"]
+    assert kinds[1:] == ["kanayama", "ramsete", "matrix_gain"]  # kinds[0]: a gain form
     for name, kwargs in cases:
         c = parity.check_primitive(name, dtype, **kwargs)
         assert c.steps == 2000, c

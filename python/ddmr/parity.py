@@ -41,7 +41,7 @@ from ddmr.reference import math as r_math
 from ddmr.reference import saturation as r_saturation
 from ddmr.reference import tracking as r_tracking
 from ddmr.reference import trajectory as r_trajectory
-from ddmr.reference.params import GainParams, RobotParams, TrajectoryParams
+from ddmr.reference.params import GainParams, LawParams, RobotParams, TrajectoryParams
 from ddmr.reference.sim import Run, simulate_many
 from ddmr.reference.vectors import BodySpeed, Pose, TrackingError, WheelSpeeds, columns, rows
 from ddmr.simulation import SimResult, SimulationError
@@ -58,6 +58,7 @@ __all__ = [
     "compare_arrays",
     "compare_results",
     "max_deviation",
+    "standard_laws",
     "standard_runs",
     "step_digests",
 ]
@@ -266,6 +267,22 @@ def standard_gains() -> dict[str, Any]:
     }
 
 
+#: The matrix gain of the standard runs: every entry non-zero, so that each
+#: product and both sums of a row of K·e show in the bits.
+STANDARD_K = ((1.5, 0.3, -0.2), (0.1, 4.0, 2.5))
+
+
+def standard_laws() -> dict[str, Any]:
+    """The three gain forms of the paper's law, then every other law of the core."""
+    c = ddmr.controllers
+    return {
+        **standard_gains(),
+        "kanayama": c.kanayama(10.0, 64.0, 16.0),
+        "ramsete": c.ramsete(2.0, 0.7),
+        "matrix_gain": c.matrix_gain(STANDARD_K),
+    }
+
+
 def standard_trajectories() -> dict[str, tuple[Any, tuple[float, float, float]]]:
     """Every trajectory, each with a start pose that leaves something to correct.
 
@@ -285,7 +302,7 @@ def standard_trajectories() -> dict[str, tuple[Any, tuple[float, float, float]]]
 
 
 def standard_runs(duration: float = 600.0, dt: float = 0.01) -> list[tuple[str, Run]]:
-    """Every trajectory × every gain form on a TurtleBot3 Burger.
+    """Every trajectory × every law (3 gain forms + 3 other laws) on a TurtleBot3 Burger.
 
     Half the runs drive a plant with a 1.5 % larger wheel radius than the
     controller assumes, so the error never settles to exactly zero and the
@@ -296,7 +313,7 @@ def standard_runs(duration: float = 600.0, dt: float = 0.01) -> list[tuple[str, 
     out = []
     i = 0
     for tname, (traj, q0) in standard_trajectories().items():
-        for gname, gains in standard_gains().items():
+        for gname, gains in standard_laws().items():
             plant = mismatch if i % 2 else None
             out.append((f"{tname}/{gname}", Run(traj, gains, burger, q0, duration, dt, plant)))
             i += 1
@@ -346,25 +363,25 @@ def _ref_gains(gains: Any, v_r: NDArray, w_r: NDArray, dtype: str) -> dict:
     return {"k": rows(k)}
 
 
-def _ref_law(gains: Any, e: NDArray, v_r: NDArray, w_r: NDArray, dtype: str) -> dict:
-    g = GainParams.of(gains, np.dtype(dtype).type)
+def _ref_law(law: Any, e: NDArray, v_r: NDArray, w_r: NDArray, dtype: str) -> dict:
+    g = LawParams.of(law, np.dtype(dtype).type)
     return {"u": rows(r_law.command(g, columns(e, TrackingError), v_r, w_r))}
 
 
-def _core_step(robot, gains, trajectory, dt, q, t, dtype) -> dict:
+def _core_step(robot, law, trajectory, dt, q, t, dtype) -> dict:
     try:
-        d = _core.controller_step(robot, gains, trajectory, dt, q, t, dtype)
+        d = _core.controller_step(robot, law, trajectory, dt, q, t, dtype)
     except ValueError as e:
         return {"error": str(e)}
     d["saturated"] = _flags(d["saturated"])
     return d
 
 
-def _ref_step(robot, gains, trajectory, dt, q, t, dtype) -> dict:
+def _ref_step(robot, law, trajectory, dt, q, t, dtype) -> dict:
     ft = np.dtype(dtype).type
     try:
         r = RobotParams.of(robot, ft)
-        g = GainParams.of(gains, ft)
+        g = LawParams.of(law, ft)
         tr = TrajectoryParams.of(trajectory, ft)
         if not (np.isfinite(ft(dt)) and ft(dt) > 0):
             raise ValueError(f"dt must be finite and > 0, got {dt!r}")
@@ -431,7 +448,7 @@ PRIMITIVES: dict[str, Primitive] = {
         ),
         Primitive(
             "law_command",
-            lambda gains, e, v_r, w_r, dtype: {"u": _core.law_command(gains, e, v_r, w_r, dtype)},
+            lambda law, e, v_r, w_r, dtype: {"u": _core.law_command(law, e, v_r, w_r, dtype)},
             _ref_law,
         ),
         Primitive(
@@ -464,6 +481,7 @@ def check_primitive(
 ) -> Comparison:
     """Runs primitive ``name`` on both sides with ``kwargs`` and compares every output."""
     p = PRIMITIVES[name]
+    label = f"{name}[{kwargs['law'].kind}]" if "law" in kwargs else name
     kwargs = {**kwargs, "dtype": dtype}
     core = _call(p.core, kwargs)
     with r_math.backend(math), np.errstate(all="ignore"):
@@ -473,13 +491,13 @@ def check_primitive(
         ce = None if ce is None else _param_name(ce)
         re = None if re is None else _param_name(re)
         d = None if ce == re else Difference(0, "<error>", None, ce, re)
-        return Comparison(name, dtype, 0, 1, d)
+        return Comparison(label, dtype, 0, 1, d)
     if set(core) != set(ref):
         return Comparison(
             name, dtype, 0, 1, Difference(0, "<fields>", None, sorted(core), sorted(ref))
         )
     d, count, n = compare_arrays(core, ref, list(core))
-    return Comparison(name, dtype, n, count, d)
+    return Comparison(label, dtype, n, count, d)
 
 
 # --- random single-step cases (for ``ddmr parity``; the tests use hypothesis) ------
@@ -524,6 +542,22 @@ def random_gains(rng: np.random.Generator) -> Any:
     return ddmr.Gains.scheduled(zeta, float(rng.uniform(0.1, 200.0)))
 
 
+LAW_KINDS = ("linear", "kanayama", "ramsete", "matrix_gain")
+
+
+def random_law(rng: np.random.Generator, kind: int | None = None) -> Any:
+    """The paper's law with random gains, or another law (``LAW_KINDS[kind]``)."""
+    kind = rng.integers(4) if kind is None else kind
+    c = ddmr.controllers
+    if kind == 0:
+        return random_gains(rng)
+    if kind == 1:
+        return c.kanayama(*(float(x) for x in rng.uniform(0.1, 100.0, 3)))
+    if kind == 2:
+        return c.ramsete(float(rng.uniform(0.1, 50.0)), float(rng.uniform(0.05, 1.0)))
+    return c.matrix_gain(rng.uniform(-10.0, 10.0, (2, 3)))
+
+
 def random_trajectory(rng: np.random.Generator) -> Any:
     """A random trajectory of a random kind."""
     t = ddmr.trajectories
@@ -543,12 +577,13 @@ def random_trajectory(rng: np.random.Generator) -> Any:
 
 
 def random_cases(rng: np.random.Generator, n: int, dtype: str) -> list[tuple[str, dict]]:
-    """One batch of ``n`` random rows for every primitive in :data:`PRIMITIVES`."""
+    """Batches of ``n`` random rows for every primitive in :data:`PRIMITIVES`
+    (``law_command`` and ``controller_step`` once per kind of law)."""
     m = lambda shape, scale: _mixed(rng, shape, scale, dtype)  # noqa: E731
     t = np.dtype(dtype).type
     dt = rng.uniform(1e-4, 0.1, n).astype(t)
     steps = rng.integers(0, 100_000, n).astype(t) * t(0.01)
-    return [
+    cases = [
         ("wrap_angle", {"a": m((n,), 20.0)}),
         ("tracking_error", {"q_ref": m((n, 3), 10.0), "q": m((n, 3), 10.0)}),
         ("unicycle_rk4", {"q": m((n, 3), 10.0), "u": m((n, 2), 2.0), "dt": dt}),
@@ -556,25 +591,20 @@ def random_cases(rng: np.random.Generator, n: int, dtype: str) -> list[tuple[str
         ("wheels_to_body", {"robot": random_robot(rng), "x": m((n, 2), 30.0)}),
         ("saturate", {"robot": random_robot(rng), "wheels": m((n, 2), 30.0)}),
         ("gains_at", {"gains": random_gains(rng), "v_r": m((n,), 1.0), "w_r": m((n,), 2.0)}),
-        (
-            "law_command",
-            {
-                "gains": random_gains(rng),
-                "e": m((n, 3), 1.0),
-                "v_r": m((n,), 1.0),
-                "w_r": m((n,), 2.0),
-            },
-        ),
-        ("trajectory_sample", {"trajectory": random_trajectory(rng), "t": steps}),
-        (
-            "controller_step",
-            {
-                "robot": random_robot(rng),
-                "gains": random_gains(rng),
-                "trajectory": random_trajectory(rng),
-                "dt": 0.01,
-                "q": rng.uniform(-5, 5, (n, 3)).astype(t),
-                "t": steps,
-            },
-        ),
     ]
+    for kind in range(len(LAW_KINDS)):  # every law, each on its own batch
+        law = random_law(rng, kind)
+        e, v_r, w_r = m((n, 3), 1.0), m((n,), 1.0), m((n,), 2.0)
+        cases.append(("law_command", {"law": law, "e": e, "v_r": v_r, "w_r": w_r}))
+    cases.append(("trajectory_sample", {"trajectory": random_trajectory(rng), "t": steps}))
+    for kind in range(len(LAW_KINDS)):
+        step = {
+            "robot": random_robot(rng),
+            "law": random_law(rng, kind),
+            "trajectory": random_trajectory(rng),
+            "dt": 0.01,
+            "q": rng.uniform(-5, 5, (n, 3)).astype(t),
+            "t": steps,
+        }
+        cases.append(("controller_step", step))
+    return cases

@@ -1,6 +1,6 @@
 //! The parity matrix on a Cortex-M4F: every run of `ddmr.parity.standard_runs`
-//! (5 trajectories × 3 gain forms on a TurtleBot3 Burger), in f32 on the
-//! FPU and in f64 in software, on QEMU's `mps2-an386` board.
+//! (5 trajectories × 6 laws on a TurtleBot3 Burger), in f32 on the FPU and
+//! in f64 in software, on QEMU's `mps2-an386` board.
 //!
 //! Each step's record (the 20 words of a `SimResult` row: t, q, q_ref,
 //! u_ref, e, u_cmd, wheel, u, saturated) is folded into a digest
@@ -20,6 +20,7 @@ use core::fmt::Write;
 use ddmr_core::{
     Controller, Error, Gains, Law, Pose, Real, Robot, Simulation, StepRecord, Trajectory,
 };
+use nalgebra::Matrix2x3;
 
 /// Steps per run: 60 s at 100 Hz (the run has one more sample).
 const STEPS: usize = 6000;
@@ -58,8 +59,11 @@ fn trajectories() -> [(&'static str, Trajectory<f64>, [f64; 3]); 5] {
     ]
 }
 
-fn gains() -> [(&'static str, Gains<f64>); 3] {
-    let ok = |g: Result<Gains<f64>, Error>| g.unwrap_or_else(|_| fail());
+fn laws() -> [(&'static str, Law<f64>); 6] {
+    let ok = |g: Result<Gains<f64>, Error>| Law::Linear(g.unwrap_or_else(|_| fail()));
+    let law = |l: Result<Law<f64>, Error>| l.unwrap_or_else(|_| fail());
+    // ddmr.parity.STANDARD_K, row-major.
+    let k = Matrix2x3::new(1.5, 0.3, -0.2, 0.1, 4.0, 2.5);
     [
         ("explicit", ok(Gains::explicit(2.4, 0.8, 2.4))),
         (
@@ -71,6 +75,9 @@ fn gains() -> [(&'static str, Gains<f64>); 3] {
             )),
         ),
         ("scheduled", ok(Gains::scheduled(0.9, 85.0))),
+        ("kanayama", law(Law::kanayama(10.0, 64.0, 16.0))),
+        ("ramsete", law(Law::ramsete(2.0, 0.7))),
+        ("matrix_gain", law(Law::matrix_gain(k))),
     ]
 }
 
@@ -128,14 +135,14 @@ fn digest<T: Word>(r: &StepRecord<T>) -> u64 {
 /// What `ddmr.simulate` does: f64 parameters cast to `T` as the binding casts them.
 fn setup<T: Real>(
     traj: &Trajectory<f64>,
-    gains: &Gains<f64>,
+    law: &Law<f64>,
     robot: &Robot<f64>,
     plant: &Robot<f64>,
     q0: [f64; 3],
 ) -> Result<Simulation<T>, Error> {
     let ctl = Controller::new(
         robot.cast::<T>()?,
-        Law::Linear(*gains).cast::<T>()?,
+        law.cast::<T>()?,
         traj.cast::<T>()?,
         T::of_f64(DT),
     )?;
@@ -173,7 +180,7 @@ fn main() -> u32 {
     for dtype in 0..2 {
         let mut i = 0;
         for (tname, traj, q0) in trajectories() {
-            for (gname, g) in gains() {
+            for (gname, g) in laws() {
                 let plant = if i % 2 == 1 { mismatch } else { burger };
                 if dtype == 0 {
                     run::<f32>(

@@ -11,9 +11,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
-from ddmr.reference import gains as gains_mod
 from ddmr.reference import kinematics, law, saturation, tracking, trajectory
-from ddmr.reference.params import GainParams, RobotParams, TrajectoryParams
+from ddmr.reference.params import LawParams, RobotParams, TrajectoryParams
 from ddmr.reference.vectors import BodySpeed, GainSet, Pose, RefPoint, TrackingError, WheelSpeeds
 
 __all__ = ["FAULTS", "Command", "decide", "fault_codes", "fault_message", "step"]
@@ -33,10 +32,13 @@ class Command(NamedTuple):
     saturated: NDArray
 
 
-def decide(robot: RobotParams, reference: RefPoint, k: GainSet, q: Pose) -> Command:
-    """The arithmetic of one step, given the reference and the gains at t."""
+def decide(
+    robot: RobotParams, reference: RefPoint, law_: LawParams, q: Pose, k: GainSet | None = None
+) -> Command:
+    """The arithmetic of one step, given the reference at t (and, for the
+    linear law, optionally its gains at t)."""
     error = tracking.tracking_error(reference.pose, q)
-    demand = law.linear_feedback(error, reference.v, reference.w, k)
+    demand = law.command(law_, error, reference.v, reference.w, k)
     wheels, saturated = saturation.saturate(
         kinematics.body_to_wheels(robot, demand), robot.max_wheel_speed
     )
@@ -57,10 +59,9 @@ def fault_message(code: int) -> str:
 
 
 def step(
-    robot: RobotParams, gains: GainParams, traj: TrajectoryParams, q: Pose, t: NDArray
+    robot: RobotParams, law_: LawParams, traj: TrajectoryParams, q: Pose, t: NDArray
 ) -> tuple[Command, NDArray]:
     """One control step per element of (q, t); returns the command and fault codes."""
     reference = trajectory.sample(traj, t)
-    k = gains_mod.gains_at(gains, reference.v, reference.w)
-    cmd = decide(robot, reference, k, q)
+    cmd = decide(robot, reference, law_, q)
     return cmd, fault_codes(q, t, cmd.wheels)

@@ -1,9 +1,11 @@
-"""The paper's tracking law, eqs. (12) and (16), mirroring ``law::linear_feedback``.
+"""Tracking laws, mirroring ``ddmr_core::law``: feed-forward of the reference
+speeds plus feedback of the tracking error.
 
-v = v_r·cos e3 + k1·e1 and ω = ω_r + sign(v_r)·k2·e2 + k3·e3: feed-forward
-of the reference speeds plus linear feedback of the error. sign(0) = 0
-switches the cross-track term off when the reference stands still, where e2
-is not controllable.
+The paper's law, eqs. (12) and (16), v = v_r·cos e3 + k1·e1 and
+ω = ω_r + sign(v_r)·k2·e2 + k3·e3; sign(0) = 0 switches the cross-track term
+off when the reference stands still, where e2 is not controllable. Beside it
+the classic alternatives: Kanayama et al. (1990), the Samson-style law in
+WPILib's RAMSETE form, and the linear law with any 2×3 gain matrix.
 """
 
 from __future__ import annotations
@@ -12,10 +14,10 @@ from numpy.typing import NDArray
 
 from ddmr.reference import gains as gains_mod
 from ddmr.reference import math
-from ddmr.reference.params import GainParams
+from ddmr.reference.params import LawParams
 from ddmr.reference.vectors import BodySpeed, GainSet, TrackingError
 
-__all__ = ["command", "linear_feedback"]
+__all__ = ["command", "kanayama", "linear_feedback", "matrix_gain", "ramsete"]
 
 
 def linear_feedback(e: TrackingError, v_r: NDArray, w_r: NDArray, k: GainSet) -> BodySpeed:
@@ -25,6 +27,54 @@ def linear_feedback(e: TrackingError, v_r: NDArray, w_r: NDArray, k: GainSet) ->
     return BodySpeed(v, w)
 
 
-def command(gains: GainParams, e: TrackingError, v_r: NDArray, w_r: NDArray) -> BodySpeed:
-    """``Law::command``: the gains at (v_r, ω_r), then the law."""
-    return linear_feedback(e, v_r, w_r, gains_mod.gains_at(gains, v_r, w_r))
+def kanayama(
+    e: TrackingError, v_r: NDArray, w_r: NDArray, kx: NDArray, ky: NDArray, kth: NDArray
+) -> BodySpeed:
+    """Kanayama et al. (1990): v = v_r·cos(e3) + Kx·e1;  ω = ω_r + v_r·((Ky·e2) + (Kθ·sin e3))."""
+    v = v_r * math.cos(e.e3) + kx * e.e1
+    w = w_r + v_r * (ky * e.e2 + kth * math.sin(e.e3))
+    return BodySpeed(v, w)
+
+
+def ramsete(e: TrackingError, v_r: NDArray, w_r: NDArray, b: NDArray, zeta: NDArray) -> BodySpeed:
+    """RAMSETE: k = (2·ζ)·sqrt(ω_r·ω_r + b·(v_r·v_r)), v = v_r·cos(e3) + k·e1,
+    ω = (ω_r + k·e3) + ((b·v_r)·sinc(e3))·e2."""
+    c = math.consts(e.e1)
+    k = c.TWO * zeta * math.sqrt(w_r * w_r + b * (v_r * v_r))
+    v = v_r * math.cos(e.e3) + k * e.e1
+    w = w_r + k * e.e3 + b * v_r * math.sinc(e.e3) * e.e2
+    return BodySpeed(v, w)
+
+
+def matrix_gain(e: TrackingError, v_r: NDArray, w_r: NDArray, k: tuple) -> BodySpeed:
+    """v = v_r·cos(e3) + (K·e)₀, ω = ω_r + (K·e)₁, with K = ((K00, K01, K02), (K10, K11, K12)).
+
+    Row i of K·e is ((K_i0·e1 + K_i1·e2) + K_i2·e3), as nalgebra's
+    static-size product computes it, written out (no ``@``).
+    """
+    (k00, k01, k02), (k10, k11, k12) = k
+    ke0 = k00 * e.e1 + k01 * e.e2 + k02 * e.e3
+    ke1 = k10 * e.e1 + k11 * e.e2 + k12 * e.e3
+    return BodySpeed(v_r * math.cos(e.e3) + ke0, w_r + ke1)
+
+
+def command(
+    law: LawParams, e: TrackingError, v_r: NDArray, w_r: NDArray, k: GainSet | None = None
+) -> BodySpeed:
+    """``Law::command``: the body-speed demand of ``law``.
+
+    For the linear law the gains at (v_r, ω_r) are computed here unless the
+    caller passes them as ``k`` (a run samples them for all steps at once).
+    """
+    p = law.values
+    if law.kind == "linear":
+        if k is None:
+            k = gains_mod.gains_at(law.gains, v_r, w_r)
+        return linear_feedback(e, v_r, w_r, k)
+    if law.kind == "kanayama":
+        return kanayama(e, v_r, w_r, p["kx"], p["ky"], p["kth"])
+    if law.kind == "ramsete":
+        return ramsete(e, v_r, w_r, p["b"], p["zeta"])
+    if law.kind == "matrix_gain":
+        return matrix_gain(e, v_r, w_r, p["K"])
+    raise ValueError(f"unknown law {law.kind!r}")

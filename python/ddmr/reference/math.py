@@ -38,6 +38,8 @@ from typing import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ddmr import _core
+
 __all__ = [
     "BACKENDS",
     "Consts",
@@ -52,6 +54,7 @@ __all__ = [
     "maximum",
     "sign",
     "sin",
+    "sinc",
     "sqrt",
 ]
 
@@ -78,18 +81,18 @@ class Backend:
 
 def _libm_unary(fname: str) -> Callable[[NDArray], NDArray]:
     def f(x: NDArray) -> NDArray:
-        from ddmr import _core
-
         a = np.asarray(x)
-        return getattr(_core, fname)(a, dtype_name(a.dtype))
+        try:
+            name = _NAMES[a.dtype]
+        except KeyError:
+            name = dtype_name(a.dtype)  # raises the TypeError
+        return getattr(_core, fname)(a, name)
 
     f.__name__ = fname
     return f
 
 
 def _libm_atan2(y: NDArray, x: NDArray) -> NDArray:
-    from ddmr import _core
-
     y, x = np.broadcast_arrays(np.asarray(y), np.asarray(x))
     if y.dtype != x.dtype:
         raise TypeError(f"atan2 arguments differ in dtype: {y.dtype} and {x.dtype}")
@@ -137,6 +140,13 @@ def cos(x: ArrayLike) -> NDArray:
 def atan2(y: ArrayLike, x: ArrayLike) -> NDArray:
     """Four-quadrant arctangent of y/x from the backend in force (``math::atan2``)."""
     return _current.get().atan2(y, x)
+
+
+def sinc(a: NDArray) -> NDArray:
+    """``math::sinc``: sin(a)/a with sinc(0) = 1 (the arc's chord factor, RAMSETE's e2 weight)."""
+    c = consts(a)
+    a = np.asarray(a)
+    return np.where(a == c.ZERO, c.ONE, sin(a) / a)
 
 
 def sqrt(x: ArrayLike) -> NDArray:

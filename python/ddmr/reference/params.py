@@ -23,11 +23,13 @@ import numpy as np
 __all__ = [
     "BURGER",
     "GainParams",
+    "LawParams",
     "RobotParams",
     "TrajectoryParams",
     "cast",
     "finite",
     "positive",
+    "stack_laws",
     "stack_robots",
 ]
 
@@ -123,6 +125,61 @@ class GainParams:
         else:
             raise ValueError(f"unknown gain form {kind!r}")
         return cls(kind, c)
+
+
+@dataclass(frozen=True)
+class LawParams:
+    """A tracking law (``'linear'``, ``'kanayama'``, ``'ramsete'``, ``'matrix_gain'``).
+
+    ``gains`` holds the linear law's gain form; ``values`` the other laws'
+    parameters (``K`` as ((K00, K01, K02), (K10, K11, K12))).
+    """
+
+    kind: str
+    values: dict
+    gains: GainParams | None = None
+
+    @classmethod
+    def of(cls, law: Any, dtype: type) -> LawParams:
+        """Reads a ``ddmr.Gains`` (the linear law) or a ``ddmr.Law``, as ``Law::cast``."""
+        kind = law.kind
+        if kind in ("explicit", "pole_placement", "scheduled"):  # a Gains object
+            return cls("linear", {}, GainParams.of(law, dtype))
+        p = law.params
+        if kind == "linear":
+            return cls("linear", {}, GainParams.of(p["gains"], dtype))
+        if kind == "kanayama":
+            v = {k: positive(k, cast(p[k], dtype)) for k in ("kx", "ky", "kth")}
+        elif kind == "ramsete":
+            zeta = damping(cast(p["zeta"], dtype))
+            v = {"b": positive("b", cast(p["b"], dtype)), "zeta": zeta}
+        elif kind == "matrix_gain":
+            rows = tuple(tuple(finite("K", cast(x, dtype)) for x in row) for row in p["K"])
+            v = {"K": rows}
+        else:
+            raise ValueError(f"unknown law {kind!r}")
+        return cls(kind, v)
+
+
+def stack_laws(laws: list[LawParams]) -> LawParams:
+    """Laws of one kind and dtype as one record of ``(B,)`` arrays, for a batch.
+
+    The linear law's gains are not stacked: a run samples them over its time
+    grid (see :mod:`ddmr.reference.sim`).
+    """
+    kind = laws[0].kind
+    if any(law.kind != kind for law in laws):
+        raise ValueError("a batch steps laws of one kind")
+    if kind == "linear":
+        return LawParams(kind, {})
+    if kind == "matrix_gain":
+        k = tuple(
+            tuple(np.array([law.values["K"][i][j] for law in laws]) for j in range(3))
+            for i in range(2)
+        )
+        return LawParams(kind, {"K": k})
+    keys = laws[0].values
+    return LawParams(kind, {key: np.array([law.values[key] for law in laws]) for key in keys})
 
 
 @dataclass(frozen=True)

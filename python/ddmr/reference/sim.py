@@ -4,10 +4,11 @@ At step k: t_k = k·Ts (a product, as ``Controller::time_of``), the command
 decided at (t_k, q_k), the plant's body speeds from the wheel commands
 through the plant's own robot, and q_{k+1} = RK4(q_k, u_k, Ts).
 
-The reference and the gains depend on t alone, so they are sampled for all
-steps at once on the time grid; the state is stepped one period at a time.
-A batch of runs of one dtype steps as one set of ``(B,)`` arrays: every
-operation is elementwise, so each run's bits are those it has alone.
+The reference and the linear law's gains depend on t alone, so they are
+sampled for all steps at once on the time grid; the state is stepped one
+period at a time. The runs of one dtype and one kind of law step as one set
+of ``(B,)`` arrays: every operation is elementwise, so each run's bits are
+those it has alone.
 """
 
 from __future__ import annotations
@@ -24,12 +25,13 @@ from ddmr.reference import gains as gains_mod
 from ddmr.reference import math as rmath
 from ddmr.reference.params import (
     BURGER,
-    GainParams,
+    LawParams,
     RobotParams,
     TrajectoryParams,
     cast,
     finite,
     positive,
+    stack_laws,
     stack_robots,
 )
 from ddmr.reference.vectors import GainSet, Pose, RefPoint, WheelSpeeds
@@ -63,7 +65,7 @@ class _Prepared:
     ts: np.floating
     robot: RobotParams
     plant: RobotParams
-    gains: GainParams
+    law: LawParams
     trajectory: TrajectoryParams
     q0: tuple
 
@@ -78,11 +80,11 @@ def _prepare(run: Run, t: type) -> _Prepared:
     q0 = _args.finite_tuple("q0", run.q0, 3)
     robot = RobotParams.of(BURGER if run.robot is None else run.robot, t)
     plant = robot if run.plant is None else RobotParams.of(run.plant, t)
-    gains = GainParams.of(run.gains, t)
+    law = LawParams.of(run.gains, t)
     traj = TrajectoryParams.of(run.trajectory, t)
     ts = positive("dt", cast(dt, t))
     q0t = tuple(finite(n, cast(v, t)) for n, v in zip(("q0.x", "q0.y", "q0.theta"), q0))
-    return _Prepared(steps + 1, dt, ts, robot, plant, gains, traj, q0t)
+    return _Prepared(steps + 1, dt, ts, robot, plant, law, traj, q0t)
 
 
 def simulate_many(
@@ -97,8 +99,16 @@ def simulate_many(
     t = _args.DTYPES[_args.dtype_name(dtype)]
     prep = [_prepare(r, t) for r in runs]
     n = max(p.samples for p in prep)
+    # One batch per kind of law, so that each step evaluates one formula.
+    out: list = [None] * len(prep)
+    kinds: dict[str, list[int]] = {}
+    for i, p in enumerate(prep):
+        kinds.setdefault(p.law.kind, []).append(i)
     with rmath.backend(math), np.errstate(all="ignore"):
-        return _run(prep, n, t)
+        for idx in kinds.values():
+            for i, res in zip(idx, _run([prep[i] for i in idx], n, t)):
+                out[i] = res
+    return out
 
 
 def _run(prep: list[_Prepared], n: int, t: type) -> list:
@@ -106,9 +116,12 @@ def _run(prep: list[_Prepared], n: int, t: type) -> list:
     # Controller::time_of: t_k = (k as T)·Ts.
     times = np.arange(n, dtype=np.int64).astype(t)[None, :] * ts[:, None]
     refs = [trajectory.sample(p.trajectory, times[b]) for b, p in enumerate(prep)]
-    ks = [gains_mod.gains_at(p.gains, r.v, r.w) for p, r in zip(prep, refs)]
     ref_cols = [np.stack(c) for c in zip(*(_flat_ref(r) for r in refs))]  # (B, n) each
-    k_cols = [np.stack(c) for c in zip(*ks)]
+    law = stack_laws([p.law for p in prep])
+    k_cols = None
+    if law.kind == "linear":  # Gains::at depends on (v_r, ω_r) alone: sampled up front
+        ks = [gains_mod.gains_at(p.law.gains, r.v, r.w) for p, r in zip(prep, refs)]
+        k_cols = [np.stack(c) for c in zip(*ks)]
     robot = stack_robots([p.robot for p in prep])
     plant = stack_robots([p.plant for p in prep])
     q = Pose(*(np.array([p.q0[i] for p in prep], dtype=t) for i in range(3)))
@@ -119,7 +132,8 @@ def _run(prep: list[_Prepared], n: int, t: type) -> list:
     for k in range(n):
         x_r, y_r, th_r, v_r, w_r = (c[:, k] for c in ref_cols)
         ref = RefPoint(Pose(x_r, y_r, th_r), v_r, w_r)
-        cmd = controller.decide(robot, ref, GainSet(*(c[:, k] for c in k_cols)), q)
+        gains_k = None if k_cols is None else GainSet(*(c[:, k] for c in k_cols))
+        cmd = controller.decide(robot, ref, law, q, gains_k)
         u = kinematics.wheels_to_body(plant, cmd.wheels)
         log["q"].append(q)
         log["e"].append(cmd.error)

@@ -26,6 +26,8 @@ def wrap_angle(a: NDArray) -> NDArray:
     c = math.consts(a)
     a = np.asarray(a)
     in_range = (a > -c.PI) & (a <= c.PI)
+    if in_range.all():  # the core's fast path, for the whole batch at once
+        return a
     n = math.ceil((a - c.PI) / c.TAU)
     w = a - c.TAU * n
     w = np.where(w > c.PI, w - c.TAU, np.where(w <= -c.PI, w + c.TAU, w))

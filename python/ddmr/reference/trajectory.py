@@ -27,10 +27,8 @@ __all__ = [
 
 
 def sinc(a: NDArray) -> NDArray:
-    """sin(a)/a with sinc(0) = 1: the chord factor of an arc."""
-    c = math.consts(a)
-    a = np.asarray(a)
-    return np.where(a == c.ZERO, c.ONE, math.sin(a) / a)
+    """sin(a)/a with sinc(0) = 1: the chord factor of an arc (``math::sinc``)."""
+    return math.sinc(a)
 
 
 def from_derivatives(
