@@ -22,7 +22,8 @@ pub unsafe extern "C" fn ddmr_fw_step(x: f32, y: f32, theta: f32, k: u32, out: *
     let Ok(gains) = Gains::scheduled(0.9, 85.0) else {
         return 1;
     };
-    let Ok(ctl) = Controller::new(Robot::turtlebot3_burger(), Law::Linear(gains), traj, 0.01) else {
+    let Ok(ctl) = Controller::new(Robot::turtlebot3_burger(), Law::Linear(gains), traj, 0.01)
+    else {
         return 1;
     };
     match ctl.step_at(&Pose::new(x, y, theta), u64::from(k)) {
