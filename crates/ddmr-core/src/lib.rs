@@ -25,10 +25,13 @@
 //! - [`trajectory`]: analytic reference trajectories.
 //! - [`controller`]: the fixed-rate step a firmware calls every Ts.
 //! - [`sim`]: the closed loop (controller + RK4 plant) for simulation.
+//! - [`can`]: the ODrive CAN Simple frame codec for the wheel motor drivers.
+//! - [`odometry`]: the pose from the wheels' encoder positions (exact arcs).
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod can;
 pub mod controller;
 pub mod error;
 pub mod gains;
@@ -36,6 +39,7 @@ pub mod integrate;
 pub mod kinematics;
 pub mod law;
 pub mod math;
+pub mod odometry;
 pub mod real;
 pub mod robot;
 pub mod saturation;
@@ -47,6 +51,7 @@ pub use controller::{Command, Controller};
 pub use error::Error;
 pub use gains::{GainSet, Gains};
 pub use law::Law;
+pub use odometry::Odometry;
 pub use real::Real;
 pub use robot::Robot;
 pub use sim::{Simulation, StepRecord};
