@@ -208,9 +208,13 @@ pub struct Frame {
 }
 
 impl Frame {
-    /// The data bytes in use.
+    /// The data bytes in use (none for a remote frame).
     pub fn payload(&self) -> &[u8] {
-        &self.data[..(self.len.min(8) as usize)]
+        if self.rtr {
+            &[]
+        } else {
+            &self.data[..(self.len.min(8) as usize)]
+        }
     }
 }
 
@@ -406,7 +410,7 @@ impl Message {
         let id = arbitration_id(node, cmd)?;
         let mut data = [0u8; 8];
         let mut rtr = false;
-        let mut len = cmd.data_len();
+        let len = cmd.data_len();
         match *self {
             Message::Heartbeat {
                 axis_error,
@@ -459,8 +463,9 @@ impl Message {
                 if !c.requestable() {
                     return Err(CodecError::NotRequestable { cmd: c });
                 }
+                // A remote frame's DLC is the length of the data frame it
+                // asks for (the CAN convention); it carries no data.
                 rtr = true;
-                len = 0;
             }
         }
         Ok(Frame { id, data, len, rtr })
@@ -666,7 +671,7 @@ mod tests {
             .encode(1)
             .unwrap();
         assert!(f.rtr);
-        assert_eq!((f.id, f.len), (0x29, 0));
+        assert_eq!((f.id, f.len, f.payload()), (0x29, 8, &[][..]));
         // Any DLC is accepted on a remote frame.
         let (n, m) = Message::decode_parts(0x29, &[0; 8], true).unwrap();
         assert_eq!((n, m), (1, Message::Request(CmdId::GetEncoderEstimates)));

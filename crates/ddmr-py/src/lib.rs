@@ -6,6 +6,7 @@
 //! defaults and docs live in the Python package (`python/ddmr`).
 
 mod arrays;
+mod can;
 mod classes;
 mod errors;
 mod primitives;
@@ -21,5 +22,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     classes::register(m)?;
     primitives::register(m)?;
     simulate::register(m)?;
+    can::register(m)?;
     Ok(())
 }
