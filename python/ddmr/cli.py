@@ -15,7 +15,11 @@ import sys
 from collections.abc import Sequence
 
 #: Modules that each add one subcommand.
-COMMAND_MODULES = ("ddmr.demo",)
+COMMAND_MODULES = (
+    "ddmr.demo",
+    "ddmr.can.run",
+    "firmware_sim.cli",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

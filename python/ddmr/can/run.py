@@ -1,0 +1,148 @@
+"""``ddmr run``: the fixed-rate controller driving two ODrive axes over CAN."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+
+__all__ = ["main", "register"]
+
+
+def _emulator_error(truth: tuple[float, float, float], ref: tuple[float, float, float]) -> float:
+    return ((truth[0] - ref[0]) ** 2 + (truth[1] - ref[1]) ** 2) ** 0.5
+
+
+def main(args: argparse.Namespace) -> int:
+    from ddmr import Gains, Robot
+    from ddmr.can.bus import open_bus
+    from ddmr.can.logs import LineLog
+    from ddmr.can.presets import preset
+    from ddmr.can.protocol import InputMode
+    from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
+
+    try:
+        traj = preset(args.trajectory, args.period)
+        period = traj.params.get("period")
+        duration = args.duration if args.duration is not None else (period or 30.0)
+        cfg = RunConfig(
+            trajectory=traj,
+            gains=Gains.scheduled(args.zeta, args.g),
+            robot=Robot.turtlebot3_burger(),
+            duration=duration,
+            start=tuple(args.start),
+            rate=args.rate,
+            left_node=args.left_node,
+            right_node=args.right_node,
+            input_mode=InputMode.VEL_RAMP
+            if args.input_mode == "vel-ramp"
+            else InputMode.PASSTHROUGH,
+            vel_limit=args.vel_limit,
+            startup_timeout=args.startup_timeout,
+            heartbeat_timeout=args.heartbeat_timeout,
+            dtype=args.dtype,
+        )
+        log = LineLog(args.log, LOG_COLUMNS, args.log_format) if args.log else None
+    except ValueError as e:
+        print(f"ddmr run: {e}", file=sys.stderr)
+        return 2
+
+    emu = emu_bus = emu_thread = None
+    if args.emulate:
+        if args.interface != "virtual":
+            print("ddmr run: --emulate needs --interface virtual", file=sys.stderr)
+            return 2
+        from firmware_sim import Emulator, make_config
+
+        emu_bus = open_bus("virtual", args.channel)
+        emu = Emulator(
+            emu_bus,
+            make_config(left_node=args.left_node, right_node=args.right_node, start=args.start),
+        )
+        emu_thread = emu.run_in_thread()
+
+    bus = open_bus(args.interface, args.channel)
+
+    def on_term(signum: int, _frame: object) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, on_term)
+    show = None
+    if not args.quiet:
+
+        def show(line: str) -> None:
+            print(f"\r{line}", end="", file=sys.stderr, flush=True)
+
+    try:
+        summary = run(bus, cfg, log, show)
+    except RunError as e:
+        print(f"ddmr run: {e}", file=sys.stderr)
+        return 1
+    finally:
+        if show is not None:
+            print(file=sys.stderr)
+        bus.shutdown()
+        if log is not None:
+            log.close()
+        if emu is not None:
+            emu.stop()
+            emu_thread.join(2.0)  # type: ignore[union-attr]
+            emu_bus.shutdown()  # type: ignore[union-attr]
+    print(summary.describe())
+    if emu is not None:
+        err = _emulator_error(emu.pose, summary.final_reference)
+        print(f"ground truth (in-process emulator): final position error {err * 100:.2f} cm")
+    if summary.ok:
+        return 0
+    return 130 if summary.reason == "interrupted" else 1
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    from ddmr.can.bus import add_bus_arguments
+    from ddmr.can.presets import PRESETS, START
+
+    p = sub.add_parser(
+        "run",
+        help="track a trajectory with two ODrive motor drivers over CAN",
+        description=(
+            "The 100 Hz controller: waits for both drives' heartbeats, arms them in "
+            "velocity control, tracks the trajectory from encoder odometry, then stops "
+            "them (also on error or Ctrl-C)."
+        ),
+    )
+    add_bus_arguments(p)
+    p.add_argument(
+        "--trajectory",
+        choices=tuple(PRESETS),
+        default="figure-eight",
+        help="; ".join(f"{k}: {v[0]}" for k, v in PRESETS.items()),
+    )
+    p.add_argument("--period", type=float, default=None, help="period of a periodic trajectory, s")
+    p.add_argument("--duration", type=float, default=None, help="s (default: one period, or 30)")
+    p.add_argument("--rate", type=float, default=100.0, help="loop rate, Hz (100)")
+    p.add_argument("--left-node", type=int, default=0, help="node id of the left wheel (0)")
+    p.add_argument("--right-node", type=int, default=1, help="node id of the right wheel (1)")
+    p.add_argument(
+        "--start",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "THETA"),
+        default=START,
+        help="where the robot stands at start-up (m, m, rad); default %(default)s",
+    )
+    p.add_argument("--zeta", type=float, default=0.9, help="scheduled gains' ζ (0.9)")
+    p.add_argument("--g", type=float, default=85.0, help="scheduled gains' g (85)")
+    p.add_argument("--input-mode", choices=("passthrough", "vel-ramp"), default="passthrough")
+    p.add_argument("--vel-limit", type=float, default=None, help="drives' vel_limit, rev/s")
+    p.add_argument("--dtype", choices=("float64", "float32"), default="float64")
+    p.add_argument("--startup-timeout", type=float, default=5.0, help="s (5)")
+    p.add_argument("--heartbeat-timeout", type=float, default=0.5, help="s (0.5)")
+    p.add_argument("--log", default=None, help="per-step log (.csv or .jsonl)")
+    p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
+    p.add_argument("--quiet", action="store_true", help="no live status line")
+    p.add_argument(
+        "--emulate",
+        action="store_true",
+        help="also run the emulator in this process (with --interface virtual)",
+    )
+    p.set_defaults(func=main)
