@@ -1,0 +1,135 @@
+"""``ddmr emulate``: two emulated ODrive axes and their robot on a CAN bus."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+from collections.abc import Sequence
+
+__all__ = ["main", "register"]
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    from ddmr.can.bus import add_bus_arguments
+    from ddmr.can.presets import START
+
+    add_bus_arguments(p)
+    p.add_argument("--left-node", type=int, default=0, help="node id of the left wheel (0)")
+    p.add_argument("--right-node", type=int, default=1, help="node id of the right wheel (1)")
+    p.add_argument(
+        "--start",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "THETA"),
+        default=START,
+        help="the robot's true start pose (m, m, rad); default %(default)s",
+    )
+    p.add_argument("--cpr", type=int, default=8192, help="encoder counts per turn (8192)")
+    p.add_argument(
+        "--watchdog-timeout",
+        type=float,
+        default=0.2,
+        help="s without a frame before an armed axis disarms (0.2; 0 disables)",
+    )
+    p.add_argument("--vel-limit", type=float, default=2.0, help="initial vel_limit, rev/s (2)")
+    p.add_argument("--vel-ramp-rate", type=float, default=10.0, help="VEL_RAMP rate, rev/s² (10)")
+    p.add_argument("--tick", type=float, default=0.001, help="control tick, s (0.001)")
+    p.add_argument("--heartbeat-period", type=float, default=0.1, help="s (0.1; 0 disables)")
+    p.add_argument("--encoder-period", type=float, default=0.01, help="s (0.01; 0 disables)")
+    g = p.add_argument_group("imperfections (off by default)")
+    g.add_argument(
+        "--radius-scale",
+        type=float,
+        nargs=2,
+        metavar=("RIGHT", "LEFT"),
+        default=(1.0, 1.0),
+        help="true wheel radius / nominal, per wheel (1 1)",
+    )
+    g.add_argument("--encoder-noise", type=float, default=0.0, help="position noise std, counts")
+    g.add_argument("--drop", type=float, default=0.0, help="probability a frame is lost")
+    g.add_argument("--delay", type=float, default=0.0, help="latency added to every frame, s")
+    g.add_argument("--seed", type=int, default=None, help="random seed for noise and drop")
+    p.add_argument("--duration", type=float, default=None, help="stop after this many s")
+    p.add_argument("--log", default=None, help="ground-truth log (.csv or .jsonl)")
+    p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
+
+
+def run(args: argparse.Namespace) -> int:
+    from ddmr.can.bus import open_bus
+    from ddmr.can.logs import LineLog
+
+    from firmware_sim.emulator import LOG_COLUMNS, Emulator, make_config
+
+    try:
+        cfg = make_config(
+            left_node=args.left_node,
+            right_node=args.right_node,
+            start=args.start,
+            cpr=args.cpr,
+            watchdog_timeout=args.watchdog_timeout,
+            vel_limit=args.vel_limit,
+            vel_ramp_rate=args.vel_ramp_rate,
+            encoder_noise=args.encoder_noise,
+            tick=args.tick,
+            heartbeat_period=args.heartbeat_period,
+            encoder_period=args.encoder_period,
+            radius_scale=tuple(args.radius_scale),
+            drop=args.drop,
+            delay=args.delay,
+            seed=args.seed,
+        )
+        if args.duration is not None and not args.duration > 0:
+            raise ValueError(f"duration must be > 0 s, got {args.duration!r}")
+        log = LineLog(args.log, LOG_COLUMNS, args.log_format) if args.log else None
+    except ValueError as e:
+        print(f"ddmr emulate: {e}", file=sys.stderr)
+        return 2
+    bus = open_bus(args.interface, args.channel)
+    emu = Emulator(bus, cfg, log)
+
+    def on_signal(signum: int, _frame: object) -> None:
+        emu.stop()
+
+    signal.signal(signal.SIGTERM, on_signal)
+    signal.signal(signal.SIGINT, on_signal)
+    print(
+        f"emulating ODrive nodes {cfg.left_node} (left) and {cfg.right_node} (right) "
+        f"on {args.interface}:{args.channel}; Ctrl-C stops",
+        file=sys.stderr,
+        flush=True,
+    )
+    try:
+        emu.run(args.duration)
+    finally:
+        bus.shutdown()
+        if log is not None:
+            log.close()
+    x, y, th = emu.pose
+    c = emu.counters
+    print(
+        f"stopped; true pose ({x:.4f}, {y:.4f}, {th:.4f}); frames rx {c.rx} tx {c.tx}, "
+        f"malformed {c.malformed}, other nodes {c.foreign}, dropped {emu.dropped}, "
+        f"send errors {c.tx_errors}",
+        file=sys.stderr,
+    )
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "emulate",
+        help="emulate two ODrive motor drivers and their robot on a CAN bus",
+        description=(
+            "Two ODrive axes (CAN Simple, firmware 0.6) and the robot they move, with "
+            "its ground-truth pose integrated by the core's RK4."
+        ),
+    )
+    add_arguments(p)
+    p.set_defaults(func=run)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m firmware_sim")
+    add_arguments(p)
+    return run(p.parse_args(argv))

@@ -1,0 +1,302 @@
+"""Two emulated ODrive axes and the robot they move, on a python-can bus.
+
+The emulator answers the bus as two real drives would: cyclic Heartbeat
+(100 ms) and Encoder Estimates (10 ms) per axis, replies to remote frames,
+and commands applied as they arrive. Physics runs in fixed control ticks
+(1 ms by default) on sim time that follows the monotonic clock, caught up
+lazily whenever a frame or a cyclic message is due, so the CPU cost stays
+small while the watchdog and the ramps act at tick resolution.
+
+Imperfections, all off by default: wheel-radius mismatch (in the plant),
+encoder noise (in the axes), and frame drop and delay (both directions).
+"""
+
+from __future__ import annotations
+
+import heapq
+import itertools
+import math
+import threading
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import can
+import ddmr
+import numpy as np
+from ddmr.can.axis import BusCounters
+from ddmr.can.logs import LineLog
+from ddmr.can.presets import START
+from ddmr.can.protocol import CanCodecError, decode
+
+from firmware_sim.axis import AxisConfig, AxisSim
+from firmware_sim.plant import GroundTruth
+
+__all__ = ["DEFAULT_START", "LOG_COLUMNS", "Emulator", "EmulatorConfig"]
+
+#: Where the robot stands at power-on unless told otherwise: ``ddmr run``'s
+#: default start too (Klančar's figure-eight start).
+DEFAULT_START = START
+
+#: Ground-truth log columns: monotonic time, true pose, wheel speeds (rad/s),
+#: true wheel positions (rev), axis states and error bits.
+LOG_COLUMNS = (
+    "t",
+    "x",
+    "y",
+    "theta",
+    "w_right",
+    "w_left",
+    "pos_right",
+    "pos_left",
+    "state_right",
+    "state_left",
+    "error_right",
+    "error_left",
+)
+
+
+@dataclass(frozen=True)
+class EmulatorConfig:
+    """Settings of the emulated drives and robot."""
+
+    left_node: int = 0
+    right_node: int = 1
+    axis: AxisConfig = field(default_factory=AxisConfig)
+    robot: ddmr.Robot = field(default_factory=ddmr.Robot.turtlebot3_burger)
+    start: tuple[float, float, float] = DEFAULT_START
+    tick: float = 0.001  #: control tick (s)
+    heartbeat_period: float = 0.1  #: s; 0 disables
+    encoder_period: float = 0.01  #: s; 0 disables
+    radius_scale: tuple[float, float] = (1.0, 1.0)  #: true/nominal radius (right, left)
+    drop: float = 0.0  #: probability that a frame (either direction) is lost
+    delay: float = 0.0  #: s added to every frame (either direction)
+    seed: int | None = None  #: for noise and drop
+
+    def __post_init__(self) -> None:
+        for name in ("left_node", "right_node"):
+            n = getattr(self, name)
+            if not (isinstance(n, int) and 0 <= n <= 0x3F):
+                raise ValueError(f"{name} must be an integer in 0..=63, got {n!r}")
+        if self.left_node == self.right_node:
+            raise ValueError(f"left_node and right_node must differ, both are {self.left_node}")
+        if not (math.isfinite(self.tick) and 0 < self.tick <= 0.01):
+            raise ValueError(f"tick must be in (0, 0.01] s, got {self.tick!r}")
+        for name in ("heartbeat_period", "encoder_period"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and (v == 0 or v >= self.tick)):
+                raise ValueError(f"{name} must be 0 (off) or >= tick ({self.tick} s), got {v!r}")
+        if not (0.0 <= self.drop < 1.0):
+            raise ValueError(f"drop must be in [0, 1), got {self.drop!r}")
+        if not (math.isfinite(self.delay) and 0.0 <= self.delay <= 1.0):
+            raise ValueError(f"delay must be in [0, 1] s, got {self.delay!r}")
+
+
+class Emulator:
+    """Two axes (left, right) and the ground-truth robot, served on ``bus``."""
+
+    def __init__(
+        self,
+        bus: can.BusABC,
+        config: EmulatorConfig | None = None,
+        log: LineLog | None = None,
+        clock: Callable[[], float] = time.monotonic,
+    ):
+        self.bus = bus
+        self.config = cfg = config or EmulatorConfig()
+        self.log = log
+        self.clock = clock
+        self.rng = np.random.default_rng(cfg.seed)
+        self.left = AxisSim(cfg.left_node, cfg.axis, self.rng)
+        self.right = AxisSim(cfg.right_node, cfg.axis, self.rng)
+        self.axes = {cfg.left_node: self.left, cfg.right_node: self.right}
+        self.truth = GroundTruth(cfg.robot, cfg.start, cfg.radius_scale)
+        self.counters = BusCounters()
+        self.dropped = 0  #: frames lost on purpose (cfg.drop)
+        self._stop = threading.Event()
+        self._pending: list[tuple[float, int, str, can.Message]] = []
+        self._seq = itertools.count()
+        self._t0 = math.nan
+        self._ticks = 0
+        self.sim_t = math.nan  #: sim time reached (monotonic s)
+
+    # Physics ---------------------------------------------------------------
+
+    def start_clock(self, now: float) -> None:
+        self._t0 = self.sim_t = now
+        self._ticks = 0
+
+    def advance(self, now: float) -> None:
+        """Runs the control ticks up to ``now``, integrating the robot over them.
+
+        Spans over which both wheel speeds stay the same go to the RK4 as one
+        step (the speeds are held, so this is the same motion).
+        """
+        tick = self.config.tick
+        held: tuple[float, float] | None = None
+        span = 0.0
+        while self._t0 + (self._ticks + 1) * tick <= now:
+            t = self._t0 + self._ticks * tick
+            self.right.step(t, tick)
+            self.left.step(t, tick)
+            speeds = (self.right.vel, self.left.vel)
+            if speeds != held:
+                self._integrate(held, span)
+                held, span = speeds, 0.0
+            span += tick
+            self._ticks += 1
+        self._integrate(held, span)
+        self.sim_t = self._t0 + self._ticks * tick
+
+    def _integrate(self, speeds: tuple[float, float] | None, span: float) -> None:
+        if speeds is not None and span > 0:
+            self.truth.advance(speeds[0] * math.tau, speeds[1] * math.tau, span)
+
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """The robot's true pose."""
+        return self.truth.pose
+
+    # Frames ----------------------------------------------------------------
+
+    def _send(self, msg: can.Message, now: float) -> None:
+        cfg = self.config
+        if cfg.drop and self.rng.random() < cfg.drop:
+            self.dropped += 1
+            return
+        if cfg.delay:
+            heapq.heappush(self._pending, (now + cfg.delay, next(self._seq), "tx", msg))
+            return
+        self._transmit(msg)
+
+    def _transmit(self, msg: can.Message) -> None:
+        try:
+            self.bus.send(msg)
+            self.counters.tx += 1
+        except can.CanError:
+            self.counters.tx_errors += 1
+
+    def _receive(self, msg: can.Message, now: float) -> None:
+        self.counters.rx += 1
+        cfg = self.config
+        if cfg.drop and self.rng.random() < cfg.drop:
+            self.dropped += 1
+            return
+        if cfg.delay:
+            heapq.heappush(self._pending, (now + cfg.delay, next(self._seq), "rx", msg))
+            return
+        self._apply(msg, now)
+
+    def _apply(self, msg: can.Message, now: float) -> None:
+        try:
+            d = decode(msg)
+        except CanCodecError:
+            self.counters.malformed += 1
+            return
+        axis = self.axes.get(d.node)
+        if axis is None:
+            self.counters.foreign += 1
+            return
+        self.advance(now)
+        for reply in axis.on_message(d, self.sim_t):
+            self._send(reply, now)
+
+    def _run_pending(self, now: float) -> None:
+        while self._pending and self._pending[0][0] <= now:
+            _, _, kind, msg = heapq.heappop(self._pending)
+            if kind == "tx":
+                self._transmit(msg)
+            else:
+                self._apply(msg, now)
+
+    def _write_log(self) -> None:
+        if self.log is None:
+            return
+        x, y, th = self.truth.pose
+        r, lft = self.right, self.left
+        self.log.write(
+            (
+                self.sim_t,
+                x,
+                y,
+                th,
+                r.vel * math.tau,
+                lft.vel * math.tau,
+                r.pos,
+                lft.pos,
+                int(r.axis_state),
+                int(lft.axis_state),
+                int(r.axis_error),
+                int(lft.axis_error),
+            )
+        )
+
+    # Main loop -------------------------------------------------------------
+
+    def stop(self) -> None:
+        """Asks :meth:`run` to return (from another thread or a signal handler)."""
+        self._stop.set()
+
+    def run(self, duration: float | None = None) -> None:
+        """Serves the bus until :meth:`stop` or ``duration`` seconds."""
+        cfg = self.config
+        now = self.clock()
+        self.start_clock(now)
+        end = math.inf if duration is None else now + duration
+        hb_p, enc_p = cfg.heartbeat_period, cfg.encoder_period
+        next_hb = now if hb_p else math.inf
+        next_enc = now if enc_p else math.inf
+        while not self._stop.is_set() and now < end:
+            due = min(next_hb, next_enc, end, self._pending[0][0] if self._pending else math.inf)
+            msg = self.bus.recv(timeout=min(max(due - now, 0.0), 0.1))
+            now = self.clock()
+            if msg is not None:
+                self._receive(msg, now)
+            self._run_pending(now)
+            if now >= next_enc:
+                self.advance(now)
+                for ax in (self.left, self.right):
+                    self._send(ax.encoder_estimates(), now)
+                self._write_log()
+                next_enc = _next_deadline(next_enc, enc_p, now)
+            if now >= next_hb:
+                self.advance(now)
+                for ax in (self.left, self.right):
+                    self._send(ax.heartbeat(), now)
+                next_hb = _next_deadline(next_hb, hb_p, now)
+        self.advance(self.clock())
+        self._write_log()
+
+    def run_in_thread(self, duration: float | None = None) -> threading.Thread:
+        """Starts :meth:`run` in a daemon thread (for in-process tests and demos)."""
+        th = threading.Thread(target=self.run, args=(duration,), name="firmware_sim", daemon=True)
+        th.start()
+        return th
+
+
+def _next_deadline(prev: float, period: float, now: float) -> float:
+    """The next of ``prev + k·period`` after ``now`` (absolute, no drift)."""
+    nxt = prev + period
+    if nxt <= now:
+        nxt = prev + (math.floor((now - prev) / period) + 1) * period
+    return nxt
+
+
+def make_config(
+    *,
+    left_node: int = 0,
+    right_node: int = 1,
+    start: Sequence[float] = DEFAULT_START,
+    **kw: object,
+) -> EmulatorConfig:
+    """An :class:`EmulatorConfig` with axis settings given by name alongside."""
+    axis_keys = set(AxisConfig.__dataclass_fields__)
+    axis = AxisConfig(**{k: v for k, v in kw.items() if k in axis_keys})  # type: ignore[arg-type]
+    rest = {k: v for k, v in kw.items() if k not in axis_keys}
+    return EmulatorConfig(
+        left_node=left_node,
+        right_node=right_node,
+        axis=axis,
+        start=tuple(float(c) for c in start),  # type: ignore[arg-type]
+        **rest,  # type: ignore[arg-type]
+    )
