@@ -1,0 +1,181 @@
+"""Emulator and controller as two processes over a real SocketCAN vcan bus."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+import cantools
+import numpy as np
+from ddmr.can.presets import preset
+from ddmr.can.protocol import DBC_PATH, AxisError, AxisState
+
+from .helpers import (
+    candump,
+    columns,
+    ddmr,
+    parse_candump,
+    stop,
+    stop_candump,
+    truth_at,
+    wait_for_heartbeats,
+)
+
+#: Set_Input_Vel ids of the default nodes: left 0 (0x00D), right 1 (0x02D).
+SET_VEL = {0x00D: "left", 0x02D: "right"}
+
+
+def test_figure_eight_tracks_over_vcan_and_candump_sees_100_hz(
+    tmp_path: Path, channel: str, can_utils: None, report
+) -> None:
+    """The robot, moved only by frames on vcan0, ends within 2 cm of the
+    reference (ground truth, encoder quantised at 8192 counts/turn); candump
+    sees Set_Input_Vel at 100 Hz on both nodes, with the values the controller
+    logged (decoded by cantools from the DBC)."""
+    gt_log, run_log = tmp_path / "truth.csv", tmp_path / "run.csv"
+    emu = ddmr(
+        "emulate", "--interface", "socketcan", "--channel", channel, "--cpr", "8192",
+        "--log", str(gt_log), log=tmp_path / "emulate.out",
+    )  # fmt: skip
+    dump = candump(channel, "00D:7FF,02D:7FF", tmp_path / "set_vel.candump")
+    try:
+        wait_for_heartbeats(channel, (0, 1))
+        ctl = ddmr(
+            "run", "--interface", "socketcan", "--channel", channel,
+            "--trajectory", "figure-eight", "--duration", "30", "--log", str(run_log), "--quiet",
+            log=tmp_path / "run.out",
+        )  # fmt: skip
+        rc = ctl.wait(120)
+        out = (tmp_path / "run.out").read_text()
+        assert rc == 0, out
+    finally:
+        stop(emu)
+        dumped = stop_candump(dump, tmp_path / "set_vel.candump")
+
+    run = columns(run_log)
+    gt = columns(gt_log)
+    # Ground truth at each control step's time against the reference there.
+    x, y = truth_at(gt, run["mono"])
+    err = np.hypot(x - run["x_ref"], y - run["y_ref"])
+    last = slice(-100, None)
+    report(
+        "figure_eight_vcan",
+        final_position_error_m=float(err[-1]),
+        max_error_last_second_m=float(err[last].max()),
+        rms_error_after_5s_m=float(np.sqrt(np.mean(err[500:] ** 2))),
+        steps=len(err),
+    )
+    # Steps k = 0 … 2999 at t = k·10 ms; a tick is skipped only if the loop
+    # fell a whole period behind (UML's slow syscalls can cause a few).
+    n = len(err)
+    assert abs(run["t"][-1] - 29.99) < 1e-9 and n >= 2900, (n, run["t"][-1])
+    assert err[0] > 0.05  # it started off the reference (1.1, 0.8) vs (1.1, 0.9)...
+    assert err[-1] < 0.02  # ...and ends within 2 cm of it
+    assert err[last].max() < 0.02
+    # The reference in the log is the trajectory's own.
+    traj = preset("figure-eight")
+    assert np.allclose([traj.sample(t)[0] for t in run["t"][::250]], run["x_ref"][::250])
+
+    frames = parse_candump(dumped)
+    db = cantools.database.load_file(DBC_PATH)
+    by_id: dict[int, list[tuple[float, float]]] = {i: [] for i in SET_VEL}
+    for ts, ident, data in frames:
+        msg = db.get_message_by_frame_id(ident)
+        vel = db.decode_message(ident, data)["Input_Vel"]
+        assert msg.name.endswith("Set_Input_Vel")
+        by_id[ident].append((ts, vel))
+    for ident, side in SET_VEL.items():
+        ts = np.array([t for t, _ in by_id[ident]])
+        vel = np.array([v for _, v in by_id[ident]], dtype=np.float32)
+        # One zero at start-up, one command per loop step, one zero at shutdown.
+        assert len(ts) == n + 2, (side, len(ts), n)
+        assert vel[0] == 0 and vel[-1] == 0
+        period = np.median(np.diff(ts[1:-1]))
+        report(f"candump_{side}", frames=len(ts), median_period_s=float(period))
+        assert abs(period - 0.01) < 0.001
+        # candump's values are the controller's commands, rad/s → rev/s, one
+        # f32 rounding (nearest-even), bit for bit.
+        sent = (np.asarray(run[f"w_{side}"]) / (2 * np.pi)).astype(np.float32)
+        assert np.array_equal(vel[1:-1], sent)
+
+
+def test_killing_the_controller_lets_the_watchdog_stop_both_wheels(
+    tmp_path: Path, channel: str, report
+) -> None:
+    timeout = 0.2
+    gt_log = tmp_path / "truth.csv"
+    emu = ddmr(
+        "emulate", "--interface", "socketcan", "--channel", channel,
+        "--watchdog-timeout", str(timeout), "--log", str(gt_log), log=tmp_path / "emulate.out",
+    )  # fmt: skip
+    try:
+        wait_for_heartbeats(channel, (0, 1))
+        ctl = ddmr(
+            "run", "--interface", "socketcan", "--channel", channel, "--trajectory", "circle",
+            "--duration", "60", "--quiet", log=tmp_path / "run.out",
+        )  # fmt: skip
+        # Wait until the wheels turn (ground truth), then kill without warning.
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            time.sleep(0.2)
+            if gt_log.exists():
+                g = columns(gt_log)
+                if len(g.get("t", [])) and np.count_nonzero(g["w_left"][-50:]) == 50:
+                    break
+        t_kill = time.monotonic()
+        ctl.send_signal(signal.SIGKILL)
+        ctl.wait(10)
+        time.sleep(1.0)
+    finally:
+        stop(emu)
+    g = columns(gt_log)
+    before = g["t"] < t_kill
+    assert np.all(g["w_left"][before][-10:] != 0) and np.all(g["w_right"][before][-10:] != 0)
+    after = ~before
+    stopped = (g["w_left"] == 0) & (g["w_right"] == 0) & after
+    assert stopped.any(), "the wheels never stopped"
+    t_stop = g["t"][np.argmax(stopped)]
+    report("watchdog_vcan", stop_after_kill_s=float(t_stop - t_kill), timeout_s=timeout)
+    # The last frame came before the kill, so the axes disarm by t_kill + timeout
+    # (+ one 10 ms log sample and scheduling slack).
+    assert t_stop - t_kill <= timeout + 0.03
+    final = slice(-1, None)
+    for side in ("left", "right"):
+        assert g[f"state_{side}"][final][0] == AxisState.IDLE
+        assert int(g[f"error_{side}"][final][0]) & AxisError.WATCHDOG_TIMER_EXPIRED
+
+
+def test_cansend_moves_an_emulated_wheel(tmp_path: Path, channel: str, can_utils: None) -> None:
+    """Plain can-utils frames (no ddmr on the host side) arm node 0 and spin it."""
+    gt_log = tmp_path / "truth.csv"
+    emu = ddmr(
+        "emulate", "--interface", "socketcan", "--channel", channel,
+        "--watchdog-timeout", "0", "--log", str(gt_log), log=tmp_path / "emulate.out",
+    )  # fmt: skip
+    dump = candump(channel, "009:7FF", tmp_path / "encoder.candump")
+    try:
+        wait_for_heartbeats(channel, (0, 1))
+        for frame in (
+            "00B#0200000001000000",  # Set_Controller_Mode: VELOCITY, PASSTHROUGH
+            "007#08000000",  # Set_Axis_State: CLOSED_LOOP_CONTROL
+            "00D#0000803F00000000",  # Set_Input_Vel: 1.0 rev/s
+        ):
+            subprocess.run(["cansend", channel, frame], check=True)
+        time.sleep(1.0)
+        subprocess.run(["cansend", channel, "00D#0000000000000000"], check=True)
+        time.sleep(0.2)
+    finally:
+        stop(emu)
+        dumped = stop_candump(dump, tmp_path / "encoder.candump")
+    db = cantools.database.load_file(DBC_PATH)
+    est = [db.decode_message(i, d) for _, i, d in parse_candump(dumped)]
+    vels = [e["Vel_Estimate"] for e in est]
+    pos = [e["Pos_Estimate"] for e in est]
+    assert 1.0 in vels  # the wheel ran at exactly the commanded 1 rev/s
+    assert 0.8 < max(pos) - min(pos) < 1.3  # about one turn in about a second
+    g = columns(gt_log)
+    # Only the left wheel (node 0) turned: the robot rotated clockwise on the spot's arc.
+    assert np.all(g["w_right"] == 0)
+    assert g["theta"][-1] < -1.0
