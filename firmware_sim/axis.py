@@ -82,14 +82,16 @@ class AxisSim:
         self.disarm_reason = 0
         self.procedure_result = ProcedureResult.SUCCESS
         self.last_feed = -math.inf
+        self.disarm_time = math.nan  #: sim time of the last disarm
         self.refused = 0  #: commands ignored (bad values, unsupported states)
 
     @property
     def armed(self) -> bool:
         return self.axis_state == AxisState.CLOSED_LOOP_CONTROL
 
-    def disarm(self, error: int) -> None:
-        """Sets ``error``, stops the motor and drops to IDLE."""
+    def disarm(self, error: int, t: float = math.nan) -> None:
+        """Sets ``error``, stops the motor and drops to IDLE (at sim time ``t``)."""
+        self.disarm_time = t
         self.axis_error |= error
         self.disarm_reason = error
         self.axis_state = AxisState.IDLE
@@ -102,7 +104,7 @@ class AxisSim:
         """One control tick starting at sim time ``t``, of length ``dt``."""
         cfg = self.config
         if self.armed and cfg.watchdog_timeout > 0 and t - self.last_feed > cfg.watchdog_timeout:
-            self.disarm(AxisError.WATCHDOG_TIMER_EXPIRED)
+            self.disarm(AxisError.WATCHDOG_TIMER_EXPIRED, t)
         if self.armed and self.control_mode == ControlMode.VELOCITY:
             target = min(max(self.input_vel, -self.vel_limit), self.vel_limit)
             if self.input_mode == InputMode.PASSTHROUGH:
@@ -116,7 +118,7 @@ class AxisSim:
             self.vel_setpoint = 0.0
         self.vel = self.vel_setpoint
         if self.armed and abs(self.vel) > VEL_LIMIT_TOLERANCE * self.vel_limit:
-            self.disarm(AxisError.VELOCITY_LIMIT_VIOLATION)
+            self.disarm(AxisError.VELOCITY_LIMIT_VIOLATION, t)
         self.pos += self.vel * dt
 
     # Frames --------------------------------------------------------------
@@ -194,7 +196,7 @@ class AxisSim:
             else:
                 self.refused += 1
         elif d.name == "Estop":
-            self.disarm(AxisError.ESTOP_REQUESTED)
+            self.disarm(AxisError.ESTOP_REQUESTED, t)
         elif d.name == "Clear_Errors":
             self.axis_error = 0
             self.disarm_reason = 0

@@ -1,0 +1,70 @@
+"""``ddmr run`` and ``ddmr emulate`` as a user runs them, from the installed wheel."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from ddmr.can.logs import read_log
+
+
+def ddmr(*args: str, cwd: Path, timeout: float = 60) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "ddmr", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
+def test_the_wheel_ships_the_emulator_and_the_dbc(tmp_path: Path) -> None:
+    """Imported from outside the source tree, both come from site-packages."""
+    code = (
+        "import firmware_sim.emulator, ddmr.can.protocol as p; "
+        "print(firmware_sim.emulator.__file__); print(p.DBC_PATH, p.DBC_PATH.is_file())"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True
+    ).stdout.split("\n")
+    assert "site-packages" in out[0]
+    assert "site-packages" in out[1] and out[1].endswith("True")
+
+
+@pytest.mark.parametrize("command", ["run", "emulate"])
+def test_help(command: str, tmp_path: Path) -> None:
+    r = ddmr(command, "--help", cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "--interface" in r.stdout and "--channel" in r.stdout
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["run", "--rate", "0"], "rate must be in [1, 1000] Hz, got 0.0"),
+        (["run", "--left-node", "70"], "left_node must be an integer in 0..=63, got 70"),
+        (["run", "--trajectory", "line", "--period", "5"], "period applies to periodic"),
+        (["run", "--log", "run.txt"], "log file must end in one of .csv"),
+        (["emulate", "--cpr", "0"], "cpr must be an integer >= 1, got 0"),
+        (["emulate", "--drop", "1.5"], "drop must be in [0, 1), got 1.5"),
+    ],
+)
+def test_bad_arguments_exit_2_naming_the_argument(args, message, tmp_path: Path) -> None:
+    r = ddmr(*args, "--interface", "virtual", "--channel", "x", cwd=tmp_path)
+    assert r.returncode == 2
+    assert message in r.stderr
+
+
+def test_run_with_the_in_process_emulator(tmp_path: Path) -> None:
+    r = ddmr(
+        "run", "--interface", "virtual", "--channel", "cli", "--emulate", "--trajectory",
+        "circle", "--duration", "2", "--log", "run.jsonl", cwd=tmp_path,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "run finished after" in r.stdout and "loop: " in r.stdout
+    assert "ground truth (in-process emulator): final position error" in r.stdout
+    assert "pose (" in r.stderr  # the live status line
+    rows = read_log(tmp_path / "run.jsonl")
+    assert 190 <= len(rows["t"]) <= 200
