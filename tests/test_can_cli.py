@@ -68,3 +68,14 @@ def test_run_with_the_in_process_emulator(tmp_path: Path) -> None:
     assert "pose (" in r.stderr  # the live status line
     rows = read_log(tmp_path / "run.jsonl")
     assert 190 <= len(rows["t"]) <= 200
+
+
+def test_package_names_resolve_after_the_cli_is_built() -> None:
+    """``ddmr.can.run`` is the controller, not a command module, whatever was loaded."""
+    from ddmr.cli import build_parser
+
+    build_parser()
+    import ddmr.can
+
+    assert ddmr.can.run.__module__ == "ddmr.can.runner"
+    assert {"RunConfig", "encode", "decode", "Odometry"} <= set(dir(ddmr.can))

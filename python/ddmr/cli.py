@@ -17,7 +17,7 @@ from collections.abc import Sequence
 #: Modules that each add one subcommand.
 COMMAND_MODULES = (
     "ddmr.demo",
-    "ddmr.can.run",
+    "ddmr.can.cli",
     "firmware_sim.cli",
 )
 
