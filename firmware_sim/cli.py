@@ -56,7 +56,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from ddmr.can.bus import open_bus
+    from ddmr.can.bus import BusOpenError, open_bus
     from ddmr.can.logs import LineLog
 
     from firmware_sim.emulator import LOG_COLUMNS, Emulator, make_config
@@ -85,7 +85,13 @@ def run(args: argparse.Namespace) -> int:
     except ValueError as e:
         print(f"ddmr emulate: {e}", file=sys.stderr)
         return 2
-    bus = open_bus(args.interface, args.channel)
+    try:
+        bus = open_bus(args.interface, args.channel)
+    except BusOpenError as e:
+        print(f"ddmr emulate: {e}", file=sys.stderr)
+        if log is not None:
+            log.close()
+        return 1
     emu = Emulator(bus, cfg, log)
 
     def on_signal(signum: int, _frame: object) -> None:

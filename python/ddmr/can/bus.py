@@ -9,10 +9,14 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     import can
 
-__all__ = ["INTERFACES", "add_bus_arguments", "open_bus"]
+__all__ = ["INTERFACES", "BusOpenError", "add_bus_arguments", "open_bus"]
 
 #: python-can interfaces ddmr supports.
 INTERFACES = ("socketcan", "virtual")
+
+
+class BusOpenError(OSError):
+    """The bus could not be opened (no such interface, no CAN in this kernel)."""
 
 
 def open_bus(interface: str, channel: str, **kwargs: object) -> can.BusABC:
@@ -23,7 +27,16 @@ def open_bus(interface: str, channel: str, **kwargs: object) -> can.BusABC:
         raise ValueError(f"interface must be one of {', '.join(INTERFACES)}, got {interface!r}")
     if not channel:
         raise ValueError("channel must be a non-empty name (e.g. can0, vcan0)")
-    return can.Bus(interface=interface, channel=channel, **kwargs)
+    try:
+        return can.Bus(interface=interface, channel=channel, **kwargs)
+    except (OSError, can.CanError) as e:
+        hint = ""
+        if interface == "socketcan":
+            hint = (
+                f" (is {channel} up? for a virtual bus: modprobe vcan; "
+                f"ip link add dev {channel} type vcan; ip link set up {channel})"
+            )
+        raise BusOpenError(f"cannot open {interface} bus {channel!r}: {e}{hint}") from e
 
 
 def add_bus_arguments(p: argparse.ArgumentParser) -> None:

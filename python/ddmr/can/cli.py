@@ -15,7 +15,7 @@ def _emulator_error(truth: tuple[float, float, float], ref: tuple[float, float, 
 
 def main(args: argparse.Namespace) -> int:
     from ddmr import Gains, Robot
-    from ddmr.can.bus import open_bus
+    from ddmr.can.bus import BusOpenError, open_bus
     from ddmr.can.logs import LineLog
     from ddmr.can.presets import preset
     from ddmr.can.protocol import InputMode
@@ -47,11 +47,18 @@ def main(args: argparse.Namespace) -> int:
         print(f"ddmr run: {e}", file=sys.stderr)
         return 2
 
+    if args.emulate and args.interface != "virtual":
+        print("ddmr run: --emulate needs --interface virtual", file=sys.stderr)
+        return 2
+    try:
+        bus = open_bus(args.interface, args.channel)
+    except BusOpenError as e:
+        print(f"ddmr run: {e}", file=sys.stderr)
+        if log is not None:
+            log.close()
+        return 1
     emu = emu_bus = emu_thread = None
     if args.emulate:
-        if args.interface != "virtual":
-            print("ddmr run: --emulate needs --interface virtual", file=sys.stderr)
-            return 2
         from firmware_sim import Emulator, make_config
 
         emu_bus = open_bus("virtual", args.channel)
@@ -60,8 +67,6 @@ def main(args: argparse.Namespace) -> int:
             make_config(left_node=args.left_node, right_node=args.right_node, start=args.start),
         )
         emu_thread = emu.run_in_thread()
-
-    bus = open_bus(args.interface, args.channel)
 
     def on_term(signum: int, _frame: object) -> None:
         raise KeyboardInterrupt
