@@ -11,20 +11,10 @@ __all__ = ["main", "register"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from ddmr.can.bus import add_bus_arguments
-    from ddmr.can.presets import START
+    from ddmr.can.bus import add_bus_arguments, add_robot_arguments
 
     add_bus_arguments(p)
-    p.add_argument("--left-node", type=int, default=0, help="node id of the left wheel (0)")
-    p.add_argument("--right-node", type=int, default=1, help="node id of the right wheel (1)")
-    p.add_argument(
-        "--start",
-        type=float,
-        nargs=3,
-        metavar=("X", "Y", "THETA"),
-        default=START,
-        help="the robot's true start pose (m, m, rad); default %(default)s",
-    )
+    add_robot_arguments(p, "the robot's true start pose")
     p.add_argument("--cpr", type=int, default=8192, help="encoder counts per turn (8192)")
     p.add_argument(
         "--watchdog-timeout",

@@ -9,7 +9,18 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     import can
 
-__all__ = ["INTERFACES", "BusOpenError", "add_bus_arguments", "open_bus"]
+__all__ = [
+    "INTERFACES",
+    "START",
+    "BusOpenError",
+    "add_bus_arguments",
+    "add_robot_arguments",
+    "open_bus",
+]
+
+#: The robot's default start pose (m, m, rad), shared by ``ddmr run`` and
+#: ``ddmr emulate`` so that the two agree without arguments.
+START = (1.1, 0.8, 0.0)
 
 #: python-can interfaces ddmr supports.
 INTERFACES = ("socketcan", "virtual")
@@ -47,3 +58,17 @@ def add_bus_arguments(p: argparse.ArgumentParser) -> None:
         help="python-can interface (socketcan)",
     )
     p.add_argument("--channel", default="can0", help="bus name, e.g. can0 or vcan0 (can0)")
+
+
+def add_robot_arguments(p: argparse.ArgumentParser, start_help: str) -> None:
+    """The wheels' node ids and the start pose: both commands must agree on them."""
+    p.add_argument("--left-node", type=int, default=0, help="node id of the left wheel (0)")
+    p.add_argument("--right-node", type=int, default=1, help="node id of the right wheel (1)")
+    p.add_argument(
+        "--start",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "THETA"),
+        default=START,
+        help=f"{start_help} (m, m, rad); default %(default)s",
+    )

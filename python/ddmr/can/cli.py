@@ -103,8 +103,8 @@ def main(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    from ddmr.can.bus import add_bus_arguments
-    from ddmr.can.presets import PRESETS, START
+    from ddmr.can.bus import add_bus_arguments, add_robot_arguments
+    from ddmr.can.presets import PRESETS
 
     p = sub.add_parser(
         "run",
@@ -125,16 +125,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--period", type=float, default=None, help="period of a periodic trajectory, s")
     p.add_argument("--duration", type=float, default=None, help="s (default: one period, or 30)")
     p.add_argument("--rate", type=float, default=100.0, help="loop rate, Hz (100)")
-    p.add_argument("--left-node", type=int, default=0, help="node id of the left wheel (0)")
-    p.add_argument("--right-node", type=int, default=1, help="node id of the right wheel (1)")
-    p.add_argument(
-        "--start",
-        type=float,
-        nargs=3,
-        metavar=("X", "Y", "THETA"),
-        default=START,
-        help="where the robot stands at start-up (m, m, rad); default %(default)s",
-    )
+    add_robot_arguments(p, "where the robot stands at start-up")
     p.add_argument("--zeta", type=float, default=0.9, help="scheduled gains' ζ (0.9)")
     p.add_argument("--g", type=float, default=85.0, help="scheduled gains' g (85)")
     p.add_argument("--input-mode", choices=("passthrough", "vel-ramp"), default="passthrough")

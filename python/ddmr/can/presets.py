@@ -10,11 +10,12 @@ import math
 
 from ddmr import trajectories
 from ddmr._core import Trajectory
+from ddmr.can.bus import START as _START
 
 __all__ = ["PRESETS", "START", "preset"]
 
 #: The robot's default start pose (m, m, rad): Klančar's figure-eight start.
-START = (1.1, 0.8, 0.0)
+START = _START
 
 #: name → (what it is, default period or None).
 PRESETS = {

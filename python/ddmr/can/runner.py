@@ -27,6 +27,7 @@ from ddmr import _core
 from ddmr._args import dtype_name, finite_tuple
 from ddmr._core import Gains, Odometry, Robot, Trajectory
 from ddmr.can.axis import AxisBus, BusCounters, ODriveAxis
+from ddmr.can.bus import START
 from ddmr.can.logs import LineLog
 from ddmr.can.protocol import AxisError, AxisState, ControlMode, InputMode
 from ddmr.can.timing import FixedRateLoop, TimingStats
@@ -69,7 +70,7 @@ class RunConfig:
     gains: Gains
     robot: Robot = field(default_factory=Robot.turtlebot3_burger)
     duration: float = 60.0
-    start: tuple[float, float, float] = (1.1, 0.8, 0.0)  #: where the robot stands
+    start: tuple[float, float, float] = START  #: where the robot stands
     rate: float = 100.0  #: loop rate, Hz
     left_node: int = 0
     right_node: int = 1
