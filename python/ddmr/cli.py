@@ -15,7 +15,12 @@ import sys
 from collections.abc import Sequence
 
 #: Modules that each add one subcommand.
-COMMAND_MODULES = ("ddmr.demo", "ddmr.experiments.commands")
+COMMAND_MODULES = (
+    "ddmr.demo",
+    "ddmr.experiments.commands",
+    "ddmr.can.cli",
+    "firmware_sim.cli",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -7,6 +7,7 @@
 
 mod arrays;
 mod batch;
+mod can;
 mod classes;
 mod errors;
 mod primitives;
@@ -23,5 +24,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     primitives::register(m)?;
     simulate::register(m)?;
     batch::register(m)?;
+    can::register(m)?;
     Ok(())
 }
