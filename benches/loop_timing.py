@@ -17,10 +17,10 @@ import platform
 import sys
 
 import can
+
 from ddmr import Gains
 from ddmr.can.presets import preset
 from ddmr.can.runner import RunConfig, run
-
 from firmware_sim import Emulator, make_config
 
 

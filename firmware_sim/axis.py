@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 import can
 import numpy as np
+
 from ddmr.can.protocol import (
     AxisError,
     AxisState,

@@ -48,7 +48,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     from ddmr.can.bus import BusOpenError, open_bus
     from ddmr.can.logs import LineLog
-
     from firmware_sim.emulator import LOG_COLUMNS, Emulator, make_config
 
     try:

@@ -22,13 +22,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import can
-import ddmr
 import numpy as np
+
+import ddmr
 from ddmr.can.axis import BusCounters
 from ddmr.can.logs import LineLog
 from ddmr.can.presets import START
 from ddmr.can.protocol import CanCodecError, decode
-
 from firmware_sim.axis import AxisConfig, AxisSim
 from firmware_sim.plant import GroundTruth
 

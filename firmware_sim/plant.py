@@ -11,8 +11,9 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-import ddmr
 import numpy as np
+
+import ddmr
 from ddmr._args import finite_tuple
 
 __all__ = ["GroundTruth"]

@@ -10,6 +10,9 @@ import can
 import cantools
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
 from ddmr.can.protocol import (
     DBC_PATH,
     MESSAGES,
@@ -19,8 +22,6 @@ from ddmr.can.protocol import (
     encode,
     set_input_vel,
 )
-from hypothesis import given
-from hypothesis import strategies as st
 
 DB = cantools.database.load_file(DBC_PATH)
 

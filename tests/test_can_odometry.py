@@ -11,10 +11,11 @@ import math
 
 import numpy as np
 import pytest
-from ddmr import Robot, _core
-from ddmr.can.odometry import Odometry, odometry_track
 from hypothesis import given
 from hypothesis import strategies as st
+
+from ddmr import Robot, _core
+from ddmr.can.odometry import Odometry, odometry_track
 
 ROBOT = Robot.turtlebot3_burger()
 

@@ -7,9 +7,10 @@ import math
 
 import numpy as np
 import pytest
-from ddmr.can.timing import FixedRateLoop
 from hypothesis import given
 from hypothesis import strategies as st
+
+from ddmr.can.timing import FixedRateLoop
 
 
 def drive(loop: FixedRateLoop, lateness: list[float], work: list[float]) -> list[int]:

@@ -15,13 +15,13 @@ from pathlib import Path
 import can
 import numpy as np
 import pytest
+
 from ddmr import Gains, Robot
 from ddmr.can.axis import AxisBus
 from ddmr.can.logs import LineLog, read_log
 from ddmr.can.presets import preset
 from ddmr.can.protocol import AxisError, AxisState, ControlMode, InputMode, encode
 from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
-
 from firmware_sim import Emulator, make_config
 
 _channels = itertools.count()

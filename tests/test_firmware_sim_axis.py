@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from ddmr.can.protocol import (
     AxisError,
     AxisState,
@@ -15,7 +16,6 @@ from ddmr.can.protocol import (
     decode,
     encode,
 )
-
 from firmware_sim import AxisConfig, AxisSim
 
 DT = 0.001

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import can
 import numpy as np
+
 from ddmr.can.logs import read_log
 
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import cantools
 import numpy as np
+
 from ddmr.can.presets import preset
 from ddmr.can.protocol import DBC_PATH, AxisError, AxisState
 
