@@ -217,3 +217,31 @@ def test_compare_ranks_every_law_on_every_metric():
         assert ranks == sorted(ranks)
         # Mean ranks over n laws average to (n + 1) / 2.
         assert np.mean(ranks) == pytest.approx((len(laws) + 1) / 2)
+
+
+def test_encoder_feedback_sees_odometry_not_the_truth():
+    from ddmr.experiments.batch import Encoders
+
+    line = trajectories.line(0.1)
+    gains = Gains.scheduled(0.9, 85.0)
+    base = Run(line, gains, UNLIMITED, (0.0, 0.0, 0.0))
+    fine = Encoders(cpr=1e9, noise_counts=0.0)
+    # Wheels 3 % larger than the model: odometry under-reads the distance by
+    # 3 %, the controller keeps its belief on the reference, and the true
+    # robot ends 3 % of the 2 m driven (6 cm) ahead.
+    plant = UNLIMITED.with_wheel_radius(0.033 * 1.03)
+    drift = Run(line, gains, UNLIMITED, (0.0, 0.0, 0.0), plant=plant, encoders=fine)
+    noisy = Run(line, gains, UNLIMITED, (0.0, 0.0, 0.0), encoders=Encoders(8192, 2.0, seed=1))
+    other = Run(line, gains, UNLIMITED, (0.0, 0.0, 0.0), encoders=Encoders(8192, 2.0, seed=2))
+    t = run_batch(
+        [base, Run(line, gains, UNLIMITED, (0, 0, 0), encoders=fine), drift, noisy, noisy, other],
+        20.0,
+    )
+    assert t["final_position"][0] < 1e-12
+    assert t["final_position"][1] < 1e-6  # ideal encoders: odometry is the truth
+    assert t["final_position"][2] == pytest.approx(0.03 * 2.0, rel=0.05)
+    assert 1e-6 < t["final_position"][3] < 1e-2  # noise: a small random walk
+    assert t["final_position"][3] == t["final_position"][4], "seeded: a run repeats exactly"
+    assert t["final_position"][3] != t["final_position"][5]
+    with pytest.raises(ValueError, match=r"encoder noise must be finite and >= 0"):
+        run_batch([Run(line, gains, UNLIMITED, (0, 0, 0), encoders=Encoders(8192, -1.0))], 1.0)

@@ -71,12 +71,23 @@ impl<T: Real> Simulation<T> {
         &self.controller
     }
 
-    /// Decides the command at the current sample, then integrates the plant
-    /// over one period with it held. On error nothing advances.
+    /// Decides the command at the current sample from the true pose, then
+    /// integrates the plant over one period with it held. On error nothing
+    /// advances.
     #[inline]
     pub fn step(&mut self) -> Result<StepRecord<T>, Error> {
+        let q = self.q;
+        self.step_measured(&q)
+    }
+
+    /// As [`Simulation::step`], but the controller sees `measured` (an
+    /// estimate such as odometry) instead of the true pose, which alone the
+    /// plant integrates. The record's `q` is the true pose; its
+    /// `command.error` is the error the controller acted on.
+    #[inline]
+    pub fn step_measured(&mut self, measured: &Pose<T>) -> Result<StepRecord<T>, Error> {
         let t = self.controller.time_of(self.k);
-        let command = self.controller.step(&self.q, t)?;
+        let command = self.controller.step(measured, t)?;
         let u = wheels_to_body(&self.plant, &command.wheels);
         let record = StepRecord {
             t,

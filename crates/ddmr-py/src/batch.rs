@@ -4,10 +4,14 @@
 use crate::arrays::{dispatch, read_rows, read_vec, same_len, to_array2};
 use crate::classes::{extract_law, Robot, Trajectory};
 use ddmr_core::metrics::{settling_time, Accumulator, RunMetrics};
-use ddmr_core::{Controller, Law, Pose, Real, Simulation};
+use ddmr_core::tracking::tracking_error;
+use ddmr_core::{Controller, Law, Odometry, Pose, Real, Simulation};
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
+use rand::SeedableRng;
+use rand_distr::{Distribution, Normal};
+use rand_pcg::Pcg64;
 
 /// Settling-band parameters.
 #[derive(Clone, Copy)]
@@ -39,6 +43,17 @@ impl Score {
     }
 }
 
+/// Wheel encoders the controller closes its loop through, instead of the
+/// true pose: positions quantised to `cpr` counts a turn with Gaussian
+/// noise of `noise_counts` counts (seeded, so a run repeats exactly), turned
+/// into a pose by the core's odometry with the controller's robot model.
+#[derive(Clone, Copy)]
+struct Encoders {
+    cpr: f64,
+    noise_counts: f64,
+    seed: u64,
+}
+
 /// What a batch run needs, extracted while the GIL is held.
 #[derive(Clone, Copy)]
 struct Spec {
@@ -47,17 +62,111 @@ struct Spec {
     robot: ddmr_core::Robot<f64>,
     plant: ddmr_core::Robot<f64>,
     q0: (f64, f64, f64),
+    encoders: Option<Encoders>,
+}
+
+/// The true wheel angles and what the encoders make of them.
+struct EncoderModel<T> {
+    enc: Encoders,
+    angle: [f64; 2],
+    rng: Pcg64,
+    noise: Normal<f64>,
+    odometry: Odometry<T>,
+}
+
+impl<T: Real> EncoderModel<T> {
+    fn new(enc: Encoders, robot: ddmr_core::Robot<T>, q0: Pose<T>) -> Result<Self, String> {
+        let noise =
+            Normal::new(0.0, enc.noise_counts).map_err(|e| format!("encoder noise: {e}"))?;
+        let odometry = Odometry::new(robot, q0).map_err(|e| e.to_string())?;
+        let mut m = Self {
+            enc,
+            angle: [0.0; 2],
+            rng: Pcg64::seed_from_u64(enc.seed),
+            noise,
+            odometry,
+        };
+        m.read()?;
+        Ok(m)
+    }
+
+    /// Feeds one reading (right, left; rev) to the odometry.
+    fn read(&mut self) -> Result<(), String> {
+        let mut counts = [0.0; 2];
+        for (c, a) in counts.iter_mut().zip(self.angle) {
+            let exact = a / core::f64::consts::TAU * self.enc.cpr;
+            *c = (exact + self.noise.sample(&mut self.rng)).round() / self.enc.cpr;
+        }
+        self.odometry
+            .update(T::of_f64(counts[0]), T::of_f64(counts[1]))
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    }
+
+    /// The wheels turn at their commanded speeds over one period.
+    fn advance(&mut self, wheels: &ddmr_core::WheelSpeeds<T>, dt: f64) -> Result<(), String> {
+        self.angle[0] += wheels[0].widen() * dt;
+        self.angle[1] += wheels[1].widen() * dt;
+        self.read()
+    }
 }
 
 /// Simulates and scores one run; `pos`/`head` are scratch buffers reused
 /// across the runs a thread does.
+/// Streams samples into the metrics, keeping the two error signals the
+/// settling times need; one per thread, reused from run to run.
+struct Scorer {
+    acc: Accumulator,
+    pos: Vec<f64>,
+    head: Vec<f64>,
+}
+
+impl Scorer {
+    fn new(capacity: usize) -> Self {
+        Self {
+            acc: Accumulator::new(1.0),
+            pos: Vec::with_capacity(capacity),
+            head: Vec::with_capacity(capacity),
+        }
+    }
+
+    fn start(&mut self, dt: f64) {
+        self.acc = Accumulator::new(dt);
+        self.pos.clear();
+        self.head.clear();
+    }
+
+    fn push<T: Real>(
+        &mut self,
+        t: T,
+        e: &ddmr_core::TrackingError<T>,
+        q_ref: &Pose<T>,
+        q: &Pose<T>,
+        wheels: &ddmr_core::WheelSpeeds<T>,
+        saturated: bool,
+    ) {
+        self.acc.push(t, e, q_ref, q, wheels, saturated);
+        let (e1, e2) = (e[0].widen(), e[1].widen());
+        self.pos.push((e1 * e1 + e2 * e2).sqrt());
+        self.head.push(e[2].widen().abs());
+    }
+
+    fn finish(&self, dt: f64, band: Band) -> Score {
+        Score {
+            m: self.acc.finish(),
+            settle_position: settling_time(&self.pos, dt, band.frac, band.floor),
+            settle_heading: settling_time(&self.head, dt, band.frac, band.floor),
+        }
+    }
+}
+
+/// Simulates and scores one run.
 fn score_run<T: Real>(
     s: &Spec,
     samples: usize,
     dt: f64,
     band: Band,
-    pos: &mut Vec<f64>,
-    head: &mut Vec<f64>,
+    scorer: &mut Scorer,
 ) -> Result<Score, String> {
     let err = |e: ddmr_core::Error| e.to_string();
     let ctl = Controller::new(
@@ -68,31 +177,28 @@ fn score_run<T: Real>(
     )
     .map_err(err)?;
     let q0 = Pose::new(T::of_f64(s.q0.0), T::of_f64(s.q0.1), T::of_f64(s.q0.2));
+    let mut encoders = match s.encoders {
+        Some(enc) => Some(EncoderModel::new(enc, *ctl.robot(), q0)?),
+        None => None,
+    };
     let mut sim =
         Simulation::with_plant(ctl, s.plant.cast::<T>().map_err(err)?, q0).map_err(err)?;
-    let mut acc = Accumulator::new(dt);
-    pos.clear();
-    head.clear();
+    scorer.start(dt);
     for k in 0..samples {
-        let r = sim.step().map_err(|e| format!("step {k}: {e}"))?;
+        let measured = encoders.as_ref().map_or(sim.pose(), |m| m.odometry.pose());
+        let r = sim
+            .step_measured(&measured)
+            .map_err(|e| format!("step {k}: {e}"))?;
         let c = &r.command;
-        acc.push(
-            r.t,
-            &c.error,
-            &c.reference.pose,
-            &r.q,
-            &c.wheels,
-            c.saturated,
-        );
-        let (e1, e2) = (c.error[0].widen(), c.error[1].widen());
-        pos.push((e1 * e1 + e2 * e2).sqrt());
-        head.push(c.error[2].widen().abs());
+        // Scored against the truth, whatever the controller believed.
+        let e = tracking_error(&c.reference.pose, &r.q);
+        scorer.push(r.t, &e, &c.reference.pose, &r.q, &c.wheels, c.saturated);
+        if let Some(m) = encoders.as_mut() {
+            m.advance(&c.wheels, dt)
+                .map_err(|e| format!("step {k}: {e}"))?;
+        }
     }
-    Ok(Score {
-        m: acc.finish(),
-        settle_position: settling_time(pos, dt, band.frac, band.floor),
-        settle_heading: settling_time(head, dt, band.frac, band.floor),
-    })
+    Ok(scorer.finish(dt, band))
 }
 
 fn score_all<T: Real>(
@@ -110,10 +216,9 @@ fn score_all<T: Real>(
             .chunks(chunk)
             .map(|part| {
                 scope.spawn(move || {
-                    let (mut pos, mut head) =
-                        (Vec::with_capacity(samples), Vec::with_capacity(samples));
+                    let mut scorer = Scorer::new(samples);
                     part.iter()
-                        .map(|s| score_run::<T>(s, samples, dt, band, &mut pos, &mut head))
+                        .map(|s| score_run::<T>(s, samples, dt, band, &mut scorer))
                         .collect::<Vec<_>>()
                 })
             })
@@ -170,8 +275,9 @@ fn scores_dict<'py>(
 }
 
 /// Simulates every run in `runs` (tuples of trajectory, law, robot, plant or
-/// None, q0) for `samples` samples and returns their metrics, without the
-/// GIL and on all cores.
+/// None, q0, and encoders as (counts per turn, noise in counts, seed) or
+/// None) for `samples` samples and returns their metrics, scored against
+/// the true pose, without the GIL and on all cores.
 #[pyfunction]
 #[pyo3(signature = (runs, samples, dt, dtype, settle_frac=0.02, settle_floor=1e-9))]
 #[allow(clippy::too_many_arguments)]
@@ -188,7 +294,7 @@ fn simulate_batch<'py>(
     for (i, item) in runs.iter().enumerate() {
         let t = item.cast::<PyTuple>().map_err(|_| {
             pyo3::exceptions::PyTypeError::new_err(format!(
-                "runs[{i}] must be a tuple (trajectory, law, robot, plant, q0)"
+                "runs[{i}] must be a tuple (trajectory, law, robot, plant, q0, encoders)"
             ))
         })?;
         let trajectory = t.get_item(0)?.cast::<Trajectory>()?.get().0;
@@ -201,12 +307,34 @@ fn simulate_batch<'py>(
             plant_obj.cast::<Robot>()?.get().0
         };
         let q0: (f64, f64, f64) = t.get_item(4)?.extract()?;
+        let enc_obj = t.get_item(5)?;
+        let encoders = if enc_obj.is_none() {
+            None
+        } else {
+            let (cpr, noise_counts, seed): (f64, f64, u64) = enc_obj.extract()?;
+            if !(cpr.is_finite() && cpr >= 1.0) {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "runs[{i}] encoder counts per turn must be finite and >= 1, got {cpr}"
+                )));
+            }
+            if !(noise_counts.is_finite() && noise_counts >= 0.0) {
+                return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                    "runs[{i}] encoder noise must be finite and >= 0 counts, got {noise_counts}"
+                )));
+            }
+            Some(Encoders {
+                cpr,
+                noise_counts,
+                seed,
+            })
+        };
         specs.push(Spec {
             trajectory,
             law,
             robot,
             plant,
             q0,
+            encoders,
         });
     }
     let band = Band {
@@ -246,20 +374,12 @@ fn run_metrics_t<'py, T: Real + numpy::Element>(
         ("wheel", wheel.len()),
         ("saturated", sat.len()),
     ])?;
-    let mut acc = Accumulator::new(dt);
-    let (mut pos, mut head) = (Vec::with_capacity(t.len()), Vec::with_capacity(t.len()));
+    let mut scorer = Scorer::new(t.len());
+    scorer.start(dt);
     for k in 0..t.len() {
-        acc.push(t[k], &e[k], &q_ref[k], &q[k], &wheel[k], sat[k]);
-        let (e1, e2) = (e[k][0].widen(), e[k][1].widen());
-        pos.push((e1 * e1 + e2 * e2).sqrt());
-        head.push(e[k][2].widen().abs());
+        scorer.push(t[k], &e[k], &q_ref[k], &q[k], &wheel[k], sat[k]);
     }
-    let score = Score {
-        m: acc.finish(),
-        settle_position: settling_time(&pos, dt, band.frac, band.floor),
-        settle_heading: settling_time(&head, dt, band.frac, band.floor),
-    };
-    scores_dict(py, &[Ok(score)])
+    scores_dict(py, &[Ok(scorer.finish(dt, band))])
 }
 
 /// Metrics of one recorded run (the arrays of a `SimResult`).

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -13,7 +14,25 @@ from ddmr._args import dtype_name, finite_tuple, positive
 from ddmr._core import Gains, Law, Robot, Trajectory
 from ddmr.metrics import METRIC_NAMES, Metrics
 
-__all__ = ["Run", "run_batch"]
+__all__ = ["Encoders", "Run", "run_batch"]
+
+
+@dataclass(frozen=True)
+class Encoders:
+    """Close the loop through wheel encoders and odometry, not the true pose.
+
+    Each wheel's position is read as ``round(turns·cpr + N(0, noise_counts))``
+    counts every step (seeded: a run repeats exactly) and the core's
+    odometry, with the controller's robot model, turns the readings into
+    the pose the controller sees. Metrics still compare the true pose.
+    """
+
+    cpr: float = 8192.0
+    noise_counts: float = 0.0
+    seed: int = 0
+
+    def as_tuple(self) -> tuple[float, float, int]:
+        return (self.cpr, self.noise_counts, self.seed)
 
 
 @dataclass(frozen=True)
@@ -25,9 +44,11 @@ class Run:
     robot: Robot
     q0: tuple[float, float, float]
     plant: Robot | None = None
+    encoders: Encoders | None = None
 
     def as_tuple(self) -> tuple:
-        return (self.trajectory, self.law, self.robot, self.plant, self.q0)
+        enc = None if self.encoders is None else self.encoders.as_tuple()
+        return (self.trajectory, self.law, self.robot, self.plant, self.q0, enc)
 
 
 def run_batch(
@@ -38,12 +59,14 @@ def run_batch(
     progress: bool = False,
     chunk: int = 500,
     settle_frac: float = 0.02,
+    settle_floor: float = 1e-9,
 ) -> dict[str, Any]:
     """Simulates and scores every run; returns metric arrays, one row a run.
 
     Runs go to Rust ``chunk`` at a time (each chunk on all cores without the
     GIL) so that a progress bar can move; results are the same for any
-    chunk size.
+    chunk size. The settling band is ``max(settle_frac·peak, settle_floor)``
+    of each error signal.
     """
     duration, dt = positive("duration", duration), positive("dt", dt)
     steps = round(duration / dt)
@@ -51,6 +74,8 @@ def run_batch(
         raise ValueError(f"duration/dt must give at least 1 step, got {duration}/{dt}")
     if not 0 < settle_frac < 1:
         raise ValueError(f"settle_frac must be in (0, 1), got {settle_frac}")
+    if not (math.isfinite(settle_floor) and settle_floor >= 0):
+        raise ValueError(f"settle_floor must be finite and >= 0, got {settle_floor}")
     d = dtype_name(dtype)
     if not runs:
         raise ValueError("runs must hold at least one Run")
@@ -64,7 +89,7 @@ def run_batch(
     parts = []
     for start in range(0, len(runs), chunk):
         part = [r.as_tuple() for r in runs[start : start + chunk]]
-        parts.append(_core.simulate_batch(part, steps + 1, dt, d, settle_frac))
+        parts.append(_core.simulate_batch(part, steps + 1, dt, d, settle_frac, settle_floor))
         if bar is not None:
             bar.update(len(part))
     if bar is not None:

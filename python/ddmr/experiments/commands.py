@@ -391,10 +391,16 @@ COMPARE_SETUP = f"""## Setup
   scheduled gains (ζ = 0.9, g = 85); Kanayama et al. (Kx = 10, Ky = 64,
   Kθ = 16); RAMSETE (b = 2, ζ = 0.7); and the paper's law with a 2×3 K from
   python-control's `place` at the reference's initial (v_r, ω_r).
-- Conditions: no wheel limit; the Burger's limit (6.67 rad/s); the limit plus
-  a plant whose wheels are 3 % larger than the controller assumes.
+- Conditions: no wheel limit; the Burger's limit (6.67 rad/s); the limit
+  with wheels 3 % larger than the controller assumes (feedback of the true
+  pose); and the limit with the loop closed through the wheel encoders
+  (8192 counts a turn, 2 counts of Gaussian noise a reading, seeded) and the
+  core's odometry instead of the true pose. Every metric compares the true
+  pose with the reference.
 - Initial offsets from the reference's start, in its frame (along, left,
   heading): {cmp.OFFSETS}.
+- Settling time: entry for good into max(2 % of the error's peak, 1 mm)
+  (1 mrad for the heading).
 - Rankings: within each (reference, condition, offset) the laws are ranked
   1 … n; the number is the mean rank over all of them (lower is better)."""
 

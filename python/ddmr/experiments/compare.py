@@ -17,7 +17,7 @@ import numpy as np
 
 from ddmr import controllers, trajectories
 from ddmr._core import Gains, Law, Robot, Trajectory
-from ddmr.experiments.batch import Run, run_batch
+from ddmr.experiments.batch import Encoders, Run, run_batch
 
 BURGER = Robot.turtlebot3_burger()
 
@@ -71,13 +71,21 @@ def laws(reference: Trajectory) -> dict[str, Gains | Law]:
 class Condition:
     name: str
     limits: bool
-    radius_scale: float  #: plant wheel radius / the controller's assumed radius
+    radius_scale: float = 1.0  #: plant wheel radius / the controller's assumed radius
+    encoders: Encoders | None = None  #: feedback through noisy encoders and odometry
 
 
+#: Encoder feedback: 8192 counts a turn, 2 counts of noise a reading.
+NOISY_ENCODERS = Encoders(cpr=8192.0, noise_counts=2.0, seed=2017)
+
+#: The disturbances come one at a time: together, odometry with a wrong
+#: wheel radius drifts by 3 % of the distance driven, which no feedback on
+#: the odometry can see, and that drift would hide everything else.
 CONDITIONS = (
-    Condition("unlimited", False, 1.0),
-    Condition("Burger limits", True, 1.0),
-    Condition("Burger + 3 % wheel-radius error", True, 1.03),
+    Condition("unlimited", False),
+    Condition("Burger limits", True),
+    Condition("Burger + 3 % wheel radius", True, radius_scale=1.03),
+    Condition("Burger + encoder feedback", True, encoders=NOISY_ENCODERS),
 )
 
 
@@ -108,16 +116,24 @@ def cases() -> list[dict[str, Any]]:
                             "condition": cond.name,
                             "offset": oi,
                             "law": law_name,
-                            "run": Run(ref, law, robot, q0, plant),
+                            "run": Run(ref, law, robot, q0, plant, cond.encoders),
                         }
                     )
     return out
 
 
+#: Settling band floor (m for position, rad for heading): below a millimetre
+#: the encoder-feedback runs wander with the encoder noise, which is not a
+#: failure to settle.
+SETTLE_FLOOR = 1e-3
+
+
 def run(duration: float = 60.0, dt: float = 0.01, progress: bool = False) -> list[dict[str, Any]]:
     """Runs the comparison; one record a case."""
     cs = cases()
-    table = run_batch([c["run"] for c in cs], duration, dt, progress=progress)
+    table = run_batch(
+        [c["run"] for c in cs], duration, dt, progress=progress, settle_floor=SETTLE_FLOOR
+    )
     records = []
     for i, c in enumerate(cs):
         rec = {k: v for k, v in c.items() if k != "run"}
