@@ -15,7 +15,13 @@ import sys
 from collections.abc import Sequence
 
 #: Modules that each add one subcommand.
-COMMAND_MODULES = ("ddmr.demo", "ddmr.experiments.commands", "ddmr.parity_cli")
+COMMAND_MODULES = (
+    "ddmr.demo",
+    "ddmr.experiments.commands",
+    "ddmr.can.cli",
+    "firmware_sim.cli",
+    "ddmr.parity_cli",
+)
 
 
 def build_parser() -> argparse.ArgumentParser:

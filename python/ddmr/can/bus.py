@@ -1,0 +1,74 @@
+"""Opening the CAN bus: SocketCAN for real (and vcan) buses, python-can's
+``virtual`` bus for in-process runs and tests."""
+
+from __future__ import annotations
+
+import argparse
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    import can
+
+__all__ = [
+    "INTERFACES",
+    "START",
+    "BusOpenError",
+    "add_bus_arguments",
+    "add_robot_arguments",
+    "open_bus",
+]
+
+#: The robot's default start pose (m, m, rad), shared by ``ddmr run`` and
+#: ``ddmr emulate`` so that the two agree without arguments.
+START = (1.1, 0.8, 0.0)
+
+#: python-can interfaces ddmr supports.
+INTERFACES = ("socketcan", "virtual")
+
+
+class BusOpenError(OSError):
+    """The bus could not be opened (no such interface, no CAN in this kernel)."""
+
+
+def open_bus(interface: str, channel: str, **kwargs: object) -> can.BusABC:
+    """A python-can bus; classic CAN with 11-bit ids is all CAN Simple needs."""
+    import can
+
+    if interface not in INTERFACES:
+        raise ValueError(f"interface must be one of {', '.join(INTERFACES)}, got {interface!r}")
+    if not channel:
+        raise ValueError("channel must be a non-empty name (e.g. can0, vcan0)")
+    try:
+        return can.Bus(interface=interface, channel=channel, **kwargs)
+    except (OSError, can.CanError) as e:
+        hint = ""
+        if interface == "socketcan":
+            hint = (
+                f" (is {channel} up? for a virtual bus: modprobe vcan; "
+                f"ip link add dev {channel} type vcan; ip link set up {channel})"
+            )
+        raise BusOpenError(f"cannot open {interface} bus {channel!r}: {e}{hint}") from e
+
+
+def add_bus_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--interface",
+        choices=INTERFACES,
+        default="socketcan",
+        help="python-can interface (socketcan)",
+    )
+    p.add_argument("--channel", default="can0", help="bus name, e.g. can0 or vcan0 (can0)")
+
+
+def add_robot_arguments(p: argparse.ArgumentParser, start_help: str) -> None:
+    """The wheels' node ids and the start pose: both commands must agree on them."""
+    p.add_argument("--left-node", type=int, default=0, help="node id of the left wheel (0)")
+    p.add_argument("--right-node", type=int, default=1, help="node id of the right wheel (1)")
+    p.add_argument(
+        "--start",
+        type=float,
+        nargs=3,
+        metavar=("X", "Y", "THETA"),
+        default=START,
+        help=f"{start_help} (m, m, rad); default %(default)s",
+    )
