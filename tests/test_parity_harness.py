@@ -149,6 +149,31 @@ def test_commuted_operands_are_still_bit_identical(monkeypatch):
         assert c.identical, str(c)
 
 
+def test_odometry_difference_in_rad_is_caught(monkeypatch):
+    # Converting each absolute position to rad before subtracting loses the
+    # exactness of close positions: mathematically equal, different bits.
+    from ddmr.reference import kinematics, odometry
+
+    rng = np.random.default_rng(11)
+    case = dict(parity.random_cases(rng, 500, "float32"))["odometry_track"]
+    assert parity.check_primitive("odometry_track", "float32", **case).identical
+
+    def track(robot, q0, positions):
+        q, last, out = q0, None, []
+        for right, left in positions:
+            if last is not None:
+                d_r = kinematics.rev_to_rad(right) - kinematics.rev_to_rad(last[0])
+                d_l = kinematics.rev_to_rad(left) - kinematics.rev_to_rad(last[1])
+                q = odometry.arc_step(robot, q, d_r, d_l)
+            last = (right, left)
+            out.append(q)
+        return out, None
+
+    monkeypatch.setattr(odometry, "track", track)
+    c = parity.check_primitive("odometry_track", "float32", **case)
+    assert not c.identical and c.difference.field == "q" and c.difference.step >= 1, str(c)
+
+
 def test_perturbed_primitive_is_caught(monkeypatch):
     rng = np.random.default_rng(7)
     cases = dict(parity.random_cases(rng, 400, "float64"))

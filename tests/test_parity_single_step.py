@@ -214,6 +214,34 @@ def test_controller_step(dtype, robot, law, traj, dt, n, data):
     assert_identical(c)
 
 
+@SETTINGS
+@given(dtypes, robots, st.integers(1, 40), st.data())
+def test_odometry_track(dtype, robot, n, data):
+    q0 = data.draw(st.tuples(coords, coords, st.floats(-10, 10)))
+    step = floats(-0.2, 0.2, dtype) | values(dtype, 1.0)
+    increments = data.draw(hnp.arrays(np.dtype(dtype), (n, 2), elements=step))
+    origin = data.draw(hnp.arrays(np.dtype(dtype), 2, elements=values(dtype, 1e3)))
+    with np.errstate(all="ignore"):
+        positions = (origin + np.cumsum(increments, axis=0)).astype(dtype)
+    if data.draw(st.booleans()):  # a refused row: the same error on both sides
+        i = data.draw(st.integers(0, n - 1))
+        positions[i, data.draw(st.integers(0, 1))] = data.draw(st.sampled_from([np.nan, np.inf]))
+    c = parity.check_primitive("odometry_track", dtype, robot=robot, q0=q0, positions=positions)
+    assert_identical(c)
+
+
+@SETTINGS
+@given(dtypes, st.integers(0, 63), st.integers(1, 12), st.data())
+def test_can_set_input_vel(dtype, node, n, data):
+    speeds = st.floats(-1e3, 1e3) | st.floats(allow_nan=False) | st.sampled_from(edge_values(dtype))
+    w = data.draw(hnp.arrays(np.float64, n, elements=speeds))
+    torque = data.draw(hnp.arrays(np.float64, n, elements=st.floats(-10, 10)))
+    c = parity.check_primitive(
+        "can_set_input_vel", dtype, node=node, wheel_rad_s=w, torque_ff=torque
+    )
+    assert_identical(c)
+
+
 # Deterministic edge cases that must be among those checked, whatever hypothesis draws.
 
 

@@ -32,16 +32,25 @@ from numpy.typing import NDArray
 
 import ddmr
 from ddmr import _core
+from ddmr.reference import can as r_can
 from ddmr.reference import controller as r_controller
 from ddmr.reference import gains as r_gains
 from ddmr.reference import integrate as r_integrate
 from ddmr.reference import kinematics as r_kinematics
 from ddmr.reference import law as r_law
 from ddmr.reference import math as r_math
+from ddmr.reference import odometry as r_odometry
 from ddmr.reference import saturation as r_saturation
 from ddmr.reference import tracking as r_tracking
 from ddmr.reference import trajectory as r_trajectory
-from ddmr.reference.params import GainParams, LawParams, RobotParams, TrajectoryParams
+from ddmr.reference.params import (
+    GainParams,
+    LawParams,
+    RobotParams,
+    TrajectoryParams,
+    cast,
+    finite,
+)
 from ddmr.reference.sim import Run, simulate_many
 from ddmr.reference.vectors import BodySpeed, Pose, TrackingError, WheelSpeeds, columns, rows
 from ddmr.simulation import SimResult, SimulationError
@@ -402,6 +411,52 @@ def _ref_step(robot, law, trajectory, dt, q, t, dtype) -> dict:
     }
 
 
+def _core_odometry(robot: Any, q0: tuple, positions: NDArray, dtype: str) -> dict:
+    try:
+        return {"q": _core.odometry_track(robot, q0, positions, dtype)}
+    except ValueError as e:
+        return {"error": str(e)}
+
+
+def _ref_odometry(robot: Any, q0: tuple, positions: NDArray, dtype: str) -> dict:
+    ft = np.dtype(dtype).type
+    try:
+        r = RobotParams.of(robot, ft)
+        start = Pose(*(finite(n, cast(v, ft)) for n, v in zip(("q0.x", "q0.y", "q0.theta"), q0)))
+    except ValueError as e:
+        return {"error": str(e)}
+    poses, fault = r_odometry.track(r, start, positions)
+    if fault is not None:
+        return {"error": f"row {fault[0]}: {fault[1]} is not finite (NaN or infinite)"}
+    return {"q": np.array([[p.x, p.y, p.theta] for p in poses], dtype=ft).reshape(-1, 3)}
+
+
+def _wires(rows: list) -> dict:
+    return {
+        "id": np.array([w[0] for w in rows], dtype=np.uint16),
+        "data": np.frombuffer(b"".join(w[1] for w in rows), dtype=np.uint8).reshape(-1, 8),
+        "rtr": np.array([w[2] for w in rows], dtype=bool),
+        "dlc": np.array([w[3] for w in rows], dtype=np.uint8),
+    }
+
+
+def _core_set_input_vel(node: int, wheel_rad_s: NDArray, torque_ff: NDArray, dtype: str) -> dict:
+    rows = [
+        _core.can_set_input_vel(node, float(w), float(f), dtype)
+        for w, f in zip(wheel_rad_s, torque_ff)
+    ]
+    return _wires(rows)
+
+
+def _ref_set_input_vel(node: int, wheel_rad_s: NDArray, torque_ff: NDArray, dtype: str) -> dict:
+    ft = np.dtype(dtype).type
+    rows = []
+    for w, f in zip(wheel_rad_s, torque_ff):
+        ident, data = r_can.set_input_vel(node, cast(w, ft), float(f))
+        rows.append((ident, data, False, 8))
+    return _wires(rows)
+
+
 def _with_robot(core_fn: str, ref_fn: Callable, out: str) -> tuple[Callable, Callable]:
     def core(robot: Any, x: NDArray, dtype: str) -> dict:
         return {out: getattr(_core, core_fn)(robot, x, dtype)}
@@ -459,6 +514,8 @@ PRIMITIVES: dict[str, Primitive] = {
             _ref_sample,
         ),
         Primitive("controller_step", _core_step, _ref_step),
+        Primitive("odometry_track", _core_odometry, _ref_odometry),
+        Primitive("can_set_input_vel", _core_set_input_vel, _ref_set_input_vel),
     ]
 }
 
@@ -607,4 +664,21 @@ def random_cases(rng: np.random.Generator, n: int, dtype: str) -> list[tuple[str
             "t": steps,
         }
         cases.append(("controller_step", step))
+    # Encoder positions (rev) of a robot driving about: random increments.
+    start = tuple(float(x) for x in rng.uniform(-5, 5, 3))
+    steps_rev = rng.normal(0.0, 0.05, (n, 2)) + rng.uniform(-0.02, 0.02, 2)
+    positions = (np.cumsum(steps_rev, axis=0) + rng.uniform(-100, 100, 2)).astype(t)
+    cases.append(
+        ("odometry_track", {"robot": random_robot(rng), "q0": start, "positions": positions})
+    )
+    cases.append(
+        (
+            "can_set_input_vel",
+            {
+                "node": int(rng.integers(0, 64)),
+                "wheel_rad_s": m((n,), 30.0).astype(np.float64),
+                "torque_ff": rng.uniform(-1, 1, n),
+            },
+        )
+    )
     return cases

@@ -11,12 +11,14 @@ module                        what it holds (paper equations)
 :mod:`~.kinematics`           eq. (9) unicycle, eqs. (2)–(7) wheel/body conversions
 :mod:`~.tracking`             eq. (10) tracking error, heading wrapping
 :mod:`~.gains`                explicit, pole-placement (eq. 17) and scheduled gains
-:mod:`~.law`                  eqs. (12) + (16), feed-forward plus linear feedback
+:mod:`~.law`                  eqs. (12) + (16); Kanayama, RAMSETE, matrix gain
 :mod:`~.saturation`           curvature-keeping wheel-speed limits
 :mod:`~.trajectory`           analytic references (arc, circle, figure-eight, lemniscate)
 :mod:`~.integrate`            the RK4 step
 :mod:`~.controller`           one control step
 :mod:`~.sim`                  the closed loop: :func:`simulate`
+:mod:`~.odometry`             the pose from wheel encoder positions (exact arcs)
+:mod:`~.can`                  rad/s to the bus's f32 rev/s, Set_Input_Vel bytes
 ============================  =====================================================
 
 The route for transcendentals: sin, cos and atan2 call the extension's

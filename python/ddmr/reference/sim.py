@@ -98,6 +98,8 @@ def simulate_many(
     """
     t = _args.DTYPES[_args.dtype_name(dtype)]
     prep = [_prepare(r, t) for r in runs]
+    if not prep:
+        return []
     n = max(p.samples for p in prep)
     # One batch per kind of law, so that each step evaluates one formula.
     out: list = [None] * len(prep)
