@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "ddmr.experiments.commands",
     "ddmr.can.cli",
     "firmware_sim.cli",
+    "ddmr.parity_cli",
 )
 
 
