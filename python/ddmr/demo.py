@@ -34,49 +34,41 @@ def _table(title: str, res: SimResult) -> str:
 
 
 def run() -> list[tuple[str, SimResult]]:
-    """The demo's three runs."""
-    burger = Robot.turtlebot3_burger()
-    runs = []
-    runs.append(
+    """The demo's three runs: (title, result)."""
+    slow_eight = trajectories.figure_eight(period=60.0)
+    klancar = trajectories.figure_eight(period=30.0)
+    scheduled = Gains.scheduled(0.9, 85.0)
+    cases = [
         (
             "Paper scenario: reference (v_r, w_r) = (0.01 m/s, 0.02 rad/s) from (0, 0, 0); "
             "robot starts at (0, 0, 0.78); pole placement zeta = 0.6, omega_n = 2",
-            simulate(
-                trajectories.constant(0.01, 0.02, start=(0, 0, 0)),
-                Gains.pole_placement(0.6, 2.0),
-                robot=burger,
-                q0=(0.0, 0.0, 0.78),
-                duration=20.0,
-            ),
-        )
-    )
-    runs.append(
+            trajectories.constant(0.01, 0.02, start=(0, 0, 0)),
+            Gains.pole_placement(0.6, 2.0),
+            (0.0, 0.0, 0.78),
+            20.0,
+        ),
         (
             "Figure-eight, period 60 s (peak 0.16 m/s), from (1.1, 0.8, 0); "
             "scheduled gains zeta = 0.9, g = 85",
-            simulate(
-                trajectories.figure_eight(period=60.0),
-                Gains.scheduled(0.9, 85.0),
-                robot=burger,
-                q0=(1.1, 0.8, 0.0),
-                duration=60.0,
-            ),
-        )
-    )
-    runs.append(
+            slow_eight,
+            scheduled,
+            (1.1, 0.8, 0.0),
+            60.0,
+        ),
         (
             "Klancar's figure-eight, period 30 s (peak 0.33 m/s > Burger's 0.22 m/s): "
             "the wheel limit scales both wheels, keeping the curvature",
-            simulate(
-                trajectories.figure_eight(period=30.0),
-                Gains.scheduled(0.9, 85.0),
-                robot=burger,
-                q0=(1.1, 0.8, 0.0),
-                duration=30.0,
-            ),
-        )
-    )
-    return runs
+            klancar,
+            scheduled,
+            (1.1, 0.8, 0.0),
+            30.0,
+        ),
+    ]
+    burger = Robot.turtlebot3_burger()
+    return [
+        (title, simulate(ref, gains, robot=burger, q0=q0, duration=duration))
+        for title, ref, gains, q0, duration in cases
+    ]
 
 
 def main(_args: argparse.Namespace | None = None) -> int:

@@ -10,6 +10,15 @@ use ddmr_core::{
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+/// `Class.kind(k=v, ...)`: a repr that reads as the constructor call.
+fn call_repr(class: &str, kind: &str, params: &Bound<'_, PyDict>) -> PyResult<String> {
+    let mut args = Vec::with_capacity(params.len());
+    for (k, v) in params.iter() {
+        args.push(format!("{k}={}", v.repr()?));
+    }
+    Ok(format!("{class}.{kind}({})", args.join(", ")))
+}
+
 #[pyclass(frozen, module = "ddmr._core", name = "Robot")]
 #[derive(Clone, Copy)]
 pub struct Robot(pub CoreRobot<f64>);
@@ -137,18 +146,7 @@ impl Gains {
     }
 
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        let params = self.params(py)?;
-        let args: Vec<String> = params
-            .iter()
-            .map(|(k, v)| {
-                format!(
-                    "{}={}",
-                    k,
-                    v.repr().map(|r| r.to_string()).unwrap_or_default()
-                )
-            })
-            .collect();
-        Ok(format!("Gains.{}({})", self.kind(), args.join(", ")))
+        call_repr("Gains", self.kind(), &self.params(py)?)
     }
 }
 
@@ -266,18 +264,7 @@ impl Trajectory {
     }
 
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        let params = self.params(py)?;
-        let args: Vec<String> = params
-            .iter()
-            .map(|(k, v)| {
-                format!(
-                    "{}={}",
-                    k,
-                    v.repr().map(|r| r.to_string()).unwrap_or_default()
-                )
-            })
-            .collect();
-        Ok(format!("Trajectory.{}({})", self.kind(), args.join(", ")))
+        call_repr("Trajectory", self.kind(), &self.params(py)?)
     }
 }
 
@@ -351,18 +338,7 @@ impl Law {
     }
 
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        let params = self.params(py)?;
-        let args: Vec<String> = params
-            .iter()
-            .map(|(k, v)| {
-                format!(
-                    "{}={}",
-                    k,
-                    v.repr().map(|r| r.to_string()).unwrap_or_default()
-                )
-            })
-            .collect();
-        Ok(format!("Law.{}({})", self.kind(), args.join(", ")))
+        call_repr("Law", self.kind(), &self.params(py)?)
     }
 }
 
