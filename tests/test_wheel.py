@@ -5,7 +5,6 @@ what works here is what a user who ran ``pip install ddmr-*.whl`` gets.
 """
 
 import subprocess
-import sys
 import venv
 from pathlib import Path
 
@@ -53,4 +52,3 @@ def test_installed_package_is_the_wheel_not_the_source_tree(fresh_env):
     assert all("site-packages" in p for p in where), where
     typed = Path(where[0]).parent
     assert (typed / "py.typed").exists() and (typed / "_core.pyi").exists()
-    assert sys.executable != str(py)

@@ -44,3 +44,17 @@ def positive(name: str, value: float) -> float:
     if not (math.isfinite(v) and v > 0):
         raise ValueError(f"{name} must be finite and > 0, got {value!r}")
     return v
+
+
+def step_count(
+    duration: float, dt: float, max_steps: int | None = None
+) -> tuple[float, float, int]:
+    """Validated ``(duration, dt, round(duration/dt))`` for a run of at least one step."""
+    duration, dt = positive("duration", duration), positive("dt", dt)
+    steps = round(duration / dt)
+    if steps < 1 or (max_steps is not None and steps > max_steps):
+        allowed = "at least 1" if max_steps is None else f"between 1 and {max_steps}"
+        raise ValueError(
+            f"duration/dt must give {allowed} steps, got {duration}/{dt} = {duration / dt:.6g}"
+        )
+    return duration, dt, steps

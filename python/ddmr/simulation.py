@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ddmr import _core
-from ddmr._args import dtype_name, finite_tuple, positive
+from ddmr._args import dtype_name, finite_tuple, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
 
 __all__ = ["MAX_SAMPLES", "SimResult", "SimulationError", "simulate"]
@@ -118,14 +118,7 @@ def simulate(
     if not isinstance(trajectory, Trajectory):
         raise TypeError(f"trajectory must be a ddmr.Trajectory, got {type(trajectory).__name__}")
     robot = Robot.turtlebot3_burger() if robot is None else robot
-    duration = positive("duration", duration)
-    dt = positive("dt", dt)
-    steps = round(duration / dt)
-    if not 1 <= steps < MAX_SAMPLES:
-        raise ValueError(
-            f"duration/dt must give between 1 and {MAX_SAMPLES - 1} steps, "
-            f"got {duration}/{dt} = {duration / dt:.6g}"
-        )
+    duration, dt, steps = step_count(duration, dt, MAX_SAMPLES - 1)
     q0 = finite_tuple("q0", q0, 3)
     d = dtype_name(dtype)
     out = _core.simulate(trajectory, gains, robot, q0, steps + 1, dt, d, plant)

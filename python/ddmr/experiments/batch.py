@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from ddmr import _core
-from ddmr._args import dtype_name, finite_tuple, positive
+from ddmr._args import dtype_name, finite_tuple, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
 from ddmr.metrics import METRIC_NAMES, Metrics
 
@@ -68,10 +68,7 @@ def run_batch(
     chunk size. The settling band is ``max(settle_frac·peak, settle_floor)``
     of each error signal.
     """
-    duration, dt = positive("duration", duration), positive("dt", dt)
-    steps = round(duration / dt)
-    if steps < 1:
-        raise ValueError(f"duration/dt must give at least 1 step, got {duration}/{dt}")
+    duration, dt, steps = step_count(duration, dt)
     if not 0 < settle_frac < 1:
         raise ValueError(f"settle_frac must be in (0, 1), got {settle_frac}")
     if not (math.isfinite(settle_floor) and settle_floor >= 0):

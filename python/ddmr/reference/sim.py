@@ -72,11 +72,7 @@ class _Prepared:
 
 def _prepare(run: Run, t: type) -> _Prepared:
     # ddmr.simulate's own argument checks, then the core's casts and checks.
-    duration = _args.positive("duration", run.duration)
-    dt = _args.positive("dt", run.dt)
-    steps = round(duration / dt)
-    if not 1 <= steps < MAX_SAMPLES:
-        raise ValueError(f"duration/dt must give between 1 and {MAX_SAMPLES - 1} steps")
+    _, dt, steps = _args.step_count(run.duration, run.dt, MAX_SAMPLES - 1)
     q0 = _args.finite_tuple("q0", run.q0, 3)
     robot = RobotParams.of(BURGER if run.robot is None else run.robot, t)
     plant = robot if run.plant is None else RobotParams.of(run.plant, t)
