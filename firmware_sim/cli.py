@@ -6,12 +6,14 @@ import argparse
 import signal
 import sys
 from collections.abc import Sequence
+from contextlib import ExitStack
 
 __all__ = ["main", "register"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
+    from ddmr.cli import nonnegative_int, output_file
 
     add_bus_arguments(p)
     add_robot_arguments(p, "the robot's true start pose")
@@ -39,67 +41,67 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--encoder-noise", type=float, default=0.0, help="position noise std, counts")
     g.add_argument("--drop", type=float, default=0.0, help="probability a frame is lost")
     g.add_argument("--delay", type=float, default=0.0, help="latency added to every frame, s")
-    g.add_argument("--seed", type=int, default=None, help="random seed for noise and drop")
+    g.add_argument(
+        "--seed", type=nonnegative_int, default=None, help="random seed for noise and drop"
+    )
     p.add_argument("--duration", type=float, default=None, help="stop after this many s")
-    p.add_argument("--log", default=None, help="ground-truth log (.csv or .jsonl)")
+    p.add_argument(
+        "--log", type=output_file, default=None, help="ground-truth log (.csv or .jsonl)"
+    )
     p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
 
 
 def run(args: argparse.Namespace) -> int:
-    from ddmr.can.bus import BusOpenError, open_bus
-    from ddmr.can.logs import LineLog
+    """Bad arguments raise ``ValueError`` and a bus that cannot open ``OSError``:
+    ``ddmr.cli.run_command`` reports either as one line, exit status 2."""
+    from ddmr.can.bus import open_bus
+    from ddmr.can.logs import LineLog, log_format
     from firmware_sim.emulator import LOG_COLUMNS, Emulator, make_config
+    from firmware_sim.plant import GroundTruth
 
-    try:
-        cfg = make_config(
-            left_node=args.left_node,
-            right_node=args.right_node,
-            start=args.start,
-            cpr=args.cpr,
-            watchdog_timeout=args.watchdog_timeout,
-            vel_limit=args.vel_limit,
-            vel_ramp_rate=args.vel_ramp_rate,
-            encoder_noise=args.encoder_noise,
-            tick=args.tick,
-            heartbeat_period=args.heartbeat_period,
-            encoder_period=args.encoder_period,
-            radius_scale=tuple(args.radius_scale),
-            drop=args.drop,
-            delay=args.delay,
-            seed=args.seed,
-        )
-        if args.duration is not None and not args.duration > 0:
-            raise ValueError(f"duration must be > 0 s, got {args.duration!r}")
-        log = LineLog(args.log, LOG_COLUMNS, args.log_format) if args.log else None
-    except ValueError as e:
-        print(f"ddmr emulate: {e}", file=sys.stderr)
-        return 2
-    try:
-        bus = open_bus(args.interface, args.channel)
-    except BusOpenError as e:
-        print(f"ddmr emulate: {e}", file=sys.stderr)
-        if log is not None:
-            log.close()
-        return 1
-    emu = Emulator(bus, cfg, log)
-
-    def on_signal(signum: int, _frame: object) -> None:
-        emu.stop()
-
-    signal.signal(signal.SIGTERM, on_signal)
-    signal.signal(signal.SIGINT, on_signal)
-    print(
-        f"emulating ODrive nodes {cfg.left_node} (left) and {cfg.right_node} (right) "
-        f"on {args.interface}:{args.channel}; Ctrl-C stops",
-        file=sys.stderr,
-        flush=True,
+    cfg = make_config(
+        left_node=args.left_node,
+        right_node=args.right_node,
+        start=args.start,
+        cpr=args.cpr,
+        watchdog_timeout=args.watchdog_timeout,
+        vel_limit=args.vel_limit,
+        vel_ramp_rate=args.vel_ramp_rate,
+        encoder_noise=args.encoder_noise,
+        tick=args.tick,
+        heartbeat_period=args.heartbeat_period,
+        encoder_period=args.encoder_period,
+        radius_scale=tuple(args.radius_scale),
+        drop=args.drop,
+        delay=args.delay,
+        seed=args.seed,
     )
-    try:
+    GroundTruth(cfg.robot, cfg.start, cfg.radius_scale)  # its checks, before any bus is open
+    if args.duration is not None and not args.duration > 0:
+        raise ValueError(f"duration must be > 0 s, got {args.duration!r}")
+    if args.log:
+        log_format(args.log, args.log_format)
+    with ExitStack() as stack:
+        bus = open_bus(args.interface, args.channel)
+        stack.callback(bus.shutdown)
+        log = None
+        if args.log:
+            log = LineLog(args.log, LOG_COLUMNS, args.log_format)
+            stack.callback(log.close)
+        emu = Emulator(bus, cfg, log)
+
+        def on_signal(signum: int, _frame: object) -> None:
+            emu.stop()
+
+        signal.signal(signal.SIGTERM, on_signal)
+        signal.signal(signal.SIGINT, on_signal)
+        print(
+            f"emulating ODrive nodes {cfg.left_node} (left) and {cfg.right_node} (right) "
+            f"on {args.interface}:{args.channel}; Ctrl-C stops",
+            file=sys.stderr,
+            flush=True,
+        )
         emu.run(args.duration)
-    finally:
-        bus.shutdown()
-        if log is not None:
-            log.close()
     x, y, th = emu.pose
     c = emu.counters
     print(
@@ -125,6 +127,8 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m firmware_sim")
+    from ddmr.cli import ArgumentParser, run_command
+
+    p = ArgumentParser(prog="python -m firmware_sim")
     add_arguments(p)
-    return run(p.parse_args(argv))
+    return run_command(p, run, p.parse_args(argv))

@@ -85,5 +85,5 @@ def test_package_names_resolve_after_the_cli_is_built() -> None:
 @pytest.mark.parametrize("command", ["run", "emulate"])
 def test_a_missing_socketcan_interface_is_a_clear_error(command: str, tmp_path: Path) -> None:
     r = ddmr(command, "--interface", "socketcan", "--channel", "nosuch0", cwd=tmp_path)
-    assert r.returncode == 1
+    assert r.returncode == 2
     assert "cannot open socketcan bus 'nosuch0'" in r.stderr and "Traceback" not in r.stderr

@@ -5,14 +5,36 @@ Each subcommand lives in its own module, which exposes
 ``func(args) -> int`` as the parser default. Modules are imported lazily by
 name so that ``ddmr --help`` stays fast and a command's dependencies (CAN,
 matplotlib) load only when it runs.
+
+Every failure a user can cause ends the same way: one line on stderr,
+``ddmr COMMAND: error: MESSAGE``, and exit status 2. Commands validate what
+is cheap to validate while parsing (argparse types below) and otherwise let
+the API raise; :func:`run_command` turns the API's ``ValueError`` (which
+names the argument and its allowed range) and ``OSError`` into that line, so
+no command needs its own ``try``.
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
-from collections.abc import Sequence
+import warnings
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import NoReturn
+
+__all__ = [
+    "ArgumentParser",
+    "build_parser",
+    "main",
+    "name",
+    "nonnegative_int",
+    "output_file",
+    "positive_int",
+    "run_command",
+]
 
 #: Modules that each add one subcommand.
 COMMAND_MODULES = (
@@ -24,15 +46,139 @@ COMMAND_MODULES = (
 )
 
 
+def _one_line(message: str) -> str:
+    # Messages from python-can or the OS may hold newlines; the contract is one line.
+    return " ".join(str(message).split())
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse, with every error on one line and exit status 2.
+
+    argparse prints the usage block before its message; for a command with a
+    dozen options that buries the one line saying what is wrong, and a script
+    reading stderr would see a different number of lines per command.
+    ``--help`` still shows the usage.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {_one_line(message)}\n")
+
+
+# --- argparse types shared by the subcommands --------------------------------------------
+
+
+def name(text: str) -> str:
+    """A trajectory, law or gain name: hyphens are the spelling, underscores are accepted."""
+    return text.strip().replace("_", "-")
+
+
+def _integer(text: str, low: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = None
+    if value is None or value < low:
+        raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {text!r}")
+    return value
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1 (a count of rows, runs, ...)."""
+    return _integer(text, 1)
+
+
+def nonnegative_int(text: str) -> int:
+    """An integer >= 0 (a seed, a count that may be zero)."""
+    return _integer(text, 0)
+
+
+def output_file(text: str) -> Path:
+    """A file to write: checked while parsing, so that a typo in its folder does
+    not cost the run that was to fill it."""
+    path = Path(text)
+    folder = path.parent
+    if path.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is a folder, not a file")
+    if not folder.is_dir():
+        raise argparse.ArgumentTypeError(f"no folder {str(folder)!r} to write {path.name!r} in")
+    if not os.access(folder, os.W_OK):
+        raise argparse.ArgumentTypeError(f"folder {str(folder)!r} is not writable")
+    return path
+
+
+# --- running a command -------------------------------------------------------------------
+
+
+def _optional_modules() -> dict[str, str]:
+    from ddmr.experiments import extras
+
+    return extras.MODULES
+
+
+def run_command(
+    parser: argparse.ArgumentParser,
+    func: Callable[[argparse.Namespace], int],
+    args: argparse.Namespace,
+) -> int:
+    """``func(args)``, with the errors a user can cause reported by ``parser.error``.
+
+    ``ValueError`` is bad input (the API's message names the argument);
+    ``OSError`` is a file or bus that cannot be opened; a missing optional
+    module says which extra brings it. Warnings print as one line each.
+    Anything else is a bug in ddmr and keeps its traceback.
+    """
+    try:
+        with warnings.catch_warnings():
+            warnings.showwarning = _warning_line(parser.prog)
+            return int(func(args))
+    except KeyboardInterrupt:
+        print(f"{parser.prog}: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        # `ddmr sweep | head`: the reader has gone; nothing left to tell it.
+        # Python would otherwise complain again while flushing stdout at exit.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
+    except ModuleNotFoundError as e:
+        modules = _optional_modules()
+        if e.name not in modules:
+            raise
+        from ddmr.experiments.extras import MissingExtraError, missing
+
+        parser.error(str(e) if isinstance(e, MissingExtraError) else missing(e.name))
+    except (ValueError, OSError) as e:
+        parser.error(_describe(e))
+
+
+def _describe(e: Exception) -> str:
+    if isinstance(e, OSError) and e.filename is not None and e.strerror:
+        return f"cannot open {str(e.filename)!r}: {e.strerror}"
+    return str(e) or type(e).__name__
+
+
+def _warning_line(prog: str):
+    def show(message, category, filename, lineno, file=None, line=None) -> None:
+        print(f"{prog}: warning: {_one_line(str(message))}", file=sys.stderr)
+
+    return show
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = ArgumentParser(
         prog="ddmr", description="Trajectory-tracking control for differential-drive robots."
     )
     parser.add_argument("--version", action="store_true", help="print the version and exit")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in COMMAND_MODULES:
-        importlib.import_module(name).register(sub)
+    for module in COMMAND_MODULES:
+        importlib.import_module(module).register(sub)
     return parser
+
+
+def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            return action.choices
+    return {}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -43,10 +189,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         print(__version__)
         return 0
+    commands = _subcommands(parser)
     if args.command is None:
-        parser.print_help()
-        return 2
-    return int(args.func(args))
+        parser.error(f"a command is required: one of {', '.join(commands)} (ddmr --help says more)")
+    return run_command(commands[args.command], args.func, args)
 
 
 if __name__ == "__main__":

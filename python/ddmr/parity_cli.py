@@ -6,11 +6,15 @@ with its step, field and both bit patterns, and the command exits 1. With
 ``--math platform`` the reference uses NumPy's own sin/cos/atan2, and the
 command checks the largest position deviation of each run against a
 tolerance instead (1e-9 m for float64 over the default 60 s).
+
+Runs are named TRAJECTORY/LAW, spelt as on the rest of the command line
+(``figure-eight/pole-placement``); ``--only`` takes either spelling.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 import time
 
 #: Largest position deviation (m) allowed in platform mode, per dtype.
@@ -21,6 +25,26 @@ def _dtypes(choice: str) -> list[str]:
     return ["float64", "float32"] if choice == "both" else [choice]
 
 
+def _runs(args: argparse.Namespace, duration: float) -> list:
+    """The standard runs whose name contains ``--only``; none is an error, not a pass."""
+    from ddmr import parity
+    from ddmr._args import step_count
+    from ddmr.cli import name
+    from ddmr.simulation import MAX_SAMPLES
+
+    step_count(duration, args.dt, MAX_SAMPLES - 1)  # before the first run, not inside it
+    runs = [(name(n), r) for n, r in parity.standard_runs(duration, args.dt)]
+    chosen = [(n, r) for n, r in runs if args.only in n]
+    if not chosen:
+        trajectories = ", ".join(name(t) for t in parity.standard_trajectories())
+        laws = ", ".join(name(g) for g in parity.standard_laws())
+        raise ValueError(
+            f"--only {args.only!r} matches no run; runs are TRAJECTORY/LAW with "
+            f"TRAJECTORY one of {trajectories} and LAW one of {laws}"
+        )
+    return chosen
+
+
 def _bitwise(args: argparse.Namespace) -> int:
     import numpy as np
 
@@ -29,7 +53,7 @@ def _bitwise(args: argparse.Namespace) -> int:
     duration = 600.0 if args.duration is None else args.duration
     t0 = time.perf_counter()
     comparisons = steps = checks = failures = 0
-    runs = [r for r in parity.standard_runs(duration, args.dt) if args.only in r[0]]
+    runs = _runs(args, duration)
     print(
         f"ddmr parity: Rust core vs NumPy reference (libm route), bit for bit; "
         f"{len(runs)} runs of {duration:g} s at dt = {args.dt:g} s"
@@ -62,7 +86,7 @@ def _platform(args: argparse.Namespace) -> int:
     from ddmr import parity, reference
 
     duration = 60.0 if args.duration is None else args.duration
-    runs = [r for r in parity.standard_runs(duration, args.dt) if args.only in r[0]]
+    runs = _runs(args, duration)
     print(
         f"ddmr parity --math platform: reference with NumPy's sin/cos/atan2; "
         f"{len(runs)} runs of {duration:g} s at dt = {args.dt:g} s"
@@ -88,10 +112,17 @@ def _platform(args: argparse.Namespace) -> int:
 
 
 def main(args: argparse.Namespace) -> int:
+    if args.tolerance is not None:
+        if args.math != "platform":
+            raise ValueError("--tolerance applies to --math platform only")
+        if not (math.isfinite(args.tolerance) and args.tolerance >= 0):
+            raise ValueError(f"tolerance must be finite and >= 0 m, got {args.tolerance!r}")
     return _platform(args) if args.math == "platform" else _bitwise(args)
 
 
 def register(sub: argparse._SubParsersAction) -> None:
+    from ddmr.cli import name, nonnegative_int
+
     p = sub.add_parser(
         "parity",
         help="check that the Rust core computes exactly what the NumPy reference says",
@@ -114,12 +145,18 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument(
         "--rows",
-        type=int,
+        type=nonnegative_int,
         default=1000,
         help="random rows per primitive for the single-step checks (0 skips them)",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the random rows")
-    p.add_argument("--only", default="", help="only runs whose name contains this text")
+    p.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the random rows")
+    p.add_argument(
+        "--only",
+        type=name,
+        default="",
+        help="only runs whose name (TRAJECTORY/LAW, e.g. figure-eight/pole-placement) "
+        "contains this text",
+    )
     p.add_argument(
         "--tolerance", type=float, default=None, help="platform mode: allowed deviation (m)"
     )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+from contextlib import ExitStack
 
 __all__ = ["main", "register"]
 
@@ -14,85 +15,69 @@ def _emulator_error(truth: tuple[float, float, float], ref: tuple[float, float, 
 
 
 def main(args: argparse.Namespace) -> int:
+    """Bad arguments raise ``ValueError`` and a bus that cannot open ``OSError``,
+    before anything is armed: ``ddmr.cli`` reports either as one line, exit 2."""
     from ddmr import Gains, Robot
-    from ddmr.can.bus import BusOpenError, open_bus
-    from ddmr.can.logs import LineLog
+    from ddmr.can.bus import open_bus
+    from ddmr.can.logs import LineLog, log_format
     from ddmr.can.presets import preset
     from ddmr.can.protocol import InputMode
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
 
-    try:
-        traj = preset(args.trajectory, args.period)
-        period = traj.params.get("period")
-        duration = args.duration if args.duration is not None else (period or 30.0)
-        cfg = RunConfig(
-            trajectory=traj,
-            gains=Gains.scheduled(args.zeta, args.g),
-            robot=Robot.turtlebot3_burger(),
-            duration=duration,
-            start=tuple(args.start),
-            rate=args.rate,
-            left_node=args.left_node,
-            right_node=args.right_node,
-            input_mode=InputMode.VEL_RAMP
-            if args.input_mode == "vel-ramp"
-            else InputMode.PASSTHROUGH,
-            vel_limit=args.vel_limit,
-            startup_timeout=args.startup_timeout,
-            heartbeat_timeout=args.heartbeat_timeout,
-            dtype=args.dtype,
-        )
-        log = LineLog(args.log, LOG_COLUMNS, args.log_format) if args.log else None
-    except ValueError as e:
-        print(f"ddmr run: {e}", file=sys.stderr)
-        return 2
-
+    traj = preset(args.trajectory, args.period)
+    period = traj.params.get("period")
+    duration = args.duration if args.duration is not None else (period or 30.0)
+    cfg = RunConfig(
+        trajectory=traj,
+        gains=Gains.scheduled(args.zeta, args.g),
+        robot=Robot.turtlebot3_burger(),
+        duration=duration,
+        start=tuple(args.start),
+        rate=args.rate,
+        left_node=args.left_node,
+        right_node=args.right_node,
+        input_mode=InputMode.VEL_RAMP if args.input_mode == "vel-ramp" else InputMode.PASSTHROUGH,
+        vel_limit=args.vel_limit,
+        startup_timeout=args.startup_timeout,
+        heartbeat_timeout=args.heartbeat_timeout,
+        dtype=args.dtype,
+    )
+    if args.log:
+        log_format(args.log, args.log_format)
     if args.emulate and args.interface != "virtual":
-        print("ddmr run: --emulate needs --interface virtual", file=sys.stderr)
-        return 2
-    try:
+        raise ValueError("--emulate needs --interface virtual")
+
+    with ExitStack() as stack:
         bus = open_bus(args.interface, args.channel)
-    except BusOpenError as e:
-        print(f"ddmr run: {e}", file=sys.stderr)
-        if log is not None:
-            log.close()
-        return 1
-    emu = emu_bus = emu_thread = None
-    if args.emulate:
-        from firmware_sim import Emulator, make_config
+        stack.callback(bus.shutdown)
+        log = None
+        if args.log:
+            log = LineLog(args.log, LOG_COLUMNS, args.log_format)
+            stack.callback(log.close)
+        emu = None
+        if args.emulate:
+            emu = _start_emulator(stack, args)
 
-        emu_bus = open_bus("virtual", args.channel)
-        emu = Emulator(
-            emu_bus,
-            make_config(left_node=args.left_node, right_node=args.right_node, start=args.start),
-        )
-        emu_thread = emu.run_in_thread()
+        def on_term(signum: int, _frame: object) -> None:
+            raise KeyboardInterrupt
 
-    def on_term(signum: int, _frame: object) -> None:
-        raise KeyboardInterrupt
+        signal.signal(signal.SIGTERM, on_term)
+        show = None
+        if not args.quiet:
 
-    signal.signal(signal.SIGTERM, on_term)
-    show = None
-    if not args.quiet:
+            def show(line: str) -> None:
+                print(f"\r{line}", end="", file=sys.stderr, flush=True)
 
-        def show(line: str) -> None:
-            print(f"\r{line}", end="", file=sys.stderr, flush=True)
-
-    try:
-        summary = run(bus, cfg, log, show)
-    except RunError as e:
-        print(f"ddmr run: {e}", file=sys.stderr)
-        return 1
-    finally:
-        if show is not None:
-            print(file=sys.stderr)
-        bus.shutdown()
-        if log is not None:
-            log.close()
-        if emu is not None:
-            emu.stop()
-            emu_thread.join(2.0)  # type: ignore[union-attr]
-            emu_bus.shutdown()  # type: ignore[union-attr]
+        try:
+            summary = run(bus, cfg, log, show)
+        except RunError as e:
+            # The drives misbehaved (no heartbeat, an axis error): a failure of
+            # the run, not of its arguments, hence 1 and not 2.
+            print(f"ddmr run: {e}", file=sys.stderr)
+            return 1
+        finally:
+            if show is not None:
+                print(file=sys.stderr)
     print(summary.describe())
     if emu is not None:
         err = _emulator_error(emu.pose, summary.final_reference)
@@ -102,9 +87,27 @@ def main(args: argparse.Namespace) -> int:
     return 130 if summary.reason == "interrupted" else 1
 
 
+def _start_emulator(stack: ExitStack, args: argparse.Namespace):
+    """The emulator on its own handle of the virtual bus, stopped when ``stack`` closes."""
+    from ddmr.can.bus import open_bus
+    from firmware_sim import Emulator, make_config
+
+    emu_bus = open_bus("virtual", args.channel)
+    stack.callback(emu_bus.shutdown)
+    emu = Emulator(
+        emu_bus,
+        make_config(left_node=args.left_node, right_node=args.right_node, start=args.start),
+    )
+    thread = emu.run_in_thread()
+    stack.callback(thread.join, 2.0)
+    stack.callback(emu.stop)
+    return emu
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
     from ddmr.can.presets import PRESETS
+    from ddmr.cli import name, output_file
 
     p = sub.add_parser(
         "run",
@@ -118,6 +121,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_bus_arguments(p)
     p.add_argument(
         "--trajectory",
+        type=name,
         choices=tuple(PRESETS),
         default="figure-eight",
         help="; ".join(f"{k}: {v[0]}" for k, v in PRESETS.items()),
@@ -133,7 +137,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dtype", choices=("float64", "float32"), default="float64")
     p.add_argument("--startup-timeout", type=float, default=5.0, help="s (5)")
     p.add_argument("--heartbeat-timeout", type=float, default=0.5, help="s (0.5)")
-    p.add_argument("--log", default=None, help="per-step log (.csv or .jsonl)")
+    p.add_argument("--log", type=output_file, default=None, help="per-step log (.csv or .jsonl)")
     p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
     p.add_argument("--quiet", action="store_true", help="no live status line")
     p.add_argument(

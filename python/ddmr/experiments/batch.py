@@ -1,4 +1,4 @@
-"""Running many configurations at once, with a progress bar."""
+"""Running many configurations at once, with a progress bar if tqdm is installed."""
 
 from __future__ import annotations
 
@@ -12,7 +12,9 @@ import numpy as np
 from ddmr import _core
 from ddmr._args import dtype_name, finite_tuple, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
+from ddmr.experiments import extras
 from ddmr.metrics import METRIC_NAMES, Metrics
+from ddmr.simulation import MAX_SAMPLES
 
 __all__ = ["Encoders", "Run", "run_batch"]
 
@@ -66,9 +68,12 @@ def run_batch(
     Runs go to Rust ``chunk`` at a time (each chunk on all cores without the
     GIL) so that a progress bar can move; results are the same for any
     chunk size. The settling band is ``max(settle_frac·peak, settle_floor)``
-    of each error signal.
+    of each error signal. Without tqdm (the ``experiments`` extra) there is
+    no bar, and nothing else changes.
     """
-    duration, dt, steps = step_count(duration, dt)
+    # The core keeps two error signals of every run in flight: bounded as
+    # for simulate(), a mistyped dt is an error, not an allocation failure.
+    duration, dt, steps = step_count(duration, dt, MAX_SAMPLES - 1)
     if not 0 < settle_frac < 1:
         raise ValueError(f"settle_frac must be in (0, 1), got {settle_frac}")
     if not (math.isfinite(settle_floor) and settle_floor >= 0):
@@ -79,7 +84,7 @@ def run_batch(
     for i, r in enumerate(runs):
         finite_tuple(f"runs[{i}].q0", r.q0, 3)
     bar = None
-    if progress:
+    if progress and extras.installed("tqdm"):
         from tqdm import tqdm
 
         bar = tqdm(total=len(runs), unit="run", leave=False)

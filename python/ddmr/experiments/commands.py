@@ -12,10 +12,18 @@ from typing import Any
 import numpy as np
 
 from ddmr import closed_loop_poles, desired_poles, simulate, trajectories
+from ddmr._args import step_count
 from ddmr._core import Gains, Robot
+from ddmr.cli import name, output_file, positive_int
 from ddmr.experiments import compare as cmp
-from ddmr.experiments import paper, report
+from ddmr.experiments import extras, paper, report
 from ddmr.experiments.batch import Run, run_batch
+from ddmr.simulation import MAX_SAMPLES
+
+#: Most values in one a:b:n range, and most runs in one sweep grid: beyond
+#: them the grid alone would not fit in memory (and would run for hours).
+MAX_RANGE = 100_000
+MAX_GRID = 1_000_000
 
 
 def _range(text: str) -> list[float]:
@@ -23,21 +31,31 @@ def _range(text: str) -> list[float]:
     try:
         if ":" in text:
             a, b, n = text.split(":")
-            if int(n) < 1:
+            if not 1 <= int(n) <= MAX_RANGE:
                 raise ValueError
             return np.linspace(float(a), float(b), int(n)).tolist()
         return [float(x) for x in text.split(",")]
     except ValueError:
         raise argparse.ArgumentTypeError(
-            f"expected a:b:n (n values from a to b) or a comma list, got {text!r}"
+            f"expected a:b:n (n values from a to b, 1 <= n <= {MAX_RANGE}) "
+            f"or a comma list, got {text!r}"
         ) from None
 
 
 def _outputs(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--csv", type=Path, help="write every run's figures as CSV")
-    p.add_argument("--json", type=Path, help="write every run's figures as JSON")
+    p.add_argument("--csv", type=output_file, help="write every run's figures as CSV")
+    p.add_argument("--json", type=output_file, help="write every run's figures as JSON")
     p.add_argument("--markdown", type=Path, help="write a markdown report (with --plots)")
-    p.add_argument("--plots", type=Path, help="folder for PNG plots")
+    p.add_argument(
+        "--plots", type=Path, help=f"folder for PNG plots (needs matplotlib: {extras.INSTALL})"
+    )
+
+
+def _check(args: argparse.Namespace) -> None:
+    """What would otherwise fail only after the runs: the step count, the plots' extra."""
+    step_count(args.duration, args.dt, MAX_SAMPLES - 1)
+    if args.plots is not None:
+        extras.require("matplotlib", "--plots")
 
 
 def _write(args: argparse.Namespace, records: list[dict[str, Any]], meta: dict[str, Any]) -> None:
@@ -131,6 +149,7 @@ def _paper_plots(args: argparse.Namespace) -> list[tuple[str, Path]]:
 
 
 def _sweep_paper(args: argparse.Namespace) -> int:
+    _check(args)
     t0 = time.perf_counter()
     records = paper.reproduce(duration=args.duration, dt=args.dt)
     elapsed = time.perf_counter() - t0
@@ -210,14 +229,18 @@ def _reference(name: str):
 def _sweep_grid(args: argparse.Namespace) -> int:
     ref, q0 = _reference(args.reference)
     robot = Robot.turtlebot3_burger() if args.limits == "burger" else Robot(0.033, 0.080)
-    if args.gains == "pole_placement":
-        grid = list(itertools.product(args.zeta, args.omega_n))
-        make = Gains.pole_placement
-        names = ("zeta", "omega_n")
+    _check(args)
+    if args.gains == "pole-placement":
+        axes, make, names = (args.zeta, args.omega_n), Gains.pole_placement, ("zeta", "omega_n")
     else:
-        grid = list(itertools.product(args.zeta, args.g))
-        make = Gains.scheduled
-        names = ("zeta", "g")
+        axes, make, names = (args.zeta, args.g), Gains.scheduled, ("zeta", "g")
+    size = len(axes[0]) * len(axes[1])
+    if size > MAX_GRID:
+        raise ValueError(
+            f"the grid {names[0]} × {names[1]} must hold at most {MAX_GRID} runs, "
+            f"got {len(axes[0])} × {len(axes[1])} = {size}"
+        )
+    grid = list(itertools.product(*axes))
     runs = [Run(ref, make(a, b), robot, q0) for a, b in grid]
     t0 = time.perf_counter()
     table = run_batch(runs, args.duration, args.dt, progress=not args.no_progress)
@@ -334,6 +357,7 @@ def _unconverged(records: list[dict[str, Any]], tol: float = 0.01) -> str:
 
 
 def _compare(args: argparse.Namespace) -> int:
+    _check(args)
     t0 = time.perf_counter()
     records = cmp.run(args.duration, args.dt, progress=not args.no_progress)
     elapsed = time.perf_counter() - t0
@@ -390,17 +414,26 @@ COMPARE_SETUP = f"""## Setup
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sweep", help="reproduce the paper's tables, or sweep a gain grid")
     p.add_argument("--paper", action="store_true", help="reproduce Tables 1 and 2")
-    p.add_argument("--gains", choices=("pole_placement", "scheduled"), default="pole_placement")
+    p.add_argument(
+        "--gains",
+        type=name,
+        choices=("pole-placement", "scheduled"),
+        default="pole-placement",
+        help="eq. (17) from (ζ, ω_n), or Klančar's scheduled form from (ζ, g)",
+    )
     p.add_argument("--zeta", type=_range, default=_range("0.2:0.8:7"), help="a:b:n or list")
     p.add_argument("--omega-n", type=_range, default=_range("2"), help="a:b:n or list")
     p.add_argument("--g", type=_range, default=_range("1"), help="a:b:n or list")
     p.add_argument(
-        "--reference", choices=("paper", "circle", "figure-eight", "lemniscate"), default="paper"
+        "--reference",
+        type=name,
+        choices=("paper", "circle", "figure-eight", "lemniscate"),
+        default="paper",
     )
     p.add_argument("--limits", choices=("none", "burger"), default="none")
     p.add_argument("--duration", type=float, default=20.0, help="seconds (default 20)")
     p.add_argument("--dt", type=float, default=0.01, help="control period, s (default 0.01)")
-    p.add_argument("--top", type=int, default=5, help="rows in each best-of table")
+    p.add_argument("--top", type=positive_int, default=5, help="rows in each best-of table")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _outputs(p)
     p.set_defaults(func=_sweep)

@@ -17,6 +17,7 @@ import numpy as np
 
 from ddmr import controllers, trajectories
 from ddmr._core import Gains, Law, Robot, Trajectory
+from ddmr.experiments import extras
 from ddmr.experiments.batch import Encoders, Run, run_batch
 
 BURGER = Robot.turtlebot3_burger()
@@ -48,7 +49,12 @@ def references() -> dict[str, Trajectory]:
 
 
 def laws(reference: Trajectory) -> dict[str, Gains | Law]:
-    """The laws compared, with gains from their authors' papers where given."""
+    """The laws compared, with gains from their authors' papers where given.
+
+    "placed K" needs python-control (the ``experiments`` extra); without it
+    the law is left out with a warning, and the other four still compare:
+    it is a cross-check of eq. (17), not a law anyone runs on a robot.
+    """
     _, _, _, v0, w0 = reference.sample(0.0)
     out: dict[str, Gains | Law] = {
         "paper, eq. (17)": Gains.pole_placement(0.7, 2.0),
@@ -56,14 +62,10 @@ def laws(reference: Trajectory) -> dict[str, Gains | Law]:
         "Kanayama": controllers.kanayama(10.0, 64.0, 16.0),
         "RAMSETE": controllers.ramsete(2.0, 0.7),
     }
-    try:
+    if extras.installed("control"):
         out["placed K"] = controllers.placed(0.7, 2.0, v0, w0)
-    except ImportError:
-        warnings.warn(
-            "python-control is not installed (pip install 'ddmr[experiments]'): "
-            "the 'placed K' law is left out",
-            stacklevel=2,
-        )
+    else:
+        warnings.warn(extras.missing("control", "the 'placed K' law") + "; left out", stacklevel=2)
     return out
 
 
