@@ -157,8 +157,15 @@ def _describe(e: Exception) -> str:
 
 
 def _warning_line(prog: str):
+    """A ``warnings.showwarning`` that prints each distinct message once, on one line
+    (Python's own adds the file, the line number and the source line)."""
+    shown: set[str] = set()
+
     def show(message, category, filename, lineno, file=None, line=None) -> None:
-        print(f"{prog}: warning: {_one_line(str(message))}", file=sys.stderr)
+        text = _one_line(str(message))
+        if text not in shown:
+            shown.add(text)
+            print(f"{prog}: warning: {text}", file=sys.stderr)
 
     return show
 
@@ -183,13 +190,17 @@ def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.Argument
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args, unknown = parser.parse_known_args(argv)
+    commands = _subcommands(parser)
+    if unknown:
+        # argparse would blame `ddmr`; the options belong to the subcommand.
+        where = commands[args.command] if args.command else parser
+        where.error(f"unrecognized arguments: {' '.join(unknown)}")
     if args.version:
         from ddmr import __version__
 
         print(__version__)
         return 0
-    commands = _subcommands(parser)
     if args.command is None:
         parser.error(f"a command is required: one of {', '.join(commands)} (ddmr --help says more)")
     return run_command(commands[args.command], args.func, args)
