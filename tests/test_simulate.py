@@ -80,7 +80,7 @@ def test_too_fast_reference_saturates_on_the_intended_curvature():
         duration=30.0,
     )
     assert res.time_saturated > 5.0
-    assert res.time_saturated == pytest.approx(res.saturated.sum() * 0.01)
+    assert res.time_saturated == pytest.approx(res.saturated[:-1].sum() * 0.01)
     s = res.saturated
     # Applied speeds are the demand scaled by one factor: same curvature.
     scale = res.u[s, 0] / res.u_cmd[s, 0]
@@ -161,3 +161,16 @@ def test_tracking_error_primitive():
     batch = ddmr.tracking_error(np.zeros((4, 3)), np.zeros((4, 3)), dtype=np.float32)
     assert batch.shape == (4, 3) and batch.dtype == np.float32
     assert ddmr.wrap_angle(np.array([3 * math.pi]))[0] == pytest.approx(math.pi)
+
+
+def test_a_run_saturated_throughout_is_saturated_for_its_duration():
+    # A reference 10× faster than the wheels allow: every command is scaled.
+    # 1.0 s at dt = 0.01 is 101 samples but 100 hold intervals; the last
+    # sample's command is never applied within the run.
+    slow = Robot(0.033, 0.08, max_wheel_speed=0.5)
+    res = ddmr.simulate(
+        trajectories.constant(0.2, 0.0), Gains.scheduled(0.9, 85.0), robot=slow, duration=1.0
+    )
+    assert res.saturated.all() and len(res) == 101
+    assert res.time_saturated == pytest.approx(1.0, abs=1e-12)
+    assert res.metrics().time_saturated == pytest.approx(1.0, abs=1e-12)

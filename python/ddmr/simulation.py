@@ -54,8 +54,12 @@ class SimResult:
 
     @property
     def time_saturated(self) -> float:
-        """Time during which the wheel-speed limit was active (s)."""
-        return float(np.count_nonzero(self.saturated)) * self.dt
+        """Time during which the wheel-speed limit was active (s).
+
+        Sample k's command is held over ``[t[k], t[k+1])``; the last sample's
+        command is never applied within the run, so it does not count.
+        """
+        return float(np.count_nonzero(self.saturated[:-1])) * self.dt
 
     @property
     def final_error(self) -> NDArray:

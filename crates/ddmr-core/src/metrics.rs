@@ -55,7 +55,9 @@ pub struct RunMetrics {
     pub position: Integrals,
     /// Heading-error integrals and max.
     pub heading: Integrals,
-    /// Time with the wheel limit active (s).
+    /// Time with the wheel limit active (s): `dt` for each saturated sample
+    /// but the last, since sample k's command is held over `[t_k, t_{k+1})`
+    /// and the last sample's command is never applied within the run.
     pub time_saturated: f64,
     /// Largest |wheel speed| commanded (rad/s).
     pub peak_wheel_speed: f64,
@@ -84,6 +86,9 @@ pub struct Accumulator {
     sum_e: [f64; 3],
     sum_world: [f64; 3],
     prev: Option<(f64, f64, f64)>,
+    /// Whether the previous sample's command was saturated: its hold
+    /// interval is counted once the next sample shows the interval ended.
+    prev_saturated: bool,
 }
 
 impl Accumulator {
@@ -95,6 +100,7 @@ impl Accumulator {
             sum_e: [0.0; 3],
             sum_world: [0.0; 3],
             prev: None,
+            prev_saturated: false,
         }
     }
 
@@ -129,9 +135,10 @@ impl Accumulator {
             .heading
             .push(self.prev.map(|(tp, _, h)| (tp, h)), t, head, dt);
         self.prev = Some((t, pos, head));
-        if saturated {
+        if self.prev_saturated {
             self.m.time_saturated += dt;
         }
+        self.prev_saturated = saturated;
         let peak = libm::fmax(libm::fabs(wheels[0].widen()), libm::fabs(wheels[1].widen()));
         self.m.peak_wheel_speed = libm::fmax(self.m.peak_wheel_speed, peak);
         self.m.samples += 1;

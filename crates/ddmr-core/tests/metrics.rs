@@ -38,7 +38,9 @@ fn integrals_of_a_linear_ramp_are_exact_under_the_trapezoid_rule() {
     let rms = ((0..=200).map(|k| (k as f64 * dt).powi(2)).sum::<f64>() / 201.0).sqrt();
     assert!((m.rms_position() - rms).abs() < 1e-12);
     assert_eq!(m.samples, 201);
-    assert!((m.time_saturated - 51.0 * dt).abs() < 1e-12);
+    // 51 saturated samples (k = 0, 4, …, 200), but the last one's command is
+    // never held within the run: 50 intervals of dt.
+    assert!((m.time_saturated - 50.0 * dt).abs() < 1e-12);
     assert!((m.peak_wheel_speed - 6.0).abs() < 1e-12);
 }
 
@@ -56,4 +58,21 @@ fn settling_is_the_last_exit_from_the_band() {
     // The floor keeps rounding noise after convergence from counting.
     let noisy = [1e-12, 3e-12, 2e-12];
     assert_eq!(settling_time(&noisy, dt, 0.02, 1e-9), 0.0);
+}
+
+#[test]
+fn a_run_saturated_throughout_is_saturated_for_its_duration() {
+    // 1.0 s at dt = 0.01: 101 samples, 100 hold intervals.
+    let dt = 0.01;
+    let mut acc = Accumulator::new(dt);
+    let zero = TrackingError::new(0.0, 0.0, 0.0);
+    let q = Pose::new(0.0, 0.0, 0.0);
+    for k in 0..=100 {
+        acc.push(k as f64 * dt, &zero, &q, &q, &WheelSpeeds::new(1.0, 1.0), true);
+    }
+    assert!((acc.finish().time_saturated - 1.0).abs() < 1e-12);
+    // One sample: no interval at all.
+    let mut one = Accumulator::new(dt);
+    one.push(0.0, &zero, &q, &q, &WheelSpeeds::new(1.0, 1.0), true);
+    assert_eq!(one.finish().time_saturated, 0.0);
 }
