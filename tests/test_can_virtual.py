@@ -90,15 +90,22 @@ def test_survives_lost_late_and_malformed_frames(channel: str) -> None:
     """10 % of frames lost each way, 3 ms added latency, and a babbling node
     sending junk: the run finishes on the reference and counts what happened."""
     stop = threading.Event()
+    rounds = 0
 
     def babble() -> None:
+        nonlocal rounds
         with host(channel) as junk:
+            # From the first wheel command on: the loop is reading the bus.
+            deadline = time.monotonic() + 10.0
+            while emu.right.vel == 0.0 and time.monotonic() < deadline:
+                time.sleep(0.005)
             for k in itertools.count():
                 if stop.is_set():
                     return
                 junk.send(can.Message(arbitration_id=0x009, data=b"\1\2\3", is_extended_id=False))
                 junk.send(can.Message(arbitration_id=0x1234567, data=b"\0" * 8))
                 junk.send(can.Message(arbitration_id=0x3E1, data=bytes(8), is_extended_id=False))
+                rounds += 1
                 time.sleep(0.02 if k % 2 else 0.01)
 
     with emulator(channel, drop=0.1, delay=0.003, seed=3) as emu, host(channel) as bus:
@@ -110,10 +117,16 @@ def test_survives_lost_late_and_malformed_frames(channel: str) -> None:
             stop.set()
             t.join(2)
     assert s.ok, s.reason
-    assert s.counters.malformed > 100  # short frames and extended ids
-    assert s.counters.foreign > 50  # node 31's heartbeat-shaped frames
-    assert s.stale > 20  # ticks with a lost encoder estimate: odometry held
-    assert emu.dropped > 100 and emu.counters.malformed > 100
+    # The junk frames the babbler sent while the loop ran are counted, two
+    # malformed (a short frame, an extended id) and one of another node per
+    # round; those sent while the run was shutting down are not, and how many
+    # that is depends on the scheduler, hence the lower bound of 80 %.
+    assert rounds > 10
+    assert 1.6 * rounds <= s.counters.malformed <= 2 * rounds
+    assert 0.8 * rounds <= s.counters.foreign <= rounds
+    # 10 % of the emulator's frames are lost each way (seeded): some encoder
+    # estimates never arrive, and odometry holds over those ticks.
+    assert s.stale > 0 and emu.dropped > 0 and emu.counters.malformed > 0
     ref = preset("circle").sample(s.t_end)
     assert truth_error(emu, ref[:3]) < 0.03
 
@@ -127,16 +140,26 @@ def test_startup_fails_clearly_without_drives(channel: str) -> None:
 
 def test_an_axis_error_aborts_the_run_and_both_axes_stop(channel: str) -> None:
     with emulator(channel) as emu, host(channel) as bus, host(channel) as other:
-        timer = threading.Timer(1.0, lambda: other.send(encode("Estop", 1)))
-        timer.start()
+        sent = threading.Event()
+
+        def estop_once_moving() -> None:
+            # Another node e-stops the right axis once the run is under way.
+            deadline = time.monotonic() + 10.0
+            while emu.right.vel == 0.0 and time.monotonic() < deadline:
+                time.sleep(0.01)
+            other.send(encode("Estop", 1))
+            sent.set()
+
+        t = threading.Thread(target=estop_once_moving, daemon=True)
+        t.start()
         s = run(bus, config(5.0))
-        timer.join()
+        t.join(10)
         time.sleep(0.05)
         assert emu.left.axis_state == emu.right.axis_state == AxisState.IDLE
         assert emu.left.vel == emu.right.vel == 0.0
-    assert not s.ok
+    assert sent.is_set() and not s.ok
     assert "right (node 1)" in s.reason and "ESTOP_REQUESTED" in s.reason
-    assert 50 < s.steps < 300
+    assert 0 < s.steps < 500  # it had started, and it did not run to the end
 
 
 def test_a_stop_request_ends_the_run_like_ctrl_c(channel: str) -> None:
@@ -177,6 +200,7 @@ def test_watchdog_stops_both_wheels_when_commands_stop(channel: str) -> None:
 def test_raw_frames_move_a_wheel(channel: str) -> None:
     """Hand-made frames (as cansend would send) arm node 0 and spin it."""
     with emulator(channel, watchdog_timeout=0.0) as emu, host(channel) as bus:
+        start = emu.pose
         for ident, data in (
             (0x00B, "0200000001000000"),
             (0x007, "08000000"),
@@ -185,10 +209,19 @@ def test_raw_frames_move_a_wheel(channel: str) -> None:
             bus.send(
                 can.Message(arbitration_id=ident, data=bytes.fromhex(data), is_extended_id=False)
             )
-        time.sleep(0.5)
-        assert emu.left.vel == 1.0 and emu.right.vel == 0.0
-        assert 0.3 < emu.left.pos < 0.7
-        assert emu.pose[2] < -0.3  # only the left wheel: turning clockwise
+        # However the scheduler runs the emulator, its wheel turns at the
+        # commanded 1 rev/s of its own sim time; wait for a third of a turn.
+        deadline = time.monotonic() + 10.0
+        while emu.left.pos < 0.3 and time.monotonic() < deadline:
+            time.sleep(0.01)
+    assert emu.left.vel == 1.0 and emu.right.vel == 0.0 and emu.right.pos == 0.0
+    turned = emu.left.pos
+    assert turned >= 0.3
+    # Only the left wheel turned: the robot pivots about its right wheel,
+    # clockwise by r·(2π·turned)/(2b) (the kinematics, not the clock).
+    robot = emu.truth.robot
+    dtheta = emu.pose[2] - start[2]
+    assert dtheta == pytest.approx(-robot.wheel_radius * math.tau * turned / (2 * robot.half_track))
 
 
 def test_vel_ramp_mode_and_float32_controller(channel: str, tmp_path: Path) -> None:

@@ -39,21 +39,66 @@ def test_each_law_converges_on_each_reference_without_limits(law, ref):
     assert res.time_saturated == 0.0
 
 
-def test_placed_gain_places_the_eq_17_poles_and_converges():
-    v_r, w_r = 0.01, 0.02
-    law = controllers.placed(0.6, 2.0, v_r, w_r)
-    k = np.array(law.params["K"])
+def _error_model(v_r, w_r):
+    """Eq. (15): the error model linearised at constant (v_r, ω_r), ė = A·e − B·u."""
     a = np.array([[0.0, w_r, 0.0], [-w_r, 0.0, v_r], [0.0, 0.0, 0.0]])
     b = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+    return a, b
+
+
+def test_placed_gain_places_the_eq_17_poles_and_converges():
+    """Whatever K the pole placer picks, the sampled loop is its linearisation.
+
+    B has rank 2, so infinitely many K place these poles, and which one a
+    library returns (and so how long its transient is) is the library's
+    choice. What holds for any of them: the poles of A − B·K are eq. (17)'s,
+    and near the reference the simulated error follows the exact
+    zero-order-hold discretisation of the linear model with that K,
+    e_{k+1} = Φ·e_k, Φ = e^{A·dt} − ∫₀^dt e^{A·s} ds·B·K, up to terms of
+    second order in the error. The horizon for "converged" comes from Φ's
+    own spectral radius and eigenvector condition number, not a constant.
+    """
+    from scipy.linalg import expm
+
+    v_r, w_r, dt = 0.01, 0.02, 0.01
+    law = controllers.placed(0.6, 2.0, v_r, w_r)
+    k = np.array(law.params["K"])
+    a, b = _error_model(v_r, w_r)
     poles = np.sort_complex(np.linalg.eigvals(a - b @ k))
     np.testing.assert_allclose(poles, ddmr.desired_poles(0.6, 2.0), atol=1e-9)
-    # python-control returns a K unlike the paper's structured one...
-    paper_k = np.array([[2.4, 0, 0], [0, Gains.pole_placement(0.6, 2.0).at(v_r, w_r)[1], 2.4]])
-    assert np.abs(k - paper_k).max() > 1.0
-    # ...and on the paper's (constant) reference both converge.
+
+    # Exact ZOH of ė = A·e + u_fb with u_fb = −B·K·e held over each step.
+    aug = np.zeros((5, 5))
+    aug[:3, :3], aug[:3, 3:] = a, -b
+    m = expm(aug * dt)
+    phi = m[:3, :3] + m[:3, 3:] @ k
+    lam, vec = np.linalg.eig(phi)
+    rho, kappa = np.abs(lam).max(), np.linalg.cond(vec)
+    assert rho < 1.0, f"the sampled loop with this K is unstable (ρ = {rho})"
+
+    # The horizon: where the linear bound κ·ρ^k·|e0| falls below 1e-6·|e0|.
+    steps = int(math.ceil(math.log(1e-6 / kappa) / math.log(rho)))
     ref = trajectories.constant(v_r, w_r)
-    res = ddmr.simulate(ref, law, robot=UNLIMITED, q0=paper.START, duration=20.0)
-    assert res.position_error[-1] < 1e-6
+
+    def deviation(delta):
+        """Largest |e_sim − Φ^k·e0| relative to max |Φ^k·e0|, and |e_sim(T)|/δ."""
+        res = ddmr.simulate(ref, law, robot=UNLIMITED, q0=(0.0, 0.0, delta), duration=steps * dt)
+        e_lin = np.empty_like(res.e)
+        e_lin[0] = res.e[0]
+        for i in range(1, len(e_lin)):
+            e_lin[i] = phi @ e_lin[i - 1]
+        scale = np.abs(e_lin).max()
+        return np.abs(res.e - e_lin).max() / scale, np.abs(res.e[-1]).max() / delta
+
+    # Small heading offsets: the simulated loop is the linear one up to
+    # second-order terms, so the relative deviation grows with the offset
+    # in proportion (10× offset → about 10× deviation)...
+    small, final_small = deviation(1e-5)
+    large, final_large = deviation(1e-4)
+    assert small < 1e-3
+    assert 5.0 < large / small < 20.0
+    # ...and it has converged by the horizon that Φ predicts.
+    assert final_small < 2e-6 and final_large < 2e-6
 
 
 def test_paper_law_with_its_own_matrix_is_bit_identical():

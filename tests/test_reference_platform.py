@@ -21,10 +21,28 @@ DTYPES = ("float64", "float32")
 
 
 @pytest.mark.parametrize("dtype", DTYPES)
-def test_60_s_runs_stay_within_tolerance_of_the_core(dtype):
+def test_60_s_runs_stay_within_tolerance_of_the_core(dtype, monkeypatch):
+    # Not vacuous: count that the runs really evaluate NumPy's functions.
+    # (Whether their bits differ from libm's, and in how many runs, is the
+    # CPU's and NumPy's business, so it is not asserted.)
+    calls = {"sin": 0, "cos": 0, "atan2": 0}
+
+    def counted(name, f):
+        def g(*args):
+            calls[name] += 1
+            return f(*args)
+
+        return g
+
+    monkeypatch.setitem(
+        math.BACKENDS,
+        "platform",
+        math.Backend(
+            "platform", counted("sin", np.sin), counted("cos", np.cos), counted("atan2", np.arctan2)
+        ),
+    )
     runs = parity.standard_runs(duration=60.0)
     refs = reference.simulate_many([r for _, r in runs], dtype=dtype, math="platform")
-    differing = 0
     for (name, run), (res, err) in zip(runs, refs):
         core, core_err = parity._run_core(run, dtype)
         assert err is None and core_err is None
@@ -32,9 +50,7 @@ def test_60_s_runs_stay_within_tolerance_of_the_core(dtype):
         d = parity.max_deviation(core, res)
         assert d["position"] <= PLATFORM_TOLERANCE[dtype], (name, d)
         assert d["heading"] <= 1e3 * PLATFORM_TOLERANCE[dtype], (name, d)
-        differing += not parity.compare_results(name, (core, None), (res, None), dtype).identical
-    # Not vacuous: the platform functions really are other functions.
-    assert differing >= len(runs) // 2
+    assert calls["sin"] > 0 and calls["cos"] > 0
 
 
 @pytest.mark.parametrize("dtype", DTYPES)
@@ -47,10 +63,15 @@ def test_backends_differ_by_at_most_one_ulp_on_ordinary_arguments(dtype):
         (_core.libm_cos(x, dtype), np.cos(x)),
         (_core.libm_atan2(y, x, dtype), np.arctan2(y, x)),
     ]
+    # What the libraries document, not what this CPU gives: the libm crate
+    # (musl's algorithms) is within 1 ulp of the true value; so are glibc
+    # and NumPy's float64 kernels, and NumPy's float32 SIMD kernels within
+    # about 1.5 ulp. Two functions within a and b ulps of the truth differ by
+    # at most a + b ulps.
+    bound = 2 if dtype == "float64" else 3
     for a, b in pairs:
         ulps = np.abs(a - b) / np.spacing(np.abs(a))
-        # float32 NumPy uses its own SIMD kernels (up to ~1.5 ulp off).
-        assert ulps.max() <= (1 if dtype == "float64" else 3)
+        assert ulps.max() <= bound
 
 
 def _floats(lo: float, hi: float, dtype: str) -> st.SearchStrategy[float]:

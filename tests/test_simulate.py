@@ -2,7 +2,6 @@
 
 import math
 import threading
-import time
 
 import numpy as np
 import pytest
@@ -114,32 +113,36 @@ def test_wheel_radius_mismatch_is_a_disturbance_the_loop_rejects():
 
 
 def test_simulate_releases_the_gil():
-    """While one thread is inside a long simulate, another keeps running Python."""
-    inside = threading.Event()
-    span = {}
+    """While one thread is inside a long simulate, another runs Python.
+
+    Decided by the GIL's hand-over rules, not the clock: with the switch
+    interval set far beyond the call, the waiting main thread can take the
+    GIL only when the worker gives it up of its own accord. A simulate that
+    releases it hands it over at once, and the main thread sees the call
+    still running; one that held it would hand it over only when the worker
+    thread ends, after ``done`` is set.
+    """
+    import sys
+
+    inside, done = threading.Event(), threading.Event()
 
     def worker():
         traj, gains = trajectories.klancar_figure_eight(), Gains.scheduled(0.9, 85.0)
         inside.set()
-        t0 = time.perf_counter()
-        ddmr.simulate(traj, gains, robot=BURGER, q0=(1.1, 0.8, 0), duration=6000.0)
-        span["call"] = (t0, time.perf_counter())
-        inside.clear()
+        ddmr.simulate(traj, gains, robot=BURGER, q0=(1.1, 0.8, 0), duration=600.0)
+        done.set()
 
-    th = threading.Thread(target=worker)
-    th.start()
-    inside.wait()
-    seen = []
-    while th.is_alive():
-        if inside.is_set():
-            seen.append(time.perf_counter())
-    th.join()
-    t0, t1 = span["call"]
-    during = [t for t in seen if t0 <= t <= t1]
-    # A held GIL would let this thread run for one switch interval (5 ms) at
-    # most; released, it runs for the whole call.
-    assert during, "main thread never ran during the call"
-    assert during[-1] - during[0] > 0.5 * (t1 - t0)
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1000.0)
+    try:
+        th = threading.Thread(target=worker)
+        th.start()
+        inside.wait()
+        ran_during_the_call = not done.is_set()
+        th.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert ran_during_the_call, "the main thread ran only after simulate returned"
 
 
 def test_unicycle_rk4_primitive_matches_the_exact_arc():

@@ -9,7 +9,9 @@ from pathlib import Path
 
 import cantools
 import numpy as np
+import pytest
 
+from ddmr import Robot
 from ddmr.can.presets import preset
 from ddmr.can.protocol import DBC_PATH, AxisError, AxisState
 
@@ -175,8 +177,16 @@ def test_cansend_moves_an_emulated_wheel(tmp_path: Path, channel: str, can_utils
     vels = [e["Vel_Estimate"] for e in est]
     pos = [e["Pos_Estimate"] for e in est]
     assert 1.0 in vels  # the wheel ran at exactly the commanded 1 rev/s
-    assert 0.8 < max(pos) - min(pos) < 1.3  # about one turn in about a second
+    # The stop frame followed the start frame by at least 1 s of the
+    # sender's time, and frames keep their order on the bus: at least about a
+    # turn (how much more depends on how late cansend ran, so no upper bound).
+    assert max(pos) - min(pos) > 0.9
     g = columns(gt_log)
-    # Only the left wheel (node 0) turned: the robot rotated clockwise on the spot's arc.
+    # Only the left wheel (node 0) turned: the robot pivoted clockwise about
+    # its right wheel by r·(2π·turns)/(2b), a TurtleBot3 Burger's r and b.
     assert np.all(g["w_right"] == 0)
-    assert g["theta"][-1] < -1.0
+    turns = g["pos_left"][-1] - g["pos_left"][0]
+    assert turns > 0.9
+    burger = Robot.turtlebot3_burger()
+    expected = -burger.wheel_radius * 2 * np.pi * turns / (2 * burger.half_track)
+    assert g["theta"][-1] - g["theta"][0] == pytest.approx(expected, rel=1e-6)
