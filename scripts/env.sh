@@ -1,26 +1,52 @@
 # Sourced by scripts/demo and scripts/test: a virtualenv in .venv with the
 # ddmr wheel built by maturin and installed into it, as a user would have.
 # Set DDMR_VENV to use another folder.
+#
+# scripts/test installs every Python test and build dependency at the exact
+# versions of requirements/test.lock (refresh it with scripts/lock), so that
+# a run next month installs what today's run installed. DDMR_UNLOCKED=1
+# installs instead the newest versions the wheel's own ranges allow.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="${DDMR_VENV:-$ROOT/.venv}"
 PY="${PYTHON:-python3}"
+LOCK="$ROOT/requirements/test.lock"
 
 if [ ! -x "$VENV/bin/python" ]; then
   "$PY" -m venv "$VENV"
 fi
 # shellcheck disable=SC1091
 source "$VENV/bin/activate"
-python -m pip install -q --upgrade pip >/dev/null
-python -m pip install -q "maturin>=1.7,<2"
 
-# Build the wheel (release, abi3) and install it with the extras asked for.
+unlocked() { [ "${DDMR_UNLOCKED:-0}" = 1 ]; }
+
+# The build tool (and, for tests, every test dependency) before the build.
+install_tools() {
+  local mode="${1:-}"
+  if [ "$mode" = test ] && ! unlocked; then
+    python -m pip install -q --disable-pip-version-check -r "$LOCK"
+  else
+    python -m pip install -q --disable-pip-version-check --upgrade "maturin>=1.7,<2"
+  fi
+}
+
+# Build the wheel (release, abi3) and install it. `build_and_install test`
+# installs it over the locked test dependencies (or, with DDMR_UNLOCKED=1,
+# with its `dev` extra at the newest versions); plain `build_and_install`
+# installs it with its base dependencies, as `pip install` of the wheel would.
 build_and_install() {
-  local extras="${1:-}"
+  local mode="${1:-}"
+  install_tools "$mode"
   rm -rf "$ROOT/dist"
   (cd "$ROOT" && maturin build --release --quiet --out dist)
   local wheel
   wheel="$(ls "$ROOT"/dist/ddmr-*.whl)"
-  python -m pip install -q --force-reinstall --no-deps "$wheel"
-  python -m pip install -q "${wheel}${extras:+[$extras]}"
+  python -m pip install -q --disable-pip-version-check --force-reinstall --no-deps "$wheel"
+  if [ "$mode" != test ]; then
+    python -m pip install -q --disable-pip-version-check "$wheel"
+  elif unlocked; then
+    python -m pip install -q --disable-pip-version-check --upgrade --upgrade-strategy eager "${wheel}[dev]"
+  fi
+  # The lock and the wheel's own ranges must agree: pip check says where not.
+  python -m pip check --disable-pip-version-check >/dev/null
 }
