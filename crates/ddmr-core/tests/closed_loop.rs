@@ -1,5 +1,9 @@
 //! Whole closed-loop runs: the paper's scenario and the figure-eight.
 
+// The truth is computed independently, with std's own float functions:
+// the core's float rules (clippy.toml) bind the core, not its checks.
+#![allow(clippy::disallowed_methods)]
+
 use ddmr_core::{
     Controller, Error, Gains, Law, Pose, Real, Robot, Simulation, StepRecord, Trajectory,
 };

@@ -1,5 +1,9 @@
 //! Gains against eq. (17) through the linearised closed loop, eq. (15)+(16).
 
+// The truth is computed independently, with std's own float functions:
+// the core's float rules (clippy.toml) bind the core, not its checks.
+#![allow(clippy::disallowed_methods)]
+
 use ddmr_core::{Error, Gains};
 use nalgebra::Matrix3;
 use proptest::prelude::*;

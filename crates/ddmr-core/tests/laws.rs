@@ -1,6 +1,10 @@
 //! The comparison laws: their formulas, their validation, and convergence
 //! of every law on every reference without wheel limits.
 
+// The truth is computed independently, with std's own float functions:
+// the core's float rules (clippy.toml) bind the core, not its checks.
+#![allow(clippy::disallowed_methods)]
+
 use ddmr_core::law::{kanayama, matrix_gain, ramsete};
 use ddmr_core::{
     Controller, Error, Gains, Law, Pose, Robot, Simulation, TrackingError, Trajectory,

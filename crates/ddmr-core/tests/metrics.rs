@@ -1,5 +1,9 @@
 //! Metrics against closed forms.
 
+// The truth is computed independently, with std's own float functions:
+// the core's float rules (clippy.toml) bind the core, not its checks.
+#![allow(clippy::disallowed_methods)]
+
 use ddmr_core::metrics::{settling_time, Accumulator};
 use ddmr_core::{Pose, TrackingError, WheelSpeeds};
 
@@ -68,7 +72,14 @@ fn a_run_saturated_throughout_is_saturated_for_its_duration() {
     let zero = TrackingError::new(0.0, 0.0, 0.0);
     let q = Pose::new(0.0, 0.0, 0.0);
     for k in 0..=100 {
-        acc.push(k as f64 * dt, &zero, &q, &q, &WheelSpeeds::new(1.0, 1.0), true);
+        acc.push(
+            k as f64 * dt,
+            &zero,
+            &q,
+            &q,
+            &WheelSpeeds::new(1.0, 1.0),
+            true,
+        );
     }
     assert!((acc.finish().time_saturated - 1.0).abs() < 1e-12);
     // One sample: no interval at all.

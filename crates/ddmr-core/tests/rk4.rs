@@ -1,5 +1,9 @@
 //! RK4 against the exact solution of the unicycle under constant inputs.
 
+// The truth is computed independently, with std's own float functions:
+// the core's float rules (clippy.toml) bind the core, not its checks.
+#![allow(clippy::disallowed_methods)]
+
 use ddmr_core::integrate::rk4_step;
 use ddmr_core::kinematics::Unicycle;
 use ddmr_core::{BodySpeed, Pose};

@@ -1,5 +1,9 @@
 //! The error model, eq. (10), and angle wrapping.
 
+// The truth is computed independently, with std's own float functions:
+// the core's float rules (clippy.toml) bind the core, not its checks.
+#![allow(clippy::disallowed_methods)]
+
 use core::f64::consts::PI;
 use ddmr_core::tracking::{tracking_error, wrap_angle};
 use ddmr_core::Pose;

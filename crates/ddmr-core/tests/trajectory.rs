@@ -1,6 +1,10 @@
 //! Reference trajectories against their defining equations, and the
 //! unicycle: a reference the robot can follow exactly must satisfy eq. (9).
 
+// The truth is computed independently, with std's own float functions:
+// the core's float rules (clippy.toml) bind the core, not its checks.
+#![allow(clippy::disallowed_methods)]
+
 use core::f64::consts::PI;
 use ddmr_core::integrate::rk4_step;
 use ddmr_core::kinematics::Unicycle;
