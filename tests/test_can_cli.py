@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -68,7 +69,10 @@ def test_run_with_the_in_process_emulator(tmp_path: Path) -> None:
     assert "ground truth (in-process emulator): final position error" in r.stdout
     assert "pose (" in r.stderr  # the live status line
     rows = read_log(tmp_path / "run.jsonl")
-    assert 190 <= len(rows["t"]) <= 200
+    # A row per control step run; periods the scheduler made the loop miss
+    # are skipped, not run late, so 2 s at 100 Hz is at most 200 steps.
+    steps = int(re.search(r"run finished after (\d+) steps", r.stdout).group(1))
+    assert len(rows["t"]) == steps and 0 < steps <= 200
 
 
 def test_package_names_resolve_after_the_cli_is_built() -> None:
