@@ -59,6 +59,7 @@ def test_bad_arguments_exit_2_naming_the_argument(args, message, tmp_path: Path)
     assert message in r.stderr
 
 
+@pytest.mark.slow
 def test_run_with_the_in_process_emulator(tmp_path: Path) -> None:
     r = ddmr(
         "run", "--interface", "virtual", "--channel", "cli", "--emulate", "--trajectory",

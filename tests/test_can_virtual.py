@@ -65,6 +65,7 @@ def truth_error(emu: Emulator, ref: tuple[float, float, float]) -> float:
     return math.hypot(x - ref[0], y - ref[1])
 
 
+@pytest.mark.slow
 def test_tracks_the_figure_eight_from_an_offset_start(channel: str, tmp_path: Path) -> None:
     with emulator(channel) as emu, host(channel) as bus:
         with LineLog(tmp_path / "run.csv", LOG_COLUMNS) as log:
@@ -86,6 +87,7 @@ def test_tracks_the_figure_eight_from_an_offset_start(channel: str, tmp_path: Pa
     assert s.counters.malformed == 0 and s.counters.tx_errors == 0
 
 
+@pytest.mark.slow
 def test_survives_lost_late_and_malformed_frames(channel: str) -> None:
     """10 % of frames lost each way, 3 ms added latency, and a babbling node
     sending junk: the run finishes on the reference and counts what happened."""
@@ -224,6 +226,7 @@ def test_raw_frames_move_a_wheel(channel: str) -> None:
     assert dtheta == pytest.approx(-robot.wheel_radius * math.tau * turned / (2 * robot.half_track))
 
 
+@pytest.mark.slow
 def test_vel_ramp_mode_and_float32_controller(channel: str, tmp_path: Path) -> None:
     with emulator(channel, vel_ramp_rate=20.0) as emu, host(channel) as bus:
         log = LineLog(tmp_path / "run.jsonl", LOG_COLUMNS)
@@ -237,6 +240,7 @@ def test_vel_ramp_mode_and_float32_controller(channel: str, tmp_path: Path) -> N
     assert truth_error(emu, ref[:3]) < 0.02
 
 
+@pytest.mark.slow
 def test_wheel_radius_mismatch_shows_in_ground_truth_not_in_odometry(channel: str) -> None:
     with emulator(channel, radius_scale=(1.05, 1.05)) as emu, host(channel) as bus:
         s = run(bus, config(4.0, "line"))

@@ -26,6 +26,7 @@ LAWS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("law", LAWS)
 @pytest.mark.parametrize("ref", REFERENCES)
 def test_each_law_converges_on_each_reference_without_limits(law, ref):
@@ -77,7 +78,7 @@ def test_placed_gain_places_the_eq_17_poles_and_converges():
     assert rho < 1.0, f"the sampled loop with this K is unstable (ρ = {rho})"
 
     # The horizon: where the linear bound κ·ρ^k·|e0| falls below 1e-6·|e0|.
-    steps = int(math.ceil(math.log(1e-6 / kappa) / math.log(rho)))
+    steps = math.ceil(math.log(1e-6 / kappa) / math.log(rho))
     ref = trajectories.constant(v_r, w_r)
 
     def deviation(delta):
@@ -237,6 +238,7 @@ def test_sweep_paper_command_writes_tables_plots_and_markdown(tmp_path, capsys):
         assert f"](../img/{png}.png)" in text
 
 
+@pytest.mark.slow
 def test_sweep_grid_of_10000_runs(capsys):
     assert main(["sweep", "--zeta", "0.1:1:100", "--omega-n", "0.5:5:100", "--no-progress"]) == 0
     out = capsys.readouterr().out

@@ -21,6 +21,8 @@ import pytest
 
 from ddmr import parity, reference
 
+pytestmark = pytest.mark.qemu
+
 CRATE = Path(__file__).resolve().parent.parent / "crates" / "ddmr-fw-qemu"
 ELF = CRATE / "target" / "thumbv7em-none-eabihf" / "release" / "ddmr-fw-qemu"
 QEMU = [

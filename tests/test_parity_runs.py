@@ -20,6 +20,7 @@ from ddmr.reference.sim import Run
 STEPS = 60_000
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dtype", ["float64", "float32"])
 def test_every_trajectory_and_law_is_bit_identical_for_60000_steps(dtype):
     runs = parity.standard_runs(duration=STEPS * 0.01, dt=0.01)

@@ -20,6 +20,7 @@ from ddmr.reference import math
 DTYPES = ("float64", "float32")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dtype", DTYPES)
 def test_60_s_runs_stay_within_tolerance_of_the_core(dtype, monkeypatch):
     # Not vacuous: count that the runs really evaluate NumPy's functions.

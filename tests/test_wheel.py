@@ -10,7 +10,12 @@ from pathlib import Path
 
 import pytest
 
-DIST = Path(__file__).resolve().parent.parent / "dist"
+ROOT = Path(__file__).resolve().parent.parent
+DIST = ROOT / "dist"
+#: The test command's pins: the wheel's base dependencies at the locked versions.
+LOCK = ROOT / "requirements" / "test.lock"
+
+pytestmark = pytest.mark.slow
 
 
 @pytest.fixture(scope="module")
@@ -21,8 +26,12 @@ def fresh_env(tmp_path_factory):
     root = tmp_path_factory.mktemp("fresh-venv")
     venv.create(root / "venv", with_pip=True)
     py = root / "venv" / "bin" / "python"
+    pins = ["-c", str(LOCK)] if LOCK.exists() else []
     subprocess.run(
-        [py, "-m", "pip", "install", "-q", str(wheels[-1])], check=True, cwd=root, timeout=600
+        [py, "-m", "pip", "install", "-q", *pins, str(wheels[-1])],
+        check=True,
+        cwd=root,
+        timeout=600,
     )
     return root, py
 
