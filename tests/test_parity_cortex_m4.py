@@ -86,7 +86,7 @@ def test_cortex_m4f_matches_host_core_and_reference_at_every_step(firmware_outpu
     for (name, run), (ref, ref_err) in zip(runs, refs):
         digests, end = fw[(dtype, name)]
         assert end == "end ok 6001", (name, end)
-        core, core_err = parity._run_core(run, dtype)
+        core, core_err = parity.run_core(run, dtype)
         assert core_err is None and ref_err is None
         host = parity.step_digests(core)
         assert len(digests) == len(host) == 6001

@@ -43,7 +43,7 @@ def _check_report(runs, dtype, field, column):
     assert f"step {d.step}, {field}[{d.column}]" in str(c)
     # The reported step is the first row where that field differs, and every
     # field before it (in step order) is identical up to and including it.
-    core, _ = parity._run_core(runs[0][1], dtype)
+    core, _ = parity.run_core(runs[0][1], dtype)
     [(ref, _)] = ddmr.reference.simulate_many([runs[0][1]], dtype=dtype)
     assert _first_row_differing(core, ref, field) == d.step
     for name in parity.RESULT_FIELDS[: parity.RESULT_FIELDS.index(field)]:

@@ -46,7 +46,7 @@ def test_every_trajectory_and_law_is_bit_identical_for_60000_steps(dtype):
         assert c.comparisons == 19 * (STEPS + 1) + 1, c
         assert c.identical, str(c)
     # The matrix exercises what it claims: saturation, reverse driving, wrapping.
-    core = {name: parity._run_core(run, dtype)[0] for name, run in runs}
+    core = {name: parity.run_core(run, dtype)[0] for name, run in runs}
     assert core["figure_eight/scheduled"].saturated.any()
     assert (core["line/explicit"].u_ref[:, 0] < 0).all()
     e3 = np.concatenate([r.e[:, 2] for r in core.values()])

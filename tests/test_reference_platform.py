@@ -45,7 +45,7 @@ def test_60_s_runs_stay_within_tolerance_of_the_core(dtype, monkeypatch):
     runs = parity.standard_runs(duration=60.0)
     refs = reference.simulate_many([r for _, r in runs], dtype=dtype, math="platform")
     for (name, run), (res, err) in zip(runs, refs):
-        core, core_err = parity._run_core(run, dtype)
+        core, core_err = parity.run_core(run, dtype)
         assert err is None and core_err is None
         assert len(res) == len(core) == 6001
         d = parity.max_deviation(core, res)

@@ -73,7 +73,7 @@ def _platform(args: argparse.Namespace) -> int:
         refs = reference.simulate_many([r for _, r in runs], dtype=dtype, math="platform")
         worst = 0.0
         for (name, run), (res, _err) in zip(runs, refs):
-            core, _ = parity._run_core(run, dtype)
+            core, _ = parity.run_core(run, dtype)
             d = parity.max_deviation(core, res)
             ok = len(core) == len(res) and d["position"] <= tol
             failures += not ok

@@ -1,0 +1,134 @@
+"""Random single-step cases for every primitive (for ``ddmr parity``; the tests use hypothesis)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+import ddmr
+
+
+def _edge_values(dtype: str) -> NDArray:
+    t = np.dtype(dtype).type
+    pi = t(np.pi)
+    near = [np.nextafter(x, y) for x in (pi, -pi) for y in (t(0), t(10))]
+    huge = 1e300 if dtype == "float64" else 1e37
+    tiny = np.finfo(t).smallest_subnormal
+    vals = [0.0, -0.0, pi, -pi, *near, 2 * pi, 3 * pi, -3 * pi, tiny, -tiny, 1e-30, huge, -huge]
+    return np.array(vals, dtype=t)
+
+
+def _mixed(rng: np.random.Generator, shape: tuple, scale: float, dtype: str) -> NDArray:
+    """Uniform in ±scale with about one value in ten replaced by an edge case."""
+    t = np.dtype(dtype).type
+    a = rng.uniform(-scale, scale, shape).astype(t)
+    edges = _edge_values(dtype)
+    mask = rng.random(shape) < 0.1
+    a[mask] = rng.choice(edges, size=int(mask.sum()))
+    return a
+
+
+def random_robot(rng: np.random.Generator) -> Any:
+    """A random valid robot, limited or not."""
+    limit = None if rng.random() < 0.3 else float(rng.uniform(0.5, 20.0))
+    return ddmr.Robot(float(rng.uniform(0.01, 0.2)), float(rng.uniform(0.05, 0.5)), limit)
+
+
+def random_gains(rng: np.random.Generator) -> Any:
+    """A random gain set of a random form."""
+    form = rng.integers(3)
+    if form == 0:
+        return ddmr.Gains.explicit(*(float(x) for x in rng.uniform(0.01, 50.0, 3)))
+    zeta = float(rng.uniform(0.05, 1.0))
+    if form == 1:
+        return ddmr.Gains.pole_placement(
+            zeta, float(rng.uniform(0.1, 10.0)), float(rng.uniform(1e-6, 0.1))
+        )
+    return ddmr.Gains.scheduled(zeta, float(rng.uniform(0.1, 200.0)))
+
+
+LAW_KINDS = ("linear", "kanayama", "ramsete", "matrix_gain")
+
+
+def random_law(rng: np.random.Generator, kind: int | None = None) -> Any:
+    """The paper's law with random gains, or another law (``LAW_KINDS[kind]``)."""
+    kind = rng.integers(4) if kind is None else kind
+    c = ddmr.controllers
+    if kind == 0:
+        return random_gains(rng)
+    if kind == 1:
+        return c.kanayama(*(float(x) for x in rng.uniform(0.1, 100.0, 3)))
+    if kind == 2:
+        return c.ramsete(float(rng.uniform(0.1, 50.0)), float(rng.uniform(0.05, 1.0)))
+    return c.matrix_gain(rng.uniform(-10.0, 10.0, (2, 3)))
+
+
+def random_trajectory(rng: np.random.Generator) -> Any:
+    """A random trajectory of a random kind."""
+    t = ddmr.trajectories
+    u = lambda lo, hi: float(rng.uniform(lo, hi))  # noqa: E731
+    kind = rng.integers(5)
+    if kind == 0:
+        return t.constant(u(-1, 1), u(-2, 2), start=(u(-5, 5), u(-5, 5), u(-10, 10)))
+    if kind == 1:
+        return t.line(u(-1, 1), u(-4, 4), start=(u(-5, 5), u(-5, 5)))
+    if kind == 2:
+        return t.circle(
+            u(0.1, 5), u(-1, 1), (u(-5, 5), u(-5, 5)), u(-4, 4), bool(rng.random() < 0.5)
+        )
+    if kind == 3:
+        return t.figure_eight(u(5, 100), (u(-5, 5), u(-5, 5)), (u(0.1, 3), u(0.1, 3)))
+    return t.lemniscate(u(0.1, 3), u(5, 100), (u(-5, 5), u(-5, 5)))
+
+
+def random_cases(rng: np.random.Generator, n: int, dtype: str) -> list[tuple[str, dict]]:
+    """Batches of ``n`` random rows for every primitive in :data:`PRIMITIVES`
+    (``law_command`` and ``controller_step`` once per kind of law)."""
+    m = lambda shape, scale: _mixed(rng, shape, scale, dtype)  # noqa: E731
+    t = np.dtype(dtype).type
+    dt = rng.uniform(1e-4, 0.1, n).astype(t)
+    steps = rng.integers(0, 100_000, n).astype(t) * t(0.01)
+    cases = [
+        ("wrap_angle", {"a": m((n,), 20.0)}),
+        ("tracking_error", {"q_ref": m((n, 3), 10.0), "q": m((n, 3), 10.0)}),
+        ("unicycle_rk4", {"q": m((n, 3), 10.0), "u": m((n, 2), 2.0), "dt": dt}),
+        ("body_to_wheels", {"robot": random_robot(rng), "x": m((n, 2), 2.0)}),
+        ("wheels_to_body", {"robot": random_robot(rng), "x": m((n, 2), 30.0)}),
+        ("saturate", {"robot": random_robot(rng), "wheels": m((n, 2), 30.0)}),
+        ("gains_at", {"gains": random_gains(rng), "v_r": m((n,), 1.0), "w_r": m((n,), 2.0)}),
+    ]
+    for kind in range(len(LAW_KINDS)):  # every law, each on its own batch
+        law = random_law(rng, kind)
+        e, v_r, w_r = m((n, 3), 1.0), m((n,), 1.0), m((n,), 2.0)
+        cases.append(("law_command", {"law": law, "e": e, "v_r": v_r, "w_r": w_r}))
+    cases.append(("trajectory_sample", {"trajectory": random_trajectory(rng), "t": steps}))
+    for kind in range(len(LAW_KINDS)):
+        step = {
+            "robot": random_robot(rng),
+            "law": random_law(rng, kind),
+            "trajectory": random_trajectory(rng),
+            "dt": 0.01,
+            "q": rng.uniform(-5, 5, (n, 3)).astype(t),
+            "t": steps,
+        }
+        cases.append(("controller_step", step))
+    # Encoder positions (rev) of a robot driving about: random increments.
+    start = tuple(float(x) for x in rng.uniform(-5, 5, 3))
+    steps_rev = rng.normal(0.0, 0.05, (n, 2)) + rng.uniform(-0.02, 0.02, 2)
+    positions = (np.cumsum(steps_rev, axis=0) + rng.uniform(-100, 100, 2)).astype(t)
+    cases.append(
+        ("odometry_track", {"robot": random_robot(rng), "q0": start, "positions": positions})
+    )
+    cases.append(
+        (
+            "can_set_input_vel",
+            {
+                "node": int(rng.integers(0, 64)),
+                "wheel_rad_s": m((n,), 30.0).astype(np.float64),
+                "torque_ff": rng.uniform(-1, 1, n),
+            },
+        )
+    )
+    return cases
