@@ -9,12 +9,14 @@ and "heading error" is ``|e3|``.
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ddmr import _core
-from ddmr.simulation import SimResult
+
+if TYPE_CHECKING:  # only for annotations: simulation.py imports this module
+    from ddmr.simulation import SimResult
 
 __all__ = ["METRIC_NAMES", "Metrics", "metrics"]
 
