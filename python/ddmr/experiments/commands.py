@@ -25,6 +25,8 @@ from ddmr.simulation import MAX_SAMPLES
 MAX_RANGE = 100_000
 MAX_GRID = 1_000_000
 
+NO_PROGRESS = "no progress bar (there is none without tqdm)"
+
 
 def _range(text: str) -> list[float]:
     """``a:b:n`` (n values from a to b) or ``x,y,z``."""
@@ -434,13 +436,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=float, default=20.0, help="seconds (default 20)")
     p.add_argument("--dt", type=float, default=0.01, help="control period, s (default 0.01)")
     p.add_argument("--top", type=positive_int, default=5, help="rows in each best-of table")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar (there is none without tqdm)")
+    p.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
     _outputs(p)
     p.set_defaults(func=_sweep)
 
     c = sub.add_parser("compare", help="every tracking law on circle, figure-eight, lemniscate")
     c.add_argument("--duration", type=float, default=60.0, help="seconds (default 60)")
     c.add_argument("--dt", type=float, default=0.01, help="control period, s (default 0.01)")
-    c.add_argument("--no-progress", action="store_true", help="no progress bar (there is none without tqdm)")
+    c.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
     _outputs(c)
     c.set_defaults(func=_compare)
