@@ -97,6 +97,26 @@ def test_the_venv_is_bare(bare, tmp_path):
 
 
 @pytest.mark.slow
+def test_installed_package_is_the_wheel_not_the_source_tree(bare, tmp_path):
+    """Run from a temporary folder, so nothing of the source tree is importable."""
+    code = "import ddmr, ddmr._core; print(ddmr.__file__); print(ddmr._core.__file__)"
+    where = _check(["python", "-c", code], env=bare, cwd=tmp_path, timeout=60).stdout.split()
+    assert all("site-packages" in p for p in where), where
+    typed = Path(where[0]).parent
+    assert (typed / "py.typed").exists() and (typed / "_core.pyi").exists()
+
+
+@pytest.mark.slow
+def test_the_demo_converges_in_the_paper_scenario(bare, tmp_path):
+    out = _check(["ddmr", "demo"], env=bare, cwd=tmp_path, timeout=300).stdout
+    assert "Paper scenario" in out
+    # The paper scenario's row at t = 20 s: the error has converged.
+    row = next(line for line in out.splitlines() if line.strip().startswith("20.0"))
+    assert float(row.split()[-1]) < 1e-9
+    assert "time saturated" in out
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("args", "statuses", "text"), COMMANDS, ids=[" ".join(a) or "(none)" for a, _, _ in COMMANDS]
 )
