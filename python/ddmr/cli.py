@@ -41,7 +41,6 @@ COMMAND_MODULES = (
     "ddmr.demo",
     "ddmr.experiments.commands",
     "ddmr.can.cli",
-    "firmware_sim.cli",
     "ddmr.parity_cli",
 )
 
@@ -178,6 +177,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in COMMAND_MODULES:
         importlib.import_module(module).register(sub)
+    # Commands of other installed packages (`ddmr emulate`): by entry point.
+    from ddmr import plugins
+
+    for plugin in plugins.command_modules():
+        plugin.register(sub)
     return parser
 
 

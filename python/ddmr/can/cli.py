@@ -88,18 +88,18 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _start_emulator(stack: ExitStack, args: argparse.Namespace):
-    """The emulator on its own handle of the virtual bus, stopped when ``stack`` closes."""
-    from ddmr.can.bus import open_bus
-    from firmware_sim import Emulator, make_config
+    """The emulator on its own handle of the virtual bus, stopped when ``stack`` closes.
 
+    Found through the ``ddmr.emulators`` entry point (:mod:`ddmr.plugins`):
+    ddmr does not import the emulator's package by name.
+    """
+    from ddmr import plugins
+    from ddmr.can.bus import open_bus
+
+    start = plugins.emulator("odrive")
     emu_bus = open_bus("virtual", args.channel)
     stack.callback(emu_bus.shutdown)
-    emu = Emulator(
-        emu_bus,
-        make_config(left_node=args.left_node, right_node=args.right_node, start=args.start),
-    )
-    thread = emu.run_in_thread()
-    stack.callback(thread.join, 2.0)
+    emu = start(emu_bus, left_node=args.left_node, right_node=args.right_node, start=args.start)
     stack.callback(emu.stop)
     return emu
 
