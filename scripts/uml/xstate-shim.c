@@ -18,7 +18,7 @@
  *   GETREGSET: read the whole state into a host-sized buffer, hand the
  *     caller its first iov_len bytes, and clear in that copy's XSTATE_BV the
  *     components that do not fit, so the copy claims nothing it lacks.
- *   SETREGSET: copy the caller's bytes into a zeroed host-sized buffer,
+ *   SETREGSET: copy the caller's bytes into a host-sized buffer,
  *     clear in XSTATE_BV every component lying (partly) beyond the caller's
  *     buffer, and pass the full-size buffer. Those components are then put
  *     in their init state. That is exact for AMX: a UML guest process cannot
@@ -56,7 +56,7 @@
 
 /* A static buffer rather than the stack: UML calls ptrace() on its own small
  * kernel stacks. 64 KiB is far above any XSAVE size so far (11008 with AMX);
- * a larger host is left alone (see host_size()). */
+ * a larger host is left alone (see read_cpuid()). */
 #define BUF_SIZE 65536
 static unsigned char buffer[BUF_SIZE] __attribute__((aligned(64)));
 static volatile int buffer_busy; /* guards buffer against a re-entrant call */
@@ -65,61 +65,56 @@ static volatile int buffer_busy; /* guards buffer against a re-entrant call */
 typedef long (*ptrace_fn)(enum __ptrace_request, ...);
 static ptrace_fn real_ptrace;
 
-/* The host's XSAVE size for the features enabled in XCR0 (CPUID.(0xD,0).EBX,
- * which is the size the kernel's NT_X86_XSTATE regset has), or 0 when the
- * CPU has no XSAVE or the size exceeds BUF_SIZE (then nothing is changed). */
-static size_t host_size(void)
+/* What CPUID leaf 0xD says about this host, read once at load time (CPUID
+ * is slow in a virtual machine, which traps it, and UML makes two of these
+ * requests per guest system call):
+ *   host_size: the XSAVE size for the components enabled in XCR0
+ *     (CPUID.(0xD,0).EBX), which is the size of the kernel's NT_X86_XSTATE
+ *     regset; 0 when the CPU has no XSAVE or it exceeds BUF_SIZE (then
+ *     nothing is changed);
+ *   component_end[i]: where enabled component i ends in a standard-format
+ *     XSAVE area (CPUID.(0xD,i).EBX + .EAX); components 0 (x87) and 1 (SSE)
+ *     live in the legacy area and are left at 0. */
+static size_t host_size;
+static size_t component_end[64];
+
+__attribute__((constructor)) static void read_cpuid(void)
 {
-	static size_t size = (size_t)-1;
 	unsigned int a, b, c, d;
-
-	if (size != (size_t)-1)
-		return size;
-	size = 0;
-	if (!__get_cpuid(1, &a, &b, &c, &d) || !(c & bit_OSXSAVE))
-		return size;
-	if (__get_cpuid_max(0, NULL) < 0xD)
-		return size;
-	__cpuid_count(0xD, 0, a, b, c, d);
-	if (b <= BUF_SIZE)
-		size = b;
-	return size;
-}
-
-/* XCR0: the user state components the OS has enabled. */
-static uint64_t xcr0(void)
-{
 	uint32_t lo, hi;
+	uint64_t xcr0;
 
+	if (!__get_cpuid(1, &a, &b, &c, &d) || !(c & bit_OSXSAVE))
+		return;
+	if (__get_cpuid_max(0, NULL) < 0xD)
+		return;
+	__cpuid_count(0xD, 0, a, b, c, d);
+	if (b > BUF_SIZE)
+		return;
+	/* XCR0: the user state components the OS has enabled. */
 	__asm__ volatile("xgetbv" : "=a"(lo), "=d"(hi) : "c"(0));
-	return ((uint64_t)hi << 32) | lo;
-}
-
-/* The XSTATE_BV bits of the enabled components that do not lie wholly in
- * the first len bytes of a standard-format XSAVE area. Components 0 (x87)
- * and 1 (SSE) live in the legacy area; the others' offsets and sizes are
- * CPUID.(0xD,i).EBX and .EAX. */
-static uint64_t beyond_mask(size_t len)
-{
-	uint64_t enabled = xcr0(), mask = 0;
-	unsigned int a, b, c, d;
-
+	xcr0 = ((uint64_t)hi << 32) | lo;
 	for (unsigned int i = 2; i < 63; i++) {
-		if (!(enabled & (1ULL << i)))
+		unsigned int size, offset;
+
+		if (!(xcr0 & (1ULL << i)))
 			continue;
-		__cpuid_count(0xD, i, a, b, c, d);
-		if ((size_t)b + a > len)
-			mask |= 1ULL << i;
+		__cpuid_count(0xD, i, size, offset, c, d);
+		component_end[i] = (size_t)offset + size;
 	}
-	return mask;
+	host_size = b;
 }
 
+/* Clears in the XSAVE header's XSTATE_BV the components that do not lie
+ * wholly in the first len bytes of the area. */
 static void clear_beyond(unsigned char *area, size_t len)
 {
 	uint64_t bv;
 
 	memcpy(&bv, area + XSAVE_HEADER_OFFSET, sizeof bv);
-	bv &= ~beyond_mask(len);
+	for (unsigned int i = 2; i < 63; i++)
+		if (component_end[i] > len)
+			bv &= ~(1ULL << i);
 	memcpy(area + XSAVE_HEADER_OFFSET, &bv, sizeof bv);
 }
 
@@ -143,8 +138,9 @@ static void give_area(unsigned char *area, size_t size)
 		munmap(area, size);
 }
 
-static long xstate_regset(enum __ptrace_request req, pid_t pid, struct iovec *iov, size_t host)
+static long xstate_regset(enum __ptrace_request req, pid_t pid, struct iovec *iov)
 {
+	size_t host = host_size;
 	size_t len = iov->iov_len;
 	unsigned char *area = take_area(host);
 	struct iovec full = {.iov_len = host};
@@ -157,7 +153,8 @@ static long xstate_regset(enum __ptrace_request req, pid_t pid, struct iovec *io
 	}
 	full.iov_base = area;
 	if (req == PTRACE_SETREGSET) {
-		memset(area, 0, host);
+		/* The bytes past len need no zeroing: the kernel does not read
+		 * the components cleared in XSTATE_BV, it initialises them. */
 		memcpy(area, iov->iov_base, len);
 		clear_beyond(area, len);
 	}
@@ -195,12 +192,11 @@ long ptrace(enum __ptrace_request req, ...)
 	if ((req == PTRACE_GETREGSET || req == PTRACE_SETREGSET) &&
 	    (uintptr_t)addr == NT_X86_XSTATE && data != NULL) {
 		struct iovec *iov = data;
-		size_t host = host_size();
 
 		/* Only a buffer that holds the legacy area and the XSAVE header
 		 * but is smaller than the host's needs help. */
-		if (host != 0 && iov->iov_len >= XSAVE_HEADER_END && iov->iov_len < host)
-			return xstate_regset(req, pid, iov, host);
+		if (host_size != 0 && iov->iov_len >= XSAVE_HEADER_END && iov->iov_len < host_size)
+			return xstate_regset(req, pid, iov);
 	}
 	return real_ptrace(req, pid, addr, data);
 }
