@@ -9,6 +9,7 @@ from pathlib import Path
 
 import cantools
 import numpy as np
+import pytest
 
 from ddmr.can.presets import preset
 from ddmr.can.protocol import DBC_PATH, AxisError, AxisState
@@ -23,6 +24,8 @@ from .helpers import (
     truth_at,
     wait_for_heartbeats,
 )
+
+pytestmark = pytest.mark.vcan
 
 #: Set_Input_Vel ids of the default nodes: left 0 (0x00D), right 1 (0x02D).
 SET_VEL = {0x00D: "left", 0x02D: "right"}
