@@ -2,10 +2,11 @@
 on a real SocketCAN bus, checked against can-utils and the emulator's ground
 truth.
 
-It runs only where the interface exists (``DDMR_VCAN``, default ``vcan0``):
-on a Linux box after ``modprobe vcan; ip link add dev vcan0 type vcan; ip link
-set up vcan0``, or inside User-Mode Linux via ``scripts/socketcan-uml``, which
-``scripts/test`` calls. Elsewhere every test here is skipped.
+The tests marked ``vcan`` run only where the interface exists (``DDMR_VCAN``,
+default ``vcan0``): on a Linux box after ``modprobe vcan; ip link add dev vcan0
+type vcan; ip link set up vcan0``, or inside User-Mode Linux via
+``scripts/socketcan-uml``, which ``scripts/test`` calls. Elsewhere they are
+skipped; the others here (the UML shim's own checks) run on the host.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         reason=f"no SocketCAN interface {CHANNEL} here (scripts/socketcan-uml provides one)"
     )
     for item in items:
-        if here in Path(item.fspath).parents:
+        if here in Path(item.fspath).parents and item.get_closest_marker("vcan"):
             item.add_marker(skip)
 
 
