@@ -66,9 +66,12 @@ def test_vector_registers_survive_context_switches(tmp_path: Path, report) -> No
         "guest_vector_state",
         checked_registers=int(got.get("checked_registers", 0)),
         mismatched_registers=int(got.get("mismatched_registers", -1)),
+        context_switches=int(got.get("context_switches", 0)),
         yields=processes * threads * rounds * yields,
     )
     assert rc == 0, (got, err)
+    # The premise: the threads were switched out while holding their values.
+    assert int(got["context_switches"]) > 0
     assert got["mode"] == mode
     assert int(got["opmask_bits"]) == opmask_bits
     assert int(got["checked_registers"]) == processes * threads * rounds * per_round

@@ -17,7 +17,8 @@
  * code can touch the registers in between. A narrower mode can be asked for
  * (to exercise that path on a wider CPU).
  *
- * Prints "mode=... checked_registers=N mismatched_registers=M"; exits 0 when
+ * Prints "mode=... context_switches=S checked_registers=N
+ * mismatched_registers=M"; exits 0 when
  * every value came back, 1 when any did not, 2 on bad usage or errors.
  * Built with -DVECTOR_STATE_CORRUPT it destroys part of the state itself
  * after the yields (the upper halves with vzeroupper, or xmm15), to show
@@ -30,6 +31,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/mman.h>
+#include <sys/resource.h>
 #include <sys/syscall.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -127,7 +129,7 @@ __attribute__((target("avx512f"))) static void run_avx512(const void *in, void *
 
 /* Totals over all processes, in memory shared across fork(). */
 struct totals {
-	long checked, mismatched;
+	long checked, mismatched, switches;
 	int reported; /* mismatches printed so far (a few are enough) */
 };
 
@@ -191,6 +193,11 @@ static void *worker(void *arg)
 					is_k ? n - nv : n);
 		}
 	}
+	/* How often this thread was switched out: the test's premise. */
+	struct rusage ru;
+
+	if (getrusage(RUSAGE_THREAD, &ru) == 0)
+		__atomic_fetch_add(&totals->switches, ru.ru_nvcsw + ru.ru_nivcsw, __ATOMIC_RELAXED);
 	__atomic_fetch_add(&totals->checked, checked, __ATOMIC_RELAXED);
 	__atomic_fetch_add(&totals->mismatched, mismatched, __ATOMIC_RELAXED);
 	return NULL;
@@ -283,9 +290,9 @@ int main(int argc, char **argv)
 			status = 2;
 	}
 	printf("mode=%s opmask_bits=%d processes=%ld threads=%ld rounds=%ld yields=%ld "
-	       "checked_registers=%ld mismatched_registers=%ld\n",
+	       "context_switches=%ld checked_registers=%ld mismatched_registers=%ld\n",
 	       mode_names[mode], mode == AVX512 ? (kq ? 64 : 16) : 0, processes, threads, rounds,
-	       yields, totals->checked, totals->mismatched);
+	       yields, totals->switches, totals->checked, totals->mismatched);
 	if (status)
 		return status;
 	return totals->mismatched ? 1 : 0;
