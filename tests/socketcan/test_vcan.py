@@ -26,6 +26,8 @@ from .helpers import (
     wait_for_heartbeats,
 )
 
+pytestmark = pytest.mark.vcan
+
 #: Set_Input_Vel ids of the default nodes: left 0 (0x00D), right 1 (0x02D).
 SET_VEL = {0x00D: "left", 0x02D: "right"}
 
