@@ -32,8 +32,9 @@ install_tools() {
 
 # Build the wheel (release, abi3) and install it. `build_and_install test`
 # installs it over the locked test dependencies (or, with DDMR_UNLOCKED=1,
-# with its `dev` extra at the newest versions); plain `build_and_install`
-# installs it with its base dependencies, as `pip install` of the wheel would.
+# with its `dev` extra at the newest versions); `build_and_install EXTRA`
+# installs it with that extra, and plain `build_and_install` with its base
+# dependencies, as `pip install` of the wheel would.
 build_and_install() {
   local mode="${1:-}"
   install_tools "$mode"
@@ -43,7 +44,7 @@ build_and_install() {
   wheel="$(ls "$ROOT"/dist/ddmr-*.whl)"
   python -m pip install -q --disable-pip-version-check --force-reinstall --no-deps "$wheel"
   if [ "$mode" != test ]; then
-    python -m pip install -q --disable-pip-version-check "$wheel"
+    python -m pip install -q --disable-pip-version-check "${wheel}${mode:+[$mode]}"
   elif unlocked; then
     python -m pip install -q --disable-pip-version-check --upgrade --upgrade-strategy eager "${wheel}[dev]"
   fi
