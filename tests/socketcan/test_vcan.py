@@ -40,9 +40,12 @@ def test_figure_eight_tracks_over_vcan_and_candump_sees_100_hz(
     sees Set_Input_Vel at 100 Hz on both nodes, with the values the controller
     logged (decoded by cantools from the DBC)."""
     gt_log, run_log = tmp_path / "truth.csv", tmp_path / "run.csv"
+    # The drives' watchdog at 1 s, not 0.2 s: this test is about tracking and
+    # the frames on the wire; on a loaded host UML can stall a process for a
+    # few hundred ms, and the watchdog's own behaviour has its test below.
     emu = ddmr(
         "emulate", "--interface", "socketcan", "--channel", channel, "--cpr", "8192",
-        "--log", str(gt_log), log=tmp_path / "emulate.out",
+        "--watchdog-timeout", "1.0", "--log", str(gt_log), log=tmp_path / "emulate.out",
     )  # fmt: skip
     dump = candump(channel, "00D:7FF,02D:7FF", tmp_path / "set_vel.candump")
     try:
@@ -147,9 +150,12 @@ def test_killing_the_controller_lets_the_watchdog_stop_both_wheels(
     assert stopped.any(), "the wheels never stopped"
     t_stop = g["t"][np.argmax(stopped)]
     report("watchdog_vcan", stop_after_kill_s=float(t_stop - t_kill), timeout_s=timeout)
-    # The last frame came before the kill, so the axes disarm by t_kill + timeout
-    # (+ one 10 ms log sample and scheduling slack).
-    assert t_stop - t_kill <= timeout + 0.03
+    # The last frame was sent before the kill, so the axes disarm `timeout`
+    # after the emulator read it, plus one 10 ms log sample. When it read it
+    # is up to the host's scheduler (UML stalls processes under load), so the
+    # bound here is loose; the firing time to the tick, in the emulator's own
+    # time, is asserted on the virtual bus (test_can_virtual.py).
+    assert t_stop - t_kill <= timeout + 1.0
     final = slice(-1, None)
     for side in ("left", "right"):
         assert g[f"state_{side}"][final][0] == AxisState.IDLE
