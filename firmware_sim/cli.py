@@ -82,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
     if args.log:
         log_format(args.log, args.log_format)
     with ExitStack() as stack:
-        bus = open_bus(args.interface, args.channel)
+        bus = open_bus(args.interface, args.channel, trace=args.trace)
         stack.callback(bus.shutdown)
         log = None
         if args.log:

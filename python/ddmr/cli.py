@@ -41,6 +41,7 @@ COMMAND_MODULES = (
     "ddmr.demo",
     "ddmr.experiments.commands",
     "ddmr.can.cli",
+    "ddmr.can.decode_cli",
     "ddmr.parity_cli",
 )
 

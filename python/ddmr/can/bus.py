@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -30,16 +31,26 @@ class BusOpenError(OSError):
     """The bus could not be opened (no such interface, no CAN in this kernel)."""
 
 
-def open_bus(interface: str, channel: str, **kwargs: object) -> can.BusABC:
-    """A python-can bus; classic CAN with 11-bit ids is all CAN Simple needs."""
+def open_bus(
+    interface: str, channel: str, trace: Path | None = None, **kwargs: object
+) -> can.BusABC:
+    """A python-can bus; classic CAN with 11-bit ids is all CAN Simple needs.
+
+    With ``trace``, every frame sent and received is also written there
+    (:class:`ddmr.can.trace.TracedBus`).
+    """
     import can
 
+    if trace is not None:
+        from ddmr.can.trace import check_trace_path
+
+        check_trace_path(trace)
     if interface not in INTERFACES:
         raise ValueError(f"interface must be one of {', '.join(INTERFACES)}, got {interface!r}")
     if not channel:
         raise ValueError("channel must be a non-empty name (e.g. can0, vcan0)")
     try:
-        return can.Bus(interface=interface, channel=channel, **kwargs)
+        bus = can.Bus(interface=interface, channel=channel, **kwargs)
     except (OSError, can.CanError) as e:
         hint = ""
         if interface == "socketcan":
@@ -48,6 +59,15 @@ def open_bus(interface: str, channel: str, **kwargs: object) -> can.BusABC:
                 f"ip link add dev {channel} type vcan; ip link set up {channel})"
             )
         raise BusOpenError(f"cannot open {interface} bus {channel!r}: {e}{hint}") from e
+    if trace is None:
+        return bus
+    from ddmr.can.trace import TracedBus
+
+    try:
+        return TracedBus(bus, trace, channel)
+    except (OSError, ValueError):
+        bus.shutdown()
+        raise
 
 
 def add_bus_arguments(p: argparse.ArgumentParser) -> None:
@@ -58,6 +78,14 @@ def add_bus_arguments(p: argparse.ArgumentParser) -> None:
         help="python-can interface (socketcan)",
     )
     p.add_argument("--channel", default="can0", help="bus name, e.g. can0 or vcan0 (can0)")
+    from ddmr.cli import output_file
+
+    p.add_argument(
+        "--trace",
+        type=output_file,
+        metavar="FILE",
+        help="write every frame sent and received to FILE: .log (candump), .asc, .blf or .trc",
+    )
 
 
 def add_robot_arguments(p: argparse.ArgumentParser, start_help: str) -> None:

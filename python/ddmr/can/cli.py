@@ -48,7 +48,7 @@ def main(args: argparse.Namespace) -> int:
         raise ValueError("--emulate needs --interface virtual")
 
     with ExitStack() as stack:
-        bus = open_bus(args.interface, args.channel)
+        bus = open_bus(args.interface, args.channel, trace=args.trace)
         stack.callback(bus.shutdown)
         log = None
         if args.log:

@@ -1,0 +1,149 @@
+"""CAN traces: ``--trace`` writes every frame both ways; CAN tools and ``ddmr decode`` read them.
+
+The truth is the commands' own frame counters (every frame the bus took
+and gave), can-utils' ``log2asc`` reading the candump log, and python-can's
+and cantools' readers; none of them is ddmr's.
+"""
+
+from __future__ import annotations
+
+import errno
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import can
+import pytest
+
+from ddmr.can.trace import TracedBus
+
+
+def ddmr(*args: str, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
+    return subprocess.run(
+        [sys.executable, "-m", "ddmr", *args], cwd=cwd, capture_output=True, text=True,
+        timeout=timeout,
+    )  # fmt: skip
+
+
+def _run_counts(stdout: str) -> tuple[int, int]:
+    m = re.search(r"frames: rx (\d+), tx (\d+)", stdout)
+    assert m, stdout
+    return int(m.group(1)), int(m.group(2))
+
+
+@pytest.fixture(scope="module")
+def traced_run(tmp_path_factory) -> tuple[Path, int, int]:
+    """A 1 s run against the in-process emulator, traced as a candump log."""
+    cwd = tmp_path_factory.mktemp("trace")
+    r = ddmr(
+        "run", "--interface", "virtual", "--channel", "trace-run", "--emulate",
+        "--duration", "1", "--quiet", "--trace", "run.log", cwd=cwd,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    rx, tx = _run_counts(r.stdout)
+    return cwd / "run.log", rx, tx
+
+
+def test_the_trace_holds_every_frame_the_run_sent_and_received(traced_run):
+    path, rx, tx = traced_run
+    frames = list(can.LogReader(str(path)))
+    assert len(frames) == rx + tx
+    assert sum(not m.is_rx for m in frames) == tx
+    # The controller's commands are in it: one Set_Input_Vel per wheel per step, and more.
+    set_vel = [m for m in frames if not m.is_rx and m.arbitration_id & 0x1F == 0x0D]
+    assert len(set_vel) >= 2 * 90
+
+
+def test_ddmr_decode_prints_each_frame_decoded(traced_run, tmp_path):
+    path, rx, tx = traced_run
+    r = ddmr("decode", str(path), cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    lines = r.stdout.splitlines()
+    assert len(lines) == rx + tx
+    assert sum(" tx " in line for line in lines) == tx
+    assert any("Set_Input_Vel Input_Vel=" in line for line in lines)
+    assert any("Heartbeat Axis_Error=0, Axis_State=CLOSED_LOOP_CONTROL" in line for line in lines)
+    assert not any(" ? " in line for line in lines)  # every frame is one the DBC knows
+
+
+def test_can_utils_read_the_candump_log_frame_for_frame(traced_run):
+    log2asc = shutil.which("log2asc")
+    if log2asc is None:
+        pytest.skip("can-utils' log2asc is not installed (scripts/test installs can-utils)")
+    path, rx, tx = traced_run
+    out = subprocess.run(
+        [log2asc, "-I", str(path), "trace-run"], capture_output=True, text=True, check=True
+    ).stdout
+    rows = [line for line in out.splitlines() if re.search(r"\s(Rx|Tx)\s", line)]
+    assert len(rows) == rx + tx
+    assert sum(" Tx " in row for row in rows) == tx
+
+
+@pytest.mark.parametrize("suffix", [".asc", ".blf"])
+def test_the_emulator_traces_as_vector_logs(suffix, tmp_path):
+    r = ddmr(
+        "emulate", "--interface", "virtual", "--channel", f"trace-emu{suffix}",
+        "--duration", "0.3", "--trace", f"emu{suffix}", cwd=tmp_path,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    m = re.search(r"frames rx (\d+) tx (\d+)", r.stderr)
+    assert m, r.stderr
+    rx, tx = int(m.group(1)), int(m.group(2))
+    assert tx > 0
+    frames = list(can.LogReader(str(tmp_path / f"emu{suffix}")))
+    assert len(frames) == rx + tx
+    decoded = ddmr("decode", f"emu{suffix}", cwd=tmp_path)
+    assert decoded.returncode == 0, decoded.stderr
+    assert len(decoded.stdout.splitlines()) == rx + tx
+
+
+@pytest.mark.parametrize(
+    ("name", "message"),
+    [
+        ("run.txt", "trace must end in one of .log, .asc, .blf, .trc"),
+        ("exists.log", "trace 'exists.log' exists already"),
+        ("nofolder/run.log", "no folder 'nofolder' to write 'run.log' in"),
+    ],
+)
+def test_a_bad_trace_path_is_one_line_before_anything_moves(name, message, tmp_path):
+    (tmp_path / "exists.log").write_text("keep me\n")
+    r = ddmr(
+        "run", "--interface", "virtual", "--channel", "bad-trace", "--emulate",
+        "--duration", "1", "--trace", name, cwd=tmp_path,
+    )  # fmt: skip
+    assert r.returncode == 2
+    assert r.stderr.count("\n") == 1 and message in r.stderr, r.stderr
+    assert (tmp_path / "exists.log").read_text() == "keep me\n"
+
+
+def test_decode_refuses_what_is_not_a_trace(tmp_path):
+    (tmp_path / "notes.txt").write_text("hello\n")
+    for args, message in (
+        (["decode", "missing.log"], "trace 'missing.log' is not a file"),
+        (["decode", "notes.txt"], "cannot read trace 'notes.txt'"),
+    ):
+        r = ddmr(*args, cwd=tmp_path)
+        assert r.returncode == 2 and r.stderr.count("\n") == 1, r.stderr
+        assert message in r.stderr
+
+
+def test_a_full_disk_stops_the_trace_not_the_bus(tmp_path, monkeypatch):
+    a = can.Bus(interface="virtual", channel="trace-full")
+    b = can.Bus(interface="virtual", channel="trace-full")
+    traced = TracedBus(a, tmp_path / "full.log", "trace-full")
+
+    def full(msg: can.Message) -> None:
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(traced._writer, "on_message_received", full)
+    try:
+        traced.send(can.Message(arbitration_id=0x00D, data=bytes(8), is_extended_id=False))
+        traced.send(can.Message(arbitration_id=0x02D, data=bytes(8), is_extended_id=False))
+        assert b.recv(1.0) is not None and b.recv(1.0) is not None  # both still went out
+        assert traced.error is not None and traced.error.errno == errno.ENOSPC
+        assert traced.frames == 0
+    finally:
+        traced.shutdown()
+        b.shutdown()
