@@ -1,0 +1,1 @@
+"""Robot files that ship with ddmr (see :mod:`ddmr.robotfile`)."""
