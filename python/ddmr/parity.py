@@ -431,6 +431,10 @@ def _ref_odometry(robot: Any, q0: tuple, positions: NDArray, dtype: str) -> dict
     return {"q": np.array([[p.x, p.y, p.theta] for p in poses], dtype=ft).reshape(-1, 3)}
 
 
+#: A row the codec refused (a speed that is NaN or infinite once in f32).
+_REFUSED = (0, b"\0" * 8, False, 0)
+
+
 def _wires(rows: list) -> dict:
     return {
         "id": np.array([w[0] for w in rows], dtype=np.uint16),
@@ -441,10 +445,12 @@ def _wires(rows: list) -> dict:
 
 
 def _core_set_input_vel(node: int, wheel_rad_s: NDArray, torque_ff: NDArray, dtype: str) -> dict:
-    rows = [
-        _core.can_set_input_vel(node, float(w), float(f), dtype)
-        for w, f in zip(wheel_rad_s, torque_ff)
-    ]
+    rows = []
+    for w, f in zip(wheel_rad_s, torque_ff):
+        try:
+            rows.append(_core.can_set_input_vel(node, float(w), float(f), dtype))
+        except ValueError:  # the codec refuses non-finite f32 fields
+            rows.append(_REFUSED)
     return _wires(rows)
 
 
@@ -452,8 +458,11 @@ def _ref_set_input_vel(node: int, wheel_rad_s: NDArray, torque_ff: NDArray, dtyp
     ft = np.dtype(dtype).type
     rows = []
     for w, f in zip(wheel_rad_s, torque_ff):
-        ident, data = r_can.set_input_vel(node, cast(w, ft), float(f))
-        rows.append((ident, data, False, 8))
+        try:
+            ident, data = r_can.set_input_vel(node, cast(w, ft), float(f))
+            rows.append((ident, data, False, 8))
+        except ValueError:
+            rows.append(_REFUSED)
     return _wires(rows)
 
 

@@ -25,7 +25,9 @@
 //! - [`trajectory`]: analytic reference trajectories.
 //! - [`controller`]: the fixed-rate step a firmware calls every Ts.
 //! - [`sim`]: the closed loop (controller + RK4 plant) for simulation.
-//! - [`can`]: the ODrive CAN Simple frame codec for the wheel motor drivers.
+//! - [`can`]: the CAN frame (11- or 29-bit ids) and the protocol-neutral codec error.
+//! - [`drivers`]: the motor-driver seam and its drivers ([`drivers::odrive`]:
+//!   ODrive CAN Simple 0.6, every message of its DBC).
 //! - [`odometry`]: the pose from the wheels' encoder positions (exact arcs).
 #![no_std]
 #![forbid(unsafe_code)]
@@ -33,6 +35,7 @@
 
 pub mod can;
 pub mod controller;
+pub mod drivers;
 pub mod error;
 pub mod gains;
 pub mod integrate;

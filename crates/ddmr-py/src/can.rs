@@ -1,13 +1,15 @@
 //! The core's CAN Simple codec and wheel odometry, for `ddmr.can`.
 //!
 //! Messages cross as `(name, fields dict)` so that Python needs no class per
-//! message; every byte is produced and read by `ddmr_core::can`. Codec
+//! message; every byte is produced and read by `ddmr_core::drivers::odrive`. Codec
 //! errors raise `CanCodecError` (a `ValueError`).
 
 use crate::arrays::{dispatch, read_rows, rows_to_array};
 use crate::classes::Robot;
 use crate::errors::IntoPy;
-use ddmr_core::can::{CmdId, CodecError, Message};
+use ddmr_core::can::CodecError;
+use ddmr_core::drivers::odrive::signals::{Kind, Signal, Value, MAX_SIGNALS};
+use ddmr_core::drivers::odrive::{enums, CmdId, Message, MAX_NODE_ID};
 use ddmr_core::{Pose, Real};
 use numpy::Element;
 use pyo3::create_exception;
@@ -28,198 +30,93 @@ fn codec(e: CodecError) -> PyErr {
 
 fn node_id(node: i64) -> PyResult<u8> {
     match u8::try_from(node) {
-        Ok(n) if n <= ddmr_core::can::MAX_NODE_ID => Ok(n),
+        Ok(n) if n <= MAX_NODE_ID => Ok(n),
         _ => Err(CanCodecError::new_err(format!(
-            "node_id must be in 0..={}, got {node}",
-            ddmr_core::can::MAX_NODE_ID
+            "node_id must be in 0..={MAX_NODE_ID}, got {node}"
         ))),
     }
 }
 
 fn cmd_by_name(name: &str) -> PyResult<CmdId> {
-    CmdId::ALL
-        .into_iter()
-        .find(|c| c.name() == name)
-        .ok_or_else(|| {
-            let names: Vec<&str> = CmdId::ALL.iter().map(|c| c.name()).collect();
-            PyValueError::new_err(format!(
-                "message must be one of {}, got {name:?}",
-                names.join(", ")
-            ))
-        })
+    CmdId::by_name(name).ok_or_else(|| {
+        let names: Vec<&str> = CmdId::ALL.iter().map(|c| c.name()).collect();
+        PyValueError::new_err(format!(
+            "message must be one of {}, got {name:?}",
+            names.join(", ")
+        ))
+    })
 }
 
-/// Reads the named fields out of `fields`, refusing missing and extra keys.
-struct Fields<'a, 'py> {
-    dict: Option<&'a Bound<'py, PyDict>>,
-    message: &'static str,
-    used: usize,
-}
+/// The largest finite f32, as the binding's range for float fields.
+const F32_MAX: f64 = f32::MAX as f64;
 
-impl<'py> Fields<'_, 'py> {
-    fn get(&mut self, key: &str) -> PyResult<Bound<'py, PyAny>> {
-        let v = self.dict.and_then(|d| d.get_item(key).ok().flatten());
-        match v {
-            Some(v) => {
-                self.used += 1;
-                Ok(v)
+/// One field of `fields` as the signal's value: integers checked against the
+/// width, floats rounded once to the bus's f32 (nearest-even). NaN and
+/// infinities pass through to the core, which refuses them by field name.
+fn value_of(d: Option<&Bound<'_, PyDict>>, message: &str, s: &Signal) -> PyResult<Value> {
+    let key = s.field;
+    let v = d
+        .and_then(|d| d.get_item(key).ok().flatten())
+        .ok_or_else(|| PyValueError::new_err(format!("{message} needs field {key:?}")))?;
+    match s.kind {
+        Kind::F32 | Kind::Milli16 => {
+            let x: f64 = v
+                .extract()
+                .map_err(|_| PyValueError::new_err(format!("{key} must be a number")))?;
+            if x.is_finite() && x.abs() > F32_MAX {
+                return Err(PyValueError::new_err(format!(
+                    "{key} must be in -{F32_MAX:e}..={F32_MAX:e} (float32), got {x:e}"
+                )));
             }
-            None => Err(PyValueError::new_err(format!(
-                "{} needs field {key:?}",
-                self.message
-            ))),
+            Ok(Value::Float(x as f32))
         }
-    }
-
-    fn int(&mut self, key: &str, max: u64) -> PyResult<u64> {
-        let v = self.get(key)?;
-        let n: i128 = v
-            .extract()
-            .map_err(|_| PyValueError::new_err(format!("{key} must be an integer in 0..={max}")))?;
-        if !(0..=max as i128).contains(&n) {
-            return Err(PyValueError::new_err(format!(
-                "{key} must be in 0..={max}, got {n}"
-            )));
+        k => {
+            let max = k.max_int();
+            let n: i128 = v.extract().map_err(|_| {
+                PyValueError::new_err(format!("{key} must be an integer in 0..={max}"))
+            })?;
+            if !(0..=max as i128).contains(&n) {
+                return Err(PyValueError::new_err(format!(
+                    "{key} must be in 0..={max}, got {n}"
+                )));
+            }
+            Ok(Value::Int(n as u64))
         }
-        Ok(n as u64)
-    }
-
-    fn u32(&mut self, key: &str) -> PyResult<u32> {
-        Ok(self.int(key, u32::MAX as u64)? as u32)
-    }
-
-    fn u8(&mut self, key: &str) -> PyResult<u8> {
-        Ok(self.int(key, u8::MAX as u64)? as u8)
-    }
-
-    /// A float field, rounded once to the bus's f32.
-    fn f32(&mut self, key: &str) -> PyResult<f32> {
-        let v = self.get(key)?;
-        let x: f64 = v
-            .extract()
-            .map_err(|_| PyValueError::new_err(format!("{key} must be a number")))?;
-        Ok(x as f32)
-    }
-
-    fn finish(self) -> PyResult<()> {
-        let n = self.dict.map_or(0, |d| d.len());
-        if n != self.used {
-            let keys: Vec<String> = self
-                .dict
-                .map(|d| d.keys().iter().map(|k| k.to_string()).collect())
-                .unwrap_or_default();
-            return Err(PyValueError::new_err(format!(
-                "{} got unexpected fields among {keys:?}",
-                self.message
-            )));
-        }
-        Ok(())
     }
 }
 
 fn message_from(cmd: CmdId, fields: Option<&Bound<'_, PyDict>>, rtr: bool) -> PyResult<Message> {
-    let mut f = Fields {
-        dict: fields,
-        message: cmd.name(),
-        used: 0,
-    };
-    let m = if rtr {
+    let spec = cmd.spec();
+    let signals: &[Signal] = if rtr { &[] } else { spec.signals };
+    let mut values = [Value::Int(0); MAX_SIGNALS];
+    for (slot, s) in values.iter_mut().zip(signals) {
+        *slot = value_of(fields, spec.name, s)?;
+    }
+    let given = fields.map_or(0, |d| d.len());
+    if given != signals.len() {
+        let keys: Vec<String> = fields
+            .map(|d| d.keys().iter().map(|k| k.to_string()).collect())
+            .unwrap_or_default();
+        return Err(PyValueError::new_err(format!(
+            "{} got unexpected fields among {keys:?}",
+            spec.name
+        )));
+    }
+    Ok(if rtr {
         Message::Request(cmd)
     } else {
-        match cmd {
-            CmdId::Heartbeat => Message::Heartbeat {
-                axis_error: f.u32("axis_error")?,
-                axis_state: f.u8("axis_state")?,
-                procedure_result: f.u8("procedure_result")?,
-                trajectory_done: f.int("trajectory_done", 1)? == 1,
-            },
-            CmdId::Estop => Message::Estop,
-            CmdId::GetError => Message::Error {
-                active_errors: f.u32("active_errors")?,
-                disarm_reason: f.u32("disarm_reason")?,
-            },
-            CmdId::SetAxisState => Message::SetAxisState {
-                state: f.u32("state")?,
-            },
-            CmdId::GetEncoderEstimates => Message::EncoderEstimates {
-                pos: f.f32("pos")?,
-                vel: f.f32("vel")?,
-            },
-            CmdId::SetControllerMode => Message::SetControllerMode {
-                control_mode: f.u32("control_mode")?,
-                input_mode: f.u32("input_mode")?,
-            },
-            CmdId::SetInputVel => Message::SetInputVel {
-                vel: f.f32("vel")?,
-                torque_ff: f.f32("torque_ff")?,
-            },
-            CmdId::SetLimits => Message::SetLimits {
-                vel_limit: f.f32("vel_limit")?,
-                current_limit: f.f32("current_limit")?,
-            },
-            CmdId::GetBusVoltageCurrent => Message::BusVoltageCurrent {
-                voltage: f.f32("voltage")?,
-                current: f.f32("current")?,
-            },
-            CmdId::ClearErrors => Message::ClearErrors {
-                identify: f.u8("identify")?,
-            },
-        }
-    };
-    f.finish()?;
-    Ok(m)
+        Message::from_values(cmd, &values[..signals.len()])
+    })
 }
 
 fn fields_of<'py>(py: Python<'py>, m: &Message) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    match *m {
-        Message::Heartbeat {
-            axis_error,
-            axis_state,
-            procedure_result,
-            trajectory_done,
-        } => {
-            d.set_item("axis_error", axis_error)?;
-            d.set_item("axis_state", axis_state)?;
-            d.set_item("procedure_result", procedure_result)?;
-            d.set_item("trajectory_done", trajectory_done as u8)?;
+    let (values, n) = m.values();
+    for (s, v) in m.cmd().spec().signals.iter().zip(values.iter().take(n)) {
+        match *v {
+            Value::Int(x) => d.set_item(s.field, x)?,
+            Value::Float(x) => d.set_item(s.field, x as f64)?,
         }
-        Message::Estop | Message::Request(_) => {}
-        Message::Error {
-            active_errors,
-            disarm_reason,
-        } => {
-            d.set_item("active_errors", active_errors)?;
-            d.set_item("disarm_reason", disarm_reason)?;
-        }
-        Message::SetAxisState { state } => d.set_item("state", state)?,
-        Message::EncoderEstimates { pos, vel } => {
-            d.set_item("pos", pos as f64)?;
-            d.set_item("vel", vel as f64)?;
-        }
-        Message::SetControllerMode {
-            control_mode,
-            input_mode,
-        } => {
-            d.set_item("control_mode", control_mode)?;
-            d.set_item("input_mode", input_mode)?;
-        }
-        Message::SetInputVel { vel, torque_ff } => {
-            d.set_item("vel", vel as f64)?;
-            d.set_item("torque_ff", torque_ff as f64)?;
-        }
-        Message::SetLimits {
-            vel_limit,
-            current_limit,
-        } => {
-            d.set_item("vel_limit", vel_limit as f64)?;
-            d.set_item("current_limit", current_limit as f64)?;
-        }
-        Message::BusVoltageCurrent { voltage, current } => {
-            d.set_item("voltage", voltage as f64)?;
-            d.set_item("current", current as f64)?;
-        }
-        Message::ClearErrors { identify } => d.set_item("identify", identify)?,
     }
     Ok(d)
 }
@@ -228,7 +125,13 @@ type Wire<'py> = (u16, Bound<'py, PyBytes>, bool, u8);
 
 fn wire<'py>(py: Python<'py>, m: &Message, node: u8) -> PyResult<Wire<'py>> {
     let f = m.encode(node).map_err(codec)?;
-    Ok((f.id, PyBytes::new(py, f.payload()), f.rtr, f.len))
+    // ODrive frames are 11-bit: the id fits a u16.
+    Ok((
+        f.raw_id() as u16,
+        PyBytes::new(py, f.payload()),
+        f.is_remote(),
+        f.dlc(),
+    ))
 }
 
 /// `(arbitration_id, data, is_remote, dlc)` of message `name` for axis `node`;
@@ -270,15 +173,19 @@ fn can_set_input_vel<'py>(
     wire(py, &m, node)
 }
 
-/// `(node, name, is_remote, fields)` of a frame.
+/// `(node, name, is_remote, fields)` of a frame; `is_remote` is true for a
+/// request (a remote frame or an empty data frame on a Get_* id).
 #[pyfunction]
+#[pyo3(signature = (arbitration_id, data, is_remote, is_extended=false))]
 fn can_decode<'py>(
     py: Python<'py>,
     arbitration_id: u32,
     data: &[u8],
     is_remote: bool,
+    is_extended: bool,
 ) -> PyResult<(u8, &'static str, bool, Bound<'py, PyDict>)> {
-    let (node, m) = Message::decode_parts(arbitration_id, data, is_remote).map_err(codec)?;
+    let (node, m) =
+        Message::decode_raw(arbitration_id, is_extended, data, is_remote).map_err(codec)?;
     let rtr = matches!(m, Message::Request(_));
     Ok((node, m.cmd().name(), rtr, fields_of(py, &m)?))
 }
@@ -289,6 +196,58 @@ fn can_messages() -> Vec<(&'static str, u8, u8, bool)> {
     CmdId::ALL
         .iter()
         .map(|c| (c.name(), *c as u8, c.data_len(), c.requestable()))
+        .collect()
+}
+
+type SignalRow = (
+    &'static str,
+    &'static str,
+    u8,
+    u8,
+    bool,
+    bool,
+    f64,
+    &'static str,
+);
+
+/// name → `(min_len, [(field, dbc_signal, start, bits, signed, float, scale, unit)])`:
+/// the core's table, for the DBC file and the tests.
+#[pyfunction]
+fn can_layout() -> Vec<(&'static str, u8, Vec<SignalRow>)> {
+    CmdId::ALL
+        .iter()
+        .map(|c| {
+            let spec = c.spec();
+            let rows = spec
+                .signals
+                .iter()
+                .map(|s| {
+                    let k = s.kind;
+                    (
+                        s.field,
+                        s.dbc,
+                        s.start,
+                        k.bits(),
+                        k.signed(),
+                        k.float(),
+                        k.scale(),
+                        s.unit,
+                    )
+                })
+                .collect();
+            (spec.name, spec.min_len, rows)
+        })
+        .collect()
+}
+
+type EnumRow = (&'static str, bool, Vec<(&'static str, u32)>);
+
+/// `(name, is_flag, [(member, value)])` of ODrive's enums, from the core.
+#[pyfunction]
+fn can_enums() -> Vec<EnumRow> {
+    enums::ALL
+        .iter()
+        .map(|t| (t.name, t.flags, t.members.to_vec()))
         .collect()
 }
 
@@ -369,6 +328,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(can_set_input_vel, m)?)?;
     m.add_function(wrap_pyfunction!(can_decode, m)?)?;
     m.add_function(wrap_pyfunction!(can_messages, m)?)?;
+    m.add_function(wrap_pyfunction!(can_layout, m)?)?;
+    m.add_function(wrap_pyfunction!(can_enums, m)?)?;
     m.add_function(wrap_pyfunction!(odometry_track, m)?)?;
     m.add_class::<Odometry>()?;
     Ok(())

@@ -33,7 +33,13 @@ def set_input_vel(node: int, wheel_rad_s: NDArray, torque_ff: float) -> tuple[in
 
     vel = f32(rad_to_rev(ω)) with rad_to_rev computed in ω's dtype (the
     controller's scalar), then the two f32 little-endian: vel, torque_ff.
+    Like the core, refuses (ValueError) a field that is NaN or infinite in f32.
     """
     vel = to_bus_f32(kinematics.rad_to_rev(np.asarray(wheel_rad_s)))
-    data = np.array([vel, np.float32(torque_ff)], dtype="<f4").tobytes()
+    with np.errstate(over="ignore"):
+        torque = np.float32(torque_ff)
+    for name, x in (("vel", vel), ("torque_ff", torque)):
+        if not np.isfinite(x):
+            raise ValueError(f"{name} must be finite (not NaN or infinite)")
+    data = np.array([vel, torque], dtype="<f4").tobytes()
     return arbitration_id(node, SET_INPUT_VEL), data
