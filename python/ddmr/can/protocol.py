@@ -1,9 +1,13 @@
 """ODrive CAN Simple (firmware 0.6 layout) over python-can, through the core's codec.
 
-Every byte is made and read by the Rust core (``ddmr_core::can``), the code
-a firmware would run; this module only moves frames between it and
-:class:`can.Message`. Values on the bus are rev and rev/s (f32); the rest of
-ddmr works in rad and rad/s, and :func:`set_input_vel` converts at the bus.
+Every byte is made and read by the Rust core (``ddmr_core::drivers::odrive``),
+the code a firmware would run; this module only moves frames between it and
+:class:`can.Message`. It speaks every message of ODrive's 0.6 DBC. Values on
+the bus are rev and rev/s (f32); the rest of ddmr works in rad and rad/s, and
+:func:`set_input_vel` converts at the bus.
+
+The enums are ODrive's (names and values of ``odrive.enums``, firmware 0.6),
+taken from the core's tables; :class:`AxisError` prints unknown bits in hex.
 """
 
 from __future__ import annotations
@@ -19,6 +23,7 @@ from ddmr._core import CanCodecError
 
 __all__ = [
     "DBC_PATH",
+    "LAYOUT",
     "MESSAGES",
     "AxisError",
     "AxisState",
@@ -27,14 +32,17 @@ __all__ = [
     "ControlMode",
     "Decoded",
     "InputMode",
+    "ODriveError",
     "ProcedureResult",
+    "RebootAction",
     "arbitration_id",
+    "dbc_database",
     "decode",
     "encode",
     "set_input_vel",
 ]
 
-#: The DBC file describing the messages ddmr uses, for nodes 0 and 1.
+#: The DBC file describing every message for nodes 0..63 (made by :func:`dbc_database`).
 DBC_PATH = Path(__file__).with_name("odrive_0.6.dbc")
 
 #: name → (cmd_id, data length, requestable), from the core.
@@ -42,56 +50,92 @@ MESSAGES: dict[str, tuple[int, int, bool]] = {
     name: (cmd, n, req) for name, cmd, n, req in _core.can_messages()
 }
 
-CmdId = enum.IntEnum("CmdId", {name.upper(): cmd for name, (cmd, _, _) in MESSAGES.items()})
+
+class SignalLayout(NamedTuple):
+    """Where one field sits on the wire (the core's table, as in a DBC)."""
+
+    field: str  #: ddmr's field name (``encode``'s keyword)
+    signal: str  #: the signal's name in ODrive's DBC
+    start: int  #: first bit, little-endian numbering
+    length: int  #: bits
+    is_signed: bool
+    is_float: bool
+    scale: float
+    unit: str
+
+
+#: name → (fewest data bytes accepted, signals), from the core.
+LAYOUT: dict[str, tuple[int, tuple[SignalLayout, ...]]] = {
+    name: (min_len, tuple(SignalLayout(*row) for row in rows))
+    for name, min_len, rows in _core.can_layout()
+}
+
+CmdId = enum.IntEnum(  # type: ignore[misc]
+    "CmdId", {name.upper(): cmd for name, (cmd, _, _) in MESSAGES.items()}, module=__name__
+)
 CmdId.__doc__ = "Command ids (the low 5 bits of an arbitration id)."
 
 
-class AxisState(enum.IntEnum):
-    """Axis states (the ones the emulator and controller use)."""
+class _HexFlag(enum.IntFlag):
+    """An IntFlag whose unknown bits print in hex: ``WATCHDOG_TIMER_EXPIRED|0x80``.
 
-    UNDEFINED = 0
-    IDLE = 1
-    CLOSED_LOOP_CONTROL = 8
+    Why: Python prints an IntFlag with bits it has no name for as a bare
+    number (``<AxisError: 32>``), which hides which bits a drive reported.
+    """
 
+    def _describe(self) -> str:
+        value = int(self)
+        names = []
+        rest = value
+        for m in type(self).__members__.values():
+            v = int(m)
+            if v and v & (v - 1) == 0 and value & v:
+                names.append(m.name)
+                rest &= ~v
+        if rest:
+            names.append(hex(rest))
+        return "|".join(names) or "NONE"
 
-class ControlMode(enum.IntEnum):
-    """Control modes of Set_Controller_Mode."""
+    def __repr__(self) -> str:
+        return f"<{type(self).__name__}: {self._describe()}>"
 
-    VOLTAGE = 0
-    TORQUE = 1
-    VELOCITY = 2
-    POSITION = 3
-
-
-class InputMode(enum.IntEnum):
-    """Input modes of Set_Controller_Mode."""
-
-    INACTIVE = 0
-    PASSTHROUGH = 1
-    VEL_RAMP = 2
-    TRAP_TRAJ = 5
-
-
-class ProcedureResult(enum.IntEnum):
-    """Heartbeat's Procedure_Result."""
-
-    SUCCESS = 0
-    BUSY = 1
-    CANCELLED = 2
-    DISARMED = 3
+    def __str__(self) -> str:
+        return self._describe()
 
 
-class AxisError(enum.IntFlag):
-    """Axis error bits (Heartbeat's Axis_Error, Get_Error's fields)."""
+_TABLES = {name: (flags, members) for name, flags, members in _core.can_enums()}
 
-    NONE = 0
-    INITIALIZING = 0x1
-    DC_BUS_UNDER_VOLTAGE = 0x200
-    CURRENT_LIMIT_VIOLATION = 0x1000
-    VELOCITY_LIMIT_VIOLATION = 0x8000
-    WATCHDOG_TIMER_EXPIRED = 0x01000000
-    ESTOP_REQUESTED = 0x02000000
-    SPINOUT_DETECTED = 0x04000000
+#: Short names ddmr used before it took ODrive's: kept as aliases.
+_ALIASES = {
+    "ControlMode": [
+        ("VOLTAGE", 0),
+        ("TORQUE", 1),
+        ("VELOCITY", 2),
+        ("POSITION", 3),
+    ]
+}
+
+
+def _enum(name: str, doc: str, public: str | None = None) -> Any:
+    flags, members = _TABLES[name]
+    base = _HexFlag if flags else enum.IntEnum
+    e = base(public or name, [*members, *_ALIASES.get(name, [])], module=__name__)
+    e.__doc__ = doc
+    return e
+
+
+AxisState = _enum("AxisState", "Axis states (Heartbeat's Axis_State, Set_Axis_State).")
+ControlMode = _enum("ControlMode", "Control modes of Set_Controller_Mode.")
+InputMode = _enum("InputMode", "Input modes of Set_Controller_Mode.")
+ProcedureResult = _enum("ProcedureResult", "Heartbeat's Procedure_Result.")
+AxisError = _enum(
+    "ODriveError",
+    "Axis error bits (ODrive's ODriveError: Heartbeat's Axis_Error, Get_Error's fields).",
+    public="AxisError",
+)
+#: ODrive's own name of :class:`AxisError`.
+ODriveError = AxisError
+RebootAction = _enum("RebootAction", "Reboot's Action.")
 
 
 class Decoded(NamedTuple):
@@ -146,14 +190,94 @@ def decode(msg: can.Message) -> Decoded:
     """Reads a frame; raises :class:`CanCodecError` if it is not CAN Simple.
 
     Extended-id and error frames are refused, as are lengths that do not fit
-    the command (see ``ddmr_core::can``).
+    the command (see ``ddmr_core::drivers::odrive::codec``). A ``Get_*``
+    request may come as a remote frame or as an empty data frame.
     """
     if msg.is_error_frame:
         raise CanCodecError("error frames carry no CAN Simple message")
-    if msg.is_extended_id:
-        raise CanCodecError(f"CAN Simple uses 11-bit ids, got extended id {msg.arbitration_id:#x}")
     if msg.is_fd:
         raise CanCodecError("CAN Simple uses classic CAN frames, got a CAN FD frame")
     data = b"" if msg.is_remote_frame else bytes(msg.data[: msg.dlc])
-    node, name, req, fields = _core.can_decode(msg.arbitration_id, data, msg.is_remote_frame)
+    node, name, req, fields = _core.can_decode(
+        msg.arbitration_id, data, msg.is_remote_frame, msg.is_extended_id
+    )
     return Decoded(node, name, req, fields)
+
+
+#: Signals whose values are one of an enum's members (the DBC's VAL_ tables).
+_CHOICES = {
+    "Axis_State": "AxisState",
+    "Axis_Requested_State": "AxisState",
+    "Procedure_Result": "ProcedureResult",
+    "Control_Mode": "ControlMode",
+    "Input_Mode": "InputMode",
+    "Action": "RebootAction",
+    "Opcode": "SdoOpcode",
+}
+
+#: Cyclic messages and their default periods (ms), as ODrive's DBC says.
+_CYCLE_MS = {"Heartbeat": 100, "Get_Encoder_Estimates": 10, "Get_Version": 100}
+
+
+def dbc_database(nodes: range = range(64)) -> Any:
+    """A cantools database of every message for axes ``nodes``, from the core's table.
+
+    This is how ``odrive_0.6.dbc`` is made: one node-0 description (the
+    core's :data:`LAYOUT`) repeated at ``node << 5``, written with cantools::
+
+        python -c "from ddmr.can.protocol import dbc_database as d; \
+            d().dbc.dump_file('python/ddmr/can/odrive_0.6.dbc')"  # or cantools.database.dump_file
+
+    Needs cantools >= 38 (its ``conversion`` API).
+    """
+    from cantools.database import can as cdb
+    from cantools.database.conversion import BaseConversion
+
+    if not (isinstance(nodes, range) and nodes.start >= 0 and nodes.stop <= 64):
+        raise ValueError(f"nodes must be a range within 0..64, got {nodes!r}")
+    axis_names = [f"ODrive_Axis{n}" for n in nodes]
+    messages = []
+    for node in nodes:
+        axis = f"ODrive_Axis{node}"
+        for name, (cmd, length, _) in MESSAGES.items():
+            sender = axis if name.startswith("Get_") or name in ("Heartbeat", "TxSdo") else "Master"
+            signals = []
+            for s in LAYOUT[name][1]:
+                choices = None
+                if s.signal in _CHOICES:
+                    table = _TABLES[_CHOICES[s.signal]][1]
+                    choices = {v: n for n, v in table}
+                signals.append(
+                    cdb.Signal(
+                        name=s.signal,
+                        start=s.start,
+                        length=s.length,
+                        byte_order="little_endian",
+                        is_signed=s.is_signed,
+                        conversion=BaseConversion.factory(
+                            # An int 1 so that the file says (1,0), as ODrive's.
+                            scale=1 if s.scale == 1 else s.scale,
+                            offset=0,
+                            choices=choices,
+                            is_float=s.is_float,
+                        ),
+                        unit=s.unit or None,
+                        receivers=["Master" if sender == axis else axis],
+                    )
+                )
+            messages.append(
+                cdb.Message(
+                    frame_id=node << 5 | cmd,
+                    name=f"Axis{node}_{name}",
+                    length=length,
+                    signals=signals,
+                    senders=[sender],
+                    cycle_time=_CYCLE_MS.get(name),
+                    is_extended_frame=False,
+                )
+            )
+    return cdb.Database(
+        messages=messages,
+        nodes=[cdb.Node(n) for n in ["Master", *axis_names]],
+        version="0.6.10",
+    )
