@@ -5,10 +5,15 @@ CLOSED_LOOP_CONTROL states; velocity control with PASSTHROUGH and VEL_RAMP
 input modes; the setpoint clamped to vel_limit and an overspeed error past
 1.2 × vel_limit; an encoder quantised to 1/cpr; a watchdog fed by every frame
 addressed to the axis that disarms it when commands stop; Estop and
-Clear_Errors; and errors reported in the Heartbeat. What it idealises: the
-velocity loop tracks its setpoint exactly (no motor, no load), and the power
-stage never faults. Time is passed in (sim time), so the axis is
-deterministic and testable without a clock.
+Clear_Errors; Set_Absolute_Position; errors reported in the Heartbeat; and
+an answer to every Get_* request of the 0.6 DBC (a remote frame or an empty
+data frame), with plausible values for an unloaded motor. What it idealises:
+the velocity loop tracks its setpoint exactly (no motor, no load), and the
+power stage never faults. Commands it does not emulate (a control or input
+mode other than velocity with PASSTHROUGH/VEL_RAMP, SDO, reboot, DFU,
+re-addressing) are refused whole and counted in ``refused``, never half
+applied. Time is passed in (sim time), so the axis is deterministic and
+testable without a clock.
 """
 
 from __future__ import annotations
@@ -20,6 +25,7 @@ import can
 import numpy as np
 
 from ddmr.can.protocol import (
+    MESSAGES,
     AxisError,
     AxisState,
     ControlMode,
@@ -29,10 +35,40 @@ from ddmr.can.protocol import (
     encode,
 )
 
-__all__ = ["AxisConfig", "AxisSim"]
+__all__ = ["SUPPORTED_MODES", "VERSION", "AxisConfig", "AxisSim"]
 
 #: ODrive's vel_limit_tolerance: overspeed error above this multiple of vel_limit.
 VEL_LIMIT_TOLERANCE = 1.2
+
+#: The (control mode, input mode) pairs the emulator runs.
+SUPPORTED_MODES = {
+    (ControlMode.VELOCITY_CONTROL, InputMode.PASSTHROUGH),
+    (ControlMode.VELOCITY_CONTROL, InputMode.VEL_RAMP),
+}
+
+#: What Get_Version reports: CAN protocol 2, an ODrive Pro (4.4.58), firmware 0.6.10.
+VERSION = {
+    "protocol_version": 2,
+    "hw_version_major": 4,
+    "hw_version_minor": 4,
+    "hw_version_variant": 58,
+    "fw_version_major": 0,
+    "fw_version_minor": 6,
+    "fw_version_revision": 10,
+    "fw_version_unreleased": 0,
+}
+
+#: Messages a drive sends: seen on our id, they are another sender's, not commands.
+_REPORTS = frozenset({"Heartbeat", "TxSdo"} | {n for n in MESSAGES if n.startswith("Get_")})
+
+#: Settings stored as sent (must be finite; limits also > 0): message → fields.
+_SETTINGS = {
+    "Set_Traj_Vel_Limit": ("traj_vel_limit",),
+    "Set_Traj_Accel_Limits": ("traj_accel_limit", "traj_decel_limit"),
+    "Set_Traj_Inertia": ("traj_inertia",),
+    "Set_Pos_Gain": ("pos_gain",),
+    "Set_Vel_Gains": ("vel_gain", "vel_integrator_gain"),
+}
 
 
 def _check(name: str, value: float, allowed: str, ok: bool) -> float:
@@ -52,15 +88,25 @@ class AxisConfig:
     watchdog_timeout: float = 0.2  #: s; 0 disables the watchdog
     encoder_noise: float = 0.0  #: std of Gaussian noise on the position, in counts
     bus_voltage: float = 24.0  #: V, reported by Get_Bus_Voltage_Current
+    idle_current: float = 0.05  #: A drawn from the DC bus while armed (no load)
+    fet_temperature: float = 35.0  #: °C, reported by Get_Temperature
+    motor_temperature: float = 30.0  #: °C, reported by Get_Temperature
+    serial_number: int = 0x3938_3736_3500  #: + node id, reported by Address
 
     def __post_init__(self) -> None:
         _check("cpr", self.cpr, "an integer >= 1", isinstance(self.cpr, int) and self.cpr >= 1)
         for name in ("vel_limit", "current_limit", "vel_ramp_rate"):
             v = getattr(self, name)
             _check(name, v, "finite and > 0", math.isfinite(v) and v > 0)
-        for name in ("watchdog_timeout", "encoder_noise"):
+        for name in ("watchdog_timeout", "encoder_noise", "idle_current"):
             v = getattr(self, name)
             _check(name, v, "finite and >= 0", math.isfinite(v) and v >= 0)
+        for name in ("bus_voltage", "fet_temperature", "motor_temperature"):
+            v = getattr(self, name)
+            _check(name, v, "finite", math.isfinite(v))
+        sn = self.serial_number
+        ok = isinstance(sn, int) and 0 <= sn < 2**48 - 64
+        _check("serial_number", sn, "an integer in 0..2**48-64", ok)
 
 
 class AxisSim:
@@ -79,6 +125,8 @@ class AxisSim:
         self.vel_setpoint = 0.0
         self.vel = 0.0  #: actual velocity over the current tick
         self.pos = 0.0  #: true position (not quantised)
+        self.pos_offset = 0.0  #: estimate minus true position (Set_Absolute_Position)
+        self.settings: dict[str, float] = {}  #: trajectory limits and gains, as sent
         self.axis_error = 0
         self.disarm_reason = 0
         self.procedure_result = ProcedureResult.SUCCESS
@@ -125,8 +173,8 @@ class AxisSim:
     # Frames --------------------------------------------------------------
 
     def encoder_counts(self) -> int:
-        """The encoder's count: the position quantised to 1/cpr (with noise if set)."""
-        x = self.pos * self.config.cpr
+        """The encoder's count: the position estimate quantised to 1/cpr (with noise if set)."""
+        x = (self.pos + self.pos_offset) * self.config.cpr
         if self.config.encoder_noise > 0:
             x += self.rng.normal(0.0, self.config.encoder_noise)
         return math.floor(x)
@@ -150,23 +198,38 @@ class AxisSim:
         )
 
     def _reply(self, name: str) -> can.Message:
+        """The answer to a request for ``name`` (a requestable message)."""
+        cfg = self.config
+        current = cfg.idle_current if self.armed else 0.0
+        fields: dict[str, object]
         if name == "Heartbeat":
             return self.heartbeat()
         if name == "Get_Encoder_Estimates":
             return self.encoder_estimates()
         if name == "Get_Error":
-            return encode(
-                "Get_Error",
-                self.node,
-                active_errors=int(self.axis_error),
-                disarm_reason=int(self.disarm_reason),
-            )
-        return encode(
-            "Get_Bus_Voltage_Current",
-            self.node,
-            voltage=self.config.bus_voltage,
-            current=0.0,
-        )
+            fields = {
+                "active_errors": int(self.axis_error),
+                "disarm_reason": int(self.disarm_reason),
+            }
+        elif name == "Get_Version":
+            fields = VERSION
+        elif name == "Address":
+            fields = {"node_id": self.node, "serial_number": cfg.serial_number + self.node}
+        elif name == "Get_Bus_Voltage_Current":
+            fields = {"voltage": cfg.bus_voltage, "current": current}
+        elif name == "Get_Temperature":
+            fields = {
+                "fet_temperature": cfg.fet_temperature,
+                "motor_temperature": cfg.motor_temperature,
+            }
+        elif name == "Get_Powers":
+            # No load: the bus supplies only the idle losses, nothing reaches the shaft.
+            fields = {"electrical_power": cfg.bus_voltage * current, "mechanical_power": 0.0}
+        elif name == "Get_Iq":
+            fields = {"iq_setpoint": 0.0, "iq_measured": 0.0}
+        else:  # Get_Torques: an unloaded wheel needs no torque
+            fields = {"torque_target": 0.0, "torque_estimate": 0.0}
+        return encode(name, self.node, **fields)
 
     def on_message(self, d: Decoded, t: float) -> list[can.Message]:
         """Applies a frame addressed to this axis at sim time ``t``; returns replies."""
@@ -174,7 +237,7 @@ class AxisSim:
         if d.is_request:
             self.last_feed = t
             return [self._reply(d.name)]
-        if d.name in ("Heartbeat", "Get_Encoder_Estimates", "Get_Error", "Get_Bus_Voltage_Current"):
+        if d.name in _REPORTS:
             return []  # another drive's report on our id: not a command
         self.last_feed = t
         if d.name == "Set_Input_Vel":
@@ -185,15 +248,23 @@ class AxisSim:
         elif d.name == "Set_Axis_State":
             self._request_state(f["state"], t)
         elif d.name == "Set_Controller_Mode":
-            try:
-                self.control_mode = ControlMode(f["control_mode"])
-                self.input_mode = InputMode(f["input_mode"])
-            except ValueError:
-                self.refused += 1
+            self._set_modes(f["control_mode"], f["input_mode"])
         elif d.name == "Set_Limits":
             vl, cl = f["vel_limit"], f["current_limit"]
             if math.isfinite(vl) and vl > 0 and math.isfinite(cl) and cl > 0:
                 self.vel_limit, self.current_limit = vl, cl
+            else:
+                self.refused += 1
+        elif d.name in _SETTINGS:
+            values = {k: f[k] for k in _SETTINGS[d.name]}
+            limits = d.name.startswith("Set_Traj_") and d.name != "Set_Traj_Inertia"
+            if all(math.isfinite(v) and (v > 0 or not limits) for v in values.values()):
+                self.settings.update(values)
+            else:
+                self.refused += 1
+        elif d.name == "Set_Absolute_Position":
+            if math.isfinite(f["position"]):
+                self.pos_offset = f["position"] - self.pos
             else:
                 self.refused += 1
         elif d.name == "Estop":
@@ -202,7 +273,19 @@ class AxisSim:
             self.axis_error = 0
             self.disarm_reason = 0
             self.procedure_result = ProcedureResult.SUCCESS
+        else:
+            # Set_Input_Pos and Set_Input_Torque (modes not emulated), RxSdo,
+            # Reboot, Enter_DFU_Mode, Address (re-addressing).
+            self.refused += 1
         return []
+
+    def _set_modes(self, control: int, input_mode: int) -> None:
+        """Both modes or neither: a pair the emulator does not run is refused."""
+        if (control, input_mode) not in SUPPORTED_MODES:
+            self.refused += 1
+            return
+        self.control_mode = ControlMode(control)
+        self.input_mode = InputMode(input_mode)
 
     def _request_state(self, state: int, t: float) -> None:
         if state == AxisState.CLOSED_LOOP_CONTROL:
