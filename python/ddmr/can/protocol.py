@@ -225,8 +225,10 @@ def dbc_database(nodes: range = range(64)) -> Any:
     This is how ``odrive_0.6.dbc`` is made: one node-0 description (the
     core's :data:`LAYOUT`) repeated at ``node << 5``, written with cantools::
 
-        python -c "from ddmr.can.protocol import dbc_database as d; \
-            d().dbc.dump_file('python/ddmr/can/odrive_0.6.dbc')"  # or cantools.database.dump_file
+        import cantools
+        from ddmr.can.protocol import DBC_PATH, dbc_database
+
+        cantools.database.dump_file(dbc_database(), str(DBC_PATH))
 
     Needs cantools >= 38 (its ``conversion`` API).
     """

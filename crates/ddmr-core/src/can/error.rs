@@ -61,6 +61,16 @@ pub enum CodecError {
         /// The field.
         field: &'static str,
     },
+    /// An integer given for a float field, or the other way round.
+    WrongKind {
+        /// The field.
+        field: &'static str,
+    },
+    /// More frames than a fixed-capacity sequence holds.
+    TooManyFrames {
+        /// Its capacity.
+        max: u8,
+    },
     /// A value that the field's wire format cannot carry.
     OutOfRange {
         /// The field.
@@ -123,6 +133,15 @@ impl fmt::Display for CodecError {
             }
             CodecError::NotFinite { field } => {
                 write!(f, "{field} must be finite (not NaN or infinite)")
+            }
+            CodecError::WrongKind { field } => {
+                write!(
+                    f,
+                    "{field} got a value of the wrong kind (integer or float)"
+                )
+            }
+            CodecError::TooManyFrames { max } => {
+                write!(f, "a frame sequence holds at most {max} frames")
             }
             CodecError::OutOfRange { field, min, max } => {
                 write!(f, "{field} must be in {min}..={max}")

@@ -65,8 +65,8 @@ impl Sequence {
                 self.len += 1;
                 Ok(())
             }
-            None => Err(CodecError::DlcOutOfRange {
-                dlc: MAX_SEQUENCE as u16 + 1,
+            None => Err(CodecError::TooManyFrames {
+                max: MAX_SEQUENCE as u8,
             }),
         }
     }

@@ -104,7 +104,7 @@ macro_rules! messages {
                 $(#[doc = $doc])*
                 $variant {
                     $(
-                        #[doc = concat!("`", $dbc, "` (", $unit, ")")]
+                        #[doc = concat!("DBC signal `", $dbc, "` ", $unit)]
                         $field: rust_ty!($kind),
                     )*
                 },

@@ -184,13 +184,7 @@ pub fn pack(s: &Signal, value: Value, data: &mut [u8; 8]) -> Result<(), CodecErr
             }
             x
         }
-        _ => {
-            return Err(CodecError::OutOfRange {
-                field: s.field,
-                min: "a value of",
-                max: "its kind",
-            })
-        }
+        _ => return Err(CodecError::WrongKind { field: s.field }),
     };
     put_bits(data, s.start, s.kind.bits(), raw);
     Ok(())
