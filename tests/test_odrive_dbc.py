@@ -78,6 +78,19 @@ def test_the_cycle_times_are_odrives() -> None:
         assert OURS.get_message_by_frame_id(m.frame_id).cycle_time == m.cycle_time, m.name
 
 
-def test_the_shipped_file_is_what_the_generator_writes() -> None:
-    """odrive_0.6.dbc is generated from the core's table (see dbc_database)."""
-    assert DBC_PATH.read_text() == dbc_database().as_dbc_string().replace("\r\n", "\n")
+def test_the_shipped_file_is_what_the_generator_makes() -> None:
+    """odrive_0.6.dbc is generated from the core's table (see dbc_database).
+
+    Compared as loaded databases, not as text: cantools versions format alike
+    files differently.
+    """
+    fresh = dbc_database()
+    assert len(fresh.messages) == len(OURS.messages)
+    for m in fresh.messages:
+        shipped = OURS.get_message_by_frame_id(m.frame_id)
+        assert message_row(shipped) == message_row(m) and shipped.name == m.name
+        assert shipped.cycle_time == m.cycle_time
+        for s in m.signals:
+            theirs = shipped.get_signal_by_name(s.name)
+            assert (theirs.unit or "") == (s.unit or "")
+            assert dict(theirs.choices or {}) == dict(s.choices or {})
