@@ -1,6 +1,6 @@
 """ddmr over CAN: ODrive CAN Simple motor drivers and the fixed-rate controller.
 
-- :mod:`ddmr.can.protocol`: frames, through the core's codec (``ddmr_core::can``).
+- :mod:`ddmr.can.protocol`: frames, through the core's codec (``ddmr_core::drivers::odrive``).
 - :mod:`ddmr.can.odometry`: the pose from encoder positions (the core's exact arcs).
 - :mod:`ddmr.can.axis`: the host's view of the axes on a python-can bus.
 - :mod:`ddmr.can.timing`: a loop on absolute deadlines and its jitter statistics.
