@@ -34,6 +34,7 @@ from ddmr.can.protocol import (
     ProcedureResult,
     encode,
 )
+from firmware_sim.drive import DriveConfig, VelocityLoop
 
 __all__ = ["SUPPORTED_MODES", "VERSION", "AxisConfig", "AxisSim"]
 
@@ -92,6 +93,9 @@ class AxisConfig:
     fet_temperature: float = 35.0  #: °C, reported by Get_Temperature
     motor_temperature: float = 30.0  #: °C, reported by Get_Temperature
     serial_number: int = 0x3938_3736_3500  #: + node id, reported by Address
+    #: The velocity loop and the inertia it moves (:mod:`firmware_sim.drive`);
+    #: None: the shaft turns at the setpoint at once (no drive dynamics).
+    drive: DriveConfig | None = None
 
     def __post_init__(self) -> None:
         _check("cpr", self.cpr, "an integer >= 1", isinstance(self.cpr, int) and self.cpr >= 1)
@@ -116,6 +120,7 @@ class AxisSim:
         self.node = node
         self.config = config
         self.rng = rng if rng is not None else np.random.default_rng()
+        self.loop = None if config.drive is None else VelocityLoop(config.drive)
         self.axis_state = AxisState.IDLE
         self.control_mode = ControlMode.POSITION  # a drive's power-on default
         self.input_mode = InputMode.PASSTHROUGH
@@ -165,10 +170,20 @@ class AxisSim:
         else:
             # IDLE, or closed loop holding a position: the wheel stands still.
             self.vel_setpoint = 0.0
-        self.vel = self.vel_setpoint
+        if self.loop is None:
+            self.vel = self.vel_setpoint
+            self.pos += self.vel * dt
+        elif self.armed:
+            before = self.loop.pos
+            self.vel = self.loop.step(self.vel_setpoint, dt, current_limit=self.current_limit)
+            self.pos += self.loop.pos - before
+        else:
+            # Disarmed, the emulated motor is braked to a stop (a real one
+            # would coast): the loop starts from rest when armed again.
+            self.loop.reset()
+            self.loop.vel = self.vel = 0.0
         if self.armed and abs(self.vel) > VEL_LIMIT_TOLERANCE * self.vel_limit:
             self.disarm(AxisError.VELOCITY_LIMIT_VIOLATION, t)
-        self.pos += self.vel * dt
 
     # Frames --------------------------------------------------------------
 

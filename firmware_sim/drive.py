@@ -99,17 +99,25 @@ class VelocityLoop:
         self.torque = 0.0
         self.limited = False
 
-    def step(self, vel_setpoint: float, dt: float, load: float = 0.0) -> float:
+    def step(
+        self,
+        vel_setpoint: float,
+        dt: float,
+        load: float = 0.0,
+        current_limit: float | None = None,
+    ) -> float:
         """Runs the loop for ``dt`` s toward ``vel_setpoint``; the shaft's velocity then.
 
-        ``dt`` is split into whole substeps (the last one shortened so that the
-        sum is ``dt``); ``load`` is a torque against the shaft (Nm).
+        ``dt`` is split into equal substeps no longer than ``config.substep``;
+        ``load`` is a torque against the shaft (Nm); ``current_limit`` (A)
+        overrides the configured one (a drive's Set_Limits changes it).
         """
         c = self.config
         n = max(1, math.ceil(dt / c.substep - 1e-9))
         h = dt / n
         accel = 1.0 / (2.0 * math.pi * c.inertia)
-        t_max = c.max_torque
+        amps = c.current_limit if current_limit is None else current_limit
+        t_max = amps * c.torque_constant
         for _ in range(n):
             v_err = vel_setpoint - self.vel
             torque = c.vel_gain * v_err + self.integrator

@@ -69,6 +69,11 @@ class EmulatorConfig:
     heartbeat_period: float = 0.1  #: s; 0 disables
     encoder_period: float = 0.01  #: s; 0 disables
     radius_scale: tuple[float, float] = (1.0, 1.0)  #: true/nominal radius (right, left)
+    #: Motor turns per wheel turn: the axes report and take motor turns.
+    gear_ratio: float = 1.0
+    #: (right, left): +1, or −1 for a motor mounted mirrored, whose positive
+    #: turns drive its wheel backwards.
+    directions: tuple[int, int] = (1, 1)
     drop: float = 0.0  #: probability that a frame (either direction) is lost
     delay: float = 0.0  #: s added to every frame (either direction)
     seed: int | None = None  #: for noise and drop
@@ -86,6 +91,10 @@ class EmulatorConfig:
             v = getattr(self, name)
             if not (math.isfinite(v) and (v == 0 or v >= self.tick)):
                 raise ValueError(f"{name} must be 0 (off) or >= tick ({self.tick} s), got {v!r}")
+        if not (math.isfinite(self.gear_ratio) and self.gear_ratio > 0):
+            raise ValueError(f"gear_ratio must be finite and > 0, got {self.gear_ratio!r}")
+        if len(self.directions) != 2 or any(d not in (1, -1) for d in self.directions):
+            raise ValueError(f"directions must be two of 1 or -1, got {self.directions!r}")
         if not (0.0 <= self.drop < 1.0):
             raise ValueError(f"drop must be in [0, 1), got {self.drop!r}")
         if not (math.isfinite(self.delay) and 0.0 <= self.delay <= 1.0):
@@ -149,8 +158,16 @@ class Emulator:
         self.sim_t = self._t0 + self._ticks * tick
 
     def _integrate(self, speeds: tuple[float, float] | None, span: float) -> None:
+        """Moves the robot ``span`` s with the motors at ``speeds`` (turn/s), held.
+
+        A motor's turns reach its wheel divided by the gear ratio, and
+        reversed where the motor is mounted mirrored.
+        """
         if speeds is not None and span > 0:
-            self.truth.advance(speeds[0] * math.tau, speeds[1] * math.tau, span)
+            c = self.config
+            k = math.tau / c.gear_ratio
+            dr, dl = c.directions
+            self.truth.advance(speeds[0] * (dr * k), speeds[1] * (dl * k), span)
 
     @property
     def pose(self) -> tuple[float, float, float]:

@@ -85,3 +85,84 @@ def test_the_gearbox_reflects_the_wheel_inertia_by_its_square():
 def test_bad_drive_settings_are_refused_by_name(kw, message):
     with pytest.raises(ValueError, match=message):
         DriveConfig(**kw)
+
+
+# --- the emulated axis and robot with drive dynamics, gearbox and mirrored motors -------
+
+
+def _armed(axis, vel: float):
+    from ddmr.can.protocol import AxisState, ControlMode, InputMode
+
+    axis.axis_state = AxisState.CLOSED_LOOP_CONTROL
+    axis.control_mode = ControlMode.VELOCITY_CONTROL
+    axis.input_mode = InputMode.PASSTHROUGH
+    axis.input_vel = vel
+    return axis
+
+
+def test_an_axis_with_dynamics_lags_its_command_and_then_follows_it():
+    from firmware_sim.axis import AxisConfig, AxisSim
+
+    cfg = DriveConfig(rotor_inertia=1e-3)
+    axis = _armed(AxisSim(0, AxisConfig(watchdog_timeout=0.0, drive=cfg)), 1.0)
+    instant = _armed(AxisSim(1, AxisConfig(watchdog_timeout=0.0)), 1.0)
+    vels = []
+    trails = []
+    for k in range(5000):  # 5 s of 1 ms ticks
+        axis.step(k * 0.001, 0.001)
+        instant.step(k * 0.001, 0.001)
+        vels.append(axis.vel)
+        if k % 250 == 0:
+            trails.append((instant.pos - axis.pos, axis.loop.integrator))
+    # After one tick the shaft has gained at most what the torque limit allows...
+    a = cfg.max_torque / (2 * math.pi * cfg.inertia)
+    assert 0 < vels[0] <= a * 0.001
+    assert instant.vel == 1.0  # ...where without dynamics it is at the command at once.
+    assert vels[-1] == pytest.approx(1.0, abs=1e-3)
+    # The position is the integral of the shaft's own velocity, not of the
+    # command: it trails the instant axis by ∫(command − velocity)dt, which a
+    # PI loop holds in its integrator as Ki·∫e (to one substep's sum).
+    assert max(t for t, _ in trails) > 0.01  # it does trail, by centimetres of turn
+    for trail, integrator in trails:
+        assert trail == pytest.approx(integrator / cfg.vel_integrator_gain, abs=2e-4)
+
+
+def test_gearbox_and_a_mirrored_motor_reach_the_wheels():
+    import can
+
+    from firmware_sim.emulator import Emulator, make_config
+
+    bus = can.Bus(interface="virtual", channel="drive-gear")
+    try:
+        emu = Emulator(
+            bus,
+            make_config(
+                start=(0.0, 0.0, 0.0),
+                gear_ratio=10.0,
+                directions=(1, -1),
+                watchdog_timeout=0.0,
+                vel_limit=20.0,
+            ),
+        )
+        for axis in (emu.right, emu.left):
+            _armed(axis, 10.0)  # both motors +10 turn/s: 1 wheel turn/s each...
+        emu.start_clock(0.0)
+        emu.advance(1.0)
+    finally:
+        bus.shutdown()
+    # ...but the left motor is mirrored: its wheel turns backwards, and the
+    # robot spins in place, θ = r·(2π + 2π)/(2b) over 1 s.
+    r, b = emu.truth.robot.wheel_radius, emu.truth.robot.half_track
+    x, y, theta = emu.pose
+    assert abs(x) < 1e-12 and abs(y) < 1e-12
+    assert theta == pytest.approx(r * 4 * math.pi / (2 * b), rel=1e-9)
+    assert emu.right.pos == pytest.approx(10.0) and emu.left.pos == pytest.approx(10.0)
+
+
+def test_bad_gear_and_directions_are_refused():
+    from firmware_sim.emulator import make_config
+
+    with pytest.raises(ValueError, match=r"^gear_ratio must be finite and > 0, got 0"):
+        make_config(gear_ratio=0.0)
+    with pytest.raises(ValueError, match=r"^directions must be two of 1 or -1"):
+        make_config(directions=(1, 0))
