@@ -1,60 +1,131 @@
 """Argument checks shared by the Python API.
 
-The core validates every physical parameter itself; these helpers cover what
-only the Python side sees (shapes, dtypes, tuples) and word their errors the
-same way: the argument's name and its allowed range.
+Every public function checks its arguments here before anything reaches the
+core, so that a bad value fails the same way wherever it is passed: a
+``TypeError`` (wrong kind of object) or ``ValueError`` (right kind, out of
+range) whose message starts with the argument's name and says what is
+allowed. ``None`` never becomes NaN, strings are never parsed as numbers,
+and a number too large for a float is a ``ValueError``, not an
+``OverflowError``.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Sequence
 
 import numpy as np
+from numpy.typing import NDArray
 
 DTYPES = {"float64": np.float64, "float32": np.float32}
+
+#: The most control steps one run may take (``simulate``, ``run_batch`` and
+#: the ``ddmr sweep`` / ``ddmr compare`` commands built on them). A run's
+#: arrays are sized by ``duration/dt`` before it starts; this bound refuses
+#: an absurd size (``duration=1e12``, ``dt=1e-15``) with a ``ValueError``
+#: before anything is allocated. 50 million steps is 139 h at 100 Hz, and
+#: about 7 GB of float64 samples for one ``simulate``; a size under the
+#: bound that still does not fit in memory is a ``MemoryError``.
+MAX_STEPS = 50_000_000
 
 
 def dtype_name(dtype: object) -> str:
     """Normalises ``dtype`` (``np.float32``, ``"float32"``, ...) to its name."""
     try:
         name = np.dtype(dtype).name  # type: ignore[call-overload]
-    except TypeError:
-        name = str(dtype)
-    if name not in DTYPES:
+    except (TypeError, ValueError):
+        name = repr(dtype)
+    if dtype is None or name not in DTYPES:
         raise ValueError(f"dtype must be float64 or float32, got {dtype!r}")
     return name
 
 
-def finite_tuple(name: str, value: Sequence[float], n: int) -> tuple[float, ...]:
-    """A tuple of ``n`` finite floats."""
-    message = f"{name} must be a sequence of {n} finite numbers, got {value!r}"
+def real(name: str, value: object) -> float:
+    """``value`` as a float: an int or float (Python or NumPy), not a bool,
+    string or None; may be NaN or infinite (see :func:`finite`)."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
     try:
-        items = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        raise ValueError(message) from None
-    if len(items) != n or not all(math.isfinite(v) for v in items):
-        raise ValueError(message)
-    return items
+        return float(value)
+    except OverflowError:
+        raise ValueError(f"{name} must be finite (fit in a float), got {value!r}") from None
 
 
-def positive(name: str, value: float) -> float:
+def finite(name: str, value: object) -> float:
+    """A finite float."""
+    v = real(name, value)
+    if not math.isfinite(v):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    return v
+
+
+def positive(name: str, value: object) -> float:
     """A finite float > 0."""
-    v = float(value)
+    v = real(name, value)
     if not (math.isfinite(v) and v > 0):
         raise ValueError(f"{name} must be finite and > 0, got {value!r}")
     return v
 
 
+def flag(name: str, value: object) -> bool:
+    """A bool (Python or NumPy), not any object that happens to be truthy."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be a bool, got {type(value).__name__}")
+    return bool(value)
+
+
+def finite_tuple(name: str, value: Sequence[float], n: int) -> tuple[float, ...]:
+    """A tuple of ``n`` finite floats (each a real number, as :func:`real`)."""
+    message = f"{name} must be a sequence of {n} finite numbers, got {value!r}"
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        raise ValueError(message)
+    items = list(value)
+    try:
+        floats = tuple(real(name, v) for v in items)
+    except (TypeError, ValueError):
+        raise ValueError(message) from None
+    if len(floats) != n or not all(math.isfinite(v) for v in floats):
+        raise ValueError(message)
+    return floats
+
+
+def finite_array(name: str, value: object, dtype: str) -> NDArray:
+    """``value`` as a contiguous array of ``dtype`` whose elements are all
+    finite in that dtype (a float64 value beyond float32's range is refused
+    in a float32 call rather than becoming inf)."""
+    if value is None or isinstance(value, (str, bytes)):
+        raise TypeError(f"{name} must be an array of real numbers, got {type(value).__name__}")
+    try:
+        raw = np.asarray(value)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{name} must be an array of real numbers: {e}") from None
+    if raw.dtype.kind not in "iuf":
+        raise TypeError(f"{name} must be an array of real numbers, got dtype {raw.dtype}")
+    with np.errstate(over="ignore", invalid="ignore"):
+        a = np.ascontiguousarray(raw, dtype=DTYPES[dtype])
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite (in {dtype}), got a NaN or infinite element")
+    return a
+
+
+def finite_result(names: str, a: NDArray) -> NDArray:
+    """``a`` if every element is finite; else the inputs were finite but too
+    large for the arithmetic, and the error names them."""
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{names} are too large: the result overflows to a non-finite value")
+    return a
+
+
 def step_count(
-    duration: float, dt: float, max_steps: int | None = None
+    duration: object, dt: object, max_steps: int = MAX_STEPS
 ) -> tuple[float, float, int]:
-    """Validated ``(duration, dt, round(duration/dt))`` for a run of at least one step."""
+    """Validated ``(duration, dt, round(duration/dt))``, 1 to ``max_steps`` steps."""
     duration, dt = positive("duration", duration), positive("dt", dt)
-    steps = round(duration / dt)
-    if steps < 1 or (max_steps is not None and steps > max_steps):
-        allowed = "at least 1" if max_steps is None else f"between 1 and {max_steps}"
+    ratio = duration / dt
+    if not (math.isfinite(ratio) and 1 <= round(ratio) <= max_steps):
         raise ValueError(
-            f"duration/dt must give {allowed} steps, got {duration}/{dt} = {duration / dt:.6g}"
+            f"duration/dt must give between 1 and {max_steps} steps (MAX_STEPS), "
+            f"got {duration:g}/{dt:g} = {ratio:.6g}"
         )
-    return duration, dt, steps
+    return duration, dt, round(ratio)

@@ -13,13 +13,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ddmr import _core
-from ddmr._args import dtype_name, finite_tuple, step_count
+from ddmr._args import MAX_STEPS, dtype_name, finite_tuple, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
 
-__all__ = ["MAX_SAMPLES", "SimResult", "SimulationError", "simulate"]
+__all__ = ["MAX_SAMPLES", "MAX_STEPS", "SimResult", "SimulationError", "simulate"]
 
-#: Upper bound on samples in one run (about 8 GB of float64 results).
-MAX_SAMPLES = 50_000_000
+#: Upper bound on samples in one run: :data:`ddmr._args.MAX_STEPS` steps and
+#: the sample after the last one.
+MAX_SAMPLES = MAX_STEPS + 1
 
 
 @dataclass(frozen=True)
@@ -84,6 +85,19 @@ class SimulationError(ValueError):
         self.result = result
 
 
+def check_kinds(
+    *, trajectory: object, gains: object, robot: object = None, plant: object = None
+) -> None:
+    """TypeError naming the first argument that is not the ddmr class it must be."""
+    if not isinstance(trajectory, Trajectory):
+        raise TypeError(f"trajectory must be a ddmr.Trajectory, got {type(trajectory).__name__}")
+    if not isinstance(gains, (Gains, Law)):
+        raise TypeError(f"gains must be a ddmr.Gains or a ddmr.Law, got {type(gains).__name__}")
+    for name, r in (("robot", robot), ("plant", plant)):
+        if r is not None and not isinstance(r, Robot):
+            raise TypeError(f"{name} must be a ddmr.Robot or None, got {type(r).__name__}")
+
+
 def simulate(
     trajectory: Trajectory,
     gains: Gains | Law,
@@ -111,19 +125,30 @@ def simulate(
         dtype: ``np.float64`` or ``np.float32`` (the microcontroller's type).
 
     Raises:
-        ValueError: an argument is out of range (the message names it).
+        TypeError, ValueError: an argument is of the wrong kind or out of
+            range (the message starts with its name); ``duration/dt`` may
+            give at most :data:`MAX_STEPS` steps.
+        MemoryError: the run's arrays do not fit in memory.
         SimulationError: the core refused a step; ``.result`` keeps the
             samples recorded before it.
+        KeyboardInterrupt: Ctrl-C (or another signal whose handler raised)
+            stopped the run; the exception's ``.result`` is a
+            :class:`SimResult` of the samples recorded before it. It stays a
+            ``KeyboardInterrupt``, not a ``SimulationError``, so that
+            ``except ValueError`` cannot swallow a user's Ctrl-C.
     """
-    if not isinstance(trajectory, Trajectory):
-        raise TypeError(f"trajectory must be a ddmr.Trajectory, got {type(trajectory).__name__}")
+    check_kinds(trajectory=trajectory, gains=gains, robot=robot, plant=plant)
     robot = Robot.turtlebot3_burger() if robot is None else robot
-    duration, dt, steps = step_count(duration, dt, MAX_SAMPLES - 1)
+    duration, dt, steps = step_count(duration, dt)
     q0 = finite_tuple("q0", q0, 3)
     d = dtype_name(dtype)
     out = _core.simulate(trajectory, gains, robot, q0, steps + 1, dt, d, plant)
     error = out.pop("error")
+    interrupt = out.pop("interrupt")
     result = SimResult(**out, dt=dt)
+    if interrupt is not None:
+        interrupt.result = result
+        raise interrupt
     if error is not None:
         step, message = error
         raise SimulationError(f"step {step}: {message}", step, result)

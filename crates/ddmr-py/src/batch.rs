@@ -3,6 +3,7 @@
 
 use crate::arrays::{dispatch, read_rows, read_vec, same_len, to_array2};
 use crate::classes::{extract_law, Robot, Trajectory};
+use crate::guard::{pending_signal, try_vec, SIGNAL_CHECK_STEPS};
 use ddmr_core::metrics::{settling_time, Accumulator, RunMetrics};
 use ddmr_core::tracking::tracking_error;
 use ddmr_core::{Controller, Law, Odometry, Pose, Real, Simulation};
@@ -12,6 +13,8 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use rand_pcg::Pcg64;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 /// Settling-band parameters.
 #[derive(Clone, Copy)]
@@ -111,8 +114,6 @@ impl<T: Real> EncoderModel<T> {
     }
 }
 
-/// Simulates and scores one run; `pos`/`head` are scratch buffers reused
-/// across the runs a thread does.
 /// Streams samples into the metrics, keeping the two error signals the
 /// settling times need; one per thread, reused from run to run.
 struct Scorer {
@@ -122,12 +123,14 @@ struct Scorer {
 }
 
 impl Scorer {
-    fn new(capacity: usize) -> Self {
-        Self {
+    /// Room for `capacity` samples, or `MemoryError` (the size is the
+    /// user's duration/dt).
+    fn try_new(capacity: usize) -> PyResult<Self> {
+        Ok(Self {
             acc: Accumulator::new(1.0),
-            pos: Vec::with_capacity(capacity),
-            head: Vec::with_capacity(capacity),
-        }
+            pos: try_vec(capacity, "settling-time signal")?,
+            head: try_vec(capacity, "settling-time signal")?,
+        })
     }
 
     fn start(&mut self, dt: f64) {
@@ -160,13 +163,14 @@ impl Scorer {
     }
 }
 
-/// Simulates and scores one run.
+/// Simulates and scores one run; gives up early once `stop` is set.
 fn score_run<T: Real>(
     s: &Spec,
     samples: usize,
     dt: f64,
     band: Band,
     scorer: &mut Scorer,
+    stop: &AtomicBool,
 ) -> Result<Score, String> {
     let err = |e: ddmr_core::Error| e.to_string();
     let ctl = Controller::new(
@@ -185,6 +189,9 @@ fn score_run<T: Real>(
         Simulation::with_plant(ctl, s.plant.cast::<T>().map_err(err)?, q0).map_err(err)?;
     scorer.start(dt);
     for k in 0..samples {
+        if k % SIGNAL_CHECK_STEPS == 0 && stop.load(Ordering::Relaxed) {
+            return Err("interrupted".into());
+        }
         let measured = encoders.as_ref().map_or(sim.pose(), |m| m.odometry.pose());
         let r = sim
             .step_measured(&measured)
@@ -201,32 +208,65 @@ fn score_run<T: Real>(
     Ok(scorer.finish(dt, band))
 }
 
+/// How many threads score `runs` runs, and how many runs each takes.
+fn split(runs: usize) -> (usize, usize) {
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(runs.max(1));
+    let chunk = runs.div_ceil(threads).max(1);
+    (runs.div_ceil(chunk).max(1), chunk)
+}
+
+/// Scores every run on `scorers.len()` threads. The calling (main) thread
+/// only waits, and looks at pending signals while it does: Python runs
+/// signal handlers on its main thread alone, so the workers watch a flag
+/// that it sets when a handler raised, and that exception is returned.
 fn score_all<T: Real>(
     specs: &[Spec],
     samples: usize,
     dt: f64,
     band: Band,
-) -> Vec<Result<Score, String>> {
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(specs.len().max(1));
-    let chunk = specs.len().div_ceil(threads).max(1);
+    scorers: Vec<Scorer>,
+    chunk: usize,
+) -> Result<Vec<Result<Score, String>>, PyErr> {
+    let stop = AtomicBool::new(false);
+    let main = std::thread::current();
     std::thread::scope(|scope| {
         let handles: Vec<_> = specs
             .chunks(chunk)
-            .map(|part| {
+            .zip(scorers)
+            .map(|(part, mut scorer)| {
+                let (stop, main) = (&stop, main.clone());
                 scope.spawn(move || {
-                    let mut scorer = Scorer::new(samples);
-                    part.iter()
-                        .map(|s| score_run::<T>(s, samples, dt, band, &mut scorer))
-                        .collect::<Vec<_>>()
+                    let out = part
+                        .iter()
+                        .map(|s| score_run::<T>(s, samples, dt, band, &mut scorer, stop))
+                        .collect::<Vec<_>>();
+                    main.unpark();
+                    out
                 })
             })
             .collect();
-        handles
+        let mut signal = None;
+        while !handles.iter().all(|h| h.is_finished()) {
+            // Woken early by a finishing worker; the timeout bounds how long
+            // a Ctrl-C waits to be seen.
+            std::thread::park_timeout(Duration::from_millis(10));
+            if signal.is_none() {
+                signal = pending_signal();
+                if signal.is_some() {
+                    stop.store(true, Ordering::Relaxed);
+                }
+            }
+        }
+        let scores = handles
             .into_iter()
             .flat_map(|h| h.join().expect("scoring thread panicked"))
-            .collect()
+            .collect();
+        match signal {
+            Some(e) => Err(e),
+            None => Ok(scores),
+        }
     })
 }
 
@@ -341,9 +381,13 @@ fn simulate_batch<'py>(
         frac: settle_frac,
         floor: settle_floor,
     };
+    let (threads, chunk) = split(specs.len());
+    let scorers = (0..threads)
+        .map(|_| Scorer::try_new(samples))
+        .collect::<PyResult<Vec<_>>>()?;
     let scores = match dtype {
-        "float64" => py.detach(|| score_all::<f64>(&specs, samples, dt, band)),
-        "float32" => py.detach(|| score_all::<f32>(&specs, samples, dt, band)),
+        "float64" => py.detach(|| score_all::<f64>(&specs, samples, dt, band, scorers, chunk))?,
+        "float32" => py.detach(|| score_all::<f32>(&specs, samples, dt, band, scorers, chunk))?,
         other => {
             return Err(pyo3::exceptions::PyValueError::new_err(format!(
                 "dtype must be 'float64' or 'float32', got {other:?}"
@@ -374,7 +418,7 @@ fn run_metrics_t<'py, T: Real + numpy::Element>(
         ("wheel", wheel.len()),
         ("saturated", sat.len()),
     ])?;
-    let mut scorer = Scorer::new(t.len());
+    let mut scorer = Scorer::try_new(t.len())?;
     scorer.start(dt);
     for k in 0..t.len() {
         scorer.push(t[k], &e[k], &q_ref[k], &q[k], &wheel[k], sat[k]);

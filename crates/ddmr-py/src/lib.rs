@@ -10,6 +10,7 @@ mod batch;
 mod can;
 mod classes;
 mod errors;
+mod guard;
 mod primitives;
 mod simulate;
 
@@ -17,6 +18,7 @@ use pyo3::prelude::*;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    guard::init_numpy(m.py())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("DEFAULT_TS", ddmr_core::controller::DEFAULT_TS)?;
     m.add("DEFAULT_V_MIN", ddmr_core::gains::DEFAULT_V_MIN)?;

@@ -1,8 +1,13 @@
 //! Whole closed-loop runs, with the GIL released.
+//!
+//! The buffers are sized by the user's duration/dt, so they are reserved
+//! fallibly (`MemoryError`, not an abort), and the loop looks at pending
+//! signals every [`SIGNAL_CHECK_STEPS`] steps so that Ctrl-C stops it.
 
 use crate::arrays::{dispatch, to_array2};
 use crate::classes::{extract_law, Robot, Trajectory};
 use crate::errors::IntoPy;
+use crate::guard::{count, pending_signal, try_vec, SIGNAL_CHECK_STEPS};
 use ddmr_core::{Controller, Law, Pose, Real, Simulation};
 use numpy::{Element, PyArray1};
 use pyo3::prelude::*;
@@ -22,29 +27,44 @@ struct Buffers<T> {
     saturated: Vec<bool>,
 }
 
+/// Why a run ended before its last sample.
+enum Stop {
+    /// The core refused step `k`.
+    Core(usize, ddmr_core::Error),
+    /// A signal handler raised (KeyboardInterrupt for Ctrl-C).
+    Signal(PyErr),
+}
+
 impl<T: Real> Buffers<T> {
-    fn with_capacity(n: usize) -> Self {
-        Self {
-            t: Vec::with_capacity(n),
-            q: Vec::with_capacity(3 * n),
-            q_ref: Vec::with_capacity(3 * n),
-            u_ref: Vec::with_capacity(2 * n),
-            e: Vec::with_capacity(3 * n),
-            u_cmd: Vec::with_capacity(2 * n),
-            wheel: Vec::with_capacity(2 * n),
-            u: Vec::with_capacity(2 * n),
-            saturated: Vec::with_capacity(n),
-        }
+    /// Room for `n` samples, or `MemoryError`.
+    fn try_with_capacity(n: usize) -> PyResult<Self> {
+        let (n2, n3) = (count(n, 2, "samples")?, count(n, 3, "samples")?);
+        Ok(Self {
+            t: try_vec(n, "t")?,
+            q: try_vec(n3, "q")?,
+            q_ref: try_vec(n3, "q_ref")?,
+            u_ref: try_vec(n2, "u_ref")?,
+            e: try_vec(n3, "e")?,
+            u_cmd: try_vec(n2, "u_cmd")?,
+            wheel: try_vec(n2, "wheel")?,
+            u: try_vec(n2, "u")?,
+            saturated: try_vec(n, "saturated")?,
+        })
     }
 
-    /// Runs `samples` steps; on a core error keeps what was recorded and
-    /// returns the error with the failing step's index.
-    fn run(mut sim: Simulation<T>, samples: usize) -> (Self, Option<(usize, ddmr_core::Error)>) {
-        let mut b = Self::with_capacity(samples);
+    /// Runs up to `samples` steps into buffers with room for them; on a core
+    /// error or a signal keeps what was recorded and says why it stopped.
+    fn run(&mut self, mut sim: Simulation<T>, samples: usize) -> Option<Stop> {
+        let b = self;
         for k in 0..samples {
+            if k % SIGNAL_CHECK_STEPS == SIGNAL_CHECK_STEPS - 1 {
+                if let Some(e) = pending_signal() {
+                    return Some(Stop::Signal(e));
+                }
+            }
             let r = match sim.step() {
                 Ok(r) => r,
-                Err(e) => return (b, Some((k, e))),
+                Err(e) => return Some(Stop::Core(k, e)),
             };
             let c = &r.command;
             b.t.push(r.t);
@@ -57,7 +77,7 @@ impl<T: Real> Buffers<T> {
             b.u.extend_from_slice(r.u.as_slice());
             b.saturated.push(c.saturated);
         }
-        (b, None)
+        None
     }
 }
 
@@ -86,7 +106,8 @@ fn simulate_t<'py, T: Real + Element>(
     .py()?;
     let q0 = Pose::new(T::of_f64(q0.0), T::of_f64(q0.1), T::of_f64(q0.2));
     let sim = Simulation::with_plant(ctl, plant_t, q0).py()?;
-    let (b, err) = py.detach(|| Buffers::run(sim, samples));
+    let mut b = Buffers::<T>::try_with_capacity(samples)?;
+    let stop = py.detach(|| b.run(sim, samples));
     let d = PyDict::new(py);
     d.set_item("t", PyArray1::from_vec(py, b.t))?;
     d.set_item("q", to_array2(py, b.q, 3)?)?;
@@ -97,15 +118,20 @@ fn simulate_t<'py, T: Real + Element>(
     d.set_item("wheel", to_array2(py, b.wheel, 2)?)?;
     d.set_item("u", to_array2(py, b.u, 2)?)?;
     d.set_item("saturated", PyArray1::from_vec(py, b.saturated))?;
-    match err {
-        Some((k, e)) => d.set_item("error", (k, e.to_string()))?,
-        None => d.set_item("error", py.None())?,
+    d.set_item("error", py.None())?;
+    d.set_item("interrupt", py.None())?;
+    match stop {
+        Some(Stop::Core(k, e)) => d.set_item("error", (k, e.to_string()))?,
+        Some(Stop::Signal(e)) => d.set_item("interrupt", e.into_value(py))?,
+        None => {}
     }
     Ok(d)
 }
 
 /// Runs `samples` control steps (t = 0, dt, …) of the closed loop; returns a
-/// dict of arrays, and `error` = (step, message) if the core refused a step.
+/// dict of arrays, `error` = (step, message) if the core refused a step, and
+/// `interrupt` = the exception a signal handler raised (the arrays then hold
+/// the samples recorded before it), for the caller to raise.
 #[pyfunction]
 #[pyo3(signature = (trajectory, law, robot, q0, samples, dt, dtype, plant=None))]
 #[allow(clippy::too_many_arguments)]

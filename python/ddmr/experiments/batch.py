@@ -66,7 +66,10 @@ def run_batch(
     Runs go to Rust ``chunk`` at a time (each chunk on all cores without the
     GIL) so that a progress bar can move; results are the same for any
     chunk size. The settling band is ``max(settle_frac·peak, settle_floor)``
-    of each error signal.
+    of each error signal. ``duration/dt`` may give at most
+    :data:`ddmr._args.MAX_STEPS` steps (a ``ValueError`` beyond); scratch
+    memory that does not fit is a ``MemoryError``; Ctrl-C stops the batch
+    with a ``KeyboardInterrupt``.
     """
     duration, dt, steps = step_count(duration, dt)
     if not 0 < settle_frac < 1:

@@ -35,7 +35,7 @@ from ddmr.reference.params import (
     stack_robots,
 )
 from ddmr.reference.vectors import GainSet, Pose, RefPoint, WheelSpeeds
-from ddmr.simulation import MAX_SAMPLES, SimResult, SimulationError
+from ddmr.simulation import SimResult, SimulationError
 
 __all__ = ["Run", "simulate", "simulate_many"]
 
@@ -72,7 +72,7 @@ class _Prepared:
 
 def _prepare(run: Run, t: type) -> _Prepared:
     # ddmr.simulate's own argument checks, then the core's casts and checks.
-    _, dt, steps = _args.step_count(run.duration, run.dt, MAX_SAMPLES - 1)
+    _, dt, steps = _args.step_count(run.duration, run.dt)
     q0 = _args.finite_tuple("q0", run.q0, 3)
     robot = RobotParams.of(BURGER if run.robot is None else run.robot, t)
     plant = robot if run.plant is None else RobotParams.of(run.plant, t)
