@@ -18,7 +18,86 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["FixedRateLoop", "TimingStats"]
+__all__ = ["FixedRateLoop", "Series", "TimingStats"]
+
+
+class Series:
+    """Streaming statistics of one signal in bounded memory.
+
+    The first :attr:`EXACT` values are kept as they are, so a short run's
+    quantiles are exact (NumPy's linear interpolation). Past that, they are
+    folded into a histogram of log-spaced bins and every later value only
+    increments a counter: memory stays at a few tens of KiB however long the
+    loop runs (keeping every value cost 133 MiB a day at 100 Hz). A quantile
+    from the histogram is within :attr:`RATIO` of the true one, relatively
+    (the bin's geometric middle); count, mean, max and the last value stay exact.
+
+    Why not a sketch library (DDSketch, t-digest): two quantiles of a loop's
+    timing do not justify a new runtime dependency of the whole package, and
+    a fixed-bin histogram is a few lines whose error bound is plain.
+    """
+
+    EXACT = 1 << 16  #: values kept verbatim before switching to the histogram
+    RATIO = 1.01  #: ratio of consecutive bin edges: relative error < 0.5 %
+    SMALLEST = 1e-9  #: |x| below this (1 ns) counts as zero
+    LARGEST = 1e4  #: |x| above this lands in the last bin (max stays exact)
+    BINS = math.ceil(math.log(LARGEST / SMALLEST) / math.log(RATIO))
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.total = 0.0
+        self.max = -math.inf
+        self.min = math.inf
+        self.last = math.nan
+        self._exact: array | None = array("d")
+        self._neg = self._pos = np.zeros(0, dtype=np.int64)
+        self._zero = 0
+
+    def add(self, x: float) -> None:
+        self.count += 1
+        self.total += x
+        self.max = max(self.max, x)
+        self.min = min(self.min, x)
+        self.last = x
+        if self._exact is not None:
+            self._exact.append(x)
+            if len(self._exact) > self.EXACT:
+                values, self._exact = self._exact, None
+                self._neg = np.zeros(self.BINS, dtype=np.int64)
+                self._pos = np.zeros(self.BINS, dtype=np.int64)
+                for v in values:
+                    self._bin(v)
+            return
+        self._bin(x)
+
+    def _bin(self, x: float) -> None:
+        a = abs(x)
+        if a < self.SMALLEST:
+            self._zero += 1
+            return
+        i = min(int(math.log(a / self.SMALLEST) / math.log(self.RATIO)), self.BINS - 1)
+        (self._pos if x > 0 else self._neg)[i] += 1
+
+    @property
+    def mean(self) -> float:
+        return self.total / self.count if self.count else math.nan
+
+    def quantile(self, p: float) -> float:
+        """The ``p``-th percentile (0–100)."""
+        if not self.count:
+            return math.nan
+        if self._exact is not None:
+            return float(np.percentile(np.frombuffer(self._exact, dtype=np.float64), p))
+        # Bins in ascending order of value: negatives from the largest
+        # magnitude down (0 … BINS−1), zero (BINS), positives up from there.
+        counts = np.concatenate([self._neg[::-1], [self._zero], self._pos])
+        rank = round(p / 100 * (self.count - 1))
+        j = int(np.searchsorted(np.cumsum(counts), rank, side="right"))
+        if j == self.BINS:
+            return 0.0
+        i = j - self.BINS - 1 if j > self.BINS else self.BINS - 1 - j
+        middle = self.SMALLEST * self.RATIO ** (i + 0.5)
+        return min(middle, self.max) if j > self.BINS else max(-middle, self.min)
 
 
 @dataclass(frozen=True)
@@ -64,8 +143,9 @@ class FixedRateLoop:
         self.overruns = 0
         self.skipped = 0
         self._last_begin = math.nan
-        self._lateness = array("d")
-        self._periods = array("d")
+        self._lateness = Series()
+        self._jitter = Series()
+        self._period_sum = 0.0
 
     def start(self, now: float | None = None) -> None:
         """Sets t0 (now, unless given); the first deadline is t0 itself."""
@@ -84,9 +164,10 @@ class FixedRateLoop:
 
     def begin(self, now: float) -> None:
         """Records the start of tick :attr:`k` at ``now``."""
-        self._lateness.append(now - self.deadline)
+        self._lateness.add(now - self.deadline)
         if not math.isnan(self._last_begin):
-            self._periods.append(now - self._last_begin)
+            self._period_sum += now - self._last_begin
+            self._jitter.add(abs(now - self._last_begin - self.period))
         self._last_begin = now
 
     def end(self, now: float) -> None:
@@ -101,25 +182,24 @@ class FixedRateLoop:
         self.k = nxt
 
     def stats(self) -> TimingStats:
-        """Statistics over the ticks run so far."""
-        lat = np.frombuffer(self._lateness, dtype=np.float64)
-        per = np.frombuffer(self._periods, dtype=np.float64)
-        jit = np.abs(per - self.period)
+        """Statistics over the ticks run so far (see :class:`Series` for
+        the accuracy of the quantiles of a long run)."""
+        lat, jit = self._lateness, self._jitter
 
-        def q(a: np.ndarray, p: float) -> float:
-            return float(np.percentile(a, p)) if a.size else math.nan
+        def top(series: Series) -> float:
+            return series.max if series.count else math.nan
 
         return TimingStats(
             period=self.period,
-            ticks=len(lat),
+            ticks=lat.count,
             overruns=self.overruns,
             skipped=self.skipped,
-            jitter_p50=q(jit, 50),
-            jitter_p99=q(jit, 99),
-            jitter_max=float(jit.max()) if jit.size else math.nan,
-            lateness_p50=q(lat, 50),
-            lateness_p99=q(lat, 99),
-            lateness_max=float(lat.max()) if lat.size else math.nan,
-            mean_period=float(per.mean()) if per.size else math.nan,
-            drift=float(lat[-1]) if lat.size else math.nan,
+            jitter_p50=jit.quantile(50),
+            jitter_p99=jit.quantile(99),
+            jitter_max=top(jit),
+            lateness_p50=lat.quantile(50),
+            lateness_p99=lat.quantile(99),
+            lateness_max=top(lat),
+            mean_period=self._period_sum / jit.count if jit.count else math.nan,
+            drift=lat.last,
         )
