@@ -50,8 +50,11 @@ def test_every_trajectory_and_law_is_bit_identical_for_60000_steps(dtype):
     assert (core["line/explicit"].u_ref[:, 0] < 0).all()
     e3 = np.concatenate([r.e[:, 2] for r in core.values()])
     assert np.abs(e3).max() > 3.0
-    theta_ref = core["arc/explicit"].q_ref[:, 2]
-    assert theta_ref.max() > 2 * np.pi  # unwrapped reference heading, wrapped error
+    # The robot's heading is not wrapped; the reference's wraps by whole
+    # turns at each cycle (Trajectory::sample_clock); the error wraps.
+    arc = core["arc/explicit"]
+    assert arc.q[:, 2].max() > 2 * np.pi
+    assert np.abs(np.diff(arc.q_ref[:, 2])).max() > 6.0
 
 
 @pytest.mark.parametrize("dtype", ["float64", "float32"])

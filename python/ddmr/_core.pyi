@@ -73,6 +73,9 @@ def saturate(robot: Robot, wheels: _Array, dtype: _DType) -> tuple[_Array, list[
 def gains_at(gains: Gains, v_r: _Array, w_r: _Array, dtype: _DType) -> _Array: ...
 def law_command(law: Gains | Law, e: _Array, v_r: _Array, w_r: _Array, dtype: _DType) -> _Array: ...
 def trajectory_sample(trajectory: Trajectory, t: _Array, dtype: _DType) -> _Array: ...
+def trajectory_sample_clock(trajectory: Trajectory, t: _Array, dtype: _DType) -> _Array:
+    """Rows at float64 clock times ``t`` (k·Ts), the phase wrapped in float64 first."""
+
 def controller_step(
     robot: Robot,
     law: Gains | Law,

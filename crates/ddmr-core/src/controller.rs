@@ -33,27 +33,48 @@ pub struct Command<T> {
 ///
 /// Stateless between steps (time comes in as an argument), so a firmware
 /// can hold it in a `static`, and a missed tick cannot desynchronise it.
+///
+/// The loop's clock is the step count `k` with the period held exactly in
+/// `f64` (see [`Controller::clock`]): a `f32` time `k·Ts` would stop
+/// advancing after 36 h at 100 Hz (its spacing exceeds Ts), and a `f32` Ts
+/// (0.01 is 0.009999999776) drifts 2.2e-8 s a second.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Controller<T> {
     robot: Robot<T>,
     law: Law<T>,
     trajectory: Trajectory<T>,
     ts: T,
+    period: f64,
 }
 
 impl<T: Real> Controller<T> {
-    /// A controller running every `ts` seconds (finite and > 0).
+    /// A controller running every `ts` seconds (finite and > 0), the clock's
+    /// period being `ts` itself. A `f32` firmware that wants its clock
+    /// exact passes the period as `f64` to [`Controller::with_period`].
     pub fn new(
         robot: Robot<T>,
         law: Law<T>,
         trajectory: Trajectory<T>,
         ts: T,
     ) -> Result<Self, Error> {
+        Self::with_period(robot, law, trajectory, positive("dt", ts)?.widen())
+    }
+
+    /// A controller running every `ts` seconds (finite and > 0, and still
+    /// > 0 in `T`), the clock counting periods of exactly `ts`.
+    pub fn with_period(
+        robot: Robot<T>,
+        law: Law<T>,
+        trajectory: Trajectory<T>,
+        ts: f64,
+    ) -> Result<Self, Error> {
+        let period = positive("dt", ts)?;
         Ok(Self {
             robot,
             law,
             trajectory,
-            ts: positive("dt", ts)?,
+            ts: positive("dt", T::of_f64(period))?,
+            period,
         })
     }
 
@@ -69,24 +90,45 @@ impl<T: Real> Controller<T> {
     pub fn trajectory(&self) -> &Trajectory<T> {
         &self.trajectory
     }
-    /// The control period Ts (s).
+    /// The control period Ts (s), in `T` (the RK4 step of a simulation).
     pub fn ts(&self) -> T {
         self.ts
     }
+    /// The control period Ts (s) the clock counts, exactly as given.
+    pub fn period(&self) -> f64 {
+        self.period
+    }
 
-    /// The time of step `k`, t = k·Ts: a product, not a running sum, so
-    /// the clock never drifts however long the loop runs.
+    /// The time of step `k`, t = k·Ts in `f64`: a product, not a running
+    /// sum, so the clock never drifts, and exact to 1 ulp of `f64` (0.3 ns
+    /// after 30 days) while `k < 2^53`.
+    #[inline]
+    pub fn clock(&self, k: u64) -> f64 {
+        k as f64 * self.period
+    }
+
+    /// The time of step `k` in `T`, as a record shows it: the clock rounded
+    /// once. Only a label: the reference is sampled from the `f64` clock.
     #[inline]
     pub fn time_of(&self, k: u64) -> T {
-        T::of_count(k) * self.ts
+        T::of_f64(self.clock(k))
     }
 
     /// One control step for measured pose `q` at time `t`.
     ///
     /// Non-finite input, or a command that overflows, is refused with
-    /// [`Error::NonFinite`]: the caller keeps its last safe command.
+    /// [`Error::NonFinite`]: the caller keeps its last safe command. A loop
+    /// should prefer [`Controller::step_at`], whose time cannot run out of
+    /// precision.
     #[inline]
     pub fn step(&self, q: &Pose<T>, t: T) -> Result<Command<T>, Error> {
+        let reference = self.trajectory.sample(t);
+        self.decide(q, t, reference)
+    }
+
+    /// The step's checks and arithmetic, given the reference at `t`.
+    #[inline]
+    fn decide(&self, q: &Pose<T>, t: T, reference: RefPoint<T>) -> Result<Command<T>, Error> {
         if !(q[0].finite() && q[1].finite() && q[2].finite()) {
             return Err(Error::NonFinite {
                 what: "measured pose",
@@ -95,7 +137,6 @@ impl<T: Real> Controller<T> {
         if !t.finite() {
             return Err(Error::NonFinite { what: "time" });
         }
-        let reference = self.trajectory.sample(t);
         let error = tracking_error(&reference.pose, q);
         let demand = self.law.command(&error, reference.v, reference.w);
         let (wheels, saturated) = saturate(
@@ -116,9 +157,78 @@ impl<T: Real> Controller<T> {
         })
     }
 
-    /// [`Controller::step`] at step `k` (t = k·Ts).
+    /// [`Controller::step`] at step `k`: the reference at the `f64` clock
+    /// k·Ts, a periodic trajectory's phase wrapped there before anything is
+    /// rounded to `T` ([`Trajectory::sample_clock`]), so a `f32` loop's
+    /// reference neither repeats nor drifts over days.
     #[inline]
     pub fn step_at(&self, q: &Pose<T>, k: u64) -> Result<Command<T>, Error> {
-        self.step(q, self.time_of(k))
+        let t = self.clock(k);
+        self.decide(q, T::of_f64(t), self.trajectory.sample_clock(t))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gains::Gains;
+
+    /// 30 days at 100 Hz.
+    const K: u64 = 30 * 86_400 * 100;
+
+    fn controller(traj: Trajectory<f64>) -> Controller<f32> {
+        let law = Law::Linear(Gains::pole_placement_with_guard(0.6, 2.0, 0.01).unwrap());
+        Controller::with_period(
+            Robot::<f64>::turtlebot3_burger().cast().unwrap(),
+            law.cast().unwrap(),
+            traj.cast().unwrap(),
+            DEFAULT_TS,
+        )
+        .unwrap()
+    }
+
+    /// The f32 reference after 30 days against the f64 evaluation of the
+    /// same (f32-rounded) parameters at the exact time: the clock alone is
+    /// under test. Measured: ≤ 1.1e-7 m and 2.9e-7 rad; a f32 time k·Ts
+    /// gave 8–10 mm there.
+    #[test]
+    fn f32_reference_after_30_days_is_within_a_micrometre_of_the_f64_truth() {
+        let trajs = [
+            Trajectory::klancar_figure_eight(),
+            Trajectory::lemniscate(1.0, 40.0, 0.0, 0.0).unwrap(),
+            Trajectory::circle(1.0, 0.2, 0.5, -0.5, 0.3, true).unwrap(),
+            Trajectory::constant(0.1, 0.2, Pose::new(1.0, 2.0, 0.5)).unwrap(),
+        ];
+        for traj in trajs {
+            let ctl = controller(traj);
+            let truth_traj = ctl.trajectory().cast::<f64>().unwrap();
+            for k in [K, K + 1, K + 12_345] {
+                let got = ctl.trajectory().sample_clock(ctl.clock(k));
+                let truth = truth_traj.sample(k as f64 * DEFAULT_TS);
+                let dx = got.pose[0].widen() - truth.pose[0];
+                let dy = got.pose[1].widen() - truth.pose[1];
+                let dth = crate::tracking::wrap_angle(got.pose[2].widen() - truth.pose[2]);
+                assert!(libm::sqrt(dx * dx + dy * dy) < 1e-6, "{traj:?} at {k}");
+                assert!(libm::fabs(dth) < 1e-6, "{traj:?} at {k}: {dth}");
+                assert!(libm::fabs(got.v.widen() - truth.v) < 1e-6);
+                assert!(libm::fabs(got.w.widen() - truth.w) < 1e-6);
+            }
+        }
+    }
+
+    /// A f32 t = k·Ts stops advancing after 2^17 s (its spacing exceeds
+    /// 10 ms); the f64 clock still moves the reference by speed·Ts a step.
+    #[test]
+    fn the_clock_still_advances_one_period_a_step_after_30_days() {
+        let ctl = controller(Trajectory::circle(1.0, 0.2, 0.0, 0.0, 0.0, false).unwrap());
+        let a = ctl.trajectory().sample_clock(ctl.clock(K));
+        let b = ctl.trajectory().sample_clock(ctl.clock(K + 1));
+        let step = libm::hypot(
+            (b.pose[0] - a.pose[0]).widen(),
+            (b.pose[1] - a.pose[1]).widen(),
+        );
+        // 0.2 m/s · 10 ms = 2 mm, to f32's resolution of a unit circle.
+        assert!(libm::fabs(step - 0.002) < 1e-6, "{step}");
+        assert!(ctl.clock(K + 1) > ctl.clock(K));
     }
 }

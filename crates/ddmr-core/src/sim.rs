@@ -11,7 +11,8 @@ use crate::{BodySpeed, Pose};
 /// One sample of a closed-loop run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct StepRecord<T> {
-    /// Time t_k = k·Ts (s).
+    /// Time t_k = k·Ts (s), the `f64` clock rounded to `T`
+    /// ([`Controller::time_of`]).
     pub t: T,
     /// Robot pose q_k at t_k (θ not wrapped).
     pub q: Pose<T>,
@@ -87,7 +88,7 @@ impl<T: Real> Simulation<T> {
     #[inline]
     pub fn step_measured(&mut self, measured: &Pose<T>) -> Result<StepRecord<T>, Error> {
         let t = self.controller.time_of(self.k);
-        let command = self.controller.step(measured, t)?;
+        let command = self.controller.step_at(measured, self.k)?;
         let u = wheels_to_body(&self.plant, &command.wheels);
         let record = StepRecord {
             t,

@@ -11,8 +11,10 @@ use crate::{math, Pose};
 /// The reference at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RefPoint<T> {
-    /// Reference pose (x_r, y_r, θ_r). θ_r is not wrapped: the tracking
-    /// error wraps the difference.
+    /// Reference pose (x_r, y_r, θ_r). θ_r is not wrapped by
+    /// [`Trajectory::sample`]; [`Trajectory::sample_clock`] turns it back by
+    /// whole turns at each cycle. Either way the tracking error wraps the
+    /// difference.
     pub pose: Pose<T>,
     /// Reference linear speed v_r (m/s).
     pub v: T,
@@ -237,6 +239,47 @@ impl<T: Real> Trajectory<T> {
                 )
             }
         }
+    }
+
+    /// The time (s) after which the reference repeats, computed in `f64`
+    /// from the stored parameters; `None` for a line, which never does.
+    ///
+    /// A constant-(v, ω) arc closes after 2π/|ω| (its heading having turned
+    /// by ±2π), a circle after (2π·radius)/|speed|, the figure-eight and the
+    /// lemniscate after their period.
+    pub fn cycle(&self) -> Option<f64> {
+        let tau = core::f64::consts::TAU;
+        let p = match *self {
+            Trajectory::Constant { w, .. } => tau / libm::fabs(w.widen()),
+            Trajectory::Circle { radius, speed, .. } => {
+                tau * radius.widen() / libm::fabs(speed.widen())
+            }
+            Trajectory::FigureEight { period, .. } | Trajectory::Lemniscate { period, .. } => {
+                period.widen()
+            }
+        };
+        // |ω| or |speed| = 0 gives +inf: no cycle.
+        p.is_finite().then_some(p)
+    }
+
+    /// The reference at time `t` (s) given in `f64`, the controller's
+    /// clock k·Ts: `t` is first reduced modulo [`Trajectory::cycle`] in `f64`
+    /// (`fmod`, which is exact), and only the reduced time is rounded to
+    /// `T` and sampled by [`Trajectory::sample`].
+    ///
+    /// Why: a `f32` t has a spacing of 0.25 s after 30 days, and the phase
+    /// Ω·t of a periodic trajectory computed from it would be off by
+    /// radians; reduced, t stays below one cycle and keeps `f32`'s
+    /// resolution there. A line is not reduced (it has no cycle): its
+    /// position grows with t, and `T`'s resolution of that position is the
+    /// limit, whatever the clock. Headings come out wrapped by whole turns
+    /// once t passes a cycle (the tracking error wraps its e3 anyway).
+    pub fn sample_clock(&self, t: f64) -> RefPoint<T> {
+        let t = match self.cycle() {
+            Some(p) => libm::fmod(t, p),
+            None => t,
+        };
+        self.sample(T::of_f64(t))
     }
 
     /// Converts to another scalar type, validating again.

@@ -140,12 +140,7 @@ fn setup<T: Real>(
     plant: &Robot<f64>,
     q0: [f64; 3],
 ) -> Result<Simulation<T>, Error> {
-    let ctl = Controller::new(
-        robot.cast::<T>()?,
-        law.cast::<T>()?,
-        traj.cast::<T>()?,
-        T::of_f64(DT),
-    )?;
+    let ctl = Controller::with_period(robot.cast::<T>()?, law.cast::<T>()?, traj.cast::<T>()?, DT)?;
     let q0 = Pose::new(T::of_f64(q0[0]), T::of_f64(q0[1]), T::of_f64(q0[2]));
     Simulation::with_plant(ctl, plant.cast::<T>()?, q0)
 }

@@ -173,11 +173,11 @@ fn score_run<T: Real>(
     stop: &AtomicBool,
 ) -> Result<Score, String> {
     let err = |e: ddmr_core::Error| e.to_string();
-    let ctl = Controller::new(
+    let ctl = Controller::with_period(
         s.robot.cast::<T>().map_err(err)?,
         s.law.cast::<T>().map_err(err)?,
         s.trajectory.cast::<T>().map_err(err)?,
-        T::of_f64(dt),
+        dt,
     )
     .map_err(err)?;
     let q0 = Pose::new(T::of_f64(s.q0.0), T::of_f64(s.q0.1), T::of_f64(s.q0.2));

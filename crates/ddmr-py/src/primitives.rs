@@ -317,6 +317,35 @@ fn trajectory_sample<'py>(
     dispatch!(dtype, trajectory_sample_t(py, &trajectory, t))
 }
 
+fn trajectory_sample_clock_t<'py, T: Scalar>(
+    py: Python<'py>,
+    traj: &Trajectory,
+    t: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let traj = traj.0.cast::<T>().py()?;
+    let t = read_vec::<f64>(t, "t")?;
+    let data: Vec<T> = t
+        .iter()
+        .flat_map(|&t| {
+            let r = traj.sample_clock(t);
+            [r.pose[0], r.pose[1], r.pose[2], r.v, r.w]
+        })
+        .collect();
+    to_array2(py, data, 5)
+}
+
+/// Rows (x_r, y_r, θ_r, v_r, ω_r) at each float64 clock time, as a
+/// controller's `step_at` samples them (the phase wrapped in f64 first).
+#[pyfunction]
+fn trajectory_sample_clock<'py>(
+    py: Python<'py>,
+    trajectory: PyRef<'py, Trajectory>,
+    t: &Bound<'py, PyAny>,
+    dtype: &str,
+) -> PyResult<Bound<'py, PyAny>> {
+    dispatch!(dtype, trajectory_sample_clock_t(py, &trajectory, t))
+}
+
 fn controller_step_t<'py, T: Scalar>(
     py: Python<'py>,
     robot: &Robot,
@@ -326,11 +355,11 @@ fn controller_step_t<'py, T: Scalar>(
     q: &Bound<'py, PyAny>,
     t: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let ctl = ddmr_core::Controller::new(
+    let ctl = ddmr_core::Controller::with_period(
         robot_t::<T>(robot)?,
         extract_law(law)?.cast::<T>().py()?,
         trajectory.0.cast::<T>().py()?,
-        T::of_f64(dt),
+        dt,
     )
     .py()?;
     let q = read_rows::<T, 3>(q, "q")?;
@@ -408,6 +437,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(gains_at, m)?)?;
     m.add_function(wrap_pyfunction!(law_command, m)?)?;
     m.add_function(wrap_pyfunction!(trajectory_sample, m)?)?;
+    m.add_function(wrap_pyfunction!(trajectory_sample_clock, m)?)?;
     m.add_function(wrap_pyfunction!(controller_step, m)?)?;
     Ok(())
 }

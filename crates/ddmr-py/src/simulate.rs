@@ -97,11 +97,11 @@ fn simulate_t<'py, T: Real + Element>(
         Some(p) => p.0.cast::<T>().py()?,
         None => robot_t,
     };
-    let ctl = Controller::new(
+    let ctl = Controller::with_period(
         robot_t,
         law.cast::<T>().py()?,
         trajectory.0.cast::<T>().py()?,
-        T::of_f64(dt),
+        dt,
     )
     .py()?;
     let q0 = Pose::new(T::of_f64(q0.0), T::of_f64(q0.1), T::of_f64(q0.2));

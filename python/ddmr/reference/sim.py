@@ -1,6 +1,8 @@
 """The closed loop, mirroring ``sim::Simulation::step``: ``ddmr.simulate`` in NumPy.
 
-At step k: t_k = k·Ts (a product, as ``Controller::time_of``), the command
+At step k: t_k = k·Ts in float64 with Ts exactly as given (a product, as
+``Controller::clock``; the record's t is that rounded once to the dtype),
+the reference sampled from that clock (``Trajectory::sample_clock``), the command
 decided at (t_k, q_k), the plant's body speeds from the wheel commands
 through the plant's own robot, and q_{k+1} = RK4(q_k, u_k, Ts).
 
@@ -111,9 +113,11 @@ def simulate_many(
 
 def _run(prep: list[_Prepared], n: int, t: type) -> list:
     ts = np.array([p.ts for p in prep], dtype=t)
-    # Controller::time_of: t_k = (k as T)·Ts.
-    times = np.arange(n, dtype=np.int64).astype(t)[None, :] * ts[:, None]
-    refs = [trajectory.sample(p.trajectory, times[b]) for b, p in enumerate(prep)]
+    # Controller::clock: t_k = (k as f64)·Ts, Ts the float64 dt; time_of
+    # rounds it once to T.
+    clock = np.arange(n, dtype=np.float64)[None, :] * np.array([p.dt for p in prep])[:, None]
+    times = clock.astype(t)
+    refs = [trajectory.sample_clock(p.trajectory, clock[b]) for b, p in enumerate(prep)]
     ref_cols = [np.stack(c) for c in zip(*(_flat_ref(r) for r in refs))]  # (B, n) each
     law = stack_laws([p.law for p in prep])
     k_cols = None

@@ -18,10 +18,12 @@ from ddmr.reference.vectors import Pose, RefPoint
 __all__ = [
     "circle",
     "constant",
+    "cycle",
     "figure_eight",
     "from_derivatives",
     "lemniscate",
     "sample",
+    "sample_clock",
     "sinc",
 ]
 
@@ -154,3 +156,33 @@ def sample(traj: TrajectoryParams, t: NDArray) -> RefPoint:
     if traj.kind == "lemniscate":
         return lemniscate(**traj.values, t=t)
     raise ValueError(f"unknown trajectory kind {traj.kind!r}")
+
+
+def cycle(traj: TrajectoryParams) -> np.float64 | None:
+    """``Trajectory::cycle``: the time after which the reference repeats, in
+    float64 from the stored parameters (widened exactly): 2π/|ω| for an arc,
+    (2π·radius)/|speed| for a circle, the period otherwise; None for a line."""
+    v = {k: np.float64(x) for k, x in traj.values.items()}
+    tau = np.float64(2 * np.pi)
+    with np.errstate(divide="ignore", over="ignore"):
+        if traj.kind == "constant":
+            p = tau / np.abs(v["w"])
+        elif traj.kind == "circle":
+            p = tau * v["radius"] / np.abs(v["speed"])
+        elif traj.kind in ("figure_eight", "lemniscate"):
+            p = v["period"]
+        else:
+            raise ValueError(f"unknown trajectory kind {traj.kind!r}")
+    return p if np.isfinite(p) else None
+
+
+def sample_clock(traj: TrajectoryParams, t: NDArray) -> RefPoint:
+    """``Trajectory::sample_clock``: the reference at float64 clock times
+    ``t`` (k·Ts), each first reduced modulo :func:`cycle` (``fmod``, exact in
+    both implementations), then rounded once to the parameters' dtype."""
+    t = np.asarray(t, dtype=np.float64)
+    p = cycle(traj)
+    if p is not None:
+        t = np.fmod(t, p)
+    dtype = np.result_type(*traj.values.values())
+    return sample(traj, t.astype(dtype))

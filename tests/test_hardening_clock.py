@@ -1,0 +1,137 @@
+"""A float32 controller's reference neither repeats nor drifts over 30 days.
+
+The controller's clock is the step count with the period exact in float64
+(``Controller::clock``); a periodic trajectory's time is reduced modulo its
+cycle in float64 before it is rounded to float32
+(``Trajectory::sample_clock``). Truth is the float64 evaluation of the same
+parameters (the float32 ones, widened) at the exact time, so that only the
+clock is under test. The NumPy reference does the same, bit for bit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from ddmr import _core, parity, trajectories
+from ddmr.reference import trajectory as r_trajectory
+from ddmr.reference.params import TrajectoryParams
+
+TS = 0.01
+K30 = 30 * 86_400 * 100  #: 30 days at 100 Hz
+#: The stated bound: position within 1 µm, heading within 1 µrad of the
+#: float64 truth after 30 days (measured: 1.1e-7 m, 2.9e-7 rad; a float32
+#: time k·Ts was 8–10 mm off there and stopped advancing after 36.4 h).
+BOUND_M, BOUND_RAD = 1e-6, 1e-6
+
+
+def f32(x: float) -> float:
+    return float(np.float32(x))
+
+
+#: Each periodic kind, and the same trajectory with its float32 parameters.
+PERIODIC = {
+    "figure_eight": (trajectories.figure_eight(period=45.0),) * 2,
+    "lemniscate": (
+        trajectories.lemniscate(1.0, 40.0, center=(0.3, 0.1)),
+        trajectories.lemniscate(1.0, 40.0, center=(f32(0.3), f32(0.1))),
+    ),
+    "circle": (
+        trajectories.circle(1.0, 0.2, phase=0.3, clockwise=True),
+        trajectories.circle(1.0, f32(0.2), phase=f32(0.3), clockwise=True),
+    ),
+    "arc": (
+        trajectories.constant(0.1, 0.2, start=(1.0, 2.0, 0.5)),
+        trajectories.constant(f32(0.1), f32(0.2), start=(1.0, 2.0, 0.5)),
+    ),
+}
+
+
+def clock(k: np.ndarray) -> np.ndarray:
+    return np.asarray(k, dtype=np.float64) * TS  # Controller::clock
+
+
+@pytest.mark.parametrize("name", PERIODIC)
+def test_float32_reference_after_30_days_is_within_the_bound(name):
+    traj, same_in_f32 = PERIODIC[name]
+    if name == "figure_eight":  # centre 1.1, 0.9, amplitude 0.7: round them
+        p = traj.params
+        same_in_f32 = trajectories.figure_eight(
+            period=45.0,
+            center=tuple(f32(c) for c in p["center"]),
+            amplitude=tuple(f32(a) for a in p["amplitude"]),
+        )
+    k = np.array([K30, K30 + 1, K30 + 4321], dtype=np.uint64)
+    got = _core.trajectory_sample_clock(traj, clock(k), "float32").astype(np.float64)
+    truth = _core.trajectory_sample(same_in_f32, clock(k), "float64")
+    dpos = np.hypot(got[:, 0] - truth[:, 0], got[:, 1] - truth[:, 1])
+    dth = np.abs(np.angle(np.exp(1j * (got[:, 2] - truth[:, 2]))))
+    assert dpos.max() < BOUND_M
+    assert dth.max() < BOUND_RAD
+    np.testing.assert_allclose(got[:, 3:], truth[:, 3:], rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize("name", PERIODIC)
+def test_float32_reference_still_moves_one_period_a_step(name):
+    traj, _ = PERIODIC[name]
+    k = np.arange(K30, K30 + 200, dtype=np.uint64)
+    r = _core.trajectory_sample_clock(traj, clock(k), "float32").astype(np.float64)
+    step = np.hypot(np.diff(r[:, 0]), np.diff(r[:, 1]))
+    # Every step moves the reference by v_r·Ts (to float32's resolution of
+    # a metre-sized path), none repeats a position.
+    np.testing.assert_allclose(step, r[:-1, 3] * TS, rtol=2e-3, atol=2e-6)
+    assert (step > 0).all()
+
+
+def test_a_line_is_limited_only_by_float32_resolution_of_its_position():
+    # A line has no cycle: after 30 days at 0.2 m/s it is 518 km out, and
+    # float32 resolves that position to 2^-24 of it, whatever the clock.
+    k = np.array([K30], dtype=np.uint64)
+    got = _core.trajectory_sample_clock(trajectories.line(0.25), clock(k), "float32")
+    truth = 0.25 * K30 * TS
+    assert abs(float(got[0, 0]) - truth) <= truth * 2.0**-24
+
+
+def random_trajectory(draw) -> object:
+    kind = draw(st.sampled_from(["constant", "circle", "figure_eight", "lemniscate"]))
+    num = st.floats(-3, 3, allow_nan=False, width=32)
+    pos = st.floats(0.0625, 5, allow_nan=False, width=32)
+    if kind == "constant":
+        return trajectories.constant(draw(num), draw(num), start=(draw(num), draw(num), draw(num)))
+    if kind == "circle":
+        return trajectories.circle(draw(pos), draw(num), (draw(num), draw(num)), draw(num))
+    if kind == "figure_eight":
+        return trajectories.figure_eight(draw(pos) * 20, (draw(num), draw(num)), draw(pos))
+    return trajectories.lemniscate(draw(pos), draw(pos) * 20, (draw(num), draw(num)))
+
+
+@st.composite
+def clock_case(draw):
+    traj = random_trajectory(draw)
+    k = draw(st.lists(st.integers(0, 2 * K30), min_size=1, max_size=20))
+    return traj, clock(np.array(k, dtype=np.uint64))
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+@given(case=clock_case())
+def test_core_and_reference_sample_the_clock_bit_for_bit(dtype, case):
+    traj, t = case
+    core = _core.trajectory_sample_clock(traj, t, dtype)
+    with np.errstate(all="ignore"):  # sinc(0) = 0/0, replaced by 1 as in the core
+        ref = r_trajectory.sample_clock(TrajectoryParams.of(traj, np.dtype(dtype).type), t)
+    cols = (ref.pose.x, ref.pose.y, ref.pose.theta, ref.v, ref.w)
+    for j, col in enumerate(cols):
+        assert (parity.bits(core[:, j]) == parity.bits(np.asarray(col))).all(), (j, traj)
+
+
+def test_short_float64_runs_are_unchanged_by_the_reduction():
+    # Before one cycle, fmod(t, cycle) is t itself: a float64 run's reference
+    # is the plain sample at k·Ts, bit for bit.
+    traj = trajectories.figure_eight(period=45.0)
+    t = clock(np.arange(4500))
+    assert (
+        parity.bits(_core.trajectory_sample_clock(traj, t, "float64"))
+        == parity.bits(_core.trajectory_sample(traj, t, "float64"))
+    ).all()
