@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ddmr._args import finite, finite_array, positive
 from ddmr._core import Gains, Law
 
 __all__ = ["kanayama", "linear", "matrix_gain", "placed", "ramsete"]
@@ -38,7 +39,7 @@ def ramsete(b: float = 2.0, zeta: float = 0.7) -> Law:
 
 def matrix_gain(k: ArrayLike) -> Law:
     """Feed-forward plus ``K·e`` for a 2×3 gain matrix ``K`` (rows v, ω)."""
-    arr = np.asarray(k, dtype=np.float64)
+    arr = finite_array("K", k, "float64")
     if arr.shape != (2, 3):
         raise ValueError(f"K must have shape (2, 3), got {arr.shape}")
     return Law.matrix_gain(arr.tolist())
@@ -58,7 +59,18 @@ def placed(zeta: float, omega_n: float, v_r: float, w_r: float) -> Law:
 
     from ddmr.analysis import desired_poles
 
+    zeta, omega_n = positive("zeta", zeta), positive("omega_n", omega_n)
+    v_r, w_r = finite("v_r", v_r), finite("w_r", w_r)
+    if v_r == 0:
+        # B has rank 2 but (A, B) loses controllability of e2 at v_r = 0.
+        raise ValueError("v_r must be nonzero: at v_r = 0 the error model is not controllable")
+
     a = np.array([[0.0, w_r, 0.0], [-w_r, 0.0, v_r], [0.0, 0.0, 0.0]])
     b = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
-    k = control.place(a, b, desired_poles(zeta, omega_n))
+    try:
+        k = control.place(a, b, desired_poles(zeta, omega_n))
+    except ValueError as e:  # python-control's own refusal (e.g. a pole it cannot place)
+        raise ValueError(
+            f"zeta, omega_n, v_r, w_r: python-control cannot place these poles: {e}"
+        ) from None
     return matrix_gain(np.asarray(k))

@@ -8,12 +8,14 @@ and "heading error" is ``|e3|``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from typing import Any
 
 import numpy as np
 
 from ddmr import _core
+from ddmr._args import real
 from ddmr.simulation import SimResult
 
 __all__ = ["METRIC_NAMES", "Metrics", "metrics"]
@@ -55,6 +57,16 @@ class Metrics:
 METRIC_NAMES = tuple(f.name for f in fields(Metrics))
 
 
+def settle_band(settle_frac: object, settle_floor: object) -> tuple[float, float]:
+    """Validated ``(settle_frac, settle_floor)``: a fraction in (0, 1), a floor >= 0."""
+    frac, floor = real("settle_frac", settle_frac), real("settle_floor", settle_floor)
+    if not 0 < frac < 1:
+        raise ValueError(f"settle_frac must be in (0, 1), got {settle_frac!r}")
+    if not (math.isfinite(floor) and floor >= 0):
+        raise ValueError(f"settle_floor must be finite and >= 0, got {settle_floor!r}")
+    return frac, floor
+
+
 def metrics(result: SimResult, settle_frac: float = 0.02, settle_floor: float = 1e-9) -> Metrics:
     """Figures of merit of a :func:`ddmr.simulate` result.
 
@@ -62,6 +74,9 @@ def metrics(result: SimResult, settle_frac: float = 0.02, settle_floor: float = 
     ``settle_floor`` (m or rad) keeps convergence to rounding noise from
     counting as unsettled.
     """
+    if not isinstance(result, SimResult):
+        raise TypeError(f"result must be a ddmr.SimResult, got {type(result).__name__}")
+    settle_frac, settle_floor = settle_band(settle_frac, settle_floor)
     dtype = result.q.dtype.name
     table = _core.run_metrics(
         result.t,

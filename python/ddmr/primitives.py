@@ -12,19 +12,25 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ddmr import _core
-from ddmr._args import DTYPES, dtype_name
+from ddmr._args import dtype_name, finite_array, finite_result
 from ddmr._core import Robot
 
 __all__ = ["body_to_wheels", "tracking_error", "unicycle_rk4", "wheels_to_body", "wrap_angle"]
 
 
 def _rows(name: str, x: ArrayLike, cols: int, dtype: str) -> tuple[NDArray, bool]:
-    a = np.asarray(x, dtype=DTYPES[dtype])
+    a = finite_array(name, x, dtype)
     single = a.ndim == 1
     a = np.ascontiguousarray(np.atleast_2d(a))
     if a.ndim != 2 or a.shape[1] != cols:
         raise ValueError(f"{name} must have shape ({cols},) or (n, {cols}), got {np.shape(x)}")
     return a, single
+
+
+def _robot(robot: object) -> Robot:
+    if not isinstance(robot, Robot):
+        raise TypeError(f"robot must be a ddmr.Robot, got {type(robot).__name__}")
+    return robot
 
 
 def _out(a: NDArray, single: bool) -> NDArray:
@@ -34,8 +40,7 @@ def _out(a: NDArray, single: bool) -> NDArray:
 def wrap_angle(a: ArrayLike, dtype: object = np.float64) -> NDArray:
     """Wraps angles to (−π, π] with exact IEEE operations (no atan2)."""
     d = dtype_name(dtype)
-    arr = np.ascontiguousarray(a, dtype=DTYPES[d])
-    return _core.wrap_angle(arr, d)
+    return _core.wrap_angle(finite_array("a", a, d), d)
 
 
 def tracking_error(q_ref: ArrayLike, q: ArrayLike, dtype: object = np.float64) -> NDArray:
@@ -43,7 +48,9 @@ def tracking_error(q_ref: ArrayLike, q: ArrayLike, dtype: object = np.float64) -
     d = dtype_name(dtype)
     r, single = _rows("q_ref", q_ref, 3, d)
     c, _ = _rows("q", q, 3, d)
-    return _out(_core.tracking_error(r, c, d), single)
+    if r.shape[0] != c.shape[0]:
+        raise ValueError(f"q_ref has {r.shape[0]} rows but q has {c.shape[0]}")
+    return _out(finite_result("q_ref, q", _core.tracking_error(r, c, d)), single)
 
 
 def unicycle_rk4(
@@ -53,25 +60,32 @@ def unicycle_rk4(
     d = dtype_name(dtype)
     qa, single = _rows("q", q, 3, d)
     n = qa.shape[0]
-    ft = DTYPES[d]
-    u = np.ascontiguousarray(
-        np.stack([np.broadcast_to(np.asarray(v, ft), n), np.broadcast_to(np.asarray(w, ft), n)], 1)
-    )
-    dts = np.ascontiguousarray(np.broadcast_to(np.asarray(dt, ft), n))
-    if not np.all(np.isfinite(dts) & (dts > 0)):
+
+    def column(name: str, x: ArrayLike) -> NDArray:
+        a = finite_array(name, x, d)
+        try:
+            return np.broadcast_to(a, n)
+        except ValueError:
+            raise ValueError(
+                f"{name} must be a scalar or have {n} elements, got {a.shape}"
+            ) from None
+
+    u = np.ascontiguousarray(np.stack([column("v", v), column("w", w)], 1))
+    dts = np.ascontiguousarray(column("dt", dt))
+    if not np.all(dts > 0):
         raise ValueError(f"dt must be finite and > 0, got {dt!r}")
-    return _out(_core.unicycle_rk4(qa, u, dts, d), single)
+    return _out(finite_result("q, v, w, dt", _core.unicycle_rk4(qa, u, dts, d)), single)
 
 
 def body_to_wheels(robot: Robot, u: ArrayLike, dtype: object = np.float64) -> NDArray:
     """Eqs. (3), (7): wheel speeds ``(θ̇_R, θ̇_L)`` in rad/s for ``u = (v, ω)``."""
     d = dtype_name(dtype)
     ua, single = _rows("u", u, 2, d)
-    return _out(_core.body_to_wheels(robot, ua, d), single)
+    return _out(finite_result("u", _core.body_to_wheels(_robot(robot), ua, d)), single)
 
 
 def wheels_to_body(robot: Robot, wheels: ArrayLike, dtype: object = np.float64) -> NDArray:
     """Eqs. (4), (7): ``(v, ω)`` for wheel speeds ``(θ̇_R, θ̇_L)`` in rad/s."""
     d = dtype_name(dtype)
     wa, single = _rows("wheels", wheels, 2, d)
-    return _out(_core.wheels_to_body(robot, wa, d), single)
+    return _out(finite_result("wheels", _core.wheels_to_body(_robot(robot), wa, d)), single)

@@ -6,6 +6,7 @@ arguments and wraps the arrays.
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
@@ -13,7 +14,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ddmr import _core
-from ddmr._args import MAX_STEPS, dtype_name, finite_tuple, step_count
+from ddmr._args import MAX_STEPS, dtype_name, finite_tuple, real, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
 
 __all__ = ["MAX_SAMPLES", "MAX_STEPS", "SimResult", "SimulationError", "simulate"]
@@ -86,16 +87,56 @@ class SimulationError(ValueError):
 
 
 def check_kinds(
-    *, trajectory: object, gains: object, robot: object = None, plant: object = None
+    *,
+    trajectory: object,
+    gains: object,
+    robot: object = None,
+    plant: object = None,
+    prefix: str = "",
+    gains_name: str = "gains",
 ) -> None:
     """TypeError naming the first argument that is not the ddmr class it must be."""
     if not isinstance(trajectory, Trajectory):
-        raise TypeError(f"trajectory must be a ddmr.Trajectory, got {type(trajectory).__name__}")
+        raise TypeError(
+            f"{prefix}trajectory must be a ddmr.Trajectory, got {type(trajectory).__name__}"
+        )
     if not isinstance(gains, (Gains, Law)):
-        raise TypeError(f"gains must be a ddmr.Gains or a ddmr.Law, got {type(gains).__name__}")
+        raise TypeError(
+            f"{prefix}{gains_name} must be a ddmr.Gains or a ddmr.Law, got {type(gains).__name__}"
+        )
     for name, r in (("robot", robot), ("plant", plant)):
         if r is not None and not isinstance(r, Robot):
-            raise TypeError(f"{name} must be a ddmr.Robot or None, got {type(r).__name__}")
+            raise TypeError(f"{prefix}{name} must be a ddmr.Robot or None, got {type(r).__name__}")
+
+
+def check_runs(runs: object) -> None:
+    """The runs of a batch, field by field; errors name ``runs[i].field``."""
+    if isinstance(runs, (str, bytes)) or not isinstance(runs, Sequence):
+        raise TypeError(f"runs must be a sequence of Run, got {type(runs).__name__}")
+    if not runs:
+        raise ValueError("runs must hold at least one Run")
+    fields = ("trajectory", "law", "robot", "plant", "q0", "encoders", "as_tuple")
+    for i, r in enumerate(runs):
+        at = f"runs[{i}]"
+        if not all(hasattr(r, f) for f in fields):
+            raise TypeError(f"{at} must be a ddmr.experiments.batch.Run, got {type(r).__name__}")
+        check_kinds(
+            trajectory=r.trajectory, gains=r.law, plant=r.plant, prefix=f"{at}.", gains_name="law"
+        )
+        if not isinstance(r.robot, Robot):
+            raise TypeError(f"{at}.robot must be a ddmr.Robot, got {type(r.robot).__name__}")
+        finite_tuple(f"{at}.q0", r.q0, 3)
+        enc = r.encoders
+        if enc is None:
+            continue
+        # Types here; ranges (cpr >= 1, noise >= 0) the binding checks.
+        real(f"{at}.encoders.cpr", enc.cpr)
+        real(f"{at}.encoders.noise_counts", enc.noise_counts)
+        seed = enc.seed
+        if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
+            raise TypeError(f"{at}.encoders.seed must be an int, got {type(seed).__name__}")
+        if not 0 <= int(seed) < 2**64:
+            raise ValueError(f"{at}.encoders.seed must be in [0, 2**64), got {seed!r}")
 
 
 def simulate(

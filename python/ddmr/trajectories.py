@@ -6,9 +6,10 @@ Each function returns a :class:`ddmr.Trajectory`; ``traj.sample(t)`` gives
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Sequence
 
-from ddmr._args import finite_tuple
+from ddmr._args import finite_tuple, flag
 from ddmr._core import Trajectory
 
 __all__ = ["circle", "constant", "figure_eight", "klancar_figure_eight", "lemniscate", "line"]
@@ -35,7 +36,8 @@ def circle(
     clockwise: bool = False,
 ) -> Trajectory:
     """A circle about ``center`` from polar angle ``phase``; ``ω_r = ±speed/radius``."""
-    return Trajectory.circle(radius, speed, finite_tuple("center", center, 2), phase, clockwise)
+    center = finite_tuple("center", center, 2)
+    return Trajectory.circle(radius, speed, center, phase, flag("clockwise", clockwise))
 
 
 def figure_eight(
@@ -48,7 +50,8 @@ def figure_eight(
     The defaults are Klančar et al.'s benchmark, whose peak speed is
     0.33 m/s; a TurtleBot3 Burger (0.22 m/s) needs ``period >= 45``.
     """
-    amp = (amplitude, amplitude) if isinstance(amplitude, (int, float)) else amplitude
+    single = isinstance(amplitude, numbers.Real) and not isinstance(amplitude, bool)
+    amp = (amplitude, amplitude) if single else amplitude
     return Trajectory.figure_eight(
         finite_tuple("center", center, 2), finite_tuple("amplitude", amp, 2), period
     )

@@ -3,6 +3,7 @@
 //! Each holds the validated `f64` core value; `float32` runs cast it (and
 //! validate again) at call time, so one Python object serves both types.
 
+use crate::args::{finite, finite_n, finite_out, flag, real};
 use crate::errors::IntoPy;
 use ddmr_core::{
     gains, Gains as CoreGains, Pose, Robot as CoreRobot, Trajectory as CoreTrajectory,
@@ -27,9 +28,22 @@ pub struct Robot(pub CoreRobot<f64>);
 impl Robot {
     #[new]
     #[pyo3(signature = (wheel_radius, half_track, max_wheel_speed=None))]
-    fn new(wheel_radius: f64, half_track: f64, max_wheel_speed: Option<f64>) -> PyResult<Self> {
+    fn new(
+        wheel_radius: &Bound<'_, PyAny>,
+        half_track: &Bound<'_, PyAny>,
+        max_wheel_speed: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let max = match max_wheel_speed {
+            Some(w) if !w.is_none() => Some(real(w, "max_wheel_speed")?),
+            _ => None,
+        };
         Ok(Robot(
-            CoreRobot::new(wheel_radius, half_track, max_wheel_speed).py()?,
+            CoreRobot::new(
+                real(wheel_radius, "wheel_radius")?,
+                real(half_track, "half_track")?,
+                max,
+            )
+            .py()?,
         ))
     }
 
@@ -51,8 +65,9 @@ impl Robot {
         self.0.max_wheel_speed()
     }
 
-    fn with_wheel_radius(&self, wheel_radius: f64) -> PyResult<Self> {
-        Ok(Robot(self.0.with_wheel_radius(wheel_radius).py()?))
+    fn with_wheel_radius(&self, wheel_radius: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let r = real(wheel_radius, "wheel_radius")?;
+        Ok(Robot(self.0.with_wheel_radius(r).py()?))
     }
 
     fn unlimited(&self) -> Self {
@@ -83,27 +98,43 @@ pub struct Gains(pub CoreGains<f64>);
 #[pymethods]
 impl Gains {
     #[staticmethod]
-    fn explicit(k1: f64, k2: f64, k3: f64) -> PyResult<Self> {
+    fn explicit(
+        k1: &Bound<'_, PyAny>,
+        k2: &Bound<'_, PyAny>,
+        k3: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let (k1, k2, k3) = (real(k1, "k1")?, real(k2, "k2")?, real(k3, "k3")?);
         Ok(Gains(CoreGains::explicit(k1, k2, k3).py()?))
     }
 
     #[staticmethod]
-    #[pyo3(signature = (zeta, omega_n, v_min=gains::DEFAULT_V_MIN))]
-    fn pole_placement(zeta: f64, omega_n: f64, v_min: f64) -> PyResult<Self> {
+    #[pyo3(signature = (zeta, omega_n, v_min=None))]
+    fn pole_placement(
+        zeta: &Bound<'_, PyAny>,
+        omega_n: &Bound<'_, PyAny>,
+        v_min: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let v_min = match v_min {
+            Some(v) => real(v, "v_min")?,
+            None => gains::DEFAULT_V_MIN,
+        };
+        let (zeta, omega_n) = (real(zeta, "zeta")?, real(omega_n, "omega_n")?);
         Ok(Gains(
             CoreGains::pole_placement_with_guard(zeta, omega_n, v_min).py()?,
         ))
     }
 
     #[staticmethod]
-    fn scheduled(zeta: f64, g: f64) -> PyResult<Self> {
+    fn scheduled(zeta: &Bound<'_, PyAny>, g: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let (zeta, g) = (real(zeta, "zeta")?, real(g, "g")?);
         Ok(Gains(CoreGains::scheduled(zeta, g).py()?))
     }
 
     /// (k1, k2, k3) at reference speeds (v_r, ω_r).
-    fn at(&self, v_r: f64, w_r: f64) -> (f64, f64, f64) {
-        let k = self.0.at(v_r, w_r);
-        (k.k1, k.k2, k.k3)
+    fn at(&self, v_r: &Bound<'_, PyAny>, w_r: &Bound<'_, PyAny>) -> PyResult<(f64, f64, f64)> {
+        let k = self.0.at(finite(v_r, "v_r")?, finite(w_r, "w_r")?);
+        let [k1, k2, k3] = finite_out([k.k1, k.k2, k.k3], "v_r, w_r and the gains")?;
+        Ok((k1, k2, k3))
     }
 
     #[getter]
@@ -157,51 +188,81 @@ pub struct Trajectory(pub CoreTrajectory<f64>);
 #[pymethods]
 impl Trajectory {
     #[staticmethod]
-    fn constant(v: f64, w: f64, start: (f64, f64, f64)) -> PyResult<Self> {
+    fn constant(
+        v: &Bound<'_, PyAny>,
+        w: &Bound<'_, PyAny>,
+        start: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let (v, w) = (real(v, "v")?, real(w, "w")?);
+        let [x, y, th] = finite_n::<3>(start, "start")?;
         Ok(Trajectory(
-            CoreTrajectory::constant(v, w, Pose::new(start.0, start.1, start.2)).py()?,
+            CoreTrajectory::constant(v, w, Pose::new(x, y, th)).py()?,
         ))
     }
 
     #[staticmethod]
-    fn line(speed: f64, heading: f64, start: (f64, f64)) -> PyResult<Self> {
-        Ok(Trajectory(
-            CoreTrajectory::line(speed, heading, start.0, start.1).py()?,
-        ))
+    fn line(
+        speed: &Bound<'_, PyAny>,
+        heading: &Bound<'_, PyAny>,
+        start: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        // Checked here: the core would name the heading start.theta.
+        let (speed, heading) = (real(speed, "speed")?, finite(heading, "heading")?);
+        let [x, y] = finite_n::<2>(start, "start")?;
+        Ok(Trajectory(CoreTrajectory::line(speed, heading, x, y).py()?))
     }
 
     #[staticmethod]
     fn circle(
-        radius: f64,
-        speed: f64,
-        center: (f64, f64),
-        phase: f64,
-        clockwise: bool,
+        radius: &Bound<'_, PyAny>,
+        speed: &Bound<'_, PyAny>,
+        center: &Bound<'_, PyAny>,
+        phase: &Bound<'_, PyAny>,
+        clockwise: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
+        let (radius, speed) = (real(radius, "radius")?, real(speed, "speed")?);
+        let [cx, cy] = finite_n::<2>(center, "center")?;
+        let (phase, cw) = (real(phase, "phase")?, flag(clockwise, "clockwise")?);
         Ok(Trajectory(
-            CoreTrajectory::circle(radius, speed, center.0, center.1, phase, clockwise).py()?,
+            CoreTrajectory::circle(radius, speed, cx, cy, phase, cw).py()?,
         ))
     }
 
     #[staticmethod]
-    fn figure_eight(center: (f64, f64), amplitude: (f64, f64), period: f64) -> PyResult<Self> {
+    fn figure_eight(
+        center: &Bound<'_, PyAny>,
+        amplitude: &Bound<'_, PyAny>,
+        period: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let [cx, cy] = finite_n::<2>(center, "center")?;
+        let [ax, ay] = finite_n::<2>(amplitude, "amplitude")?;
+        let period = real(period, "period")?;
         Ok(Trajectory(
-            CoreTrajectory::figure_eight(center.0, center.1, amplitude.0, amplitude.1, period)
-                .py()?,
+            CoreTrajectory::figure_eight(cx, cy, ax, ay, period).py()?,
         ))
     }
 
     #[staticmethod]
-    fn lemniscate(a: f64, period: f64, center: (f64, f64)) -> PyResult<Self> {
+    fn lemniscate(
+        a: &Bound<'_, PyAny>,
+        period: &Bound<'_, PyAny>,
+        center: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let (a, period) = (real(a, "a")?, real(period, "period")?);
+        let [cx, cy] = finite_n::<2>(center, "center")?;
         Ok(Trajectory(
-            CoreTrajectory::lemniscate(a, period, center.0, center.1).py()?,
+            CoreTrajectory::lemniscate(a, period, cx, cy).py()?,
         ))
     }
 
     /// (x_r, y_r, θ_r, v_r, ω_r) at time t.
-    fn sample(&self, t: f64) -> (f64, f64, f64, f64, f64) {
-        let r = self.0.sample(t);
-        (r.pose[0], r.pose[1], r.pose[2], r.v, r.w)
+    fn sample(&self, t: &Bound<'_, PyAny>) -> PyResult<(f64, f64, f64, f64, f64)> {
+        let r = self.0.sample(finite(t, "t")?);
+        let [x, y, th, v, w] = finite_out(
+            [r.pose[0], r.pose[1], r.pose[2], r.v, r.w],
+            "t and the trajectory",
+        )?;
+        Ok((x, y, th, v, w))
     }
 
     #[getter]
@@ -277,23 +338,50 @@ pub struct Law(pub ddmr_core::Law<f64>);
 impl Law {
     /// The paper's linear law with `gains` (what passing a `Gains` means).
     #[staticmethod]
-    fn linear(gains: PyRef<'_, Gains>) -> Self {
-        Law(ddmr_core::Law::Linear(gains.0))
+    fn linear(gains: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let g = gains.cast::<Gains>().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!(
+                "gains must be a ddmr.Gains, got {}",
+                gains
+                    .get_type()
+                    .name()
+                    .map_or_else(|_| "?".into(), |n| n.to_string())
+            ))
+        })?;
+        Ok(Law(ddmr_core::Law::Linear(g.get().0)))
     }
 
     #[staticmethod]
-    fn kanayama(kx: f64, ky: f64, kth: f64) -> PyResult<Self> {
+    fn kanayama(
+        kx: &Bound<'_, PyAny>,
+        ky: &Bound<'_, PyAny>,
+        kth: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let (kx, ky, kth) = (real(kx, "kx")?, real(ky, "ky")?, real(kth, "kth")?);
         Ok(Law(ddmr_core::Law::kanayama(kx, ky, kth).py()?))
     }
 
     #[staticmethod]
-    fn ramsete(b: f64, zeta: f64) -> PyResult<Self> {
+    fn ramsete(b: &Bound<'_, PyAny>, zeta: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let (b, zeta) = (real(b, "b")?, real(zeta, "zeta")?);
         Ok(Law(ddmr_core::Law::ramsete(b, zeta).py()?))
     }
 
     /// A 2×3 gain matrix, rows (v, ω), columns (e1, e2, e3).
     #[staticmethod]
-    fn matrix_gain(k: [[f64; 3]; 2]) -> PyResult<Self> {
+    fn matrix_gain(k: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let rows: Vec<Bound<'_, PyAny>> = k.extract().map_err(|_| {
+            pyo3::exceptions::PyValueError::new_err(format!(
+                "K must be a 2×3 matrix of finite numbers, got {k}"
+            ))
+        })?;
+        if rows.len() != 2 {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "K must be a 2×3 matrix of finite numbers, got {} rows",
+                rows.len()
+            )));
+        }
+        let k = [finite_n::<3>(&rows[0], "K")?, finite_n::<3>(&rows[1], "K")?];
         let m = nalgebra::Matrix2x3::new(k[0][0], k[0][1], k[0][2], k[1][0], k[1][1], k[1][2]);
         Ok(Law(ddmr_core::Law::matrix_gain(m).py()?))
     }

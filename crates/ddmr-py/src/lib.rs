@@ -5,6 +5,7 @@
 //! loops and hands results back as NumPy arrays. Friendly signatures,
 //! defaults and docs live in the Python package (`python/ddmr`).
 
+mod args;
 mod arrays;
 mod batch;
 mod can;

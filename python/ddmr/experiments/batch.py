@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import math
+import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -10,9 +10,10 @@ from typing import Any
 import numpy as np
 
 from ddmr import _core
-from ddmr._args import dtype_name, finite_tuple, step_count
+from ddmr._args import dtype_name, flag, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
-from ddmr.metrics import METRIC_NAMES, Metrics
+from ddmr.metrics import METRIC_NAMES, Metrics, settle_band
+from ddmr.simulation import check_runs
 
 __all__ = ["Encoders", "Run", "run_batch"]
 
@@ -71,16 +72,13 @@ def run_batch(
     memory that does not fit is a ``MemoryError``; Ctrl-C stops the batch
     with a ``KeyboardInterrupt``.
     """
+    check_runs(runs)
     duration, dt, steps = step_count(duration, dt)
-    if not 0 < settle_frac < 1:
-        raise ValueError(f"settle_frac must be in (0, 1), got {settle_frac}")
-    if not (math.isfinite(settle_floor) and settle_floor >= 0):
-        raise ValueError(f"settle_floor must be finite and >= 0, got {settle_floor}")
+    settle_frac, settle_floor = settle_band(settle_frac, settle_floor)
     d = dtype_name(dtype)
-    if not runs:
-        raise ValueError("runs must hold at least one Run")
-    for i, r in enumerate(runs):
-        finite_tuple(f"runs[{i}].q0", r.q0, 3)
+    progress = flag("progress", progress)
+    if isinstance(chunk, bool) or not isinstance(chunk, numbers.Integral) or chunk < 1:
+        raise ValueError(f"chunk must be an int >= 1, got {chunk!r}")
     bar = None
     if progress:
         from tqdm import tqdm

@@ -1,0 +1,102 @@
+//! Python arguments to numbers, with errors that name the argument.
+//!
+//! pyo3's own conversions word their errors after the Rust type ("must be
+//! real number, not str", "argument 'x': ..."), raise OverflowError for a
+//! huge int, and a bare `f64` parameter turns nothing into NaN only because
+//! Python refuses; these helpers give every class method the API's rule
+//! instead: a TypeError or ValueError whose message starts with the
+//! argument's name and says what is allowed.
+
+use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyByteArray, PyBytes, PyString};
+
+fn kind(obj: &Bound<'_, PyAny>) -> String {
+    obj.get_type()
+        .name()
+        .map_or_else(|_| "?".into(), |n| n.to_string())
+}
+
+/// A real number (int, float, or anything with `__float__` that is not a
+/// bool, a string or None); may be NaN or infinite.
+pub fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    let refused = obj.is_none()
+        || obj.is_instance_of::<PyBool>()
+        || obj.is_instance_of::<PyString>()
+        || obj.is_instance_of::<PyBytes>()
+        || obj.is_instance_of::<PyByteArray>();
+    if refused {
+        return Err(PyTypeError::new_err(format!(
+            "{name} must be a real number, got {}",
+            kind(obj)
+        )));
+    }
+    obj.extract::<f64>().map_err(|e| {
+        if e.is_instance_of::<PyOverflowError>(obj.py()) {
+            PyValueError::new_err(format!("{name} must be finite (fit in a float), got {obj}"))
+        } else {
+            PyTypeError::new_err(format!("{name} must be a real number, got {}", kind(obj)))
+        }
+    })
+}
+
+/// A finite real number.
+pub fn finite(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
+    let v = real(obj, name)?;
+    if v.is_finite() {
+        Ok(v)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{name} must be finite, got {v}"
+        )))
+    }
+}
+
+/// `N` finite real numbers from a sequence (a tuple, list or array; not a
+/// string).
+pub fn finite_n<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
+    let msg = || format!("{name} must be a sequence of {N} finite numbers, got {obj}");
+    if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>() {
+        return Err(PyValueError::new_err(msg()));
+    }
+    let items: Vec<Bound<'_, PyAny>> = obj.extract().map_err(|_| PyValueError::new_err(msg()))?;
+    if items.len() != N {
+        return Err(PyValueError::new_err(msg()));
+    }
+    let mut out = [0.0; N];
+    for (o, item) in out.iter_mut().zip(&items) {
+        *o = finite(item, name).map_err(|_| PyValueError::new_err(msg()))?;
+    }
+    Ok(out)
+}
+
+/// A bool (Python's, or NumPy's `bool_`), not any truthy object.
+pub fn flag(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<bool> {
+    if obj.is_instance_of::<PyBool>() {
+        return obj.extract();
+    }
+    let numpy_bool = obj
+        .get_type()
+        .name()
+        .is_ok_and(|n| matches!(n.to_string().as_str(), "bool" | "bool_"));
+    if numpy_bool {
+        if let Ok(b) = obj.call_method0("__bool__").and_then(|b| b.extract()) {
+            return Ok(b);
+        }
+    }
+    Err(PyTypeError::new_err(format!(
+        "{name} must be a bool, got {}",
+        kind(obj)
+    )))
+}
+
+/// Values computed from accepted arguments that still overflowed.
+pub fn finite_out<const N: usize>(values: [f64; N], names: &str) -> PyResult<[f64; N]> {
+    if values.iter().all(|v| v.is_finite()) {
+        Ok(values)
+    } else {
+        Err(PyValueError::new_err(format!(
+            "{names} are too large: the result overflows to a non-finite value"
+        )))
+    }
+}
