@@ -40,7 +40,8 @@ def closed_loop_poles(gains: Gains, v_r: float, w_r: float) -> NDArray[np.comple
 
 def desired_poles(zeta: float, omega_n: float) -> NDArray[np.complex128]:
     """Roots of eq. (17), ``(s + 2ζω_n)(s² + 2ζω_n s + ω_n²)``, sorted."""
-    zeta, omega_n = positive("zeta", zeta), positive("omega_n", omega_n)
+    # NumPy scalars: an overflow is inf (then refused), not an OverflowError.
+    zeta, omega_n = np.float64(positive("zeta", zeta)), np.float64(positive("omega_n", omega_n))
     with np.errstate(over="ignore", invalid="ignore"):
         coeffs = np.array(
             [1.0, 4 * zeta * omega_n, 4 * zeta**2 * omega_n**2 + omega_n**2, 2 * zeta * omega_n**3]

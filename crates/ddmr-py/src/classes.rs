@@ -206,8 +206,8 @@ impl Trajectory {
         heading: &Bound<'_, PyAny>,
         start: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        // Checked here: the core would name the heading start.theta.
-        let (speed, heading) = (real(speed, "speed")?, finite(heading, "heading")?);
+        // Checked here: the core would call them v and start.theta.
+        let (speed, heading) = (finite(speed, "speed")?, finite(heading, "heading")?);
         let [x, y] = finite_n::<2>(start, "start")?;
         Ok(Trajectory(CoreTrajectory::line(speed, heading, x, y).py()?))
     }
