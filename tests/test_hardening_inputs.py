@@ -24,6 +24,7 @@ from hypothesis import strategies as st
 
 import ddmr
 from ddmr import controllers, trajectories
+from ddmr.can.odometry import odometry_track
 from ddmr.experiments.batch import Encoders, Run, run_batch
 
 BURGER = ddmr.Robot.turtlebot3_burger()
@@ -355,6 +356,19 @@ ENTRIES: dict[str, Entry] = {
             "settle_frac": BAD_SCALAR | below(0.0) | st.just(1.0),
             "settle_floor": BAD_SCALAR | below(-1e-9),
         },
+    ),
+    # The streaming Odometry class is the CAN binding's (crates/ddmr-py/src/can.rs).
+    "odometry_track": Entry(
+        odometry_track,
+        {
+            "robot": ROBOTS,
+            "positions": st.lists(
+                st.lists(floats(-100, 100), min_size=2, max_size=2), min_size=1, max_size=6
+            ),
+            "q0": sequences(3, floats(-5, 5)),
+            "dtype": DTYPE,
+        },
+        {"positions": bad_rows(2), "q0": bad_sequences(3), "dtype": BAD_DTYPE},
     ),
     "run_batch": Entry(
         run_batch,

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ddmr import _core
-from ddmr._args import DTYPES, dtype_name, finite_tuple
+from ddmr._args import dtype_name, finite_array, finite_tuple
 from ddmr._core import Odometry, Robot
 
 __all__ = ["Odometry", "odometry_track"]
@@ -31,7 +31,7 @@ def odometry_track(
     Row 0 only sets the wheel origin, so ``out[0] == q0``.
     """
     d = dtype_name(dtype)
-    p = np.ascontiguousarray(np.atleast_2d(np.asarray(positions, dtype=DTYPES[d])))
+    p = np.ascontiguousarray(np.atleast_2d(finite_array("positions", positions, d)))
     if p.ndim != 2 or p.shape[1] != 2:
         raise ValueError(f"positions must have shape (n, 2), got {np.shape(positions)}")
     return _core.odometry_track(robot, finite_tuple("q0", q0, 3), p, d)
