@@ -135,3 +135,37 @@ def test_short_float64_runs_are_unchanged_by_the_reduction():
         parity.bits(_core.trajectory_sample_clock(traj, t, "float64"))
         == parity.bits(_core.trajectory_sample(traj, t, "float64"))
     ).all()
+
+
+@pytest.mark.parametrize("dtype", ["float64", "float32"])
+def test_controller_step_at_is_the_reference_twins_step_on_the_clock(dtype):
+    # The firmware's call, controller_step_at(k): its reference is the
+    # clock's sample, and the rest of the step is the NumPy twin's decide()
+    # on that reference, bit for bit, days into a run.
+    from ddmr import Gains, Robot
+    from ddmr.reference import controller as r_controller
+    from ddmr.reference.params import LawParams, RobotParams
+    from ddmr.reference.vectors import Pose, RefPoint
+
+    t = np.dtype(dtype).type
+    traj, gains, robot = (
+        trajectories.circle(1.0, 0.2),
+        Gains.pole_placement(0.6, 2.0),
+        Robot.turtlebot3_burger(),
+    )
+    k = np.array([0, 1, 4500, K30, K30 + 1, 2 * K30], dtype=np.uint64)
+    q = np.tile(np.array([1.0, 0.1, 1.6], dtype=t), (len(k), 1))
+    out = _core.controller_step_at(robot, gains, traj, TS, q, k, dtype)
+    rows = _core.trajectory_sample_clock(traj, clock(k), dtype)
+    assert (parity.bits(out["reference"]) == parity.bits(rows)).all()
+    ref = RefPoint(Pose(rows[:, 0], rows[:, 1], rows[:, 2]), rows[:, 3], rows[:, 4])
+    with np.errstate(all="ignore"):
+        cmd = r_controller.decide(
+            RobotParams.of(robot, t), ref, LawParams.of(gains, t), Pose(q[:, 0], q[:, 1], q[:, 2])
+        )
+    for got, want in [
+        (out["e"], np.stack(cmd.error, 1)),
+        (out["u_cmd"], np.stack(cmd.demand, 1)),
+        (out["wheel"], np.stack(cmd.wheels, 1)),
+    ]:
+        assert (parity.bits(got) == parity.bits(want)).all()

@@ -249,7 +249,10 @@ def test_can_set_input_vel(dtype, node, n, data):
 def test_wrap_angle_edges(dtype):
     a = np.array([*edge_values(dtype), np.inf, -np.inf, np.nan], dtype)
     assert_identical(parity.check_primitive("wrap_angle", dtype, a=a))
-    assert np.isnan(ddmr.wrap_angle(a[-3:], dtype=dtype)).all()  # non-finite → NaN
+    # The core maps non-finite angles to NaN; the public API refuses them.
+    assert np.isnan(ddmr._core.wrap_angle(a[-3:], dtype)).all()
+    with pytest.raises(ValueError, match=r"^a must be finite"):
+        ddmr.wrap_angle(a[-3:], dtype=dtype)
     # The in-range fast path returns (−π, π] bit for bit, π itself included.
     t = np.dtype(dtype).type
     inside = np.array([t(np.pi), np.nextafter(-t(np.pi), t(0)), t(0), t(-1)], dtype)

@@ -85,6 +85,17 @@ def controller_step(
     t: _Array,
     dtype: _DType,
 ) -> dict[str, Any]: ...
+def controller_step_at(
+    robot: Robot,
+    law: Gains | Law,
+    trajectory: Trajectory,
+    dt: float,
+    q: _Array,
+    k: _Array,
+    dtype: _DType,
+) -> dict[str, Any]:
+    """``controller_step`` at loop steps ``k`` (uint64): the reference at the exact clock k·dt."""
+
 def simulate(
     trajectory: Trajectory,
     law: Gains | Law,

@@ -346,29 +346,30 @@ fn trajectory_sample_clock<'py>(
     dispatch!(dtype, trajectory_sample_clock_t(py, &trajectory, t))
 }
 
-fn controller_step_t<'py, T: Scalar>(
-    py: Python<'py>,
+fn controller_t<T: Scalar>(
     robot: &Robot,
-    law: &Bound<'py, PyAny>,
+    law: &Bound<'_, PyAny>,
     trajectory: &Trajectory,
     dt: f64,
-    q: &Bound<'py, PyAny>,
-    t: &Bound<'py, PyAny>,
-) -> PyResult<Bound<'py, PyDict>> {
-    let ctl = ddmr_core::Controller::with_period(
+) -> PyResult<ddmr_core::Controller<T>> {
+    ddmr_core::Controller::with_period(
         robot_t::<T>(robot)?,
         extract_law(law)?.cast::<T>().py()?,
         trajectory.0.cast::<T>().py()?,
         dt,
     )
-    .py()?;
-    let q = read_rows::<T, 3>(q, "q")?;
-    let t = read_vec::<T>(t, "t")?;
-    same_len(&[("q", q.len()), ("t", t.len())])?;
-    let mut cmds = Vec::with_capacity(q.len());
-    for (i, (q, &t)) in q.iter().zip(&t).enumerate() {
-        let c = ctl
-            .step(q, t)
+    .py()
+}
+
+/// One command per row: `step(i)` decides row i.
+fn commands<'py, T: Scalar>(
+    py: Python<'py>,
+    n: usize,
+    step: impl Fn(usize) -> Result<ddmr_core::controller::Command<T>, ddmr_core::Error>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let mut cmds = Vec::with_capacity(n);
+    for i in 0..n {
+        let c = step(i)
             .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("row {i}: {e}")))?;
         cmds.push(c);
     }
@@ -405,6 +406,58 @@ fn controller_step_t<'py, T: Scalar>(
     Ok(d)
 }
 
+fn controller_step_t<'py, T: Scalar>(
+    py: Python<'py>,
+    robot: &Robot,
+    law: &Bound<'py, PyAny>,
+    trajectory: &Trajectory,
+    dt: f64,
+    q: &Bound<'py, PyAny>,
+    t: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let ctl = controller_t::<T>(robot, law, trajectory, dt)?;
+    let q = read_rows::<T, 3>(q, "q")?;
+    let t = read_vec::<T>(t, "t")?;
+    let n = same_len(&[("q", q.len()), ("t", t.len())])?;
+    commands(py, n, |i| ctl.step(&q[i], t[i]))
+}
+
+fn controller_step_at_t<'py, T: Scalar>(
+    py: Python<'py>,
+    robot: &Robot,
+    law: &Bound<'py, PyAny>,
+    trajectory: &Trajectory,
+    dt: f64,
+    q: &Bound<'py, PyAny>,
+    k: &Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let ctl = controller_t::<T>(robot, law, trajectory, dt)?;
+    let q = read_rows::<T, 3>(q, "q")?;
+    let k = read_vec::<u64>(k, "k")?;
+    let n = same_len(&[("q", q.len()), ("k", k.len())])?;
+    commands(py, n, |i| ctl.step_at(&q[i], k[i]))
+}
+
+/// One controller step per row of (q, k) at step k of a loop of period dt:
+/// the firmware's call (`Controller::step_at`, its clock exact for days).
+#[pyfunction]
+#[allow(clippy::too_many_arguments)]
+fn controller_step_at<'py>(
+    py: Python<'py>,
+    robot: PyRef<'py, Robot>,
+    law: &Bound<'py, PyAny>,
+    trajectory: PyRef<'py, Trajectory>,
+    dt: f64,
+    q: &Bound<'py, PyAny>,
+    k: &Bound<'py, PyAny>,
+    dtype: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    dispatch!(
+        dtype,
+        controller_step_at_t(py, &robot, law, &trajectory, dt, q, k)
+    )
+}
+
 /// One controller step per row of (q, t): the firmware's call, batched.
 #[pyfunction]
 #[allow(clippy::too_many_arguments)]
@@ -439,5 +492,6 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(trajectory_sample, m)?)?;
     m.add_function(wrap_pyfunction!(trajectory_sample_clock, m)?)?;
     m.add_function(wrap_pyfunction!(controller_step, m)?)?;
+    m.add_function(wrap_pyfunction!(controller_step_at, m)?)?;
     Ok(())
 }
