@@ -53,6 +53,15 @@ def test_run_batch_refuses_more_steps_than_the_limit(kw):
         run_batch([Run(REF, GAINS, BURGER, (1.1, 0.8, 0.0))], **args)
 
 
+@pytest.mark.parametrize("kw", [{"duration": 1e12}, {"dt": 1e-15}])
+def test_the_numpy_reference_shares_the_limit(kw):
+    from ddmr import reference
+
+    args = {"duration": 10.0, "dt": 0.01, **kw}
+    with pytest.raises(ValueError, match=r"^duration/dt .*MAX_STEPS"):
+        reference.simulate(REF, GAINS, **args)
+
+
 def test_the_limit_itself_is_accepted_and_one_more_is_not():
     from ddmr._args import step_count
 
