@@ -18,7 +18,6 @@ from ddmr.cli import name, output_file, positive_int
 from ddmr.experiments import compare as cmp
 from ddmr.experiments import extras, paper, report
 from ddmr.experiments.batch import Run, run_batch
-from ddmr.simulation import MAX_SAMPLES
 
 #: Most values in one a:b:n range, and most runs in one sweep grid: beyond
 #: them the grid alone would not fit in memory (and would run for hours).
@@ -55,7 +54,7 @@ def _outputs(p: argparse.ArgumentParser) -> None:
 
 def _check(args: argparse.Namespace) -> None:
     """What would otherwise fail only after the runs: the step count, the plots' extra."""
-    step_count(args.duration, args.dt, MAX_SAMPLES - 1)
+    step_count(args.duration, args.dt)
     if args.plots is not None:
         extras.require("matplotlib", "--plots")
 
