@@ -4,34 +4,23 @@
 use ddmr_core::drivers::odrive::signals::{Kind, Value};
 use ddmr_core::drivers::odrive::{CmdId, Message, ODrive};
 use ddmr_core::drivers::{Feedback, MotorDriver};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// Counts every allocation the process makes (its own test binary).
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+mod common;
+use common::counting::{allocations_during, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
 #[test]
 fn zero_allocations_encoding_and_decoding_every_message() {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let (allocations, (decoded, wheel)) = allocations_during(codec_rounds);
+    assert_eq!(allocations, 0, "allocations in the codec");
+    assert_eq!(decoded, 1000 * (28 + 5));
+    assert!(wheel > 0.0);
+}
+
+/// 1000 rounds of encoding, decoding and refusing every message, and the
+/// arm/disarm sequences: frames round-tripped, and the wheel angles seen.
+fn codec_rounds() -> (u32, f64) {
     let mut decoded = 0u32;
     let mut wheel = 0.0f64;
     let driver = ODrive::default();
@@ -61,8 +50,5 @@ fn zero_allocations_encoding_and_decoding_every_message() {
         let stop = driver.disarm(1).unwrap();
         decoded += (arm.frames().len() + stop.frames().len()) as u32;
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
-    assert_eq!(after - before, 0, "allocations in the codec");
-    assert_eq!(decoded, 1000 * (28 + 5));
-    assert!(wheel > 0.0);
+    (decoded, wheel)
 }

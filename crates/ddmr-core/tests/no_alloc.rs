@@ -1,27 +1,8 @@
 //! The control step and the RK4 plant never touch the heap.
 
 use ddmr_core::{Controller, Gains, Law, Pose, Robot, Simulation, Trajectory};
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
-/// Counts every allocation the process makes.
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
+mod common;
+use common::counting::{allocations_during, Counting};
 
 #[global_allocator]
 static GLOBAL: Counting = Counting;
@@ -37,26 +18,31 @@ fn run<T: ddmr_core::Real>(law: Law<T>, traj: Trajectory<T>) -> (u64, T) {
     (saturated, sim.pose()[0])
 }
 
-// One test function only: the counter is process-wide and the test harness
-// runs test functions on parallel threads.
 #[test]
 fn zero_allocations_over_1e5_controller_and_rk4_steps() {
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
-    let a = run::<f64>(
-        Gains::scheduled(0.9, 85.0).unwrap().into(),
-        Trajectory::klancar_figure_eight(),
-    );
-    let b = run::<f64>(
-        Gains::pole_placement(0.6, 2.0).unwrap().into(),
-        Trajectory::constant(0.01, 0.02, Pose::new(0.0, 0.0, 0.0)).unwrap(),
-    );
-    let c = run::<f32>(
-        Gains::scheduled(0.9, 85.0).unwrap().into(),
-        Trajectory::klancar_figure_eight(),
-    );
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
-    assert_eq!(after - before, 0, "allocations during 3 × 10⁵ steps");
+    let (allocations, (a, b, c)) = allocations_during(|| {
+        let a = run::<f64>(
+            Gains::scheduled(0.9, 85.0).unwrap().into(),
+            Trajectory::klancar_figure_eight(),
+        );
+        let b = run::<f64>(
+            Gains::pole_placement(0.6, 2.0).unwrap().into(),
+            Trajectory::constant(0.01, 0.02, Pose::new(0.0, 0.0, 0.0)).unwrap(),
+        );
+        let c = run::<f32>(
+            Gains::scheduled(0.9, 85.0).unwrap().into(),
+            Trajectory::klancar_figure_eight(),
+        );
+        (a, b, c)
+    });
+    assert_eq!(allocations, 0, "allocations during 3 × 10⁵ steps");
     // The runs did real work (the fast figure-eight saturates a Burger).
     assert!(a.0 > 0 && c.0 > 0);
     assert!(a.1.is_finite() && b.1.is_finite() && c.1.is_finite());
+}
+
+#[test]
+fn the_counter_sees_an_allocation() {
+    let (allocations, boxed) = allocations_during(|| Box::new([0u8; 64]));
+    assert!(allocations >= 1 && boxed.len() == 64);
 }
