@@ -14,7 +14,7 @@ from collections.abc import Sequence
 import numpy as np
 
 import ddmr
-from ddmr._args import finite_tuple
+from ddmr.checks import finite_tuple
 
 __all__ = ["GroundTruth"]
 

@@ -1,0 +1,150 @@
+"""The layering rules of CONTRIBUTING.md, checked on the sources' imports.
+
+- ``ddmr`` never imports ``firmware_sim``: the emulator is a client of the
+  controller's public API, registered with the CLI through an entry point.
+- Nothing outside ``ddmr`` imports a private module of it (``ddmr._core``,
+  ``ddmr._args``, ...).
+- No import cycles among the modules of ``ddmr`` and ``firmware_sim``,
+  counting imports inside functions too (a lazy import hides a cycle, it does
+  not remove it); imports under ``if TYPE_CHECKING:`` are for the type
+  checker only and do not count, nor does a module's use of its own parent
+  packages (Python runs a package's ``__init__`` before any of its
+  submodules, whatever the submodule imports).
+"""
+
+from __future__ import annotations
+
+import ast
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+PACKAGES = {"ddmr": ROOT / "python" / "ddmr", "firmware_sim": ROOT / "firmware_sim"}
+
+
+def _module_name(package: str, path: Path) -> str:
+    rel = path.relative_to(PACKAGES[package]).with_suffix("")
+    parts = [package, *rel.parts]
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _sources() -> dict[str, Path]:
+    out = {}
+    for package, folder in PACKAGES.items():
+        for path in sorted(folder.rglob("*.py")):
+            out[_module_name(package, path)] = path
+    return out
+
+
+SOURCES = _sources()
+
+
+def _is_type_checking(test: ast.expr) -> bool:
+    return (isinstance(test, ast.Name) and test.id == "TYPE_CHECKING") or (
+        isinstance(test, ast.Attribute) and test.attr == "TYPE_CHECKING"
+    )
+
+
+def _imports(module: str, path: Path) -> Iterator[tuple[str, int]]:
+    """Every module ``module`` imports (absolute names), with the line."""
+    tree = ast.parse(path.read_text(), filename=str(path))
+    skip: set[int] = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and _is_type_checking(node.test):
+            for inner in node.body:
+                skip.update(id(n) for n in ast.walk(inner))
+    is_pkg = path.name == "__init__.py"
+    for node in ast.walk(tree):
+        if id(node) in skip:
+            continue
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name, node.lineno
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = module.split(".")
+                base = base if is_pkg else base[:-1]
+                base = base[: len(base) - (node.level - 1)]
+                target = ".".join([*base, node.module] if node.module else base)
+            else:
+                target = node.module or ""
+            yield target, node.lineno
+            # `from pkg import mod` imports the submodule pkg.mod when it is one.
+            for alias in node.names:
+                sub = f"{target}.{alias.name}"
+                if sub in SOURCES:
+                    yield sub, node.lineno
+
+
+def _graph() -> dict[str, set[str]]:
+    graph: dict[str, set[str]] = {m: set() for m in SOURCES}
+    for module, path in SOURCES.items():
+        for target, _ in _imports(module, path):
+            # An import of a.b.c depends on a.b.c and runs a and a.b first.
+            parts = target.split(".")
+            for i in range(1, len(parts) + 1):
+                name = ".".join(parts[:i])
+                if name in SOURCES and not (module == name or module.startswith(name + ".")):
+                    graph[module].add(name)
+    return graph
+
+
+def test_sources_were_found():
+    assert {"ddmr", "ddmr.cli", "ddmr.can.runner", "firmware_sim", "firmware_sim.emulator"} <= set(
+        SOURCES
+    )
+
+
+@pytest.mark.parametrize("module", [m for m in SOURCES if m.startswith("ddmr")])
+def test_ddmr_never_imports_firmware_sim(module):
+    for target, line in _imports(module, SOURCES[module]):
+        assert target.split(".")[0] != "firmware_sim", (
+            f"{SOURCES[module].relative_to(ROOT)}:{line}: ddmr imports {target}"
+        )
+
+
+@pytest.mark.parametrize("module", [m for m in SOURCES if m.startswith("ddmr")])
+def test_ddmr_names_no_firmware_sim_module_to_import_by_name(module):
+    """Nor by ``importlib`` with a string: commands come through entry points."""
+    tree = ast.parse(SOURCES[module].read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str):
+            assert not node.value.startswith("firmware_sim"), (
+                f"{SOURCES[module].relative_to(ROOT)}:{node.lineno}: names {node.value!r}"
+            )
+
+
+@pytest.mark.parametrize("module", [m for m in SOURCES if not m.startswith("ddmr")])
+def test_private_modules_of_ddmr_stay_private(module):
+    for target, line in _imports(module, SOURCES[module]):
+        parts = target.split(".")
+        assert not (parts[0] == "ddmr" and any(p.startswith("_") for p in parts[1:])), (
+            f"{SOURCES[module].relative_to(ROOT)}:{line}: imports the private {target}"
+        )
+
+
+def test_no_import_cycles():
+    graph = _graph()
+    state: dict[str, int] = {}
+    stack: list[str] = []
+    cycles: list[list[str]] = []
+
+    def visit(m: str) -> None:
+        state[m] = 1
+        stack.append(m)
+        for n in sorted(graph[m]):
+            if state.get(n) == 1:
+                cycles.append([*stack[stack.index(n) :], n])
+            elif n not in state:
+                visit(n)
+        stack.pop()
+        state[m] = 2
+
+    for m in sorted(graph):
+        if m not in state:
+            visit(m)
+    assert not cycles, "import cycles:\n" + "\n".join(" -> ".join(c) for c in cycles)
