@@ -17,7 +17,7 @@ A few lines do what the paper did::
 """
 
 from ddmr import controllers, trajectories
-from ddmr._core import Gains, Law, Robot, Trajectory
+from ddmr._core import Controller, ControlStep, Gains, Law, Robot, Trajectory, WheelPair
 from ddmr._core import __version__ as __version__
 from ddmr.analysis import closed_loop_matrix, closed_loop_poles, desired_poles
 from ddmr.metrics import Metrics
@@ -31,6 +31,8 @@ from ddmr.primitives import (
 from ddmr.simulation import SimResult, SimulationError, simulate
 
 __all__ = [
+    "ControlStep",
+    "Controller",
     "Gains",
     "Law",
     "Metrics",
@@ -38,6 +40,7 @@ __all__ = [
     "SimResult",
     "SimulationError",
     "Trajectory",
+    "WheelPair",
     "body_to_wheels",
     "closed_loop_matrix",
     "closed_loop_poles",

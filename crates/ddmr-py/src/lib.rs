@@ -9,6 +9,7 @@ mod arrays;
 mod batch;
 mod can;
 mod classes;
+mod controller;
 mod errors;
 mod primitives;
 mod simulate;
@@ -21,6 +22,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_TS", ddmr_core::controller::DEFAULT_TS)?;
     m.add("DEFAULT_V_MIN", ddmr_core::gains::DEFAULT_V_MIN)?;
     classes::register(m)?;
+    controller::register(m)?;
     primitives::register(m)?;
     simulate::register(m)?;
     batch::register(m)?;

@@ -21,11 +21,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import can
-import numpy as np
 
-from ddmr import _core
 from ddmr._args import dtype_name, finite_tuple
-from ddmr._core import Gains, Odometry, Robot, Trajectory
+from ddmr._core import Controller, Gains, Odometry, Robot, Trajectory
 from ddmr.can.axis import AxisBus, BusCounters, ODriveAxis
 from ddmr.can.bus import START
 from ddmr.can.logs import LineLog
@@ -241,8 +239,7 @@ def run(
     reason = "finished"
     steps = 0
     status_every = max(1, round(cfg.rate / 2))
-    q_buf = np.zeros((1, 3))
-    t_buf = np.zeros(1)
+    ctl = Controller(cfg.robot, cfg.gains, cfg.trajectory, dt, cfg.dtype)
     try:
         _startup(ab, axes, cfg)
         odo.update(right.encoder.pos, left.encoder.pos)  # type: ignore[union-attr]
@@ -267,29 +264,19 @@ def run(
             pr, pl = right.encoder.pos, left.encoder.pos  # type: ignore[union-attr]
             q = odo.update(pr, pl)
             t = loop.t
-            q_buf[0] = q
-            t_buf[0] = t
-            out = _core.controller_step(
-                cfg.robot,
-                cfg.gains,
-                cfg.trajectory,
-                dt,
-                q_buf.astype(cfg.dtype),
-                t_buf.astype(cfg.dtype),
-                cfg.dtype,
-            )
-            w_r, w_l = (float(x) for x in out["wheel"][0])
+            out = ctl.step(q, t)
+            w_r, w_l = out.wheel
             right.set_input_vel(w_r, cfg.dtype)
             left.set_input_vel(w_l, cfg.dtype)
-            e = out["e"][0]
+            e = out.e
             pos_e = math.hypot(float(e[0]), float(e[1]))
             sum_e2 += pos_e * pos_e
             max_e = max(max_e, pos_e)
-            q_ref = tuple(float(x) for x in out["reference"][0][:3])
+            q_ref = out.q_ref
             steps += 1
             if log is not None:
                 err = (float(x) for x in e)
-                sat = int(out["saturated"][0])
+                sat = int(out.saturated)
                 log.write((t, now, *q, *q_ref, *err, w_r, w_l, pr, pl, sat, now - loop.deadline))
             if status is not None and steps % status_every == 0:
                 status(

@@ -1,0 +1,488 @@
+//! `ddmr.Controller`: the core's fixed-rate step as an object a user's own
+//! loop calls (a ROS node, a motor-driver loop), one tick at a time.
+//!
+//! The core controller is validated once, here, and then only stepped: the
+//! per-call `controller_step` primitive rebuilds and re-validates it, which
+//! is fine for the parity harness but not for a 100 Hz loop. All state (the
+//! tick counter and the last accepted command) lives in this Rust object, so
+//! a Python caller holds nothing but the object itself.
+
+use crate::classes::{extract_law, Robot, Trajectory};
+use crate::errors::IntoPy;
+use ddmr_core::kinematics::wheels_to_body;
+use ddmr_core::{Command, Controller as CoreController, Pose, Real};
+use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyIndexError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// A wheel pair, right wheel first (the order of eq. (1) and of every
+/// `(n, 2)` wheel array): unpacks as `right, left = pair`.
+#[pyclass(frozen, module = "ddmr._core", name = "WheelPair")]
+#[derive(Clone, Copy)]
+pub struct WheelPair {
+    /// Right wheel (rad/s).
+    #[pyo3(get)]
+    right: f64,
+    /// Left wheel (rad/s).
+    #[pyo3(get)]
+    left: f64,
+}
+
+#[pymethods]
+impl WheelPair {
+    /// WheelPair(right, left): the right wheel first, in rad/s.
+    #[new]
+    #[pyo3(text_signature = "(right, left)")]
+    fn new(right: f64, left: f64) -> Self {
+        WheelPair { right, left }
+    }
+    fn __len__(&self) -> usize {
+        2
+    }
+    fn __getitem__(&self, i: isize) -> PyResult<f64> {
+        match i {
+            0 | -2 => Ok(self.right),
+            1 | -1 => Ok(self.left),
+            _ => Err(PyIndexError::new_err(
+                "WheelPair index must be 0 (right) or 1 (left)",
+            )),
+        }
+    }
+    fn __iter__(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let t = (self.right, self.left).into_pyobject(py)?;
+        Ok(t.try_iter()?.into_any().unbind())
+    }
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        if let Ok(o) = other.cast::<WheelPair>() {
+            let o = o.get();
+            return o.right == self.right && o.left == self.left;
+        }
+        other
+            .extract::<(f64, f64)>()
+            .is_ok_and(|(r, l)| r == self.right && l == self.left)
+    }
+    fn __repr__(&self) -> String {
+        format!("WheelPair(right={:?}, left={:?})", self.right, self.left)
+    }
+}
+
+/// One control step: the wheel command and what a firmware would log.
+///
+/// Field names match `ddmr.SimResult`'s arrays, so row k of a simulation
+/// and the step at (q[k], t[k]) read alike. Values are Python floats; in a
+/// float32 controller they are the float32 results, widened exactly.
+#[pyclass(frozen, module = "ddmr._core", name = "ControlStep", get_all)]
+pub struct ControlStep {
+    /// Time of the step (s).
+    t: f64,
+    /// Reference pose (x_r, y_r, θ_r) at t (m, m, rad).
+    q_ref: (f64, f64, f64),
+    /// Reference speeds (v_r, ω_r) at t (m/s, rad/s): the feed-forward.
+    u_ref: (f64, f64),
+    /// Tracking error (e1, e2, e3) in the robot frame, eq. (10) (m, m, rad).
+    e: (f64, f64, f64),
+    /// The law's body-speed demand (v, ω) before saturation (m/s, rad/s).
+    u_cmd: (f64, f64),
+    /// The wheel command after saturation, right first (rad/s).
+    wheel: WheelPair,
+    /// The body speeds (v, ω) the saturated wheel command produces on the
+    /// controller's robot model (m/s, rad/s).
+    u: (f64, f64),
+    /// Whether the wheel-speed limit scaled the command down.
+    saturated: bool,
+}
+
+#[pymethods]
+impl ControlStep {
+    fn __repr__(&self) -> String {
+        format!(
+            "ControlStep(t={:?}, wheel={}, saturated={})",
+            self.t,
+            self.wheel.__repr__(),
+            if self.saturated { "True" } else { "False" }
+        )
+    }
+}
+
+fn widen3<T: Real>(v: &nalgebra::Vector3<T>) -> (f64, f64, f64) {
+    (v[0].widen(), v[1].widen(), v[2].widen())
+}
+fn widen2<T: Real>(v: &nalgebra::Vector2<T>) -> (f64, f64) {
+    (v[0].widen(), v[1].widen())
+}
+
+fn record<T: Real>(robot: &ddmr_core::Robot<T>, t: T, c: &Command<T>) -> ControlStep {
+    let u = wheels_to_body(robot, &c.wheels);
+    ControlStep {
+        t: t.widen(),
+        q_ref: widen3(&c.reference.pose),
+        u_ref: (c.reference.v.widen(), c.reference.w.widen()),
+        e: widen3(&c.error),
+        u_cmd: widen2(&c.demand),
+        wheel: WheelPair {
+            right: c.wheels[0].widen(),
+            left: c.wheels[1].widen(),
+        },
+        u: widen2(&u),
+        saturated: c.saturated,
+    }
+}
+
+/// The core controller in the scalar type the user chose.
+#[derive(Clone, Copy)]
+enum Inner {
+    F64(CoreController<f64>),
+    F32(CoreController<f32>),
+}
+
+/// Flat outputs of a batch of steps, in the controller's scalar type.
+struct Rows<T> {
+    t: Vec<T>,
+    q_ref: Vec<T>,
+    u_ref: Vec<T>,
+    e: Vec<T>,
+    u_cmd: Vec<T>,
+    wheel: Vec<T>,
+    u: Vec<T>,
+    saturated: Vec<bool>,
+}
+
+/// A batch's rows and its last command.
+type Stepped<T> = (Rows<T>, Option<Command<T>>);
+
+fn step_rows<T: Real>(
+    ctl: &CoreController<T>,
+    q: &[[f64; 3]],
+    t: &[f64],
+) -> Result<Stepped<T>, (usize, ddmr_core::Error)> {
+    let n = t.len();
+    let mut r = Rows {
+        t: Vec::with_capacity(n),
+        q_ref: Vec::with_capacity(3 * n),
+        u_ref: Vec::with_capacity(2 * n),
+        e: Vec::with_capacity(3 * n),
+        u_cmd: Vec::with_capacity(2 * n),
+        wheel: Vec::with_capacity(2 * n),
+        u: Vec::with_capacity(2 * n),
+        saturated: Vec::with_capacity(n),
+    };
+    let mut last = None;
+    for (i, (q, &t)) in q.iter().zip(t).enumerate() {
+        let t = T::of_f64(t);
+        let pose = Pose::new(T::of_f64(q[0]), T::of_f64(q[1]), T::of_f64(q[2]));
+        let c = ctl.step(&pose, t).map_err(|e| (i, e))?;
+        let u = wheels_to_body(ctl.robot(), &c.wheels);
+        r.t.push(t);
+        r.q_ref.extend_from_slice(c.reference.pose.as_slice());
+        r.u_ref.extend_from_slice(&[c.reference.v, c.reference.w]);
+        r.e.extend_from_slice(c.error.as_slice());
+        r.u_cmd.extend_from_slice(c.demand.as_slice());
+        r.wheel.extend_from_slice(c.wheels.as_slice());
+        r.u.extend_from_slice(u.as_slice());
+        r.saturated.push(c.saturated);
+        last = Some(c);
+    }
+    Ok((r, last))
+}
+
+fn rows_dict<'py, T: Real + numpy::Element>(
+    py: Python<'py>,
+    r: Rows<T>,
+) -> PyResult<Bound<'py, PyDict>> {
+    use crate::arrays::to_array2;
+    let d = PyDict::new(py);
+    d.set_item("t", PyArray1::from_vec(py, r.t))?;
+    d.set_item("q_ref", to_array2(py, r.q_ref, 3)?)?;
+    d.set_item("u_ref", to_array2(py, r.u_ref, 2)?)?;
+    d.set_item("e", to_array2(py, r.e, 3)?)?;
+    d.set_item("u_cmd", to_array2(py, r.u_cmd, 2)?)?;
+    d.set_item("wheel", to_array2(py, r.wheel, 2)?)?;
+    d.set_item("u", to_array2(py, r.u, 2)?)?;
+    d.set_item("saturated", PyArray1::from_vec(py, r.saturated))?;
+    Ok(d)
+}
+
+/// A tracking controller for your own loop: call `step(pose, t)` every
+/// control period with the measured pose and send the wheel command.
+///
+/// Controller(robot, law, trajectory, dt=0.01, dtype=numpy.float64)
+///
+/// Args:
+///     robot (Robot): the robot the controller assumes (wheel radius,
+///         track, wheel-speed limit).
+///     law (Gains | Law): the paper's law with these gains, or any Law.
+///     trajectory (Trajectory): the reference to track.
+///     dt (float): the control period Ts in s, finite and > 0; it sets the
+///         time of a step taken without t (t = k·dt).
+///     dtype: numpy.float64, or numpy.float32 (a Cortex-M4F's type).
+///
+/// Raises ValueError naming the argument and its allowed range.
+/// `step` computes exactly what `ddmr.simulate` computes at each sample,
+/// bit for bit: the same core function on the same inputs.
+#[pyclass(module = "ddmr._core", name = "Controller")]
+pub struct Controller {
+    inner: Inner,
+    robot: Robot,
+    law: Py<PyAny>,
+    trajectory: Py<Trajectory>,
+    dtype: &'static str,
+    /// Steps accepted since construction or `reset()`.
+    k: u64,
+    /// The last accepted step, for a caller that must hold a safe command.
+    last: Option<Py<ControlStep>>,
+}
+
+/// numpy's name for `dtype` ("float64", "float32"), or a ValueError.
+fn dtype_of(py: Python<'_>, dtype: Option<&Bound<'_, PyAny>>) -> PyResult<&'static str> {
+    let Some(dtype) = dtype else {
+        return Ok("float64");
+    };
+    let name = py
+        .import("numpy")?
+        .getattr("dtype")?
+        .call1((dtype,))
+        .and_then(|d| d.getattr("name")?.extract::<String>())
+        .unwrap_or_default();
+    match name.as_str() {
+        "float64" => Ok("float64"),
+        "float32" => Ok("float32"),
+        _ => Err(PyValueError::new_err(format!(
+            "dtype must be float64 or float32, got {}",
+            dtype.repr()?
+        ))),
+    }
+}
+
+fn build<T: Real>(
+    robot: &Robot,
+    law: ddmr_core::Law<f64>,
+    traj: &Trajectory,
+    dt: f64,
+) -> PyResult<CoreController<T>> {
+    CoreController::new(
+        robot.0.cast::<T>().py()?,
+        law.cast::<T>().py()?,
+        traj.0.cast::<T>().py()?,
+        T::of_f64(dt),
+    )
+    .py()
+}
+
+impl Controller {
+    fn step_one(&self, pose: (f64, f64, f64), t: Option<f64>) -> PyResult<ControlStep> {
+        fn go<T: Real>(
+            c: &CoreController<T>,
+            pose: (f64, f64, f64),
+            t: Option<f64>,
+            k: u64,
+        ) -> PyResult<ControlStep> {
+            let t = match t {
+                Some(t) => T::of_f64(t),
+                None => c.time_of(k),
+            };
+            let q = Pose::new(T::of_f64(pose.0), T::of_f64(pose.1), T::of_f64(pose.2));
+            let cmd = c.step(&q, t).py()?;
+            Ok(record(c.robot(), t, &cmd))
+        }
+        match &self.inner {
+            Inner::F64(c) => go(c, pose, t, self.k),
+            Inner::F32(c) => go(c, pose, t, self.k),
+        }
+    }
+}
+
+#[pymethods]
+impl Controller {
+    #[new]
+    #[pyo3(signature = (robot, law, trajectory, dt=ddmr_core::controller::DEFAULT_TS, dtype=None))]
+    fn new(
+        py: Python<'_>,
+        robot: PyRef<'_, Robot>,
+        law: &Bound<'_, PyAny>,
+        trajectory: Bound<'_, Trajectory>,
+        dt: f64,
+        dtype: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let core_law = extract_law(law)?;
+        let dtype = dtype_of(py, dtype)?;
+        let traj = trajectory.get();
+        let inner = match dtype {
+            "float32" => Inner::F32(build::<f32>(&robot, core_law, traj, dt)?),
+            _ => Inner::F64(build::<f64>(&robot, core_law, traj, dt)?),
+        };
+        Ok(Controller {
+            inner,
+            robot: *robot,
+            law: law.clone().unbind(),
+            trajectory: trajectory.unbind(),
+            dtype,
+            k: 0,
+            last: None,
+        })
+    }
+
+    /// step(pose, t=None) -> ControlStep
+    ///
+    /// One control step for the measured pose (x, y, θ) in m, m, rad at
+    /// time t in s (float; None: the controller's own clock, k·dt, where k
+    /// counts the steps since construction or reset()).
+    ///
+    /// Returns the wheel command (`.wheel.right`, `.wheel.left`, rad/s,
+    /// after saturation) with the reference, the error, the demanded and
+    /// the applied body speeds and the saturation flag. A non-finite pose
+    /// or time raises ValueError and changes nothing: keep sending
+    /// `last.wheel`.
+    #[pyo3(signature = (pose, t=None))]
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        pose: (f64, f64, f64),
+        t: Option<f64>,
+    ) -> PyResult<Py<ControlStep>> {
+        let s = Py::new(py, self.step_one(pose, t)?)?;
+        self.k += 1;
+        self.last = Some(s.clone_ref(py));
+        Ok(s)
+    }
+
+    /// step_many(poses, t) -> dict
+    ///
+    /// One step per row of poses ((n, 3): x, y, θ) at times t ((n,), s):
+    /// a dict of arrays in the controller's dtype, named as ddmr.SimResult's
+    /// (t, q_ref, u_ref, e, u_cmd, wheel (right, left), u, saturated). A row
+    /// the core refuses raises ValueError naming the row; nothing changes.
+    /// Accepted rows count as steps (k advances by n).
+    fn step_many<'py>(
+        &mut self,
+        py: Python<'py>,
+        poses: &Bound<'py, PyAny>,
+        t: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyDict>> {
+        let np = py.import("numpy")?;
+        let as64 = |x: &Bound<'py, PyAny>| np.call_method1("ascontiguousarray", (x, "float64"));
+        let poses = as64(poses)?;
+        let t = as64(t)?;
+        let q: PyReadonlyArray2<'_, f64> = poses
+            .extract()
+            .map_err(|_| PyValueError::new_err("poses must be a 2-D array of shape (n, 3)"))?;
+        let tv: PyReadonlyArray1<'_, f64> = t
+            .extract()
+            .map_err(|_| PyValueError::new_err("t must be a 1-D array of shape (n,)"))?;
+        if q.shape()[1] != 3 {
+            return Err(PyValueError::new_err(format!(
+                "poses must have shape (n, 3), got {:?}",
+                q.shape()
+            )));
+        }
+        if q.shape()[0] != tv.len() {
+            return Err(PyValueError::new_err(format!(
+                "poses has {} rows but t has {}",
+                q.shape()[0],
+                tv.len()
+            )));
+        }
+        let rows: Vec<[f64; 3]> = q
+            .as_array()
+            .rows()
+            .into_iter()
+            .map(|r| [r[0], r[1], r[2]])
+            .collect();
+        let times = tv.as_array().to_vec();
+        fn go<'py, T: Real + numpy::Element>(
+            py: Python<'py>,
+            c: &CoreController<T>,
+            rows: &[[f64; 3]],
+            times: &[f64],
+        ) -> PyResult<(Bound<'py, PyDict>, Option<ControlStep>)> {
+            let (r, last) = py
+                .detach(|| step_rows(c, rows, times))
+                .map_err(|(i, e)| PyValueError::new_err(format!("row {i}: {e}")))?;
+            let t_last = times.last().map_or(T::ZERO, |&t| T::of_f64(t));
+            let last = last.map(|l| record(c.robot(), t_last, &l));
+            Ok((rows_dict(py, r)?, last))
+        }
+        let (d, last) = match &self.inner {
+            Inner::F64(c) => go(py, c, &rows, &times)?,
+            Inner::F32(c) => go(py, c, &rows, &times)?,
+        };
+        self.k += times.len() as u64;
+        if let Some(l) = last {
+            self.last = Some(Py::new(py, l)?);
+        }
+        Ok(d)
+    }
+
+    /// reset() -> None
+    ///
+    /// Back to the state of a new controller: the clock k·dt restarts at
+    /// t = 0 and `last` is cleared. The robot, law and trajectory stay.
+    fn reset(&mut self) {
+        self.k = 0;
+        self.last = None;
+    }
+
+    /// Steps accepted since construction or reset().
+    #[getter]
+    fn k(&self) -> u64 {
+        self.k
+    }
+
+    /// The last accepted step (None before the first): what to keep
+    /// sending when a step is refused.
+    #[getter]
+    fn last(&self, py: Python<'_>) -> Option<Py<ControlStep>> {
+        self.last.as_ref().map(|s| s.clone_ref(py))
+    }
+
+    /// The control period Ts (s), as the controller's dtype holds it.
+    #[getter]
+    fn dt(&self) -> f64 {
+        match &self.inner {
+            Inner::F64(c) => c.ts(),
+            Inner::F32(c) => c.ts().widen(),
+        }
+    }
+
+    /// The scalar type the core runs in: "float64" or "float32".
+    #[getter]
+    fn dtype(&self) -> &'static str {
+        self.dtype
+    }
+
+    /// The robot model the controller assumes.
+    #[getter]
+    fn robot(&self) -> Robot {
+        self.robot
+    }
+
+    /// The tracking law (the Gains or Law it was built with).
+    #[getter]
+    fn law(&self, py: Python<'_>) -> Py<PyAny> {
+        self.law.clone_ref(py)
+    }
+
+    /// The reference trajectory.
+    #[getter]
+    fn trajectory(&self, py: Python<'_>) -> Py<Trajectory> {
+        self.trajectory.clone_ref(py)
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        Ok(format!(
+            "Controller(robot={}, law={}, trajectory={}, dt={:?}, dtype='{}')",
+            Py::new(py, self.robot)?.bind(py).repr()?,
+            self.law.bind(py).repr()?,
+            self.trajectory.bind(py).repr()?,
+            self.dt(),
+            self.dtype
+        ))
+    }
+}
+
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<WheelPair>()?;
+    m.add_class::<ControlStep>()?;
+    m.add_class::<Controller>()?;
+    Ok(())
+}
