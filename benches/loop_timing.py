@@ -38,7 +38,7 @@ def main() -> int:
     # The figure-eight, repeated: its period is 60 s.
     cfg = RunConfig(
         trajectory=preset("figure-eight"),
-        gains=Gains.scheduled(0.9, 85.0),
+        law=Gains.scheduled(0.9, 85.0),
         duration=args.duration,
         rate=args.rate,
     )

@@ -56,7 +56,7 @@ def host(channel: str) -> Iterator[can.BusABC]:
 
 def config(duration: float, traj: str = "figure-eight", **kw) -> RunConfig:
     return RunConfig(
-        trajectory=preset(traj), gains=Gains.scheduled(0.9, 85.0), duration=duration, **kw
+        trajectory=preset(traj), law=Gains.scheduled(0.9, 85.0), duration=duration, **kw
     )
 
 
@@ -266,7 +266,7 @@ def test_bad_run_config(kw, match) -> None:
     base = {"duration": 1.0}
     base.update(kw)
     with pytest.raises(ValueError, match=match):
-        RunConfig(trajectory=preset("line"), gains=Gains.scheduled(0.9, 85.0), **base)
+        RunConfig(trajectory=preset("line"), law=Gains.scheduled(0.9, 85.0), **base)
 
 
 @pytest.mark.parametrize(

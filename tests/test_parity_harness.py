@@ -21,7 +21,7 @@ DTYPES = ("float64", "float32")
 
 def _run(name: str, duration: float = 20.0) -> list[tuple[str, Run]]:
     return [
-        (n, Run(r.trajectory, r.gains, r.robot, r.q0, duration, r.dt, r.plant))
+        (n, Run(r.trajectory, r.law, r.robot, r.q0, duration, r.dt, r.plant))
         for n, r in parity.standard_runs()
         if n == name
     ]

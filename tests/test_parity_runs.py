@@ -86,7 +86,7 @@ def test_a_refused_step_truncates_both_sides_at_the_same_step(dtype):
 
 
 def _args(run: Run) -> tuple:
-    return (run.trajectory, run.gains, run.robot, run.q0, run.duration, run.dt)
+    return (run.trajectory, run.law, run.robot, run.q0, run.duration, run.dt)
 
 
 def test_reference_simulate_takes_the_arguments_of_ddmr_simulate():

@@ -15,6 +15,7 @@ from numpy.typing import NDArray
 from ddmr import _core
 from ddmr._args import dtype_name, finite_tuple, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
+from ddmr._deprecated import resolve_law
 
 __all__ = ["MAX_SAMPLES", "SimResult", "SimulationError", "simulate"]
 
@@ -90,7 +91,7 @@ class SimulationError(ValueError):
 
 def simulate(
     trajectory: Trajectory,
-    gains: Gains | Law,
+    law: Gains | Law | None = None,
     robot: Robot | None = None,
     q0: Sequence[float] = (0.0, 0.0, 0.0),
     duration: float = 10.0,
@@ -98,12 +99,13 @@ def simulate(
     *,
     plant: Robot | None = None,
     dtype: object = np.float64,
+    gains: Gains | Law | None = None,
 ) -> SimResult:
     """Simulates the closed loop from ``q0`` for ``duration`` seconds.
 
     Args:
         trajectory: the reference, from :mod:`ddmr.trajectories`.
-        gains: the paper's law with these :class:`ddmr.Gains`, or any
+        law: the paper's law with these :class:`ddmr.Gains`, or any
             :class:`ddmr.Law` (see :mod:`ddmr.controllers`).
         robot: the robot the controller assumes; TurtleBot3 Burger by default.
         q0: initial pose (x, y, θ).
@@ -113,6 +115,7 @@ def simulate(
         plant: the robot the wheels really belong to, if it differs from
             ``robot`` (e.g. a wheel-radius mismatch).
         dtype: ``np.float64`` or ``np.float32`` (the microcontroller's type).
+        gains: deprecated alias of ``law`` (DeprecationWarning).
 
     Raises:
         ValueError: an argument is out of range (the message names it).
@@ -121,11 +124,12 @@ def simulate(
     """
     if not isinstance(trajectory, Trajectory):
         raise TypeError(f"trajectory must be a ddmr.Trajectory, got {type(trajectory).__name__}")
+    law = resolve_law("simulate", law, gains)
     robot = Robot.turtlebot3_burger() if robot is None else robot
     duration, dt, steps = step_count(duration, dt, MAX_SAMPLES - 1)
     q0 = finite_tuple("q0", q0, 3)
     d = dtype_name(dtype)
-    out = _core.simulate(trajectory, gains, robot, q0, steps + 1, dt, d, plant)
+    out = _core.simulate(trajectory, law, robot, q0, steps + 1, dt, d, plant)
     error = out.pop("error")
     result = SimResult(**out, dt=dt)
     if error is not None:

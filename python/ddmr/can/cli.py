@@ -27,7 +27,7 @@ def main(args: argparse.Namespace) -> int:
         duration = args.duration if args.duration is not None else (period or 30.0)
         cfg = RunConfig(
             trajectory=traj,
-            gains=Gains.scheduled(args.zeta, args.g),
+            law=Gains.scheduled(args.zeta, args.g),
             robot=Robot.turtlebot3_burger(),
             duration=duration,
             start=tuple(args.start),

@@ -18,12 +18,13 @@ import math
 import sys
 import threading
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 
 import can
 
 from ddmr._args import dtype_name, finite_tuple
-from ddmr._core import Controller, Gains, Odometry, Robot, Trajectory
+from ddmr._core import Controller, Gains, Law, Odometry, Robot, Trajectory
+from ddmr._deprecated import gains_alias, resolve_law
 from ddmr.can.axis import AxisBus, BusCounters, ODriveAxis
 from ddmr.can.bus import START
 from ddmr.can.logs import LineLog
@@ -62,10 +63,13 @@ class RunError(RuntimeError):
 
 @dataclass(frozen=True)
 class RunConfig:
-    """What to track and how. Lengths in m, angles in rad, times in s."""
+    """What to track and how. Lengths in m, angles in rad, times in s.
+
+    ``gains`` is the deprecated alias of ``law`` (DeprecationWarning).
+    """
 
     trajectory: Trajectory
-    gains: Gains
+    law: Gains | Law = None  # type: ignore[assignment]  # required: checked in __post_init__
     robot: Robot = field(default_factory=Robot.turtlebot3_burger)
     duration: float = 60.0
     start: tuple[float, float, float] = START  #: where the robot stands
@@ -78,8 +82,11 @@ class RunConfig:
     startup_timeout: float = 5.0
     heartbeat_timeout: float = 0.5  #: abort if an axis is silent this long
     dtype: str = "float64"  #: the controller's scalar (float32 as on a Cortex-M4F)
+    gains: InitVar[Gains | Law | None] = None
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, gains: Gains | Law | None) -> None:
+        object.__setattr__(self, "law", resolve_law("RunConfig", self.law, gains, stacklevel=4))
+
         def need(name: str, ok: bool, allowed: str) -> None:
             if not ok:
                 raise ValueError(f"{name} must be {allowed}, got {getattr(self, name)!r}")
@@ -123,6 +130,9 @@ class RunConfig:
             return self.vel_limit
         w = self.robot.max_wheel_speed
         return 10.0 if w is None else 1.05 * w / math.tau
+
+
+gains_alias(RunConfig, "RunConfig")
 
 
 @dataclass(frozen=True)
@@ -239,7 +249,7 @@ def run(
     reason = "finished"
     steps = 0
     status_every = max(1, round(cfg.rate / 2))
-    ctl = Controller(cfg.robot, cfg.gains, cfg.trajectory, dt, cfg.dtype)
+    ctl = Controller(cfg.robot, cfg.law, cfg.trajectory, dt, cfg.dtype)
     try:
         _startup(ab, axes, cfg)
         odo.update(right.encoder.pos, left.encoder.pos)  # type: ignore[union-attr]

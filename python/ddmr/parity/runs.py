@@ -22,7 +22,7 @@ def run_core(run: Run, dtype: str) -> tuple[SimResult, SimulationError | None]:
     try:
         res = ddmr.simulate(
             run.trajectory,
-            run.gains,
+            run.law,
             robot=run.robot,
             q0=run.q0,
             duration=run.duration,

@@ -14,12 +14,13 @@ those it has alone.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import InitVar, dataclass
 from typing import Any
 
 import numpy as np
 
 from ddmr import _args
+from ddmr._deprecated import gains_alias, resolve_law
 from ddmr.reference import controller, integrate, kinematics, trajectory
 from ddmr.reference import gains as gains_mod
 from ddmr.reference import math as rmath
@@ -45,15 +46,22 @@ DEFAULT_TS = 0.01
 
 @dataclass(frozen=True)
 class Run:
-    """The arguments of one ``ddmr.simulate`` call."""
+    """The arguments of one ``ddmr.simulate`` call (``gains``: deprecated alias of ``law``)."""
 
     trajectory: Any
-    gains: Any
+    law: Any = None
     robot: Any = None
     q0: Sequence[float] = (0.0, 0.0, 0.0)
     duration: float = 10.0
     dt: float = DEFAULT_TS
     plant: Any = None
+    gains: InitVar[Any] = None
+
+    def __post_init__(self, gains: Any) -> None:
+        object.__setattr__(self, "law", resolve_law("Run", self.law, gains, stacklevel=4))
+
+
+gains_alias(Run, "Run")
 
 
 @dataclass(frozen=True)
@@ -76,7 +84,7 @@ def _prepare(run: Run, t: type) -> _Prepared:
     q0 = _args.finite_tuple("q0", run.q0, 3)
     robot = RobotParams.of(BURGER if run.robot is None else run.robot, t)
     plant = robot if run.plant is None else RobotParams.of(run.plant, t)
-    law = LawParams.of(run.gains, t)
+    law = LawParams.of(run.law, t)
     traj = TrajectoryParams.of(run.trajectory, t)
     ts = positive("dt", cast(dt, t))
     q0t = tuple(finite(n, cast(v, t)) for n, v in zip(("q0.x", "q0.y", "q0.theta"), q0))
@@ -179,7 +187,7 @@ def _flat_ref(r: RefPoint) -> tuple:
 
 def simulate(
     trajectory: Any,
-    gains: Any,
+    law: Any = None,
     robot: Any = None,
     q0: Sequence[float] = (0.0, 0.0, 0.0),
     duration: float = 10.0,
@@ -188,6 +196,7 @@ def simulate(
     plant: Any = None,
     dtype: object = np.float64,
     math: str = "libm",
+    gains: Any = None,
 ) -> SimResult:
     """``ddmr.simulate`` in NumPy: same arguments, same :class:`~ddmr.SimResult`.
 
@@ -199,7 +208,9 @@ def simulate(
         SimulationError: a step was refused; ``.result`` keeps the samples before it.
     """
     [(res, err)] = simulate_many(
-        [Run(trajectory, gains, robot, q0, duration, dt, plant)], dtype=dtype, math=math
+        [Run(trajectory, resolve_law("simulate", law, gains), robot, q0, duration, dt, plant)],
+        dtype=dtype,
+        math=math,
     )
     if err is not None:
         raise err
