@@ -249,7 +249,14 @@ def test_sweep_grid_of_10000_runs(capsys):
 def test_compare_ranks_every_law_on_every_metric():
     records = compare.run(duration=20.0)
     laws = {r["law"] for r in records}
-    assert laws == {"paper, eq. (17)", "paper, scheduled", "Kanayama", "RAMSETE", "placed K"}
+    assert laws == {
+        "paper, eq. (17)",
+        "paper, scheduled",
+        "Kanayama",
+        "RAMSETE",
+        "placed K",
+        "LTV (LQR)",
+    }
     scenarios = {(r["reference"], r["condition"], r["offset"]) for r in records}
     assert len(scenarios) == 3 * len(compare.CONDITIONS) * len(compare.OFFSETS)
     limited = [r for r in records if r["condition"] != "unlimited"]

@@ -120,13 +120,13 @@ def test_default_robot_and_result_type(dtype):
         {"dtype": np.int32},
         {"robot": ddmr.Robot(1e-300, 0.1, None), "dtype": np.float32},  # r underflows in f32
         {"q0": (1e39, 0.0, 0.0), "dtype": np.float32},  # q0.x overflows in f32
-        {"gains": ddmr.Gains.scheduled(1e-50, 1.0), "dtype": np.float32},  # zeta → 0
+        {"law": ddmr.Gains.scheduled(1e-50, 1.0), "dtype": np.float32},  # zeta → 0
     ],
 )
 def test_invalid_arguments_are_refused_by_both(kwargs):
     args = {
         "trajectory": ddmr.trajectories.line(0.1),
-        "gains": ddmr.Gains.explicit(1.0, 1.0, 1.0),
+        "law": ddmr.Gains.explicit(1.0, 1.0, 1.0),
         "duration": 1.0,
         **kwargs,
     }

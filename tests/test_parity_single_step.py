@@ -295,7 +295,7 @@ def test_random_rows_of_every_primitive(dtype, seed):
     cases = parity.random_cases(rng, 2000, dtype)
     assert {name for name, _ in cases} == set(parity.PRIMITIVES)
     kinds = [kw["law"].kind for name, kw in cases if name == "law_command"]
-    assert kinds[1:] == ["kanayama", "ramsete", "matrix_gain"]  # kinds[0]: a gain form
+    assert kinds[1:] == ["kanayama", "ramsete", "matrix_gain", "ltv"]  # kinds[0]: a gain form
     for name, kwargs in cases:
         c = parity.check_primitive(name, dtype, **kwargs)
         assert c.steps == 2000, c

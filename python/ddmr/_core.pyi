@@ -104,10 +104,19 @@ class Law:
     @staticmethod
     def matrix_gain(k: list[list[float]]) -> Law: ...
     @property
-    def kind(self) -> Literal["linear", "kanayama", "ramsete", "matrix_gain"]: ...
+    def kind(self) -> Literal["linear", "kanayama", "ramsete", "matrix_gain", "ltv"]: ...
     @property
     def params(self) -> dict[str, Any]: ...
 
+def law_ltv(
+    v_start: float,
+    v_step: float,
+    v_nodes: int,
+    w_start: float,
+    w_step: float,
+    w_nodes: int,
+    k: list[list[list[float]]],
+) -> Law: ...
 def simulate_batch(
     runs: list[tuple[Trajectory, Gains | Law, Robot, Robot | None, tuple[float, float, float]]],
     samples: int,

@@ -6,12 +6,25 @@ feedback of the tracking error e = (e1, e2, e3)" and runs in the Rust core.
 
 from __future__ import annotations
 
-import numpy as np
-from numpy.typing import ArrayLike
+import math
+from collections.abc import Sequence
 
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ddmr import _core
 from ddmr._core import Gains, Law
 
-__all__ = ["kanayama", "linear", "matrix_gain", "placed", "ramsete"]
+__all__ = [
+    "LTV_TABLE_CAPACITY",
+    "kanayama",
+    "linear",
+    "ltv",
+    "ltv_gain",
+    "matrix_gain",
+    "placed",
+    "ramsete",
+]
 
 
 def linear(gains: Gains) -> Law:
@@ -62,3 +75,112 @@ def placed(zeta: float, omega_n: float, v_r: float, w_r: float) -> Law:
     b = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
     k = control.place(a, b, desired_poles(zeta, omega_n))
     return matrix_gain(np.asarray(k))
+
+
+#: The most gain matrices an LTV table holds (``ddmr_core::ltv::TABLE_CAPACITY``).
+LTV_TABLE_CAPACITY = 64
+
+#: WPILib's ``LTVUnicycleController`` defaults: error tolerances (x, y, heading)
+#: in m, m, rad and control efforts (v, ω) in m/s, rad/s.
+WPILIB_QELEMS = (0.0625, 0.125, 2.0)
+WPILIB_RELEMS = (1.0, 2.0)
+
+
+def ltv_gain(
+    v_r: float,
+    w_r: float = 0.0,
+    qelems: Sequence[float] = WPILIB_QELEMS,
+    relems: Sequence[float] = WPILIB_RELEMS,
+    dt: float = _core.DEFAULT_TS,
+) -> NDArray:
+    """The LQR gain K (2×3) of the error model eq. (15) linearised at (v_r, ω_r).
+
+    A = [[0, ω_r, 0], [−ω_r, 0, v_r], [0, 0, 0]], B = [[1, 0], [0, 0], [0, 1]],
+    discretised over ``dt`` with the matrix exponential (zero-order hold), Q
+    and R by Bryson's rule (``diag(1/qelems²)``, ``diag(1/relems²)``), the
+    discrete Riccati equation solved by SciPy, K = (BᵀSB + R)⁻¹BᵀSA. As
+    WPILib's ``LTVUnicycleController``, |v_r| < 1e-4 m/s is linearised at
+    1e-4 (the Riccati equation is ill-conditioned as the robot stops) and
+    its model is the ω_r = 0 case.
+    """
+    from scipy.linalg import expm, solve_discrete_are  # ddmr[experiments]
+
+    q = _positive_elems("qelems", qelems, 3)
+    r = _positive_elems("relems", relems, 2)
+    v = 1e-4 if abs(v_r) < 1e-4 else float(v_r)
+    a = np.array([[0.0, float(w_r), 0.0], [-float(w_r), 0.0, v], [0.0, 0.0, 0.0]])
+    b = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
+    m = np.zeros((5, 5))
+    m[:3, :3], m[:3, 3:] = a, b
+    phi = expm(m * dt)
+    ad, bd = phi[:3, :3], phi[:3, 3:]
+    qm, rm = np.diag(1.0 / q**2), np.diag(1.0 / r**2)
+    s = solve_discrete_are(ad, bd, qm, rm)
+    return np.linalg.solve(bd.T @ s @ bd + rm, bd.T @ s @ ad)
+
+
+def _positive_elems(name: str, x: Sequence[float], n: int) -> NDArray:
+    a = np.asarray(x, dtype=np.float64)
+    if a.shape != (n,) or not np.all(np.isfinite(a) & (a > 0)):
+        raise ValueError(f"{name} must be {n} finite numbers > 0, got {x!r}")
+    return a
+
+
+def ltv(
+    qelems: Sequence[float] = WPILIB_QELEMS,
+    relems: Sequence[float] = WPILIB_RELEMS,
+    dt: float = _core.DEFAULT_TS,
+    v_max: float = 0.3,
+    v_step: float | None = None,
+    w_max: float | None = None,
+    w_nodes: int = 1,
+) -> Law:
+    """The LTV unicycle law (WPILib recommends it over RAMSETE): LQR gains
+    scheduled on the reference speeds, from a table the core interpolates.
+
+    v = v_r·cos e3 + (K·e)₀, ω = ω_r + (K·e)₁ with K = K(v_r, ω_r) from
+    :func:`ltv_gain` on a grid: v_r from −v_max in steps of ``v_step`` while
+    below +v_max, as WPILib's table (default step 0.01 m/s as WPILib's, or
+    coarser so that at most :data:`LTV_TABLE_CAPACITY` nodes are needed), and, when ``w_max`` is
+    given, ``w_nodes`` values of ω_r across [−w_max, w_max] (eq. (15)'s
+    rotation coupling). Without ``w_max`` the gains are WPILib's (linearised
+    at ω_r = 0). Between nodes K is linear (bilinear) in the speeds; beyond
+    the grid the edge's gains hold.
+
+    Args:
+        qelems: largest wanted errors (x, y, heading): m, m, rad; each > 0.
+        relems: largest wanted control efforts (v, ω): m/s, rad/s; each > 0.
+        dt: the control period the gains are discretised for (s), > 0.
+        v_max: the largest |v_r| of the grid (m/s), > 0.
+        v_step: the grid's v_r spacing (m/s), > 0.
+        w_max: the largest |ω_r| of the grid (rad/s), > 0, or None.
+        w_nodes: ω_r nodes when ``w_max`` is given, ≥ 2.
+    """
+    if not (math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be finite and > 0 s, got {dt!r}")
+    if not (math.isfinite(v_max) and v_max > 0):
+        raise ValueError(f"v_max must be finite and > 0 m/s, got {v_max!r}")
+    if w_max is None:
+        w_axis = (0.0, 1.0, 1)
+    else:
+        if not (math.isfinite(w_max) and w_max > 0):
+            raise ValueError(f"w_max must be finite and > 0 rad/s, got {w_max!r}")
+        if not (isinstance(w_nodes, int) and 2 <= w_nodes <= LTV_TABLE_CAPACITY // 2):
+            raise ValueError(f"w_nodes must be an integer in [2, 32], got {w_nodes!r}")
+        w_axis = (-w_max, 2 * w_max / (w_nodes - 1), w_nodes)
+    cap = LTV_TABLE_CAPACITY // w_axis[2]
+    if v_step is None:
+        v_step = max(0.01, 2 * v_max / cap)
+    if not (math.isfinite(v_step) and v_step > 0):
+        raise ValueError(f"v_step must be finite and > 0 m/s, got {v_step!r}")
+    # WPILib's grid: −v_max, −v_max + step, … while below +v_max (half-open).
+    v_nodes = math.ceil(2 * v_max / v_step - 1e-9)
+    if v_nodes > cap:
+        raise ValueError(
+            f"v_step must be at least {2 * v_max / cap:.6g} m/s "
+            f"(at most {LTV_TABLE_CAPACITY} gain matrices), got {v_step!r}"
+        )
+    vs = [-v_max + i * v_step for i in range(v_nodes)]
+    ws = [w_axis[0] + j * w_axis[1] for j in range(w_axis[2])] if w_max is not None else [0.0]
+    k = [ltv_gain(v, w, qelems, relems, dt).tolist() for v in vs for w in ws]
+    return _core.law_ltv(-v_max, v_step, v_nodes, *w_axis, k)

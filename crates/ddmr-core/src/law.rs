@@ -8,6 +8,7 @@
 
 use crate::error::{finite, positive, Error};
 use crate::gains::{GainSet, Gains};
+use crate::ltv::GainTable;
 use crate::real::Real;
 use crate::{math, BodySpeed, TrackingError};
 use nalgebra::Matrix2x3;
@@ -82,6 +83,9 @@ pub fn matrix_gain<T: Real>(
 ///
 /// An enum rather than a trait object: the firmware and the batched
 /// simulator hold it by value, with no allocation and no dynamic dispatch.
+/// The LTV variant's inline gain table makes every `Law` a few KB; that is
+/// the price of keeping it `Copy` and lifetime-free (see [`crate::ltv`]).
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Law<T> {
     /// The paper's linear law with one of its gain forms.
@@ -104,6 +108,9 @@ pub enum Law<T> {
     },
     /// The linear law with a fixed 2×3 gain matrix.
     MatrixGain(Matrix2x3<T>),
+    /// The LTV unicycle law: the linear law with LQR gains K(v_r, ω_r)
+    /// interpolated from a precomputed table.
+    Ltv(GainTable<T>),
 }
 
 impl<T: Real> Law<T> {
@@ -144,6 +151,7 @@ impl<T: Real> Law<T> {
             Law::Kanayama { kx, ky, kth } => kanayama(e, v_r, w_r, *kx, *ky, *kth),
             Law::Ramsete { b, zeta } => ramsete(e, v_r, w_r, *b, *zeta),
             Law::MatrixGain(k) => matrix_gain(e, v_r, w_r, k),
+            Law::Ltv(table) => matrix_gain(e, v_r, w_r, &table.at(v_r, w_r)),
         }
     }
 
@@ -155,6 +163,7 @@ impl<T: Real> Law<T> {
             Law::Kanayama { kx, ky, kth } => Law::kanayama(c(*kx), c(*ky), c(*kth)),
             Law::Ramsete { b, zeta } => Law::ramsete(c(*b), c(*zeta)),
             Law::MatrixGain(k) => Law::matrix_gain(k.map(c)),
+            Law::Ltv(table) => Ok(Law::Ltv(table.cast()?)),
         }
     }
 }

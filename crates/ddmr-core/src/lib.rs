@@ -21,6 +21,7 @@
 //! - [`tracking`]: the error model, eq. (10), with heading wrapping.
 //! - [`gains`]: explicit, pole-placement (eq. 17) and scheduled gains.
 //! - [`law`]: the feed-forward plus linear feedback law, eqs. (12)+(16).
+//! - [`ltv`]: the LTV unicycle law's interpolated LQR gain table.
 //! - [`saturation`]: curvature-keeping wheel-speed limits.
 //! - [`trajectory`]: analytic reference trajectories.
 //! - [`controller`]: the fixed-rate step a firmware calls every Ts.
@@ -38,6 +39,7 @@ pub mod gains;
 pub mod integrate;
 pub mod kinematics;
 pub mod law;
+pub mod ltv;
 pub mod math;
 pub mod metrics;
 pub mod odometry;

@@ -305,6 +305,7 @@ impl Law {
             ddmr_core::Law::Kanayama { .. } => "kanayama",
             ddmr_core::Law::Ramsete { .. } => "ramsete",
             ddmr_core::Law::MatrixGain(_) => "matrix_gain",
+            ddmr_core::Law::Ltv(_) => "ltv",
         }
     }
 
@@ -329,6 +330,7 @@ impl Law {
                 ];
                 d.set_item("K", rows)?;
             }
+            ddmr_core::Law::Ltv(table) => crate::ltv::table_params(&d, &table)?,
         }
         Ok(d)
     }

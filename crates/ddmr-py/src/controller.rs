@@ -129,7 +129,10 @@ fn record<T: Real>(robot: &ddmr_core::Robot<T>, t: T, c: &Command<T>) -> Control
     }
 }
 
-/// The core controller in the scalar type the user chose.
+/// The core controller in the scalar type the user chose. The variants
+/// differ in size only by the scalar's width (the LTV law's inline table),
+/// and one lives per Python object, so boxing would buy nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Copy)]
 enum Inner {
     F64(CoreController<f64>),

@@ -11,6 +11,7 @@ mod can;
 mod classes;
 mod controller;
 mod errors;
+mod ltv;
 mod primitives;
 mod simulate;
 
@@ -23,6 +24,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_V_MIN", ddmr_core::gains::DEFAULT_V_MIN)?;
     classes::register(m)?;
     controller::register(m)?;
+    ltv::register(m)?;
     primitives::register(m)?;
     simulate::register(m)?;
     batch::register(m)?;

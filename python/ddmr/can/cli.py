@@ -20,6 +20,7 @@ def main(args: argparse.Namespace) -> int:
     from ddmr.can.presets import preset
     from ddmr.can.protocol import InputMode
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
+    from ddmr.lawspec import parse_law
 
     try:
         traj = preset(args.trajectory, args.period)
@@ -27,7 +28,9 @@ def main(args: argparse.Namespace) -> int:
         duration = args.duration if args.duration is not None else (period or 30.0)
         cfg = RunConfig(
             trajectory=traj,
-            law=Gains.scheduled(args.zeta, args.g),
+            law=parse_law(args.law, 1.0 / args.rate)
+            if args.law
+            else Gains.scheduled(args.zeta, args.g),
             robot=Robot.turtlebot3_burger(),
             duration=duration,
             start=tuple(args.start),
@@ -128,6 +131,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_robot_arguments(p, "where the robot stands at start-up")
     p.add_argument("--zeta", type=float, default=0.9, help="scheduled gains' ζ (0.9)")
     p.add_argument("--g", type=float, default=85.0, help="scheduled gains' g (85)")
+    p.add_argument(
+        "--law",
+        default=None,
+        help="any law as NAME[:key=value,...], e.g. ltv:v_max=0.3 or ramsete:b=2,zeta=0.7 "
+        "(scheduled, pole_placement, explicit, kanayama, ramsete, ltv; default: "
+        "scheduled with --zeta and --g)",
+    )
     p.add_argument("--input-mode", choices=("passthrough", "vel-ramp"), default="passthrough")
     p.add_argument("--vel-limit", type=float, default=None, help="drives' vel_limit, rev/s")
     p.add_argument("--dtype", choices=("float64", "float32"), default="float64")

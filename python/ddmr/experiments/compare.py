@@ -1,7 +1,7 @@
 """Every tracking law on the same references, limits and disturbances.
 
-No single peer library puts the paper's law, Kanayama's, the RAMSETE law
-and a generic pole placer side by side under one simulator and one set of
+No single peer library puts the paper's law, Kanayama's, the RAMSETE law,
+a generic pole placer and the LTV (LQR) unicycle law side by side under one simulator and one set of
 metrics; this does, with one long table and a ranking per metric.
 """
 
@@ -62,6 +62,14 @@ def laws(reference: Trajectory) -> dict[str, Gains | Law]:
         warnings.warn(
             "python-control is not installed (pip install 'ddmr[experiments]'): "
             "the 'placed K' law is left out",
+            stacklevel=2,
+        )
+    try:  # WPILib's defaults; the grid covers Klančar's 0.33 m/s peak
+        out["LTV (LQR)"] = controllers.ltv(v_max=0.4)
+    except ImportError:
+        warnings.warn(
+            "SciPy is not installed (pip install 'ddmr[experiments]'): "
+            "the 'LTV (LQR)' law is left out",
             stacklevel=2,
         )
     return out

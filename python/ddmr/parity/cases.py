@@ -49,12 +49,26 @@ def random_gains(rng: np.random.Generator) -> Any:
     return ddmr.Gains.scheduled(zeta, float(rng.uniform(0.1, 200.0)))
 
 
-LAW_KINDS = ("linear", "kanayama", "ramsete", "matrix_gain")
+LAW_KINDS = ("linear", "kanayama", "ramsete", "matrix_gain", "ltv")
+
+
+def random_ltv(rng: np.random.Generator) -> Any:
+    """An LTV law over a random grid with random finite gains.
+
+    Parity checks the interpolation's arithmetic, which does not care
+    whether K solves a Riccati equation, so no SciPy is needed here.
+    """
+    nv = int(rng.integers(1, 17))
+    nw = int(rng.integers(1, 64 // nv + 1))
+    k = rng.uniform(-20.0, 20.0, (nv * nw, 2, 3)).tolist()
+    v0, w0 = float(rng.uniform(-1.0, 0.0)), float(rng.uniform(-2.0, 0.0))
+    dv, dw = float(rng.uniform(0.005, 0.2)), float(rng.uniform(0.05, 1.0))
+    return ddmr._core.law_ltv(v0, dv, nv, w0, dw, nw, k)
 
 
 def random_law(rng: np.random.Generator, kind: int | None = None) -> Any:
     """The paper's law with random gains, or another law (``LAW_KINDS[kind]``)."""
-    kind = rng.integers(4) if kind is None else kind
+    kind = rng.integers(len(LAW_KINDS)) if kind is None else kind
     c = ddmr.controllers
     if kind == 0:
         return random_gains(rng)
@@ -62,6 +76,8 @@ def random_law(rng: np.random.Generator, kind: int | None = None) -> Any:
         return c.kanayama(*(float(x) for x in rng.uniform(0.1, 100.0, 3)))
     if kind == 2:
         return c.ramsete(float(rng.uniform(0.1, 50.0)), float(rng.uniform(0.05, 1.0)))
+    if kind == 4:
+        return random_ltv(rng)
     return c.matrix_gain(rng.uniform(-10.0, 10.0, (2, 3)))
 
 

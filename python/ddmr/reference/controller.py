@@ -33,10 +33,14 @@ class Command(NamedTuple):
 
 
 def decide(
-    robot: RobotParams, reference: RefPoint, law_: LawParams, q: Pose, k: GainSet | None = None
+    robot: RobotParams,
+    reference: RefPoint,
+    law_: LawParams,
+    q: Pose,
+    k: GainSet | tuple | None = None,
 ) -> Command:
     """The arithmetic of one step, given the reference at t (and, for the
-    linear law, optionally its gains at t)."""
+    linear and LTV laws, optionally their gains at t)."""
     error = tracking.tracking_error(reference.pose, q)
     demand = law.command(law_, error, reference.v, reference.w, k)
     wheels, saturated = saturation.saturate(

@@ -13,7 +13,7 @@ from __future__ import annotations
 from numpy.typing import NDArray
 
 from ddmr.reference import gains as gains_mod
-from ddmr.reference import math
+from ddmr.reference import ltv, math
 from ddmr.reference.params import LawParams
 from ddmr.reference.vectors import BodySpeed, GainSet, TrackingError
 
@@ -59,12 +59,13 @@ def matrix_gain(e: TrackingError, v_r: NDArray, w_r: NDArray, k: tuple) -> BodyS
 
 
 def command(
-    law: LawParams, e: TrackingError, v_r: NDArray, w_r: NDArray, k: GainSet | None = None
+    law: LawParams, e: TrackingError, v_r: NDArray, w_r: NDArray, k: GainSet | tuple | None = None
 ) -> BodySpeed:
     """``Law::command``: the body-speed demand of ``law``.
 
-    For the linear law the gains at (v_r, ω_r) are computed here unless the
-    caller passes them as ``k`` (a run samples them for all steps at once).
+    For the linear and LTV laws the gains at (v_r, ω_r) are computed here
+    unless the caller passes them as ``k`` (a run samples them for all steps
+    at once): a :class:`GainSet`, or the LTV law's interpolated K.
     """
     p = law.values
     if law.kind == "linear":
@@ -77,4 +78,6 @@ def command(
         return ramsete(e, v_r, w_r, p["b"], p["zeta"])
     if law.kind == "matrix_gain":
         return matrix_gain(e, v_r, w_r, p["K"])
+    if law.kind == "ltv":  # matrix_gain with K interpolated at (v_r, ω_r)
+        return matrix_gain(e, v_r, w_r, ltv.gain_at(p, v_r, w_r) if k is None else k)
     raise ValueError(f"unknown law {law.kind!r}")

@@ -129,7 +129,7 @@ class GainParams:
 
 @dataclass(frozen=True)
 class LawParams:
-    """A tracking law (``'linear'``, ``'kanayama'``, ``'ramsete'``, ``'matrix_gain'``).
+    """A tracking law (``'linear'``, ``'kanayama'``, ``'ramsete'``, ``'matrix_gain'``, ``'ltv'``).
 
     ``gains`` holds the linear law's gain form; ``values`` the other laws'
     parameters (``K`` as ((K00, K01, K02), (K10, K11, K12))).
@@ -156,21 +156,40 @@ class LawParams:
         elif kind == "matrix_gain":
             rows = tuple(tuple(finite("K", cast(x, dtype)) for x in row) for row in p["K"])
             v = {"K": rows}
+        elif kind == "ltv":
+            v = _ltv_table(p, dtype)
         else:
             raise ValueError(f"unknown law {kind!r}")
         return cls(kind, v)
 
 
+def _ltv_table(p: dict, dtype: type) -> dict:
+    """``GainTable::cast``: each stored value rounded and validated again."""
+
+    def axis(prefix: str) -> tuple:
+        start = finite(f"{prefix}_start", cast(p[f"{prefix}_start"], dtype))
+        step = cast(p[f"{prefix}_step"], dtype)
+        n = int(p[f"{prefix}_nodes"])
+        if n > 1:
+            positive(f"{prefix}_step", step)
+        return (start, step, n)
+
+    k = np.array([[[cast(x, dtype) for x in row] for row in m] for m in p["K"]], dtype=dtype)
+    if not np.all(np.isfinite(k)):
+        raise ValueError(f"K must be finite, got {float(k[~np.isfinite(k)][0])!r}")
+    return {"v": axis("v"), "w": axis("w"), "K": k.reshape(-1, 2, 3)}
+
+
 def stack_laws(laws: list[LawParams]) -> LawParams:
     """Laws of one kind and dtype as one record of ``(B,)`` arrays, for a batch.
 
-    The linear law's gains are not stacked: a run samples them over its time
-    grid (see :mod:`ddmr.reference.sim`).
+    The linear and LTV laws' gains are not stacked: a run samples them over
+    its time grid (see :mod:`ddmr.reference.sim`).
     """
     kind = laws[0].kind
     if any(law.kind != kind for law in laws):
         raise ValueError("a batch steps laws of one kind")
-    if kind == "linear":
+    if kind in ("linear", "ltv"):
         return LawParams(kind, {})
     if kind == "matrix_gain":
         k = tuple(

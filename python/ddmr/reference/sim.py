@@ -21,7 +21,7 @@ import numpy as np
 
 from ddmr import _args
 from ddmr._deprecated import gains_alias, resolve_law
-from ddmr.reference import controller, integrate, kinematics, trajectory
+from ddmr.reference import controller, integrate, kinematics, ltv, trajectory
 from ddmr.reference import gains as gains_mod
 from ddmr.reference import math as rmath
 from ddmr.reference.params import (
@@ -128,6 +128,9 @@ def _run(prep: list[_Prepared], n: int, t: type) -> list:
     if law.kind == "linear":  # Gains::at depends on (v_r, ω_r) alone: sampled up front
         ks = [gains_mod.gains_at(p.law.gains, r.v, r.w) for p, r in zip(prep, refs)]
         k_cols = [np.stack(c) for c in zip(*ks)]
+    elif law.kind == "ltv":  # so does the LTV table's K(v_r, ω_r)
+        mats = [ltv.gain_at(p.law.values, r.v, r.w) for p, r in zip(prep, refs)]
+        k_mats = [[np.stack([m[i][j] for m in mats]) for j in range(3)] for i in range(2)]
     robot = stack_robots([p.robot for p in prep])
     plant = stack_robots([p.plant for p in prep])
     q = Pose(*(np.array([p.q0[i] for p in prep], dtype=t) for i in range(3)))
@@ -138,7 +141,9 @@ def _run(prep: list[_Prepared], n: int, t: type) -> list:
     for k in range(n):
         x_r, y_r, th_r, v_r, w_r = (c[:, k] for c in ref_cols)
         ref = RefPoint(Pose(x_r, y_r, th_r), v_r, w_r)
-        gains_k = None if k_cols is None else GainSet(*(c[:, k] for c in k_cols))
+        gains_k: Any = None if k_cols is None else GainSet(*(c[:, k] for c in k_cols))
+        if law.kind == "ltv":
+            gains_k = tuple(tuple(c[:, k] for c in row) for row in k_mats)
         cmd = controller.decide(robot, ref, law, q, gains_k)
         u = kinematics.wheels_to_body(plant, cmd.wheels)
         log["q"].append(q)
@@ -195,8 +200,8 @@ def simulate(
     *,
     plant: Any = None,
     dtype: object = np.float64,
-    math: str = "libm",
     gains: Any = None,
+    math: str = "libm",
 ) -> SimResult:
     """``ddmr.simulate`` in NumPy: same arguments, same :class:`~ddmr.SimResult`.
 
