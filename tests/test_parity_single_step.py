@@ -101,11 +101,14 @@ laws = st.one_of(
 coords = st.floats(-100, 100)
 xy = st.tuples(coords, coords)
 t_ = ddmr.trajectories
+# Headings and phases beyond ±2π on purpose (the core must wrap them): the
+# binding's constructors, which do not warn about degrees as ddmr.trajectories does.
+T_ = ddmr.Trajectory
 trajectories = st.one_of(
-    st.builds(t_.constant, st.floats(-5, 5), st.floats(-5, 5), st.tuples(coords, coords, coords)),
-    st.builds(t_.line, st.floats(-5, 5), st.floats(-10, 10), xy),
+    st.builds(T_.constant, st.floats(-5, 5), st.floats(-5, 5), st.tuples(coords, coords, coords)),
+    st.builds(T_.line, st.floats(-5, 5), st.floats(-10, 10), xy),
     st.builds(
-        t_.circle, st.floats(1e-2, 100), st.floats(-5, 5), xy, st.floats(-10, 10), st.booleans()
+        T_.circle, st.floats(1e-2, 100), st.floats(-5, 5), xy, st.floats(-10, 10), st.booleans()
     ),
     st.builds(
         t_.figure_eight,

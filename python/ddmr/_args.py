@@ -8,6 +8,7 @@ same way: the argument's name and its allowed range.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -58,3 +59,21 @@ def step_count(
             f"duration/dt must give {allowed} steps, got {duration}/{dt} = {duration / dt:.6g}"
         )
     return duration, dt, steps
+
+
+def radians(name: str, value: float, stacklevel: int = 3) -> float:
+    """``value`` unchanged, with a UserWarning when it looks like degrees.
+
+    Every angle of the API is in radians; one beyond ±2π as a start heading
+    or a phase is legal (it is the same direction) but far more often 45
+    meant as degrees. Warn, don't fail: a wound-up heading is valid input.
+    """
+    v = float(value)
+    if math.isfinite(v) and abs(v) > 2 * math.pi:
+        warnings.warn(
+            f"{name} = {value!r} rad is beyond ±2π: angles are in radians "
+            f"(for degrees use math.radians({value!r}) = {math.radians(v):.6g})",
+            UserWarning,
+            stacklevel=stacklevel,
+        )
+    return v

@@ -15,8 +15,15 @@ _Array = NDArray[np.floating[Any]]
 
 class Robot:
     def __init__(
-        self, wheel_radius: float, half_track: float, max_wheel_speed: float | None = None
+        self,
+        wheel_radius: float,
+        half_track: float | None = None,
+        max_wheel_speed: float | None = None,
+        *,
+        wheel_separation: float | None = None,
     ) -> None: ...
+    @property
+    def wheel_separation(self) -> float: ...
     @staticmethod
     def turtlebot3_burger() -> Robot: ...
     @property

@@ -8,19 +8,27 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ddmr import _core
-from ddmr._args import dtype_name, finite_tuple, step_count
+from ddmr._args import dtype_name, finite_tuple, radians, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
 from ddmr._deprecated import resolve_law
 
-__all__ = ["MAX_SAMPLES", "SimResult", "SimulationError", "simulate"]
+__all__ = ["MAX_SAMPLES", "SimResult", "SimulationError", "WheelArrays", "simulate"]
 
 #: Upper bound on samples in one run (about 8 GB of float64 results).
 MAX_SAMPLES = 50_000_000
+
+
+class WheelArrays(NamedTuple):
+    """A wheel pair of arrays, right wheel first (the column order of ``wheel``)."""
+
+    right: NDArray
+    left: NDArray
 
 
 @dataclass(frozen=True)
@@ -38,7 +46,7 @@ class SimResult:
     u_ref: NDArray  #: (n+1, 2) reference speeds (v_r, ω_r)
     e: NDArray  #: (n+1, 3) tracking error (e1, e2, e3), eq. (10)
     u_cmd: NDArray  #: (n+1, 2) the law's (v, ω) demand, before saturation
-    wheel: NDArray  #: (n+1, 2) wheel commands (θ̇_R, θ̇_L), rad/s, after saturation
+    wheel: NDArray  #: (n+1, 2) wheel commands, right first (θ̇_R, θ̇_L), rad/s, after saturation
     u: NDArray  #: (n+1, 2) body speeds (v, ω) the plant's wheels produce
     saturated: NDArray  #: (n+1,) whether the wheel limit scaled the command
     dt: float = field(default=0.01)
@@ -52,6 +60,11 @@ class SimResult:
         """
         e = self.e.astype(np.float64)
         return np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1])
+
+    @property
+    def wheels(self) -> WheelArrays:
+        """The wheel commands by name: ``.right`` and ``.left`` (rad/s), views of ``wheel``."""
+        return WheelArrays(self.wheel[:, 0], self.wheel[:, 1])
 
     @property
     def time_saturated(self) -> float:
@@ -108,7 +121,8 @@ def simulate(
         law: the paper's law with these :class:`ddmr.Gains`, or any
             :class:`ddmr.Law` (see :mod:`ddmr.controllers`).
         robot: the robot the controller assumes; TurtleBot3 Burger by default.
-        q0: initial pose (x, y, θ).
+        q0: initial pose (x, y, θ) in m, m, rad (a UserWarning if |θ| > 2π:
+            degrees by mistake?).
         duration: simulated time (s); the run has ``round(duration/dt)``
             steps and one more sample at the end.
         dt: control period and RK4 step (s), the firmware's Ts.
@@ -128,6 +142,7 @@ def simulate(
     robot = Robot.turtlebot3_burger() if robot is None else robot
     duration, dt, steps = step_count(duration, dt, MAX_SAMPLES - 1)
     q0 = finite_tuple("q0", q0, 3)
+    radians("q0[2] (heading)", q0[2])
     d = dtype_name(dtype)
     out = _core.simulate(trajectory, law, robot, q0, steps + 1, dt, d, plant)
     error = out.pop("error")

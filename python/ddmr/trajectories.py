@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from ddmr._args import finite_tuple
+from ddmr._args import finite_tuple, radians
 from ddmr._core import Trajectory
 
 __all__ = ["circle", "constant", "figure_eight", "klancar_figure_eight", "lemniscate", "line"]
@@ -19,11 +19,14 @@ def constant(v: float, w: float, start: Sequence[float] = (0.0, 0.0, 0.0)) -> Tr
 
     The paper's reference: an exact arc (a line when ``w == 0``).
     """
-    return Trajectory.constant(v, w, finite_tuple("start", start, 3))
+    s = finite_tuple("start", start, 3)
+    radians("start[2] (heading)", s[2])
+    return Trajectory.constant(v, w, s)
 
 
 def line(speed: float, heading: float = 0.0, start: Sequence[float] = (0.0, 0.0)) -> Trajectory:
     """A straight line from ``start = (x, y)`` along ``heading`` at ``speed``."""
+    radians("heading", heading)
     return Trajectory.line(speed, heading, finite_tuple("start", start, 2))
 
 
@@ -34,7 +37,8 @@ def circle(
     phase: float = 0.0,
     clockwise: bool = False,
 ) -> Trajectory:
-    """A circle about ``center`` from polar angle ``phase``; ``ω_r = ±speed/radius``."""
+    """A circle about ``center`` from polar angle ``phase`` (rad); ``ω_r = ±speed/radius``."""
+    radians("phase", phase)
     return Trajectory.circle(radius, speed, finite_tuple("center", center, 2), phase, clockwise)
 
 

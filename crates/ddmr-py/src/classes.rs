@@ -26,11 +26,24 @@ pub struct Robot(pub CoreRobot<f64>);
 #[pymethods]
 impl Robot {
     #[new]
-    #[pyo3(signature = (wheel_radius, half_track, max_wheel_speed=None))]
-    fn new(wheel_radius: f64, half_track: f64, max_wheel_speed: Option<f64>) -> PyResult<Self> {
+    #[pyo3(signature = (wheel_radius, half_track=None, max_wheel_speed=None, *, wheel_separation=None))]
+    fn new(
+        wheel_radius: f64,
+        half_track: Option<f64>,
+        max_wheel_speed: Option<f64>,
+        wheel_separation: Option<f64>,
+    ) -> PyResult<Self> {
+        let b = crate::conventions::half_track_of(half_track, wheel_separation)?;
         Ok(Robot(
-            CoreRobot::new(wheel_radius, half_track, max_wheel_speed).py()?,
+            CoreRobot::new(wheel_radius, b, max_wheel_speed).py()?,
         ))
+    }
+
+    /// The distance between the two wheels' contact points, 2·half_track
+    /// (m): what ROS's diff_drive_controller and WPILib call the track width.
+    #[getter]
+    fn wheel_separation(&self) -> f64 {
+        self.0.half_track() * 2.0
     }
 
     #[staticmethod]

@@ -10,6 +10,7 @@ mod batch;
 mod can;
 mod classes;
 mod controller;
+mod conventions;
 mod errors;
 mod ltv;
 mod primitives;

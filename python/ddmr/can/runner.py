@@ -22,7 +22,7 @@ from dataclasses import InitVar, dataclass, field
 
 import can
 
-from ddmr._args import dtype_name, finite_tuple
+from ddmr._args import dtype_name, finite_tuple, radians
 from ddmr._core import Controller, Gains, Law, Odometry, Robot, Trajectory
 from ddmr._deprecated import gains_alias, resolve_law
 from ddmr.can.axis import AxisBus, BusCounters, ODriveAxis
@@ -116,6 +116,7 @@ class RunConfig:
         need("startup_timeout", self.startup_timeout > 0, "> 0 s")
         need("heartbeat_timeout", self.heartbeat_timeout > 0, "> 0 s")
         object.__setattr__(self, "start", finite_tuple("start", self.start, 3))
+        radians("start[2] (heading)", self.start[2], stacklevel=4)
         object.__setattr__(self, "dtype", dtype_name(self.dtype))
 
     @property

@@ -86,12 +86,15 @@ def random_trajectory(rng: np.random.Generator) -> Any:
     t = ddmr.trajectories
     u = lambda lo, hi: float(rng.uniform(lo, hi))  # noqa: E731
     kind = rng.integers(5)
+    # Headings beyond ±2π on purpose: the binding's constructors, which do
+    # not warn about degrees as ddmr.trajectories does.
+    T = ddmr.Trajectory
     if kind == 0:
-        return t.constant(u(-1, 1), u(-2, 2), start=(u(-5, 5), u(-5, 5), u(-10, 10)))
+        return T.constant(u(-1, 1), u(-2, 2), (u(-5, 5), u(-5, 5), u(-10, 10)))
     if kind == 1:
-        return t.line(u(-1, 1), u(-4, 4), start=(u(-5, 5), u(-5, 5)))
+        return T.line(u(-1, 1), u(-4, 4), (u(-5, 5), u(-5, 5)))
     if kind == 2:
-        return t.circle(
+        return T.circle(
             u(0.1, 5), u(-1, 1), (u(-5, 5), u(-5, 5)), u(-4, 4), bool(rng.random() < 0.5)
         )
     if kind == 3:
