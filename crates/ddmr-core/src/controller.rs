@@ -4,6 +4,7 @@ use crate::error::{positive, Error};
 use crate::kinematics::body_to_wheels;
 use crate::law::Law;
 use crate::real::Real;
+use crate::reference::Reference;
 use crate::robot::Robot;
 use crate::saturation::saturate;
 use crate::tracking::tracking_error;
@@ -33,22 +34,19 @@ pub struct Command<T> {
 ///
 /// Stateless between steps (time comes in as an argument), so a firmware
 /// can hold it in a `static`, and a missed tick cannot desynchronise it.
+/// `R` is what it tracks: an analytic [`Trajectory`] by default, or any
+/// [`Reference`] (a sampled path borrowing the caller's buffers).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Controller<T> {
+pub struct Controller<T, R = Trajectory<T>> {
     robot: Robot<T>,
     law: Law<T>,
-    trajectory: Trajectory<T>,
+    trajectory: R,
     ts: T,
 }
 
-impl<T: Real> Controller<T> {
+impl<T: Real, R: Reference<T>> Controller<T, R> {
     /// A controller running every `ts` seconds (finite and > 0).
-    pub fn new(
-        robot: Robot<T>,
-        law: Law<T>,
-        trajectory: Trajectory<T>,
-        ts: T,
-    ) -> Result<Self, Error> {
+    pub fn new(robot: Robot<T>, law: Law<T>, trajectory: R, ts: T) -> Result<Self, Error> {
         Ok(Self {
             robot,
             law,
@@ -66,7 +64,7 @@ impl<T: Real> Controller<T> {
         &self.law
     }
     /// The reference trajectory.
-    pub fn trajectory(&self) -> &Trajectory<T> {
+    pub fn trajectory(&self) -> &R {
         &self.trajectory
     }
     /// The control period Ts (s).

@@ -24,6 +24,9 @@
 //! - [`ltv`]: the LTV unicycle law's interpolated LQR gain table.
 //! - [`saturation`]: curvature-keeping wheel-speed limits.
 //! - [`trajectory`]: analytic reference trajectories.
+//! - [`sampled`]: references from data (borrowed sample buffers).
+//! - [`waypoints`]: a spline and speed profile through waypoints.
+//! - [`reference`]: what a controller tracks (analytic or sampled).
 //! - [`controller`]: the fixed-rate step a firmware calls every Ts.
 //! - [`sim`]: the closed loop (controller + RK4 plant) for simulation.
 //! - [`can`]: the ODrive CAN Simple frame codec for the wheel motor drivers.
@@ -44,11 +47,14 @@ pub mod math;
 pub mod metrics;
 pub mod odometry;
 pub mod real;
+pub mod reference;
 pub mod robot;
+pub mod sampled;
 pub mod saturation;
 pub mod sim;
 pub mod tracking;
 pub mod trajectory;
+pub mod waypoints;
 
 pub use controller::{Command, Controller};
 pub use error::Error;

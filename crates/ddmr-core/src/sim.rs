@@ -5,7 +5,9 @@ use crate::error::Error;
 use crate::integrate::rk4_step;
 use crate::kinematics::{wheels_to_body, Unicycle};
 use crate::real::Real;
+use crate::reference::Reference;
 use crate::robot::Robot;
+use crate::trajectory::Trajectory;
 use crate::{BodySpeed, Pose};
 
 /// One sample of a closed-loop run.
@@ -27,23 +29,23 @@ pub struct StepRecord<T> {
 /// what the controller assumes and what the wheels do can be simulated.
 /// Allocation-free: a caller that wants arrays writes each record itself.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Simulation<T> {
-    controller: Controller<T>,
+pub struct Simulation<T, R = Trajectory<T>> {
+    controller: Controller<T, R>,
     plant: Robot<T>,
     q: Pose<T>,
     k: u64,
 }
 
-impl<T: Real> Simulation<T> {
+impl<T: Real, R: Reference<T>> Simulation<T, R> {
     /// A run from pose `q0` whose plant is the controller's own robot model.
-    pub fn new(controller: Controller<T>, q0: Pose<T>) -> Result<Self, Error> {
+    pub fn new(controller: Controller<T, R>, q0: Pose<T>) -> Result<Self, Error> {
         let plant = *controller.robot();
         Self::with_plant(controller, plant, q0)
     }
 
     /// A run whose plant differs from the controller's robot model.
     pub fn with_plant(
-        controller: Controller<T>,
+        controller: Controller<T, R>,
         plant: Robot<T>,
         q0: Pose<T>,
     ) -> Result<Self, Error> {
@@ -67,7 +69,7 @@ impl<T: Real> Simulation<T> {
         self.k
     }
     /// The controller.
-    pub fn controller(&self) -> &Controller<T> {
+    pub fn controller(&self) -> &Controller<T, R> {
         &self.controller
     }
 

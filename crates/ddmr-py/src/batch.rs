@@ -55,9 +55,9 @@ struct Encoders {
 }
 
 /// What a batch run needs, extracted while the GIL is held.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 struct Spec {
-    trajectory: ddmr_core::Trajectory<f64>,
+    trajectory: crate::sampled::Kind,
     law: Law<f64>,
     robot: ddmr_core::Robot<f64>,
     plant: ddmr_core::Robot<f64>,
@@ -161,7 +161,7 @@ impl Scorer {
 }
 
 /// Simulates and scores one run.
-fn score_run<T: Real>(
+fn score_run<T: crate::sampled::Pick>(
     s: &Spec,
     samples: usize,
     dt: f64,
@@ -169,10 +169,11 @@ fn score_run<T: Real>(
     scorer: &mut Scorer,
 ) -> Result<Score, String> {
     let err = |e: ddmr_core::Error| e.to_string();
+    let traj = s.trajectory.prepare_core::<T>().map_err(err)?;
     let ctl = Controller::new(
         s.robot.cast::<T>().map_err(err)?,
         s.law.cast::<T>().map_err(err)?,
-        s.trajectory.cast::<T>().map_err(err)?,
+        traj.source(),
         T::of_f64(dt),
     )
     .map_err(err)?;
@@ -201,7 +202,7 @@ fn score_run<T: Real>(
     Ok(scorer.finish(dt, band))
 }
 
-fn score_all<T: Real>(
+fn score_all<T: crate::sampled::Pick>(
     specs: &[Spec],
     samples: usize,
     dt: f64,
@@ -297,7 +298,7 @@ fn simulate_batch<'py>(
                 "runs[{i}] must be a tuple (trajectory, law, robot, plant, q0, encoders)"
             ))
         })?;
-        let trajectory = t.get_item(0)?.cast::<Trajectory>()?.get().0;
+        let trajectory = t.get_item(0)?.cast::<Trajectory>()?.get().0.clone();
         let law = extract_law(&t.get_item(1)?)?;
         let robot = t.get_item(2)?.cast::<Robot>()?.get().0;
         let plant_obj = t.get_item(3)?;

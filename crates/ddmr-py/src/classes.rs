@@ -4,6 +4,7 @@
 //! validate again) at call time, so one Python object serves both types.
 
 use crate::errors::IntoPy;
+use crate::sampled::Kind;
 use ddmr_core::{
     gains, Gains as CoreGains, Pose, Robot as CoreRobot, Trajectory as CoreTrajectory,
 };
@@ -164,23 +165,23 @@ impl Gains {
 }
 
 #[pyclass(frozen, module = "ddmr._core", name = "Trajectory")]
-#[derive(Clone, Copy)]
-pub struct Trajectory(pub CoreTrajectory<f64>);
+#[derive(Clone)]
+pub struct Trajectory(pub Kind);
 
 #[pymethods]
 impl Trajectory {
     #[staticmethod]
     fn constant(v: f64, w: f64, start: (f64, f64, f64)) -> PyResult<Self> {
-        Ok(Trajectory(
+        Ok(Trajectory(Kind::Analytic(
             CoreTrajectory::constant(v, w, Pose::new(start.0, start.1, start.2)).py()?,
-        ))
+        )))
     }
 
     #[staticmethod]
     fn line(speed: f64, heading: f64, start: (f64, f64)) -> PyResult<Self> {
-        Ok(Trajectory(
+        Ok(Trajectory(Kind::Analytic(
             CoreTrajectory::line(speed, heading, start.0, start.1).py()?,
-        ))
+        )))
     }
 
     #[staticmethod]
@@ -191,35 +192,40 @@ impl Trajectory {
         phase: f64,
         clockwise: bool,
     ) -> PyResult<Self> {
-        Ok(Trajectory(
+        Ok(Trajectory(Kind::Analytic(
             CoreTrajectory::circle(radius, speed, center.0, center.1, phase, clockwise).py()?,
-        ))
+        )))
     }
 
     #[staticmethod]
     fn figure_eight(center: (f64, f64), amplitude: (f64, f64), period: f64) -> PyResult<Self> {
-        Ok(Trajectory(
+        Ok(Trajectory(Kind::Analytic(
             CoreTrajectory::figure_eight(center.0, center.1, amplitude.0, amplitude.1, period)
                 .py()?,
-        ))
+        )))
     }
 
     #[staticmethod]
     fn lemniscate(a: f64, period: f64, center: (f64, f64)) -> PyResult<Self> {
-        Ok(Trajectory(
+        Ok(Trajectory(Kind::Analytic(
             CoreTrajectory::lemniscate(a, period, center.0, center.1).py()?,
-        ))
+        )))
     }
 
-    /// (x_r, y_r, θ_r, v_r, ω_r) at time t.
-    fn sample(&self, t: f64) -> (f64, f64, f64, f64, f64) {
-        let r = self.0.sample(t);
-        (r.pose[0], r.pose[1], r.pose[2], r.v, r.w)
+    /// sample(t) -> (x_r, y_r, θ_r, v_r, ω_r) or an (n, 5) array
+    ///
+    /// The reference at time t (s), in float64: a tuple for a number, an
+    /// array of rows for an array of times (any array-like of numbers).
+    fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
+        crate::sampled::sample_any(py, &self.0, t)
     }
 
     #[getter]
     fn kind(&self) -> &'static str {
-        match self.0 {
+        let Kind::Analytic(a) = &self.0 else {
+            return "sampled";
+        };
+        match a {
             CoreTrajectory::Constant { .. } => "constant",
             CoreTrajectory::Circle { .. } => "circle",
             CoreTrajectory::FigureEight { .. } => "figure_eight",
@@ -230,7 +236,14 @@ impl Trajectory {
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        match self.0 {
+        let a = match &self.0 {
+            Kind::Analytic(a) => *a,
+            Kind::Sampled(s) => {
+                crate::sampled::sampled_params(&d, s)?;
+                return Ok(d);
+            }
+        };
+        match a {
             CoreTrajectory::Constant { start, v, w } => {
                 d.set_item("v", v)?;
                 d.set_item("w", w)?;
@@ -277,6 +290,9 @@ impl Trajectory {
     }
 
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        if let Kind::Sampled(s) = &self.0 {
+            return Ok(crate::sampled::sampled_repr(s));
+        }
         call_repr("Trajectory", self.kind(), &self.params(py)?)
     }
 }

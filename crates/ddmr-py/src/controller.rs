@@ -9,7 +9,9 @@
 
 use crate::classes::{extract_law, Robot, Trajectory};
 use crate::errors::IntoPy;
+use crate::sampled::{Pick, Prepared};
 use ddmr_core::kinematics::wheels_to_body;
+use ddmr_core::reference::{Reference, Source};
 use ddmr_core::{Command, Controller as CoreController, Pose, Real};
 use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyIndexError, PyValueError};
@@ -133,10 +135,25 @@ fn record<T: Real>(robot: &ddmr_core::Robot<T>, t: T, c: &Command<T>) -> Control
 /// differ in size only by the scalar's width (the LTV law's inline table),
 /// and one lives per Python object, so boxing would buy nothing.
 #[allow(clippy::large_enum_variant)]
-#[derive(Clone, Copy)]
 enum Inner {
-    F64(CoreController<f64>),
-    F32(CoreController<f32>),
+    F64(Parts<f64>),
+    F32(Parts<f32>),
+}
+
+/// A core controller's parts, validated in the run's type; the controller
+/// itself borrows the trajectory's sample buffers, so it is assembled (a
+/// few copies, no checks that can fail) for each call.
+struct Parts<T> {
+    robot: ddmr_core::Robot<T>,
+    law: ddmr_core::Law<T>,
+    trajectory: Prepared<T>,
+    ts: T,
+}
+
+impl<T: Pick> Parts<T> {
+    fn controller(&self) -> PyResult<CoreController<T, Source<'_, T>>> {
+        CoreController::new(self.robot, self.law, self.trajectory.source(), self.ts).py()
+    }
 }
 
 /// Flat outputs of a batch of steps, in the controller's scalar type.
@@ -154,8 +171,8 @@ struct Rows<T> {
 /// A batch's rows and its last command.
 type Stepped<T> = (Rows<T>, Option<Command<T>>);
 
-fn step_rows<T: Real>(
-    ctl: &CoreController<T>,
+fn step_rows<T: Real, R: Reference<T>>(
+    ctl: &CoreController<T, R>,
     q: &[[f64; 3]],
     t: &[f64],
 ) -> Result<Stepped<T>, (usize, ddmr_core::Error)> {
@@ -257,29 +274,31 @@ fn dtype_of(py: Python<'_>, dtype: Option<&Bound<'_, PyAny>>) -> PyResult<&'stat
     }
 }
 
-fn build<T: Real>(
+fn build<T: Pick>(
     robot: &Robot,
     law: ddmr_core::Law<f64>,
     traj: &Trajectory,
     dt: f64,
-) -> PyResult<CoreController<T>> {
-    CoreController::new(
-        robot.0.cast::<T>().py()?,
-        law.cast::<T>().py()?,
-        traj.0.cast::<T>().py()?,
-        T::of_f64(dt),
-    )
-    .py()
+) -> PyResult<Parts<T>> {
+    let parts = Parts {
+        robot: robot.0.cast::<T>().py()?,
+        law: law.cast::<T>().py()?,
+        trajectory: traj.0.prepare::<T>()?,
+        ts: T::of_f64(dt),
+    };
+    parts.controller()?; // validates dt in the run's type
+    Ok(parts)
 }
 
 impl Controller {
     fn step_one(&self, pose: (f64, f64, f64), t: Option<f64>) -> PyResult<ControlStep> {
-        fn go<T: Real>(
-            c: &CoreController<T>,
+        fn go<T: Pick>(
+            parts: &Parts<T>,
             pose: (f64, f64, f64),
             t: Option<f64>,
             k: u64,
         ) -> PyResult<ControlStep> {
+            let c = parts.controller()?;
             let t = match t {
                 Some(t) => T::of_f64(t),
                 None => c.time_of(k),
@@ -392,12 +411,13 @@ impl Controller {
             .map(|r| [r[0], r[1], r[2]])
             .collect();
         let times = tv.as_array().to_vec();
-        fn go<'py, T: Real + numpy::Element>(
+        fn go<'py, T: Pick + numpy::Element>(
             py: Python<'py>,
-            c: &CoreController<T>,
+            parts: &Parts<T>,
             rows: &[[f64; 3]],
             times: &[f64],
         ) -> PyResult<(Bound<'py, PyDict>, Option<ControlStep>)> {
+            let c = &parts.controller()?;
             let (r, last) = py
                 .detach(|| step_rows(c, rows, times))
                 .map_err(|(i, e)| PyValueError::new_err(format!("row {i}: {e}")))?;
@@ -442,8 +462,8 @@ impl Controller {
     #[getter]
     fn dt(&self) -> f64 {
         match &self.inner {
-            Inner::F64(c) => c.ts(),
-            Inner::F32(c) => c.ts().widen(),
+            Inner::F64(p) => p.ts,
+            Inner::F32(p) => p.ts.widen(),
         }
     }
 

@@ -14,6 +14,7 @@ mod conventions;
 mod errors;
 mod ltv;
 mod primitives;
+mod sampled;
 mod simulate;
 
 use pyo3::prelude::*;
@@ -26,6 +27,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     classes::register(m)?;
     controller::register(m)?;
     ltv::register(m)?;
+    sampled::register(m)?;
     primitives::register(m)?;
     simulate::register(m)?;
     batch::register(m)?;

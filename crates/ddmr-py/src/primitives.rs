@@ -13,8 +13,8 @@ use numpy::{Element, PyArrayDyn, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-trait Scalar: Real + Element {}
-impl<T: Real + Element> Scalar for T {}
+trait Scalar: Real + Element + crate::sampled::Pick {}
+impl<T: Real + Element + crate::sampled::Pick> Scalar for T {}
 
 fn robot_t<T: Real>(r: &Robot) -> PyResult<ddmr_core::Robot<T>> {
     r.0.cast::<T>().py()
@@ -294,7 +294,9 @@ fn trajectory_sample_t<'py, T: Scalar>(
     traj: &Trajectory,
     t: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let traj = traj.0.cast::<T>().py()?;
+    use ddmr_core::reference::Reference;
+    let prepared = traj.0.prepare::<T>()?;
+    let traj = prepared.source();
     let t = read_vec::<T>(t, "t")?;
     let data: Vec<T> = t
         .iter()
@@ -326,10 +328,11 @@ fn controller_step_t<'py, T: Scalar>(
     q: &Bound<'py, PyAny>,
     t: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let prepared = trajectory.0.prepare::<T>()?;
     let ctl = ddmr_core::Controller::new(
         robot_t::<T>(robot)?,
         extract_law(law)?.cast::<T>().py()?,
-        trajectory.0.cast::<T>().py()?,
+        prepared.source(),
         T::of_f64(dt),
     )
     .py()?;

@@ -39,7 +39,10 @@ impl<T: Real> Buffers<T> {
 
     /// Runs `samples` steps; on a core error keeps what was recorded and
     /// returns the error with the failing step's index.
-    fn run(mut sim: Simulation<T>, samples: usize) -> (Self, Option<(usize, ddmr_core::Error)>) {
+    fn run<R: ddmr_core::reference::Reference<T>>(
+        mut sim: Simulation<T, R>,
+        samples: usize,
+    ) -> (Self, Option<(usize, ddmr_core::Error)>) {
         let mut b = Self::with_capacity(samples);
         for k in 0..samples {
             let r = match sim.step() {
@@ -62,7 +65,7 @@ impl<T: Real> Buffers<T> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn simulate_t<'py, T: Real + Element>(
+fn simulate_t<'py, T: crate::sampled::Pick + Element>(
     py: Python<'py>,
     trajectory: &Trajectory,
     law: Law<f64>,
@@ -77,13 +80,8 @@ fn simulate_t<'py, T: Real + Element>(
         Some(p) => p.0.cast::<T>().py()?,
         None => robot_t,
     };
-    let ctl = Controller::new(
-        robot_t,
-        law.cast::<T>().py()?,
-        trajectory.0.cast::<T>().py()?,
-        T::of_f64(dt),
-    )
-    .py()?;
+    let traj = trajectory.0.prepare::<T>()?;
+    let ctl = Controller::new(robot_t, law.cast::<T>().py()?, traj.source(), T::of_f64(dt)).py()?;
     let q0 = Pose::new(T::of_f64(q0.0), T::of_f64(q0.1), T::of_f64(q0.2));
     let sim = Simulation::with_plant(ctl, plant_t, q0).py()?;
     let (b, err) = py.detach(|| Buffers::run(sim, samples));

@@ -247,9 +247,37 @@ class TrajectoryParams:
                 "a": positive("a", c(p["a"])),
                 "period": positive("period", c(p["period"])),
             }
+        elif kind == "sampled":
+            v = _sampled_columns(p, dtype)
         else:
             raise ValueError(f"unknown trajectory kind {kind!r}")
         return cls(kind, v)
+
+
+def _sampled_columns(p: dict, dtype: type) -> dict:
+    """``Sampled::new`` on the stored columns rounded to ``dtype``: at least 2
+    samples, every value finite, t strictly increasing."""
+    with np.errstate(over="ignore"):
+        cols = {k: np.asarray(p[k], dtype=np.float64).astype(dtype) for k in SAMPLED_COLUMNS}
+    t = cols["t"]
+    if len(t) < 2:
+        raise ValueError(f"t must be at least 2 samples, got {float(len(t))!r}")
+    for k in SAMPLED_COLUMNS:
+        bad = ~np.isfinite(cols[k])
+        if bad.any():
+            raise ValueError(f"{k} must be finite at every sample, got {float(cols[k][bad][0])!r}")
+        if k == "t":
+            up = ~(t[1:] > t[:-1])
+            if up.any():
+                first = float(t[1:][up][0])
+                raise ValueError(
+                    f"t must be strictly increasing (no repeated times), got {first!r}"
+                )
+    return cols
+
+
+#: The columns of a sampled path, in the core's order.
+SAMPLED_COLUMNS = ("t", "x", "y", "theta", "v", "w")
 
 
 def stack_robots(robots: list[RobotParams]) -> RobotParams:

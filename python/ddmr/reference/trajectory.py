@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ddmr.reference import math
+from ddmr.reference import math, sampled
 from ddmr.reference.params import TrajectoryParams
 from ddmr.reference.vectors import Pose, RefPoint
 
@@ -145,6 +145,8 @@ def sample(traj: TrajectoryParams, t: NDArray) -> RefPoint:
     t = np.asarray(t)
     if any(np.result_type(v) != t.dtype for v in traj.values.values()):
         raise TypeError("trajectory parameters and t must share one dtype")
+    if traj.kind == "sampled":
+        return sampled.sample(traj.values, t)
     if traj.kind == "constant":
         return constant(**traj.values, t=t)
     if traj.kind == "circle":

@@ -1,0 +1,49 @@
+//! What a controller tracks: anything that gives the reference at time t.
+//!
+//! The analytic [`Trajectory`] is a plain `Copy` value; a [`Sampled`] path
+//! borrows caller-owned buffers. [`Reference`] lets the controller and the
+//! simulation take either without allocation or dynamic dispatch, and
+//! [`Source`] holds either where one type must serve both (the binding).
+
+use crate::real::Real;
+use crate::sampled::Sampled;
+use crate::trajectory::{RefPoint, Trajectory};
+
+/// The reference pose and feed-forward speeds at time t (s).
+pub trait Reference<T> {
+    /// The reference at time `t`.
+    fn sample(&self, t: T) -> RefPoint<T>;
+}
+
+impl<T: Real> Reference<T> for Trajectory<T> {
+    #[inline]
+    fn sample(&self, t: T) -> RefPoint<T> {
+        Trajectory::sample(self, t)
+    }
+}
+
+impl<T: Real> Reference<T> for Sampled<'_, T> {
+    #[inline]
+    fn sample(&self, t: T) -> RefPoint<T> {
+        Sampled::sample(self, t)
+    }
+}
+
+/// An analytic trajectory or a sampled path.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Source<'a, T> {
+    /// One of the analytic shapes.
+    Analytic(Trajectory<T>),
+    /// Samples in caller-owned buffers.
+    Sampled(Sampled<'a, T>),
+}
+
+impl<T: Real> Reference<T> for Source<'_, T> {
+    #[inline]
+    fn sample(&self, t: T) -> RefPoint<T> {
+        match self {
+            Source::Analytic(a) => a.sample(t),
+            Source::Sampled(s) => s.sample(t),
+        }
+    }
+}
