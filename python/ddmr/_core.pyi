@@ -1,7 +1,7 @@
 """Type stubs for the Rust extension ``ddmr._core`` (see crates/ddmr-py)."""
 
 from collections.abc import Iterator
-from typing import Any, Literal
+from typing import Any, Literal, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -63,9 +63,12 @@ class Trajectory:
     ) -> Trajectory: ...
     @staticmethod
     def lemniscate(a: float, period: float, center: tuple[float, float]) -> Trajectory: ...
+    @overload
     def sample(self, t: float) -> tuple[float, float, float, float, float]: ...
+    @overload
+    def sample(self, t: ArrayLike) -> NDArray[np.float64]: ...
     @property
-    def kind(self) -> Literal["constant", "circle", "figure_eight", "lemniscate"]: ...
+    def kind(self) -> Literal["constant", "circle", "figure_eight", "lemniscate", "sampled"]: ...
     @property
     def params(self) -> dict[str, Any]: ...
 
@@ -235,3 +238,26 @@ class Controller:
     def law(self) -> Gains | Law: ...
     @property
     def trajectory(self) -> Trajectory: ...
+
+def sampled_path(
+    t: ArrayLike, x: ArrayLike, y: ArrayLike, theta: ArrayLike, v: ArrayLike, w: ArrayLike
+) -> Trajectory: ...
+def sampled_derive(
+    t: ArrayLike,
+    x: ArrayLike,
+    y: ArrayLike,
+    theta: ArrayLike | None,
+    need_v: bool,
+    need_w: bool,
+    dtype: _DType,
+) -> dict[str, _Array]: ...
+def plan_waypoints(
+    x: ArrayLike,
+    y: ArrayLike,
+    robot: Robot,
+    max_speed: float,
+    max_accel: float,
+    wheel_fraction: float,
+    samples: int,
+    dtype: _DType,
+) -> dict[str, _Array]: ...

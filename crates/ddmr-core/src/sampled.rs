@@ -18,6 +18,7 @@ use crate::real::Real;
 use crate::tracking::wrap_angle;
 use crate::trajectory::RefPoint;
 use crate::{math, Pose};
+use core::cmp::Ordering;
 
 /// A sampled reference borrowing six equally long columns. θ is continuous
 /// (unwrapped: consecutive samples differ by less than π), so that linear
@@ -45,7 +46,8 @@ fn check_times<T: Real>(t: &[T]) -> Result<(), Error> {
         return Err(Error::invalid("t", "at least 2 samples", t.len() as f64));
     }
     all_finite("t", t)?;
-    if let Some(w) = t.windows(2).find(|w| !(w[1] > w[0])) {
+    // All finite here, so "not increasing" is plain <=.
+    if let Some(w) = t.windows(2).find(|w| w[1] <= w[0]) {
         return Err(Error::invalid(
             "t",
             "strictly increasing (no repeated times)",
@@ -116,7 +118,8 @@ impl<'a, T: Real> Sampled<'a, T> {
     /// f = (t − t_i)/(t_{i+1} − t_i) each channel is c_i + (c_{i+1} − c_i)·f.
     pub fn sample(&self, t: T) -> RefPoint<T> {
         let n = self.t.len();
-        if !(t >= self.t[0]) {
+        // Before the first sample, or NaN (which a controller refuses first).
+        if matches!(t.partial_cmp(&self.t[0]), None | Some(Ordering::Less)) {
             return self.at_index(0, true);
         }
         if t > self.t[n - 1] {
@@ -184,14 +187,14 @@ pub fn derive<T: Real>(
         all_finite("theta", theta)?;
     } else {
         let mut prev = T::ZERO;
-        for i in 0..n {
+        for (i, th) in theta.iter_mut().enumerate() {
             let (dx, dy) = (slope(t, x, i), slope(t, y, i));
-            theta[i] = if dx == T::ZERO && dy == T::ZERO {
+            *th = if dx == T::ZERO && dy == T::ZERO {
                 prev
             } else {
                 math::atan2(dy, dx)
             };
-            prev = theta[i];
+            prev = *th;
         }
     }
     for i in 1..n {
@@ -201,9 +204,9 @@ pub fn derive<T: Real>(
         if v.len() != n {
             return Err(Error::invalid("v", "as many samples as t", v.len() as f64));
         }
-        for i in 0..n {
+        for (i, (vi, th)) in v.iter_mut().zip(theta.iter()).enumerate() {
             let (dx, dy) = (slope(t, x, i), slope(t, y, i));
-            v[i] = math::cos(theta[i]) * dx + math::sin(theta[i]) * dy;
+            *vi = math::cos(*th) * dx + math::sin(*th) * dy;
         }
     }
     if let Some(w) = w {

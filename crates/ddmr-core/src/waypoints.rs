@@ -86,7 +86,7 @@ fn second_derivatives<T: Real>(s: &[T], p: &[T], m: &mut [T], c: &mut [T]) {
     }
     // Back substitution (M_{n−1} = 0).
     for i in (1..n - 1).rev() {
-        m[i] = m[i] - c[i] * m[i + 1];
+        m[i] -= c[i] * m[i + 1];
     }
 }
 
@@ -177,7 +177,7 @@ pub fn plan<T: Real>(
         let dx = px[i] - px[i - 1];
         let dy = py[i] - py[i - 1];
         let d = math::sqrt(dx * dx + dy * dy);
-        if !(d > T::ZERO) {
+        if d <= T::ZERO {
             return Err(Error::invalid(
                 "points",
                 "distinct consecutive waypoints",

@@ -21,10 +21,17 @@ def main(args: argparse.Namespace) -> int:
     from ddmr.can.protocol import InputMode
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
     from ddmr.lawspec import parse_law
+    from ddmr.trajectories import from_csv
 
     try:
-        traj = preset(args.trajectory, args.period)
-        period = traj.params.get("period")
+        if args.trajectory.endswith(".csv"):  # a path file: t,x,y[,theta,v,w]
+            if args.period is not None:
+                raise ValueError("period applies to the periodic presets, not to a path file")
+            traj = from_csv(args.trajectory)
+            period = float(traj.params["t"][-1])  # the path's own length in time
+        else:
+            traj = preset(args.trajectory, args.period)
+            period = traj.params.get("period")
         duration = args.duration if args.duration is not None else (period or 30.0)
         cfg = RunConfig(
             trajectory=traj,
@@ -121,9 +128,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_bus_arguments(p)
     p.add_argument(
         "--trajectory",
-        choices=tuple(PRESETS),
         default="figure-eight",
-        help="; ".join(f"{k}: {v[0]}" for k, v in PRESETS.items()),
+        help="; ".join(f"{k}: {v[0]}" for k, v in PRESETS.items())
+        + "; or FILE.csv, a path file with columns t,x,y[,theta,v,w]",
     )
     p.add_argument("--period", type=float, default=None, help="period of a periodic trajectory, s")
     p.add_argument("--duration", type=float, default=None, help="s (default: one period, or 30)")

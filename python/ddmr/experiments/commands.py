@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import os
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -12,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from ddmr import closed_loop_poles, desired_poles, simulate, trajectories
-from ddmr._core import Gains, Robot
+from ddmr._core import Gains, Robot, Trajectory
 from ddmr.experiments import compare as cmp
 from ddmr.experiments import paper, report
 from ddmr.experiments.batch import Run, run_batch
@@ -207,8 +208,25 @@ def _reference(name: str):
     }[name]
 
 
+def _path_file(args: argparse.Namespace, command: str):
+    """The ``--trajectory FILE.csv`` reference and its first pose, or None; a bad
+    file is one line on stderr (the caller exits 2)."""
+    if not getattr(args, "trajectory", None):
+        return None
+    try:
+        ref = trajectories.from_csv(args.trajectory)
+    except ValueError as e:
+        print(f"ddmr {command}: {e}", file=sys.stderr)
+        return False
+    x, y, th, _, _ = ref.sample(float(ref.params["t"][0]))
+    return ref, (x, y, th)
+
+
 def _sweep_grid(args: argparse.Namespace) -> int:
-    ref, q0 = _reference(args.reference)
+    path = _path_file(args, "sweep")
+    if path is False:
+        return 2
+    ref, q0 = path if path else _reference(args.reference)
     robot = Robot.turtlebot3_burger() if args.limits == "burger" else Robot(0.033, 0.080)
     if args.gains == "pole_placement":
         grid = list(itertools.product(args.zeta, args.omega_n))
@@ -284,11 +302,13 @@ def _compare_rows(records: list[dict[str, Any]]) -> list[list[Any]]:
     ]
 
 
-def _compare_plots(args: argparse.Namespace) -> list[tuple[str, Path]]:
+def _compare_plots(
+    args: argparse.Namespace, refs: dict[str, Trajectory] | None = None
+) -> list[tuple[str, Path]]:
     from ddmr.experiments import plots
 
     figs = []
-    for ref_name, ref in cmp.references().items():
+    for ref_name, ref in (cmp.references() if refs is None else refs).items():
         q0 = cmp.offset_start(ref, cmp.OFFSETS[0])
         runs = {
             name: simulate(ref, law, robot=cmp.BURGER, q0=q0, duration=args.duration, dt=args.dt)
@@ -334,8 +354,12 @@ def _unconverged(records: list[dict[str, Any]], tol: float = 0.01) -> str:
 
 
 def _compare(args: argparse.Namespace) -> int:
+    path = _path_file(args, "compare")
+    if path is False:
+        return 2
+    refs = {Path(args.trajectory).stem: path[0]} if path else None
     t0 = time.perf_counter()
-    records = cmp.run(args.duration, args.dt, progress=not args.no_progress)
+    records = cmp.run(args.duration, args.dt, progress=not args.no_progress, refs=refs)
     elapsed = time.perf_counter() - t0
     rows = _compare_rows(records)
     print(report.text_table(COMPARE_HEADERS, rows))
@@ -348,7 +372,7 @@ def _compare(args: argparse.Namespace) -> int:
             print(f"  {i}. {law:<18} rank {rank:4.2f}   median {report.fmt(med)}")
     meta = {"duration": args.duration, "dt": args.dt, "offsets": cmp.OFFSETS}
     _write(args, records, meta)
-    figs = _compare_plots(args) if args.plots else []
+    figs = _compare_plots(args, refs) if args.plots else []
     if args.markdown:
         md = [COMPARE_SETUP, "", "## Rankings", ""]
         for m, ranked in rankings.items():
@@ -397,6 +421,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--reference", choices=("paper", "circle", "figure-eight", "lemniscate"), default="paper"
     )
+    p.add_argument(
+        "--trajectory", default=None, help="a path file (CSV: t,x,y[,theta,v,w]) as the reference"
+    )
     p.add_argument("--limits", choices=("none", "burger"), default="none")
     p.add_argument("--duration", type=float, default=20.0, help="seconds (default 20)")
     p.add_argument("--dt", type=float, default=0.01, help="control period, s (default 0.01)")
@@ -409,5 +436,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--duration", type=float, default=60.0, help="seconds (default 60)")
     c.add_argument("--dt", type=float, default=0.01, help="control period, s (default 0.01)")
     c.add_argument("--no-progress", action="store_true", help="no progress bar")
+    c.add_argument(
+        "--trajectory", default=None, help="a path file (CSV: t,x,y[,theta,v,w]) instead"
+    )
     _outputs(c)
     c.set_defaults(func=_compare)

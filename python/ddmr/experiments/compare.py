@@ -108,10 +108,11 @@ def offset_start(reference: Trajectory, offset: Sequence[float]) -> tuple[float,
     )
 
 
-def cases() -> list[dict[str, Any]]:
-    """Every (reference, condition, offset, law) case with its Run."""
+def cases(refs: dict[str, Trajectory] | None = None) -> list[dict[str, Any]]:
+    """Every (reference, condition, offset, law) case with its Run (``refs``:
+    other references than :func:`references`, e.g. a path file's)."""
     out = []
-    for ref_name, ref in references().items():
+    for ref_name, ref in (references() if refs is None else refs).items():
         for cond in CONDITIONS:
             robot = BURGER if cond.limits else BURGER.unlimited()
             plant = robot.with_wheel_radius(robot.wheel_radius * cond.radius_scale)
@@ -136,9 +137,14 @@ def cases() -> list[dict[str, Any]]:
 SETTLE_FLOOR = 1e-3
 
 
-def run(duration: float = 60.0, dt: float = 0.01, progress: bool = False) -> list[dict[str, Any]]:
+def run(
+    duration: float = 60.0,
+    dt: float = 0.01,
+    progress: bool = False,
+    refs: dict[str, Trajectory] | None = None,
+) -> list[dict[str, Any]]:
     """Runs the comparison; one record a case."""
-    cs = cases()
+    cs = cases(refs)
     table = run_batch(
         [c["run"] for c in cs], duration, dt, progress=progress, settle_floor=SETTLE_FLOOR
     )

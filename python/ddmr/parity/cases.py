@@ -102,6 +102,45 @@ def random_trajectory(rng: np.random.Generator) -> Any:
     return t.lemniscate(u(0.1, 3), u(5, 100), (u(-5, 5), u(-5, 5)))
 
 
+def _random_walk(rng: np.random.Generator, m: int) -> tuple:
+    """Times and positions of a wandering robot (some repeated positions: standing still)."""
+    t = np.cumsum(rng.uniform(0.01, 0.5, m)) + rng.uniform(-10, 10)
+    steps = rng.normal(0.0, 0.2, (m, 2))
+    steps[rng.random(m) < 0.1] = 0.0
+    xy = np.cumsum(steps, axis=0) + rng.uniform(-5, 5, 2)
+    return t, xy[:, 0], xy[:, 1]
+
+
+def random_sampled(rng: np.random.Generator) -> Any:
+    """A sampled path with random columns (θ wandering beyond ±π)."""
+    m = int(rng.integers(2, 60))
+    t, x, y = _random_walk(rng, m)
+    th = np.cumsum(rng.uniform(-1.0, 1.0, m)) + rng.uniform(-10, 10)
+    return ddmr._core.sampled_path(t, x, y, th, rng.uniform(-1, 1, m), rng.uniform(-2, 2, m))
+
+
+def random_derive(rng: np.random.Generator, m: int) -> dict:
+    """``m`` positions over time, with or without headings."""
+    t, x, y = _random_walk(rng, m)
+    theta = None if rng.random() < 0.5 else np.cumsum(rng.uniform(-3, 3, m))
+    return {"t": t, "x": x, "y": y, "theta": theta}
+
+
+def random_plan(rng: np.random.Generator, samples: int) -> dict:
+    """Waypoints, limits and a robot for a plan of ``samples`` samples."""
+    m = int(rng.integers(2, 12))
+    pts = np.cumsum(rng.uniform(-1.0, 1.0, (m, 2)) + 0.05, axis=0)
+    return {
+        "x": pts[:, 0],
+        "y": pts[:, 1],
+        "robot": random_robot(rng),
+        "max_speed": float(rng.uniform(0.05, 2.0)),
+        "max_accel": float(rng.uniform(0.05, 3.0)),
+        "wheel_fraction": float(rng.uniform(0.1, 1.0)),
+        "samples": samples,
+    }
+
+
 def random_cases(rng: np.random.Generator, n: int, dtype: str) -> list[tuple[str, dict]]:
     """Batches of ``n`` random rows for every primitive in :data:`PRIMITIVES`
     (``law_command`` and ``controller_step`` once per kind of law)."""
@@ -123,6 +162,13 @@ def random_cases(rng: np.random.Generator, n: int, dtype: str) -> list[tuple[str
         e, v_r, w_r = m((n, 3), 1.0), m((n,), 1.0), m((n,), 2.0)
         cases.append(("law_command", {"law": law, "e": e, "v_r": v_r, "w_r": w_r}))
     cases.append(("trajectory_sample", {"trajectory": random_trajectory(rng), "t": steps}))
+    path = random_sampled(rng)
+    span = path.params["t"]
+    t_path = rng.uniform(span[0] - 1.0, span[-1] + 1.0, n).astype(t)
+    t_path[: min(n, len(span))] = span[: min(n, len(span))]  # on the samples, too
+    cases.append(("trajectory_sample", {"trajectory": path, "t": t_path}))
+    cases.append(("sampled_derive", random_derive(rng, max(n, 2))))
+    cases.append(("plan_waypoints", random_plan(rng, max(n, 3))))
     for kind in range(len(LAW_KINDS)):
         step = {
             "robot": random_robot(rng),

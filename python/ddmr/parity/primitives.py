@@ -19,9 +19,11 @@ from ddmr.reference import kinematics as r_kinematics
 from ddmr.reference import law as r_law
 from ddmr.reference import math as r_math
 from ddmr.reference import odometry as r_odometry
+from ddmr.reference import sampled as r_sampled
 from ddmr.reference import saturation as r_saturation
 from ddmr.reference import tracking as r_tracking
 from ddmr.reference import trajectory as r_trajectory
+from ddmr.reference import waypoints as r_waypoints
 from ddmr.reference.params import (
     GainParams,
     LawParams,
@@ -132,6 +134,45 @@ def _ref_odometry(robot: Any, q0: tuple, positions: NDArray, dtype: str) -> dict
     return {"q": np.array([[p.x, p.y, p.theta] for p in poses], dtype=ft).reshape(-1, 3)}
 
 
+def _core_derive(t, x, y, theta, dtype) -> dict:
+    try:
+        return dict(_core.sampled_derive(t, x, y, theta, True, True, dtype))
+    except ValueError as e:
+        return {"error": str(e)}
+
+
+def _ref_derive(t, x, y, theta, dtype) -> dict:
+    ft = np.dtype(dtype).type
+    c = lambda a: np.asarray(a, dtype=np.float64).astype(ft)  # noqa: E731
+    try:
+        th = None if theta is None else c(theta)
+        return r_sampled.derive(c(t), c(x), c(y), th, True, True)
+    except ValueError as e:
+        return {"error": str(e)}
+
+
+def _core_plan(x, y, robot, max_speed, max_accel, wheel_fraction, samples, dtype) -> dict:
+    try:
+        return dict(
+            _core.plan_waypoints(x, y, robot, max_speed, max_accel, wheel_fraction, samples, dtype)
+        )
+    except ValueError as e:
+        return {"error": str(e)}
+
+
+def _ref_plan(x, y, robot, max_speed, max_accel, wheel_fraction, samples, dtype) -> dict:
+    ft = np.dtype(dtype).type
+    try:
+        r = RobotParams.of(robot, ft)
+        px = np.asarray(x, dtype=np.float64).astype(ft)
+        py = np.asarray(y, dtype=np.float64).astype(ft)
+        return r_waypoints.plan(
+            px, py, r, cast(max_speed, ft), cast(max_accel, ft), cast(wheel_fraction, ft), samples
+        )
+    except ValueError as e:
+        return {"error": str(e)}
+
+
 def _wires(rows: list) -> dict:
     return {
         "id": np.array([w[0] for w in rows], dtype=np.uint16),
@@ -216,6 +257,8 @@ PRIMITIVES: dict[str, Primitive] = {
         ),
         Primitive("controller_step", _core_step, _ref_step),
         Primitive("odometry_track", _core_odometry, _ref_odometry),
+        Primitive("sampled_derive", _core_derive, _ref_derive),
+        Primitive("plan_waypoints", _core_plan, _ref_plan),
         Primitive("can_set_input_vel", _core_set_input_vel, _ref_set_input_vel),
     ]
 }

@@ -46,7 +46,7 @@ def sample(cols: dict, t: NDArray) -> RefPoint:
 
 
 def slope(t: NDArray, c: NDArray) -> NDArray:
-    """(c_b − c_a)/(t_b − t_a) with (a, b) = (i−1, i+1) inside, (0, 1) and (n−2, n−1) at the ends."""
+    """(c_b − c_a)/(t_b − t_a): (a, b) = (i−1, i+1) inside, (0, 1) and (n−2, n−1) at the ends."""
     n = len(t)
     i = np.arange(n)
     a = np.clip(i - 1, 0, n - 2)
