@@ -1,10 +1,50 @@
 """Type stubs for the Rust extension ``ddmr._core`` (see crates/ddmr-py)."""
 
 from collections.abc import Iterator
-from typing import Any, Literal, overload
+from typing import Any, Literal, final, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "DEFAULT_TS",
+    "DEFAULT_V_MIN",
+    "CanCodecError",
+    "ControlStep",
+    "Controller",
+    "Gains",
+    "Law",
+    "Odometry",
+    "Robot",
+    "Trajectory",
+    "WheelPair",
+    "__version__",
+    "body_to_wheels",
+    "can_decode",
+    "can_encode",
+    "can_messages",
+    "can_set_input_vel",
+    "controller_step",
+    "gains_at",
+    "law_command",
+    "law_ltv",
+    "libm_atan2",
+    "libm_cos",
+    "libm_sin",
+    "odometry_track",
+    "plan_waypoints",
+    "run_metrics",
+    "sampled_derive",
+    "sampled_path",
+    "saturate",
+    "simulate",
+    "simulate_batch",
+    "tracking_error",
+    "trajectory_sample",
+    "unicycle_rk4",
+    "wheels_to_body",
+    "wrap_angle",
+]
 
 __version__: str
 DEFAULT_TS: float
@@ -13,15 +53,16 @@ DEFAULT_V_MIN: float
 _DType = Literal["float64", "float32"]
 _Array = NDArray[np.floating[Any]]
 
+@final
 class Robot:
-    def __init__(
-        self,
+    def __new__(
+        cls,
         wheel_radius: float,
         half_track: float | None = None,
         max_wheel_speed: float | None = None,
         *,
         wheel_separation: float | None = None,
-    ) -> None: ...
+    ) -> Robot: ...
     @property
     def wheel_separation(self) -> float: ...
     @staticmethod
@@ -35,6 +76,7 @@ class Robot:
     def with_wheel_radius(self, wheel_radius: float) -> Robot: ...
     def unlimited(self) -> Robot: ...
 
+@final
 class Gains:
     @staticmethod
     def explicit(k1: float, k2: float, k3: float) -> Gains: ...
@@ -48,6 +90,7 @@ class Gains:
     @property
     def params(self) -> dict[str, float]: ...
 
+@final
 class Trajectory:
     @staticmethod
     def constant(v: float, w: float, start: tuple[float, float, float]) -> Trajectory: ...
@@ -104,6 +147,7 @@ def simulate(
     plant: Robot | None = None,
 ) -> dict[str, Any]: ...
 
+@final
 class Law:
     @staticmethod
     def linear(gains: Gains) -> Law: ...
@@ -165,8 +209,9 @@ def can_decode(
 ) -> tuple[int, str, bool, dict[str, Any]]: ...
 def can_messages() -> list[tuple[str, int, int, bool]]: ...
 
+@final
 class Odometry:
-    def __init__(self, robot: Robot, q0: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None: ...
+    def __new__(cls, robot: Robot, q0: tuple[float, float, float] = ...) -> Odometry: ...
     def update(self, right_rev: float, left_rev: float) -> tuple[float, float, float]: ...
     def reset(self, q: tuple[float, float, float]) -> None: ...
     @property
@@ -178,18 +223,20 @@ def odometry_track(
     robot: Robot, q0: tuple[float, float, float], positions: _Array, dtype: _DType
 ) -> _Array: ...
 
+@final
 class WheelPair:
     """A wheel pair, right wheel first (rad/s)."""
 
-    def __init__(self, right: float, left: float) -> None: ...
+    def __new__(cls, right: float, left: float) -> WheelPair: ...
     @property
     def right(self) -> float: ...
     @property
     def left(self) -> float: ...
     def __len__(self) -> int: ...
-    def __getitem__(self, i: int) -> float: ...
+    def __getitem__(self, key: int, /) -> float: ...
     def __iter__(self) -> Iterator[float]: ...
 
+@final
 class ControlStep:
     """One control step: the wheel command and what a firmware would log."""
 
@@ -210,17 +257,18 @@ class ControlStep:
     @property
     def saturated(self) -> bool: ...
 
+@final
 class Controller:
     """A tracking controller for the caller's own loop."""
 
-    def __init__(
-        self,
+    def __new__(
+        cls,
         robot: Robot,
         law: Gains | Law,
         trajectory: Trajectory,
         dt: float = ...,
         dtype: object = None,
-    ) -> None: ...
+    ) -> Controller: ...
     def step(self, pose: tuple[float, float, float], t: float | None = None) -> ControlStep: ...
     def step_many(self, poses: ArrayLike, t: ArrayLike) -> dict[str, Any]: ...
     def reset(self) -> None: ...

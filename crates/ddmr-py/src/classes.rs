@@ -20,6 +20,19 @@ fn call_repr(class: &str, kind: &str, params: &Bound<'_, PyDict>) -> PyResult<St
     Ok(format!("{class}.{kind}({})", args.join(", ")))
 }
 
+/// A differential-drive robot: two driven wheels on one axle.
+///
+/// Args:
+///     wheel_radius (float): r in m, finite and > 0.
+///     half_track (float): the paper's b in m (the wheels are 2b apart),
+///         finite and > 0. Give it or wheel_separation, not both.
+///     max_wheel_speed (float | None): the wheel-speed limit in rad/s at the
+///         wheel, finite and > 0; None for unlimited.
+///     wheel_separation (float): the full distance 2b between the wheels in m
+///         (ROS's wheel_separation, WPILib's track width), finite and > 0.
+///
+/// Wheel pairs are right wheel first everywhere. Raises ValueError naming
+/// the argument and its allowed range.
 #[pyclass(frozen, module = "ddmr._core", name = "Robot")]
 #[derive(Clone, Copy)]
 pub struct Robot(pub CoreRobot<f64>);
@@ -47,28 +60,42 @@ impl Robot {
         self.0.half_track() * 2.0
     }
 
+    /// turtlebot3_burger() -> Robot
+    ///
+    /// ROBOTIS TurtleBot3 Burger: r = 0.033 m, wheel separation 0.160 m, and
+    /// a wheel limit of 0.22/0.033 rad/s (its published 0.22 m/s top speed).
     #[staticmethod]
     fn turtlebot3_burger() -> Self {
         Robot(CoreRobot::turtlebot3_burger())
     }
 
+    /// Wheel radius r (m).
     #[getter]
     fn wheel_radius(&self) -> f64 {
         self.0.wheel_radius()
     }
+    /// Half-track b (m): half the distance between the wheels, the paper's b.
     #[getter]
     fn half_track(&self) -> f64 {
         self.0.half_track()
     }
+    /// Wheel-speed limit (rad/s at the wheel), or None if unlimited.
     #[getter]
     fn max_wheel_speed(&self) -> Option<f64> {
         self.0.max_wheel_speed()
     }
 
+    /// with_wheel_radius(wheel_radius) -> Robot
+    ///
+    /// The same robot with another wheel radius (m, finite and > 0): the plant
+    /// of a wheel-radius-mismatch experiment.
     fn with_wheel_radius(&self, wheel_radius: f64) -> PyResult<Self> {
         Ok(Robot(self.0.with_wheel_radius(wheel_radius).py()?))
     }
 
+    /// unlimited() -> Robot
+    ///
+    /// The same robot without a wheel-speed limit.
     fn unlimited(&self) -> Self {
         Robot(self.0.unlimited())
     }
@@ -90,17 +117,31 @@ impl Robot {
     }
 }
 
+/// The gains k1, k2, k3 of the paper's law, eq. (16), in one of three forms.
+///
+/// Build with Gains.explicit, Gains.pole_placement or Gains.scheduled; pass
+/// it wherever a law goes (simulate, Controller, run_batch).
 #[pyclass(frozen, module = "ddmr._core", name = "Gains")]
 #[derive(Clone, Copy)]
 pub struct Gains(pub CoreGains<f64>);
 
 #[pymethods]
 impl Gains {
+    /// explicit(k1, k2, k3) -> Gains
+    ///
+    /// Fixed gains, as in the paper's tables: k1 (1/s) on e1, k2 (1/(m·s)) on
+    /// e2 (times sign(v_r)), k3 (1/s) on e3; each finite and > 0.
     #[staticmethod]
     fn explicit(k1: f64, k2: f64, k3: f64) -> PyResult<Self> {
         Ok(Gains(CoreGains::explicit(k1, k2, k3).py()?))
     }
 
+    /// pole_placement(zeta, omega_n, v_min=0.001) -> Gains
+    ///
+    /// Eq. (17): k1 = k3 = 2ζω_n, k2 = (ω_n² − ω_r²)/max(|v_r|, v_min),
+    /// recomputed at every step from the reference speeds. zeta in (0, 1];
+    /// omega_n (rad/s) finite and > 0; v_min (m/s) finite and > 0, the floor
+    /// that keeps k2 finite as the reference stops.
     #[staticmethod]
     #[pyo3(signature = (zeta, omega_n, v_min=gains::DEFAULT_V_MIN))]
     fn pole_placement(zeta: f64, omega_n: f64, v_min: f64) -> PyResult<Self> {
@@ -109,17 +150,24 @@ impl Gains {
         ))
     }
 
+    /// scheduled(zeta, g) -> Gains
+    ///
+    /// Klančar's schedule ω_n = sqrt(ω_r² + g·v_r²): k1 = k3 = 2ζω_n,
+    /// k2 = g·|v_r|. zeta in (0, 1]; g (1/m²) finite and > 0.
     #[staticmethod]
     fn scheduled(zeta: f64, g: f64) -> PyResult<Self> {
         Ok(Gains(CoreGains::scheduled(zeta, g).py()?))
     }
 
-    /// (k1, k2, k3) at reference speeds (v_r, ω_r).
+    /// at(v_r, w_r) -> (k1, k2, k3)
+    ///
+    /// The gains at reference speeds v_r (m/s) and ω_r (rad/s).
     fn at(&self, v_r: f64, w_r: f64) -> (f64, f64, f64) {
         let k = self.0.at(v_r, w_r);
         (k.k1, k.k2, k.k3)
     }
 
+    /// The form's name, as the constructor that built it.
     #[getter]
     fn kind(&self) -> &'static str {
         match self.0 {
@@ -129,6 +177,7 @@ impl Gains {
         }
     }
 
+    /// The stored parameters, by the constructor's argument names.
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -164,12 +213,22 @@ impl Gains {
     }
 }
 
+/// A reference trajectory: where the robot should be at time t, and the
+/// feed-forward speeds (v_r, ω_r) that keep it there.
+///
+/// Build one with ddmr.trajectories (analytic shapes, sampled paths,
+/// waypoints, CSV files); sample(t) evaluates it. Times in s, lengths in m,
+/// angles in rad.
 #[pyclass(frozen, module = "ddmr._core", name = "Trajectory")]
 #[derive(Clone)]
 pub struct Trajectory(pub Kind);
 
 #[pymethods]
 impl Trajectory {
+    /// constant(v, w, start) -> Trajectory
+    ///
+    /// Driven by constant v (m/s) and ω (rad/s) from start = (x, y, θ): the
+    /// paper's reference, an exact arc (a line when w = 0).
     #[staticmethod]
     fn constant(v: f64, w: f64, start: (f64, f64, f64)) -> PyResult<Self> {
         Ok(Trajectory(Kind::Analytic(
@@ -177,6 +236,10 @@ impl Trajectory {
         )))
     }
 
+    /// line(speed, heading, start) -> Trajectory
+    ///
+    /// A straight line from start = (x, y) along heading (rad) at speed (m/s;
+    /// negative drives it in reverse).
     #[staticmethod]
     fn line(speed: f64, heading: f64, start: (f64, f64)) -> PyResult<Self> {
         Ok(Trajectory(Kind::Analytic(
@@ -184,6 +247,10 @@ impl Trajectory {
         )))
     }
 
+    /// circle(radius, speed, center, phase, clockwise) -> Trajectory
+    ///
+    /// A circle of radius (m, > 0) about center = (x, y) at speed (m/s), from
+    /// polar angle phase (rad); ω_r = ±speed/radius.
     #[staticmethod]
     fn circle(
         radius: f64,
@@ -197,6 +264,10 @@ impl Trajectory {
         )))
     }
 
+    /// figure_eight(center, amplitude, period) -> Trajectory
+    ///
+    /// Klančar's figure-eight x = cx + ax·sin(Ωt), y = cy + ay·sin(2Ωt),
+    /// Ω = 2π/period: center (m), amplitude = (ax, ay) (m, > 0), period (s, > 0).
     #[staticmethod]
     fn figure_eight(center: (f64, f64), amplitude: (f64, f64), period: f64) -> PyResult<Self> {
         Ok(Trajectory(Kind::Analytic(
@@ -205,6 +276,10 @@ impl Trajectory {
         )))
     }
 
+    /// lemniscate(a, period, center) -> Trajectory
+    ///
+    /// A lemniscate of Gerono x = cx + a·cos(Ωt), y = cy + a·sin(Ωt)·cos(Ωt):
+    /// half-width a (m, > 0), period (s, > 0), center (m).
     #[staticmethod]
     fn lemniscate(a: f64, period: f64, center: (f64, f64)) -> PyResult<Self> {
         Ok(Trajectory(Kind::Analytic(
@@ -220,6 +295,7 @@ impl Trajectory {
         crate::sampled::sample_any(py, &self.0, t)
     }
 
+    /// The form's name, as the constructor that built it.
     #[getter]
     fn kind(&self) -> &'static str {
         let Kind::Analytic(a) = &self.0 else {
@@ -233,6 +309,7 @@ impl Trajectory {
         }
     }
 
+    /// The stored parameters, by the constructor's argument names.
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -297,36 +374,58 @@ impl Trajectory {
     }
 }
 
-/// A tracking law other than the paper's gain forms (which are `Gains`).
+/// A tracking law: the paper's (Law.linear), Kanayama's, RAMSETE, a fixed
+/// gain matrix, or the LTV law (ddmr.controllers.ltv).
+///
+/// Pass it (or a Gains) wherever a law goes: simulate, Controller,
+/// run_batch. Raises ValueError naming a parameter out of its range.
 #[pyclass(frozen, module = "ddmr._core", name = "Law")]
 #[derive(Clone, Copy)]
 pub struct Law(pub ddmr_core::Law<f64>);
 
 #[pymethods]
 impl Law {
-    /// The paper's linear law with `gains` (what passing a `Gains` means).
+    /// linear(gains) -> Law
+    ///
+    /// The paper's law, eqs. (12) + (16), with these Gains (what passing
+    /// the Gains itself means).
     #[staticmethod]
     fn linear(gains: PyRef<'_, Gains>) -> Self {
         Law(ddmr_core::Law::Linear(gains.0))
     }
 
+    /// kanayama(kx, ky, kth) -> Law
+    ///
+    /// Kanayama et al. (1990): v = v_r·cos e3 + Kx·e1,
+    /// ω = ω_r + v_r·(Ky·e2 + Kθ·sin e3); kx (1/s), ky (1/m²), kth (1/m), each
+    /// finite and > 0.
     #[staticmethod]
     fn kanayama(kx: f64, ky: f64, kth: f64) -> PyResult<Self> {
         Ok(Law(ddmr_core::Law::kanayama(kx, ky, kth).py()?))
     }
 
+    /// ramsete(b, zeta) -> Law
+    ///
+    /// The Samson-style nonlinear law as WPILib's RAMSETE:
+    /// k = 2ζ·sqrt(ω_r² + b·v_r²), v = v_r·cos e3 + k·e1,
+    /// ω = ω_r + k·e3 + b·v_r·sinc(e3)·e2; b (1/m²) finite and > 0, zeta in (0, 1].
     #[staticmethod]
     fn ramsete(b: f64, zeta: f64) -> PyResult<Self> {
         Ok(Law(ddmr_core::Law::ramsete(b, zeta).py()?))
     }
 
-    /// A 2×3 gain matrix, rows (v, ω), columns (e1, e2, e3).
+    /// matrix_gain(k) -> Law
+    ///
+    /// Feed-forward plus K·e for a 2×3 gain matrix k (rows v, ω; columns
+    /// e1, e2, e3), every entry finite: v = v_r·cos e3 + (K·e)₀,
+    /// ω = ω_r + (K·e)₁.
     #[staticmethod]
     fn matrix_gain(k: [[f64; 3]; 2]) -> PyResult<Self> {
         let m = nalgebra::Matrix2x3::new(k[0][0], k[0][1], k[0][2], k[1][0], k[1][1], k[1][2]);
         Ok(Law(ddmr_core::Law::matrix_gain(m).py()?))
     }
 
+    /// The form's name, as the constructor that built it.
     #[getter]
     fn kind(&self) -> &'static str {
         match self.0 {
@@ -338,6 +437,7 @@ impl Law {
         }
     }
 
+    /// The stored parameters, by the constructor's argument names.
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
