@@ -86,6 +86,37 @@ impl<'a, T: Real> Sampled<'a, T> {
         })
     }
 
+    /// The same columns, checking only their lengths (O(1)): for columns
+    /// [`Sampled::new`] has accepted once and that cannot have changed since
+    /// (the binding validates when a path is made and then steps it at every
+    /// tick). On columns that break `new`'s rules it samples wrongly but never
+    /// panics.
+    pub fn prevalidated(
+        t: &'a [T],
+        x: &'a [T],
+        y: &'a [T],
+        theta: &'a [T],
+        v: &'a [T],
+        w: &'a [T],
+    ) -> Result<Self, Error> {
+        if t.len() < 2 {
+            return Err(Error::invalid("t", "at least 2 samples", t.len() as f64));
+        }
+        for (name, c) in [("x", x), ("y", y), ("theta", theta), ("v", v), ("w", w)] {
+            if c.len() != t.len() {
+                return Err(Error::invalid(name, "as many samples as t", c.len() as f64));
+            }
+        }
+        Ok(Self {
+            t,
+            x,
+            y,
+            theta,
+            v,
+            w,
+        })
+    }
+
     /// The number of samples.
     pub fn len(&self) -> usize {
         self.t.len()
@@ -128,8 +159,13 @@ impl<'a, T: Real> Sampled<'a, T> {
         if t == self.t[n - 1] {
             return self.at_index(n - 1, false);
         }
-        // 1 <= p <= n - 1 because t_0 <= t < t_{n-1}.
-        let i = self.t.partition_point(|&ti| ti <= t) - 1;
+        // 1 <= p <= n - 1 because t_0 <= t < t_{n-1} (clamped all the same,
+        // so that columns breaking the rules cannot index out of bounds).
+        let i = self
+            .t
+            .partition_point(|&ti| ti <= t)
+            .saturating_sub(1)
+            .min(n - 2);
         let f = (t - self.t[i]) / (self.t[i + 1] - self.t[i]);
         let lerp = |c: &[T]| c[i] + (c[i + 1] - c[i]) * f;
         RefPoint {

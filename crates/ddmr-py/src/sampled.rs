@@ -24,9 +24,15 @@ pub struct Columns<T> {
 }
 
 impl<T: Real> Columns<T> {
+    /// Every rule of `Sampled::new` (O(n)): once, when a run is prepared.
     fn view(&self) -> Result<Sampled<'_, T>, Error> {
         let [t, x, y, th, v, w] = &self.cols;
         Sampled::new(t, x, y, th, v, w)
+    }
+    /// The view of columns `view` has accepted (O(1)): at every step.
+    fn trusted(&self) -> Result<Sampled<'_, T>, Error> {
+        let [t, x, y, th, v, w] = &self.cols;
+        Sampled::prevalidated(t, x, y, th, v, w)
     }
 }
 
@@ -109,8 +115,8 @@ impl<T: Pick> Prepared<T> {
     pub fn source(&self) -> Source<'_, T> {
         match self {
             Prepared::Analytic(a) => Source::Analytic(*a),
-            // Validated in `prepare`.
-            Prepared::Sampled(s) => match T::pick(s).view() {
+            // Validated in `prepare`; the columns are immutable behind the Arc.
+            Prepared::Sampled(s) => match T::pick(s).trusted() {
                 Ok(v) => Source::Sampled(v),
                 Err(_) => unreachable!("validated by Kind::prepare"),
             },
