@@ -395,8 +395,9 @@ COMPARE_SETUP = f"""## Setup
   Burger's wheels into their limit.
 - Laws: the paper's with eq. (17) gains (ζ = 0.7, ω_n = 2) and with Klančar's
   scheduled gains (ζ = 0.9, g = 85); Kanayama et al. (Kx = 10, Ky = 64,
-  Kθ = 16); RAMSETE (b = 2, ζ = 0.7); and the paper's law with a 2×3 K from
-  python-control's `place` at the reference's initial (v_r, ω_r).
+  Kθ = 16); RAMSETE (b = 2, ζ = 0.7); the paper's law with a 2×3 K from
+  python-control's `place` at the reference's initial (v_r, ω_r); and the
+  LTV unicycle law (LQR gains scheduled on v_r, WPILib's Q and R).
 - Conditions: no wheel limit; the Burger's limit (6.67 rad/s); the limit
   with wheels 3 % larger than the controller assumes (feedback of the true
   pose); and the limit with the loop closed through the wheel encoders
