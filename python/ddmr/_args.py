@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
@@ -129,3 +130,23 @@ def step_count(
             f"got {duration:g}/{dt:g} = {ratio:.6g}"
         )
     return duration, dt, round(ratio)
+
+
+def radians(name: str, value: float, stacklevel: int = 3) -> float:
+    """``value`` unchanged, with a UserWarning when it looks like degrees.
+
+    Every angle of the API is in radians; one beyond ±2π as a start heading
+    or a phase is legal (it is the same direction) but far more often 45
+    meant as degrees. Warn, don't fail: a wound-up heading is valid input.
+    """
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        return value  # type: ignore[return-value]  # the entry point's own check names it
+    v = float(value)
+    if math.isfinite(v) and abs(v) > 2 * math.pi:
+        warnings.warn(
+            f"{name} = {value!r} rad is beyond ±2π: angles are in radians "
+            f"(for degrees use math.radians({value!r}) = {math.radians(v):.6g})",
+            UserWarning,
+            stacklevel=stacklevel,
+        )
+    return v

@@ -9,19 +9,28 @@ from __future__ import annotations
 import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ddmr import _core
-from ddmr._args import MAX_STEPS, dtype_name, finite_tuple, real, step_count
+from ddmr._args import MAX_STEPS, dtype_name, finite_tuple, radians, real, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
+from ddmr._deprecated import resolve_law
 
-__all__ = ["MAX_SAMPLES", "MAX_STEPS", "SimResult", "SimulationError", "simulate"]
+__all__ = ["MAX_SAMPLES", "MAX_STEPS", "SimResult", "SimulationError", "WheelArrays", "simulate"]
 
 #: Upper bound on samples in one run: :data:`ddmr._args.MAX_STEPS` steps and
 #: the sample after the last one.
 MAX_SAMPLES = MAX_STEPS + 1
+
+
+class WheelArrays(NamedTuple):
+    """A wheel pair of arrays, right wheel first (the column order of ``wheel``)."""
+
+    right: NDArray
+    left: NDArray
 
 
 @dataclass(frozen=True)
@@ -39,7 +48,7 @@ class SimResult:
     u_ref: NDArray  #: (n+1, 2) reference speeds (v_r, ω_r)
     e: NDArray  #: (n+1, 3) tracking error (e1, e2, e3), eq. (10)
     u_cmd: NDArray  #: (n+1, 2) the law's (v, ω) demand, before saturation
-    wheel: NDArray  #: (n+1, 2) wheel commands (θ̇_R, θ̇_L), rad/s, after saturation
+    wheel: NDArray  #: (n+1, 2) wheel commands, right first (θ̇_R, θ̇_L), rad/s, after saturation
     u: NDArray  #: (n+1, 2) body speeds (v, ω) the plant's wheels produce
     saturated: NDArray  #: (n+1,) whether the wheel limit scaled the command
     dt: float = field(default=0.01)
@@ -53,6 +62,11 @@ class SimResult:
         """
         e = self.e.astype(np.float64)
         return np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1])
+
+    @property
+    def wheels(self) -> WheelArrays:
+        """The wheel commands by name: ``.right`` and ``.left`` (rad/s), views of ``wheel``."""
+        return WheelArrays(self.wheel[:, 0], self.wheel[:, 1])
 
     @property
     def time_saturated(self) -> float:
@@ -145,7 +159,7 @@ def check_runs(runs: object) -> None:
 
 def simulate(
     trajectory: Trajectory,
-    gains: Gains | Law,
+    law: Gains | Law | None = None,
     robot: Robot | None = None,
     q0: Sequence[float] = (0.0, 0.0, 0.0),
     duration: float = 10.0,
@@ -153,21 +167,24 @@ def simulate(
     *,
     plant: Robot | None = None,
     dtype: object = np.float64,
+    gains: Gains | Law | None = None,
 ) -> SimResult:
     """Simulates the closed loop from ``q0`` for ``duration`` seconds.
 
     Args:
         trajectory: the reference, from :mod:`ddmr.trajectories`.
-        gains: the paper's law with these :class:`ddmr.Gains`, or any
+        law: the paper's law with these :class:`ddmr.Gains`, or any
             :class:`ddmr.Law` (see :mod:`ddmr.controllers`).
         robot: the robot the controller assumes; TurtleBot3 Burger by default.
-        q0: initial pose (x, y, θ).
+        q0: initial pose (x, y, θ) in m, m, rad (a UserWarning if |θ| > 2π:
+            degrees by mistake?).
         duration: simulated time (s); the run has ``round(duration/dt)``
             steps and one more sample at the end.
         dt: control period and RK4 step (s), the firmware's Ts.
         plant: the robot the wheels really belong to, if it differs from
             ``robot`` (e.g. a wheel-radius mismatch).
         dtype: ``np.float64`` or ``np.float32`` (the microcontroller's type).
+        gains: deprecated alias of ``law`` (DeprecationWarning).
 
     Raises:
         TypeError, ValueError: an argument is of the wrong kind or out of
@@ -182,12 +199,14 @@ def simulate(
             ``KeyboardInterrupt``, not a ``SimulationError``, so that
             ``except ValueError`` cannot swallow a user's Ctrl-C.
     """
-    check_kinds(trajectory=trajectory, gains=gains, robot=robot, plant=plant)
+    law = resolve_law("simulate", law, gains)
+    check_kinds(trajectory=trajectory, gains=law, robot=robot, plant=plant, gains_name="law")
     robot = Robot.turtlebot3_burger() if robot is None else robot
     duration, dt, steps = step_count(duration, dt)
     q0 = finite_tuple("q0", q0, 3)
+    radians("q0[2] (heading)", q0[2])
     d = dtype_name(dtype)
-    out = _core.simulate(trajectory, gains, robot, q0, steps + 1, dt, d, plant)
+    out = _core.simulate(trajectory, law, robot, q0, steps + 1, dt, d, plant)
     error = out.pop("error")
     interrupt = out.pop("interrupt")
     result = SimResult(**out, dt=dt)

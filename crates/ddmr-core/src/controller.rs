@@ -4,6 +4,7 @@ use crate::error::{positive, Error};
 use crate::kinematics::body_to_wheels;
 use crate::law::Law;
 use crate::real::Real;
+use crate::reference::Reference;
 use crate::robot::Robot;
 use crate::saturation::saturate;
 use crate::tracking::tracking_error;
@@ -38,25 +39,23 @@ pub struct Command<T> {
 /// `f64` (see [`Controller::clock`]): a `f32` time `k·Ts` would stop
 /// advancing after 36 h at 100 Hz (its spacing exceeds Ts), and a `f32` Ts
 /// (0.01 is 0.009999999776) drifts 2.2e-8 s a second.
+///
+/// `R` is what it tracks: an analytic [`Trajectory`] by default, or any
+/// [`Reference`] (a sampled path borrowing the caller's buffers).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Controller<T> {
+pub struct Controller<T, R = Trajectory<T>> {
     robot: Robot<T>,
     law: Law<T>,
-    trajectory: Trajectory<T>,
+    trajectory: R,
     ts: T,
     period: f64,
 }
 
-impl<T: Real> Controller<T> {
+impl<T: Real, R: Reference<T>> Controller<T, R> {
     /// A controller running every `ts` seconds (finite and > 0), the clock's
     /// period being `ts` itself. A `f32` firmware that wants its clock
     /// exact passes the period as `f64` to [`Controller::with_period`].
-    pub fn new(
-        robot: Robot<T>,
-        law: Law<T>,
-        trajectory: Trajectory<T>,
-        ts: T,
-    ) -> Result<Self, Error> {
+    pub fn new(robot: Robot<T>, law: Law<T>, trajectory: R, ts: T) -> Result<Self, Error> {
         Self::with_period(robot, law, trajectory, positive("dt", ts)?.widen())
     }
 
@@ -65,7 +64,7 @@ impl<T: Real> Controller<T> {
     pub fn with_period(
         robot: Robot<T>,
         law: Law<T>,
-        trajectory: Trajectory<T>,
+        trajectory: R,
         ts: f64,
     ) -> Result<Self, Error> {
         let period = positive("dt", ts)?;
@@ -87,7 +86,7 @@ impl<T: Real> Controller<T> {
         &self.law
     }
     /// The reference trajectory.
-    pub fn trajectory(&self) -> &Trajectory<T> {
+    pub fn trajectory(&self) -> &R {
         &self.trajectory
     }
     /// The control period Ts (s), in `T` (the RK4 step of a simulation).

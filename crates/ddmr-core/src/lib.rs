@@ -21,8 +21,12 @@
 //! - [`tracking`]: the error model, eq. (10), with heading wrapping.
 //! - [`gains`]: explicit, pole-placement (eq. 17) and scheduled gains.
 //! - [`law`]: the feed-forward plus linear feedback law, eqs. (12)+(16).
+//! - [`ltv`]: the LTV unicycle law's interpolated LQR gain table.
 //! - [`saturation`]: curvature-keeping wheel-speed limits.
 //! - [`trajectory`]: analytic reference trajectories.
+//! - [`sampled`]: references from data (borrowed sample buffers).
+//! - [`waypoints`]: a spline and speed profile through waypoints.
+//! - [`reference`]: what a controller tracks (analytic or sampled).
 //! - [`controller`]: the fixed-rate step a firmware calls every Ts.
 //! - [`sim`]: the closed loop (controller + RK4 plant) for simulation.
 //! - [`can`]: the CAN frame (11- or 29-bit ids) and the protocol-neutral codec error.
@@ -41,15 +45,19 @@ pub mod gains;
 pub mod integrate;
 pub mod kinematics;
 pub mod law;
+pub mod ltv;
 pub mod math;
 pub mod metrics;
 pub mod odometry;
 pub mod real;
+pub mod reference;
 pub mod robot;
+pub mod sampled;
 pub mod saturation;
 pub mod sim;
 pub mod tracking;
 pub mod trajectory;
+pub mod waypoints;
 
 pub use controller::{Command, Controller};
 pub use error::Error;

@@ -10,9 +10,13 @@ mod arrays;
 mod batch;
 mod can;
 mod classes;
+mod controller;
+mod conventions;
 mod errors;
 mod guard;
+mod ltv;
 mod primitives;
+mod sampled;
 mod simulate;
 
 use pyo3::prelude::*;
@@ -24,6 +28,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_TS", ddmr_core::controller::DEFAULT_TS)?;
     m.add("DEFAULT_V_MIN", ddmr_core::gains::DEFAULT_V_MIN)?;
     classes::register(m)?;
+    controller::register(m)?;
+    ltv::register(m)?;
+    sampled::register(m)?;
     primitives::register(m)?;
     simulate::register(m)?;
     batch::register(m)?;

@@ -13,8 +13,8 @@ use numpy::{Element, PyArrayDyn, PyReadonlyArrayDyn};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-trait Scalar: Real + Element {}
-impl<T: Real + Element> Scalar for T {}
+trait Scalar: Real + Element + crate::sampled::Pick {}
+impl<T: Real + Element + crate::sampled::Pick> Scalar for T {}
 
 fn robot_t<T: Real>(r: &Robot) -> PyResult<ddmr_core::Robot<T>> {
     r.0.cast::<T>().py()
@@ -294,7 +294,9 @@ fn trajectory_sample_t<'py, T: Scalar>(
     traj: &Trajectory,
     t: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let traj = traj.0.cast::<T>().py()?;
+    use ddmr_core::reference::Reference;
+    let prepared = traj.0.prepare::<T>()?;
+    let traj = prepared.source();
     let t = read_vec::<T>(t, "t")?;
     let data: Vec<T> = t
         .iter()
@@ -322,7 +324,9 @@ fn trajectory_sample_clock_t<'py, T: Scalar>(
     traj: &Trajectory,
     t: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let traj = traj.0.cast::<T>().py()?;
+    use ddmr_core::reference::Reference;
+    let prepared = traj.0.prepare::<T>()?;
+    let traj = prepared.source();
     let t = read_vec::<f64>(t, "t")?;
     let data: Vec<T> = t
         .iter()
@@ -346,16 +350,17 @@ fn trajectory_sample_clock<'py>(
     dispatch!(dtype, trajectory_sample_clock_t(py, &trajectory, t))
 }
 
-fn controller_t<T: Scalar>(
+/// The controller of one call; it borrows `prepared`'s samples.
+fn controller_t<'a, T: Scalar>(
     robot: &Robot,
     law: &Bound<'_, PyAny>,
-    trajectory: &Trajectory,
+    prepared: &'a crate::sampled::Prepared<T>,
     dt: f64,
-) -> PyResult<ddmr_core::Controller<T>> {
+) -> PyResult<ddmr_core::Controller<T, ddmr_core::reference::Source<'a, T>>> {
     ddmr_core::Controller::with_period(
         robot_t::<T>(robot)?,
         extract_law(law)?.cast::<T>().py()?,
-        trajectory.0.cast::<T>().py()?,
+        prepared.source(),
         dt,
     )
     .py()
@@ -415,7 +420,8 @@ fn controller_step_t<'py, T: Scalar>(
     q: &Bound<'py, PyAny>,
     t: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let ctl = controller_t::<T>(robot, law, trajectory, dt)?;
+    let prepared = trajectory.0.prepare::<T>()?;
+    let ctl = controller_t::<T>(robot, law, &prepared, dt)?;
     let q = read_rows::<T, 3>(q, "q")?;
     let t = read_vec::<T>(t, "t")?;
     let n = same_len(&[("q", q.len()), ("t", t.len())])?;
@@ -431,7 +437,8 @@ fn controller_step_at_t<'py, T: Scalar>(
     q: &Bound<'py, PyAny>,
     k: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let ctl = controller_t::<T>(robot, law, trajectory, dt)?;
+    let prepared = trajectory.0.prepare::<T>()?;
+    let ctl = controller_t::<T>(robot, law, &prepared, dt)?;
     let q = read_rows::<T, 3>(q, "q")?;
     let k = read_vec::<u64>(k, "k")?;
     let n = same_len(&[("q", q.len()), ("k", k.len())])?;

@@ -54,7 +54,11 @@ impl<T: Real> Buffers<T> {
 
     /// Runs up to `samples` steps into buffers with room for them; on a core
     /// error or a signal keeps what was recorded and says why it stopped.
-    fn run(&mut self, mut sim: Simulation<T>, samples: usize) -> Option<Stop> {
+    fn run<R: ddmr_core::reference::Reference<T>>(
+        &mut self,
+        mut sim: Simulation<T, R>,
+        samples: usize,
+    ) -> Option<Stop> {
         let b = self;
         for k in 0..samples {
             if k % SIGNAL_CHECK_STEPS == SIGNAL_CHECK_STEPS - 1 {
@@ -82,7 +86,7 @@ impl<T: Real> Buffers<T> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn simulate_t<'py, T: Real + Element>(
+fn simulate_t<'py, T: crate::sampled::Pick + Element>(
     py: Python<'py>,
     trajectory: &Trajectory,
     law: Law<f64>,
@@ -97,13 +101,8 @@ fn simulate_t<'py, T: Real + Element>(
         Some(p) => p.0.cast::<T>().py()?,
         None => robot_t,
     };
-    let ctl = Controller::with_period(
-        robot_t,
-        law.cast::<T>().py()?,
-        trajectory.0.cast::<T>().py()?,
-        dt,
-    )
-    .py()?;
+    let traj = trajectory.0.prepare::<T>()?;
+    let ctl = Controller::with_period(robot_t, law.cast::<T>().py()?, traj.source(), dt).py()?;
     let q0 = Pose::new(T::of_f64(q0.0), T::of_f64(q0.1), T::of_f64(q0.2));
     let sim = Simulation::with_plant(ctl, plant_t, q0).py()?;
     let mut b = Buffers::<T>::try_with_capacity(samples)?;

@@ -23,13 +23,22 @@ def main(args: argparse.Namespace) -> int:
     from ddmr.can.presets import preset
     from ddmr.can.protocol import InputMode
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
+    from ddmr.lawspec import parse_law
+    from ddmr.trajectories import from_csv
 
-    traj = preset(args.trajectory, args.period)
-    period = traj.params.get("period")
+    if args.trajectory.endswith(".csv"):  # a path file: t,x,y[,theta,v,w]
+        if args.period is not None:
+            raise ValueError("period applies to the periodic presets, not to a path file")
+        traj = from_csv(args.trajectory)
+        period = float(traj.params["t"][-1])  # the path's own length in time
+    else:
+        traj = preset(args.trajectory, args.period)
+        period = traj.params.get("period")
     duration = args.duration if args.duration is not None else (period or 30.0)
+    law = parse_law(args.law, 1.0 / args.rate) if args.law else Gains.scheduled(args.zeta, args.g)
     cfg = RunConfig(
         trajectory=traj,
-        gains=Gains.scheduled(args.zeta, args.g),
+        law=law,
         robot=Robot.turtlebot3_burger(),
         duration=duration,
         start=tuple(args.start),
@@ -104,10 +113,17 @@ def _start_emulator(stack: ExitStack, args: argparse.Namespace):
     return emu
 
 
+def _trajectory_name(text: str) -> str:
+    """A preset's name in either spelling (figure-eight, figure_eight), or a path file."""
+    from ddmr.cli import name
+
+    return text if text.lower().endswith(".csv") else name(text)
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
     from ddmr.can.presets import PRESETS
-    from ddmr.cli import name, output_file
+    from ddmr.cli import output_file
 
     p = sub.add_parser(
         "run",
@@ -121,10 +137,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_bus_arguments(p)
     p.add_argument(
         "--trajectory",
-        type=name,
-        choices=tuple(PRESETS),
+        type=_trajectory_name,
         default="figure-eight",
-        help="; ".join(f"{k}: {v[0]}" for k, v in PRESETS.items()),
+        help="; ".join(f"{k}: {v[0]}" for k, v in PRESETS.items())
+        + "; or FILE.csv, a path file with columns t,x,y[,theta,v,w]",
     )
     p.add_argument("--period", type=float, default=None, help="period of a periodic trajectory, s")
     p.add_argument("--duration", type=float, default=None, help="s (default: one period, or 30)")
@@ -132,6 +148,13 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_robot_arguments(p, "where the robot stands at start-up")
     p.add_argument("--zeta", type=float, default=0.9, help="scheduled gains' ζ (0.9)")
     p.add_argument("--g", type=float, default=85.0, help="scheduled gains' g (85)")
+    p.add_argument(
+        "--law",
+        default=None,
+        help="any law as NAME[:key=value,...], e.g. ltv:v_max=0.3 or ramsete:b=2,zeta=0.7 "
+        "(scheduled, pole_placement, explicit, kanayama, ramsete, ltv; default: "
+        "scheduled with --zeta and --g)",
+    )
     p.add_argument("--input-mode", choices=("passthrough", "vel-ramp"), default="passthrough")
     p.add_argument("--vel-limit", type=float, default=None, help="drives' vel_limit, rev/s")
     p.add_argument("--dtype", choices=("float64", "float32"), default="float64")

@@ -18,14 +18,13 @@ import math
 import sys
 import threading
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 
 import can
-import numpy as np
 
-from ddmr import _core
-from ddmr._args import dtype_name, finite_tuple
-from ddmr._core import Gains, Odometry, Robot, Trajectory
+from ddmr._args import dtype_name, finite_tuple, radians
+from ddmr._core import Controller, Gains, Law, Odometry, Robot, Trajectory
+from ddmr._deprecated import gains_alias, resolve_law
 from ddmr.can.axis import AxisBus, BusCounters, ODriveAxis
 from ddmr.can.bus import START
 from ddmr.can.logs import LineLog
@@ -64,10 +63,13 @@ class RunError(RuntimeError):
 
 @dataclass(frozen=True)
 class RunConfig:
-    """What to track and how. Lengths in m, angles in rad, times in s."""
+    """What to track and how. Lengths in m, angles in rad, times in s.
+
+    ``gains`` is the deprecated alias of ``law`` (DeprecationWarning).
+    """
 
     trajectory: Trajectory
-    gains: Gains
+    law: Gains | Law = None  # type: ignore[assignment]  # required: checked in __post_init__
     robot: Robot = field(default_factory=Robot.turtlebot3_burger)
     duration: float = 60.0
     start: tuple[float, float, float] = START  #: where the robot stands
@@ -80,8 +82,11 @@ class RunConfig:
     startup_timeout: float = 5.0
     heartbeat_timeout: float = 0.5  #: abort if an axis is silent this long
     dtype: str = "float64"  #: the controller's scalar (float32 as on a Cortex-M4F)
+    gains: InitVar[Gains | Law | None] = None
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, gains: Gains | Law | None) -> None:
+        object.__setattr__(self, "law", resolve_law("RunConfig", self.law, gains, stacklevel=4))
+
         def need(name: str, ok: bool, allowed: str) -> None:
             if not ok:
                 raise ValueError(f"{name} must be {allowed}, got {getattr(self, name)!r}")
@@ -111,6 +116,7 @@ class RunConfig:
         need("startup_timeout", self.startup_timeout > 0, "> 0 s")
         need("heartbeat_timeout", self.heartbeat_timeout > 0, "> 0 s")
         object.__setattr__(self, "start", finite_tuple("start", self.start, 3))
+        radians("start[2] (heading)", self.start[2], stacklevel=4)
         object.__setattr__(self, "dtype", dtype_name(self.dtype))
 
     @property
@@ -125,6 +131,9 @@ class RunConfig:
             return self.vel_limit
         w = self.robot.max_wheel_speed
         return 10.0 if w is None else 1.05 * w / math.tau
+
+
+gains_alias(RunConfig, "RunConfig")
 
 
 @dataclass(frozen=True)
@@ -241,8 +250,7 @@ def run(
     reason = "finished"
     steps = 0
     status_every = max(1, round(cfg.rate / 2))
-    q_buf = np.zeros((1, 3))
-    t_buf = np.zeros(1)
+    ctl = Controller(cfg.robot, cfg.law, cfg.trajectory, dt, cfg.dtype)
     try:
         _startup(ab, axes, cfg)
         odo.update(right.encoder.pos, left.encoder.pos)  # type: ignore[union-attr]
@@ -267,29 +275,19 @@ def run(
             pr, pl = right.encoder.pos, left.encoder.pos  # type: ignore[union-attr]
             q = odo.update(pr, pl)
             t = loop.t
-            q_buf[0] = q
-            t_buf[0] = t
-            out = _core.controller_step(
-                cfg.robot,
-                cfg.gains,
-                cfg.trajectory,
-                dt,
-                q_buf.astype(cfg.dtype),
-                t_buf.astype(cfg.dtype),
-                cfg.dtype,
-            )
-            w_r, w_l = (float(x) for x in out["wheel"][0])
+            out = ctl.step(q, t)
+            w_r, w_l = out.wheel
             right.set_input_vel(w_r, cfg.dtype)
             left.set_input_vel(w_l, cfg.dtype)
-            e = out["e"][0]
+            e = out.e
             pos_e = math.hypot(float(e[0]), float(e[1]))
             sum_e2 += pos_e * pos_e
             max_e = max(max_e, pos_e)
-            q_ref = tuple(float(x) for x in out["reference"][0][:3])
+            q_ref = out.q_ref
             steps += 1
             if log is not None:
                 err = (float(x) for x in e)
-                sat = int(out["saturated"][0])
+                sat = int(out.saturated)
                 log.write((t, now, *q, *q_ref, *err, w_r, w_l, pr, pl, sat, now - loop.deadline))
             if status is not None and steps % status_every == 0:
                 status(

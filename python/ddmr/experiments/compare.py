@@ -1,7 +1,7 @@
 """Every tracking law on the same references, limits and disturbances.
 
-No single peer library puts the paper's law, Kanayama's, the RAMSETE law
-and a generic pole placer side by side under one simulator and one set of
+No single peer library puts the paper's law, Kanayama's, the RAMSETE law,
+a generic pole placer and the LTV (LQR) unicycle law side by side under one simulator and one set of
 metrics; this does, with one long table and a ranking per metric.
 """
 
@@ -66,6 +66,10 @@ def laws(reference: Trajectory) -> dict[str, Gains | Law]:
         out["placed K"] = controllers.placed(0.7, 2.0, v0, w0)
     else:
         warnings.warn(extras.missing("control", "the 'placed K' law") + "; left out", stacklevel=2)
+    if extras.installed("scipy"):  # WPILib's defaults; the grid covers Klančar's 0.33 m/s peak
+        out["LTV (LQR)"] = controllers.ltv(v_max=0.4)
+    else:
+        warnings.warn(extras.missing("scipy", "the 'LTV (LQR)' law") + "; left out", stacklevel=2)
     return out
 
 
@@ -102,10 +106,11 @@ def offset_start(reference: Trajectory, offset: Sequence[float]) -> tuple[float,
     )
 
 
-def cases() -> list[dict[str, Any]]:
-    """Every (reference, condition, offset, law) case with its Run."""
+def cases(refs: dict[str, Trajectory] | None = None) -> list[dict[str, Any]]:
+    """Every (reference, condition, offset, law) case with its Run (``refs``:
+    other references than :func:`references`, e.g. a path file's)."""
     out = []
-    for ref_name, ref in references().items():
+    for ref_name, ref in (references() if refs is None else refs).items():
         for cond in CONDITIONS:
             robot = BURGER if cond.limits else BURGER.unlimited()
             plant = robot.with_wheel_radius(robot.wheel_radius * cond.radius_scale)
@@ -130,9 +135,14 @@ def cases() -> list[dict[str, Any]]:
 SETTLE_FLOOR = 1e-3
 
 
-def run(duration: float = 60.0, dt: float = 0.01, progress: bool = False) -> list[dict[str, Any]]:
+def run(
+    duration: float = 60.0,
+    dt: float = 0.01,
+    progress: bool = False,
+    refs: dict[str, Trajectory] | None = None,
+) -> list[dict[str, Any]]:
     """Runs the comparison; one record a case."""
-    cs = cases()
+    cs = cases(refs)
     table = run_batch(
         [c["run"] for c in cs], duration, dt, progress=progress, settle_floor=SETTLE_FLOOR
     )

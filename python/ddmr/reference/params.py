@@ -129,7 +129,7 @@ class GainParams:
 
 @dataclass(frozen=True)
 class LawParams:
-    """A tracking law (``'linear'``, ``'kanayama'``, ``'ramsete'``, ``'matrix_gain'``).
+    """A tracking law (``'linear'``, ``'kanayama'``, ``'ramsete'``, ``'matrix_gain'``, ``'ltv'``).
 
     ``gains`` holds the linear law's gain form; ``values`` the other laws'
     parameters (``K`` as ((K00, K01, K02), (K10, K11, K12))).
@@ -156,21 +156,40 @@ class LawParams:
         elif kind == "matrix_gain":
             rows = tuple(tuple(finite("K", cast(x, dtype)) for x in row) for row in p["K"])
             v = {"K": rows}
+        elif kind == "ltv":
+            v = _ltv_table(p, dtype)
         else:
             raise ValueError(f"unknown law {kind!r}")
         return cls(kind, v)
 
 
+def _ltv_table(p: dict, dtype: type) -> dict:
+    """``GainTable::cast``: each stored value rounded and validated again."""
+
+    def axis(prefix: str) -> tuple:
+        start = finite(f"{prefix}_start", cast(p[f"{prefix}_start"], dtype))
+        step = cast(p[f"{prefix}_step"], dtype)
+        n = int(p[f"{prefix}_nodes"])
+        if n > 1:
+            positive(f"{prefix}_step", step)
+        return (start, step, n)
+
+    k = np.array([[[cast(x, dtype) for x in row] for row in m] for m in p["K"]], dtype=dtype)
+    if not np.all(np.isfinite(k)):
+        raise ValueError(f"K must be finite, got {float(k[~np.isfinite(k)][0])!r}")
+    return {"v": axis("v"), "w": axis("w"), "K": k.reshape(-1, 2, 3)}
+
+
 def stack_laws(laws: list[LawParams]) -> LawParams:
     """Laws of one kind and dtype as one record of ``(B,)`` arrays, for a batch.
 
-    The linear law's gains are not stacked: a run samples them over its time
-    grid (see :mod:`ddmr.reference.sim`).
+    The linear and LTV laws' gains are not stacked: a run samples them over
+    its time grid (see :mod:`ddmr.reference.sim`).
     """
     kind = laws[0].kind
     if any(law.kind != kind for law in laws):
         raise ValueError("a batch steps laws of one kind")
-    if kind == "linear":
+    if kind in ("linear", "ltv"):
         return LawParams(kind, {})
     if kind == "matrix_gain":
         k = tuple(
@@ -228,9 +247,37 @@ class TrajectoryParams:
                 "a": positive("a", c(p["a"])),
                 "period": positive("period", c(p["period"])),
             }
+        elif kind == "sampled":
+            v = _sampled_columns(p, dtype)
         else:
             raise ValueError(f"unknown trajectory kind {kind!r}")
         return cls(kind, v)
+
+
+def _sampled_columns(p: dict, dtype: type) -> dict:
+    """``Sampled::new`` on the stored columns rounded to ``dtype``: at least 2
+    samples, every value finite, t strictly increasing."""
+    with np.errstate(over="ignore"):
+        cols = {k: np.asarray(p[k], dtype=np.float64).astype(dtype) for k in SAMPLED_COLUMNS}
+    t = cols["t"]
+    if len(t) < 2:
+        raise ValueError(f"t must be at least 2 samples, got {float(len(t))!r}")
+    for k in SAMPLED_COLUMNS:
+        bad = ~np.isfinite(cols[k])
+        if bad.any():
+            raise ValueError(f"{k} must be finite at every sample, got {float(cols[k][bad][0])!r}")
+        if k == "t":
+            up = ~(t[1:] > t[:-1])
+            if up.any():
+                first = float(t[1:][up][0])
+                raise ValueError(
+                    f"t must be strictly increasing (no repeated times), got {first!r}"
+                )
+    return cols
+
+
+#: The columns of a sampled path, in the core's order.
+SAMPLED_COLUMNS = ("t", "x", "y", "theta", "v", "w")
 
 
 def stack_robots(robots: list[RobotParams]) -> RobotParams:
