@@ -105,7 +105,7 @@ def test_simulate_rejects_wrong_types():
     traj, gains = _ok()
     with pytest.raises(TypeError, match=r"trajectory must be a ddmr.Trajectory"):
         ddmr.simulate("circle", gains)
-    with pytest.raises(TypeError, match=r"gains must be a ddmr.Gains"):
+    with pytest.raises(TypeError, match=r"law must be a ddmr.Gains"):
         ddmr.simulate(traj, (1, 2, 3))
 
 

@@ -106,7 +106,7 @@ CASES = [
     (["run", *VIRTUAL, "--left-node", "x"], "run", "argument --left-node: invalid int value"),
     (["run", *VIRTUAL, "--start", "1", "2", "nan"], "run", "start must be a sequence of 3"),
     (["run", *VIRTUAL, "--start", "1", "2"], "run", "argument --start: expected 3 arguments"),
-    (["run", *VIRTUAL, "--trajectory", "eight"], "run", "argument --trajectory: invalid choice"),
+    (["run", *VIRTUAL, "--trajectory", "eight"], "run", "trajectory must be one of figure-eight,"),
     (["run", *VIRTUAL, "--input-mode", "torque"], "run", "argument --input-mode: invalid"),
     (["run", *VIRTUAL, "--dtype", "float16"], "run", "argument --dtype: invalid choice"),
     (["run", *VIRTUAL, "--log", f"{MISSING}/run.csv"], "run", "argument --log: no folder"),
@@ -313,7 +313,7 @@ def test_compare_without_python_control_leaves_placed_k_out_with_one_line(monkey
         "installed: pip install 'ddmr[experiments]'; left out\n"
     )
     assert "placed K" not in out.out
-    laws = {"paper, eq. (17)", "paper, scheduled", "Kanayama", "RAMSETE"}
+    laws = {"paper, eq. (17)", "paper, scheduled", "Kanayama", "RAMSETE", "LTV (LQR)"}
     assert all(law in out.out for law in laws)
     n = len(compare.references()) * len(compare.CONDITIONS) * len(compare.OFFSETS) * len(laws)
     assert f"\n{n} runs of 1 s" in out.out

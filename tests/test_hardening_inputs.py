@@ -258,13 +258,14 @@ ENTRIES: dict[str, Entry] = {
     "Trajectory.sample": Entry(
         lambda trajectory, t: trajectory.sample(t),
         {"trajectory": TRAJECTORIES, "t": floats(0, 1e5)},
-        {"t": BAD_SCALAR},
+        # A list of times is an array of times (sample takes arrays).
+        {"t": BAD_SCALAR.filter(lambda v: not isinstance(v, list))},
     ),
     "simulate": Entry(
         ddmr.simulate,
         {
             "trajectory": TRAJECTORIES,
-            "gains": LAWS,
+            "law": LAWS,
             "robot": st.none() | ROBOTS,
             "q0": sequences(3, floats(-2, 2)),
             "duration": floats(0.02, 1.0),
@@ -274,7 +275,7 @@ ENTRIES: dict[str, Entry] = {
         },
         {
             "trajectory": NOT_A_CLASS,
-            "gains": NOT_A_CLASS,
+            "law": NOT_A_CLASS,
             "robot": NOT_A_CLASS.filter(lambda v: v is not None),
             "q0": bad_sequences(3),
             "duration": BAD_SCALAR | below(0.0) | st.just(1e12),
@@ -283,6 +284,34 @@ ENTRIES: dict[str, Entry] = {
             "dtype": BAD_DTYPE,
         },
         may_overflow=True,  # a robot's ten-metre wheels may well overflow float32
+    ),
+    "Controller": Entry(
+        ddmr.Controller,
+        {
+            "robot": ROBOTS,
+            "law": LAWS,
+            "trajectory": TRAJECTORIES,
+            "dt": floats(0.005, 0.02),
+            "dtype": DTYPE,
+        },
+        {
+            "robot": NOT_A_CLASS,
+            "law": NOT_A_CLASS,
+            "trajectory": NOT_A_CLASS,
+            # None is the default period (10 ms), not a bad one.
+            "dt": BAD_SCALAR.filter(lambda v: v is not None) | below(0.0),
+            # None is the Controller's default dtype (float64), not a bad one.
+            "dtype": BAD_DTYPE.filter(lambda v: v is not None),
+        },
+        check=lambda out: isinstance(out, ddmr.Controller),
+    ),
+    "Controller.step": Entry(
+        lambda pose, t: ddmr.Controller(BURGER, GAINS, REF).step(pose, t),
+        {"pose": sequences(3, floats(-2, 2)), "t": floats(0.0, 100.0)},
+        # t=None is the controller's own clock, not a bad time.
+        {"pose": bad_sequences(3), "t": BAD_SCALAR.filter(lambda v: v is not None)},
+        may_overflow=True,
+        check=lambda out: all_finite((out.t, *out.q_ref, *out.e, out.wheel.right, out.wheel.left)),
     ),
     "unicycle_rk4": Entry(
         ddmr.unicycle_rk4,
@@ -518,6 +547,7 @@ def test_every_public_callable_of_ddmr_is_under_test():
     public = {n for n in ddmr.__all__ if callable(getattr(ddmr, n))}
     tested = {n.split(".")[0] for n in ENTRIES} | {"Trajectory", "Law", "SimResult", "Metrics"}
     tested |= {"SimulationError", "trajectories", "controllers", "metrics", "Gains"}
+    tested |= {"ControlStep", "WheelPair"}  # results, not entry points
     assert public <= tested, public - tested
 
 

@@ -33,7 +33,7 @@ def test_simulate_takes_law_and_the_alias_warns_with_the_same_result() -> None:
 def test_both_or_neither_is_a_type_error() -> None:
     with pytest.raises(TypeError, match="not both"), pytest.warns(DeprecationWarning):
         ddmr.simulate(TRAJ, LAW, gains=LAW)
-    with pytest.raises(TypeError, match="missing the tracking law"):
+    with pytest.raises(TypeError, match="the tracking law is missing"):
         ddmr.simulate(TRAJ)
 
 
@@ -48,5 +48,5 @@ def test_records_store_law_and_read_gains_with_a_warning(cls: type) -> None:
     assert old == rec
     with pytest.warns(DeprecationWarning):
         assert rec.gains == LAW
-    with pytest.raises(TypeError, match="missing the tracking law"):
+    with pytest.raises(TypeError, match="the tracking law is missing"):
         cls(trajectory=TRAJ)

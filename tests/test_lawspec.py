@@ -40,7 +40,7 @@ def test_the_ltv_law_is_discretised_for_the_loop_period() -> None:
 @pytest.mark.parametrize(
     "spec, match",
     [
-        ("lqr", "law must be one of scheduled, pole_placement"),
+        ("lqr", "law must be one of scheduled, pole-placement"),
         ("ramsete:c=1", "ramsete takes b, zeta"),
         ("ramsete:b", "ramsete takes b, zeta"),
         ("ramsete:b=fast", "ramsete: b must be a number"),

@@ -141,7 +141,10 @@ def radians(name: str, value: float, stacklevel: int = 3) -> float:
     """
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         return value  # type: ignore[return-value]  # the entry point's own check names it
-    v = float(value)
+    try:
+        v = float(value)
+    except OverflowError:  # an int beyond float: the entry point's check names it
+        return value  # type: ignore[return-value]
     if math.isfinite(v) and abs(v) > 2 * math.pi:
         warnings.warn(
             f"{name} = {value!r} rad is beyond ±2π: angles are in radians "

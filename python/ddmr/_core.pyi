@@ -1,6 +1,6 @@
 """Type stubs for the Rust extension ``ddmr._core`` (see crates/ddmr-py)."""
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from typing import Any, Literal, final, overload
 
 import numpy as np
@@ -21,10 +21,13 @@ __all__ = [
     "__version__",
     "body_to_wheels",
     "can_decode",
+    "can_enums",
+    "can_layout",
     "can_encode",
     "can_messages",
     "can_set_input_vel",
     "controller_step",
+    "controller_step_at",
     "gains_at",
     "law_command",
     "law_ltv",
@@ -41,6 +44,7 @@ __all__ = [
     "simulate_batch",
     "tracking_error",
     "trajectory_sample",
+    "trajectory_sample_clock",
     "unicycle_rk4",
     "wheels_to_body",
     "wrap_angle",
@@ -81,7 +85,7 @@ class Gains:
     @staticmethod
     def explicit(k1: float, k2: float, k3: float) -> Gains: ...
     @staticmethod
-    def pole_placement(zeta: float, omega_n: float, v_min: float = ...) -> Gains: ...
+    def pole_placement(zeta: float, omega_n: float, v_min: float | None = ...) -> Gains: ...
     @staticmethod
     def scheduled(zeta: float, g: float) -> Gains: ...
     def at(self, v_r: float, w_r: float) -> tuple[float, float, float]: ...
@@ -286,10 +290,10 @@ class Controller:
         robot: Robot,
         law: Gains | Law,
         trajectory: Trajectory,
-        dt: float = ...,
+        dt: float | None = None,
         dtype: object = None,
     ) -> Controller: ...
-    def step(self, pose: tuple[float, float, float], t: float | None = None) -> ControlStep: ...
+    def step(self, pose: Sequence[float], t: float | None = None) -> ControlStep: ...
     def step_many(self, poses: ArrayLike, t: ArrayLike) -> dict[str, Any]: ...
     def reset(self) -> None: ...
     @property

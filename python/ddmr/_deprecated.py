@@ -24,7 +24,8 @@ def resolve_law(where: str, law: Any, gains: Any, stacklevel: int = 3) -> Any:
             raise TypeError(f"{where}: give 'law' or its deprecated alias 'gains', not both")
         return gains
     if law is None:
-        raise TypeError(f"{where}: missing the tracking law ('law': a Gains or a Law)")
+        missing = f"{where}: the tracking law is missing"
+        raise TypeError(f"law must be a ddmr.Gains or a ddmr.Law ({missing})")
     return law
 
 

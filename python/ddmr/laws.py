@@ -1,77 +1,100 @@
-"""Tracking laws by name: how a robot file or a command line names a law and its parameters.
+"""Tracking laws by name: the one table every text-to-law path goes through.
 
-One table for every place that builds a law from text, so that a law added
-to ``ddmr.controllers`` is added here once and is then available to robot
-files (``[controller] law = ...``) and to the commands that read them.
-Names use hyphens (``pole-placement``); underscores are accepted too.
+A robot file (``[controller] law = ...``) and the command line
+(``--law NAME[:key=value,...]``, :mod:`ddmr.lawspec`) both build laws here,
+so a law added to :mod:`ddmr.controllers` is added once, in :data:`LAWS`,
+and is then available to both. Names are spelled with hyphens
+(``pole-placement``); underscores are accepted too. Omitted parameters take
+the defaults of :mod:`ddmr.controllers` and :class:`ddmr.Gains`; the LTV law
+is discretised for the loop's own period.
 """
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
-from ddmr import controllers
+from ddmr import _core, controllers
 from ddmr._core import Gains
 
-__all__ = ["LAWS", "LawSpec", "build_law"]
+__all__ = ["LAWS", "LawSpec", "build_law", "law_name"]
 
 
 @dataclass(frozen=True)
 class LawSpec:
-    """A law's constructor and what it is."""
+    """How a law is built from named parameters and the loop period."""
 
-    build: Callable[..., Any]
+    parameters: tuple[str, ...]
+    build: Callable[[dict[str, Any], float], Any]
     summary: str
-
-    @property
-    def parameters(self) -> dict[str, Any]:
-        """Parameter name → default (``inspect.Parameter.empty`` when required)."""
-        return {n: p.default for n, p in inspect.signature(self.build).parameters.items()}
+    required: tuple[str, ...] = ()
 
 
-def _pole_placement(zeta: float, omega_n: float, v_min: float = 1e-3) -> Gains:
-    return Gains.pole_placement(zeta, omega_n, v_min)
+def _ltv(p: dict[str, Any], dt: float) -> Any:
+    q = (p.pop("q_x", 0.0625), p.pop("q_y", 0.125), p.pop("q_theta", 2.0))
+    r = (p.pop("r_v", 1.0), p.pop("r_w", 2.0))
+    return controllers.ltv(q, r, dt=dt, **p)
 
 
-def _scheduled(zeta: float = 0.9, g: float = 85.0) -> Gains:
-    return Gains.scheduled(zeta, g)
-
-
-def _explicit(k1: float, k2: float, k3: float) -> Gains:
-    return Gains.explicit(k1, k2, k3)
-
-
-#: Every law ``build_law`` knows, by its command-line name.
+#: Every law by its name.
 LAWS: dict[str, LawSpec] = {
-    "scheduled": LawSpec(_scheduled, "the paper's law, Klančar's scheduled gains (zeta, g)"),
-    "pole-placement": LawSpec(_pole_placement, "the paper's law, eq. (17) gains (zeta, omega_n)"),
-    "explicit": LawSpec(_explicit, "the paper's law with fixed gains k1, k2, k3"),
-    "kanayama": LawSpec(controllers.kanayama, "Kanayama et al. (1990): kx, ky, kth"),
-    "ramsete": LawSpec(controllers.ramsete, "RAMSETE (WPILib's form): b, zeta"),
-    "matrix-gain": LawSpec(controllers.matrix_gain, "feed-forward plus K·e, K a 2×3 matrix"),
+    "scheduled": LawSpec(
+        ("zeta", "g"),
+        lambda p, dt: Gains.scheduled(p.get("zeta", 0.9), p.get("g", 85.0)),
+        "the paper's law, Klančar's scheduled gains",
+    ),
+    "pole-placement": LawSpec(
+        ("zeta", "omega_n", "v_min"),
+        lambda p, dt: Gains.pole_placement(
+            p.get("zeta", 0.6), p.get("omega_n", 2.0), p.get("v_min", 1e-3)
+        ),
+        "the paper's law, eq. (17) gains",
+    ),
+    "explicit": LawSpec(
+        ("k1", "k2", "k3"),
+        lambda p, dt: Gains.explicit(p.get("k1", 2.4), p.get("k2", 0.8), p.get("k3", 2.4)),
+        "the paper's law with fixed gains",
+    ),
+    "kanayama": LawSpec(
+        ("kx", "ky", "kth"), lambda p, dt: controllers.kanayama(**p), "Kanayama et al. (1990)"
+    ),
+    "ramsete": LawSpec(("b", "zeta"), lambda p, dt: controllers.ramsete(**p), "RAMSETE"),
+    "matrix-gain": LawSpec(
+        ("K",), lambda p, dt: controllers.matrix_gain(p["K"]), "feed-forward plus K·e", ("K",)
+    ),
+    "ltv": LawSpec(
+        ("q_x", "q_y", "q_theta", "r_v", "r_w", "v_max", "v_step", "w_max", "w_nodes"),
+        _ltv,
+        "the LTV unicycle law (LQR gains scheduled on the reference speeds)",
+    ),
 }
 
 
-def build_law(name: str, params: Mapping[str, Any] | None = None) -> Any:
-    """The law called ``name`` with ``params``; a ValueError names what is wrong."""
-    key = name.replace("_", "-")
+def law_name(name: str) -> str:
+    """``name`` in the table's spelling, or a ValueError listing the laws."""
+    key = name.strip().replace("_", "-")
     if key not in LAWS:
         raise ValueError(f"law must be one of {', '.join(LAWS)}, got {name!r}")
+    return key
+
+
+def build_law(name: str, params: Mapping[str, Any] | None = None, dt: float = _core.DEFAULT_TS):
+    """The law called ``name`` with ``params``, for a loop of period ``dt`` s.
+
+    A ValueError names the law or the parameter and what is allowed.
+    """
+    key = law_name(name)
     spec = LAWS[key]
     params = dict(params or {})
-    known = spec.parameters
-    unknown = sorted(set(params) - set(known))
+    unknown = sorted(set(params) - set(spec.parameters))
     if unknown:
-        raise ValueError(
-            f"law {key!r} takes {', '.join(known) or 'no parameters'}, not {', '.join(unknown)}"
-        )
-    missing = [n for n, d in known.items() if d is inspect.Parameter.empty and n not in params]
+        takes = ", ".join(spec.parameters)
+        raise ValueError(f"law {key!r} takes {takes}, not {', '.join(unknown)}")
+    missing = [n for n in spec.required if n not in params]
     if missing:
         raise ValueError(f"law {key!r} needs {', '.join(missing)}")
     for n, v in params.items():
-        if n != "k" and (isinstance(v, bool) or not isinstance(v, (int, float))):
+        if n != "K" and (isinstance(v, bool) or not isinstance(v, (int, float))):
             raise ValueError(f"{n} must be a number, got {v!r}")
-    return spec.build(**params)
+    return spec.build(params, dt)

@@ -91,8 +91,8 @@ class RobotFile:
         return 2.0 * self.robot.half_track
 
     def law(self) -> Any:
-        """The tracking law the file names, built."""
-        return build_law(self.law_name, self.law_params)
+        """The tracking law the file names, built for the file's loop rate."""
+        return build_law(self.law_name, self.law_params, 1.0 / self.rate)
 
 
 class _Checker:
@@ -181,7 +181,7 @@ def _parse(data: dict[str, Any], source: str) -> RobotFile:
     if not isinstance(law_name, str):
         raise c.fail("controller", f"law must be a name, got {law_name!r}")
     try:
-        build_law(law_name, ctl)
+        build_law(law_name, ctl, 1.0 / rate)
     except (TypeError, ValueError) as e:
         raise c.fail("controller", str(e)) from None
 

@@ -147,12 +147,14 @@ struct Parts<T> {
     robot: ddmr_core::Robot<T>,
     law: ddmr_core::Law<T>,
     trajectory: Prepared<T>,
-    ts: T,
+    /// The period exactly as given: the clock k·dt is counted in `f64`.
+    period: f64,
 }
 
 impl<T: Pick> Parts<T> {
     fn controller(&self) -> PyResult<CoreController<T, Source<'_, T>>> {
-        CoreController::new(self.robot, self.law, self.trajectory.source(), self.ts).py()
+        CoreController::with_period(self.robot, self.law, self.trajectory.source(), self.period)
+            .py()
     }
 }
 
@@ -284,7 +286,7 @@ fn build<T: Pick>(
         robot: robot.0.cast::<T>().py()?,
         law: law.cast::<T>().py()?,
         trajectory: traj.0.prepare::<T>()?,
-        ts: T::of_f64(dt),
+        period: dt,
     };
     parts.controller()?; // validates dt in the run's type
     Ok(parts)
@@ -299,12 +301,13 @@ impl Controller {
             k: u64,
         ) -> PyResult<ControlStep> {
             let c = parts.controller()?;
-            let t = match t {
-                Some(t) => T::of_f64(t),
-                None => c.time_of(k),
-            };
             let q = Pose::new(T::of_f64(pose.0), T::of_f64(pose.1), T::of_f64(pose.2));
-            let cmd = c.step(&q, t).py()?;
+            // Its own clock is the core's step_at: the reference at the f64
+            // clock k·dt, as ddmr.simulate and a firmware sample it.
+            let (t, cmd) = match t {
+                Some(t) => (T::of_f64(t), c.step(&q, T::of_f64(t)).py()?),
+                None => (c.time_of(k), c.step_at(&q, k).py()?),
+            };
             Ok(record(c.robot(), t, &cmd))
         }
         match &self.inner {
@@ -317,15 +320,34 @@ impl Controller {
 #[pymethods]
 impl Controller {
     #[new]
-    #[pyo3(signature = (robot, law, trajectory, dt=ddmr_core::controller::DEFAULT_TS, dtype=None))]
+    #[pyo3(signature = (robot, law, trajectory, dt=None, dtype=None))]
     fn new(
         py: Python<'_>,
-        robot: PyRef<'_, Robot>,
+        robot: &Bound<'_, PyAny>,
         law: &Bound<'_, PyAny>,
-        trajectory: Bound<'_, Trajectory>,
-        dt: f64,
+        trajectory: &Bound<'_, PyAny>,
+        dt: Option<&Bound<'_, PyAny>>,
         dtype: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
+        let kind =
+            |o: &Bound<'_, PyAny>| -> PyResult<String> { Ok(o.get_type().name()?.to_string()) };
+        let robot: PyRef<'_, Robot> = robot.extract().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!(
+                "robot must be a ddmr.Robot, got {}",
+                kind(robot).unwrap_or_default()
+            ))
+        })?;
+        let trajectory: Bound<'_, Trajectory> =
+            trajectory.cast::<Trajectory>().cloned().map_err(|_| {
+                pyo3::exceptions::PyTypeError::new_err(format!(
+                    "trajectory must be a ddmr.Trajectory, got {}",
+                    kind(trajectory).unwrap_or_default()
+                ))
+            })?;
+        let dt = match dt {
+            Some(dt) if !dt.is_none() => crate::args::real(dt, "dt")?,
+            _ => ddmr_core::controller::DEFAULT_TS,
+        };
         let core_law = extract_law(law)?;
         let dtype = dtype_of(py, dtype)?;
         let traj = trajectory.get();
@@ -359,10 +381,15 @@ impl Controller {
     fn step(
         &mut self,
         py: Python<'_>,
-        pose: (f64, f64, f64),
-        t: Option<f64>,
+        pose: &Bound<'_, PyAny>,
+        t: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Py<ControlStep>> {
-        let s = Py::new(py, self.step_one(pose, t)?)?;
+        let [x, y, th] = crate::args::finite_n::<3>(pose, "pose")?;
+        let t = match t {
+            Some(t) if !t.is_none() => Some(crate::args::finite(t, "t")?),
+            _ => None,
+        };
+        let s = Py::new(py, self.step_one((x, y, th), t)?)?;
         self.k += 1;
         self.last = Some(s.clone_ref(py));
         Ok(s)
@@ -458,12 +485,13 @@ impl Controller {
         self.last.as_ref().map(|s| s.clone_ref(py))
     }
 
-    /// The control period Ts (s), as the controller's dtype holds it.
+    /// The control period Ts (s), as given: the clock counts k·Ts in float64
+    /// whatever the dtype (a float32 Ts would drift 2.2e-8 s a second).
     #[getter]
     fn dt(&self) -> f64 {
         match &self.inner {
-            Inner::F64(p) => p.ts,
-            Inner::F32(p) => p.ts.widen(),
+            Inner::F64(p) => p.period,
+            Inner::F32(p) => p.period,
         }
     }
 

@@ -339,12 +339,17 @@ pub fn sample_any(py: Python<'_>, kind: &Kind, t: &Bound<'_, PyAny>) -> PyResult
             "t and the trajectory",
         )
     };
-    // A number (or what is refused as one: None, a bool, a string) is one time.
-    let scalar = t.is_none()
+    let refused = t.is_none()
         || t.is_instance_of::<pyo3::types::PyBool>()
         || t.is_instance_of::<pyo3::types::PyString>()
-        || t.extract::<f64>().is_ok();
-    if scalar {
+        || t.is_instance_of::<pyo3::types::PyBytes>();
+    if refused {
+        let kind = t.get_type().name()?;
+        return Err(PyValueError::new_err(format!(
+            "t must be a number or a 1-D array of numbers (s), got {kind}"
+        )));
+    }
+    if t.extract::<f64>().is_ok() {
         let [x, y, th, v, w] = row(crate::args::finite(t, "t")?)?;
         return Ok((x, y, th, v, w).into_pyobject(py)?.into_any().unbind());
     }

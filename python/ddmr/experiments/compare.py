@@ -62,7 +62,11 @@ def laws(reference: Trajectory) -> dict[str, Gains | Law]:
         "Kanayama": controllers.kanayama(10.0, 64.0, 16.0),
         "RAMSETE": controllers.ramsete(2.0, 0.7),
     }
-    if extras.installed("control"):
+    if v0 == 0:
+        # A path that starts at rest: the error model at v_r = 0 is not
+        # controllable, so no fixed K places eq. (17)'s poles there.
+        warnings.warn("the 'placed K' law needs v_r != 0 at t = 0; left out", stacklevel=2)
+    elif extras.installed("control"):
         out["placed K"] = controllers.placed(0.7, 2.0, v0, w0)
     else:
         warnings.warn(extras.missing("control", "the 'placed K' law") + "; left out", stacklevel=2)

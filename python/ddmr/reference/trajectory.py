@@ -163,7 +163,10 @@ def sample(traj: TrajectoryParams, t: NDArray) -> RefPoint:
 def cycle(traj: TrajectoryParams) -> np.float64 | None:
     """``Trajectory::cycle``: the time after which the reference repeats, in
     float64 from the stored parameters (widened exactly): 2π/|ω| for an arc,
-    (2π·radius)/|speed| for a circle, the period otherwise; None for a line."""
+    (2π·radius)/|speed| for a circle, the period otherwise; None for a line
+    and for a sampled path (``Reference::sample_clock``'s default: no wrap)."""
+    if traj.kind == "sampled":
+        return None
     v = {k: np.float64(x) for k, x in traj.values.items()}
     tau = np.float64(2 * np.pi)
     with np.errstate(divide="ignore", over="ignore"):
