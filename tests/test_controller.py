@@ -98,7 +98,7 @@ def test_refused_step_changes_nothing() -> None:
     )
     good = ctl.step((0.0, 0.1, 0.0))
     for pose, t in [((math.nan, 0.0, 0.0), 0.01), ((0.0, 0.0, 0.0), math.inf)]:
-        with pytest.raises(ValueError, match="(pose|t) must be .*finite"):
+        with pytest.raises(ValueError, match=r"(pose|t) must be .*finite"):
             ctl.step(pose, t)
     assert ctl.k == 1 and ctl.last is good
     with pytest.raises(ValueError, match="row 1"):
