@@ -112,7 +112,7 @@ def test_survives_lost_late_and_malformed_frames(channel: str) -> None:
         t = threading.Thread(target=babble, daemon=True)
         t.start()
         try:
-            s = run(bus, config(5.0, "circle"))
+            s = run(bus, config(5.0, "circle", stale_ticks=50))
         finally:
             stop.set()
             t.join(2)

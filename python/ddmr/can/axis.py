@@ -74,6 +74,9 @@ class ODriveAxis:
         self.heartbeat: Heartbeat | None = None
         self.encoder: EncoderEstimate | None = None
         self.encoder_count = 0  #: encoder estimates received
+        #: estimates refused for a non-finite value (kept out of :attr:`encoder`,
+        #: counted so that the supervisor can stop on them)
+        self.encoder_rejected = 0
         self.error: tuple[int, int] | None = None  #: (active_errors, disarm_reason)
 
     # Commands -----------------------------------------------------------
@@ -132,7 +135,8 @@ class ODriveAxis:
             )
         elif d.name == "Get_Encoder_Estimates":
             if not (math.isfinite(f["pos"]) and math.isfinite(f["vel"])):
-                return False
+                self.encoder_rejected += 1
+                return True
             self.encoder = EncoderEstimate(t, f["pos"], f["vel"])
             self.encoder_count += 1
         elif d.name == "Get_Error":

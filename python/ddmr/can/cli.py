@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
+from pathlib import Path
+from typing import TextIO
 
 __all__ = ["main", "register"]
 
@@ -13,13 +14,23 @@ def _emulator_error(truth: tuple[float, float, float], ref: tuple[float, float, 
     return ((truth[0] - ref[0]) ** 2 + (truth[1] - ref[1]) ** 2) ** 0.5
 
 
+def _say(line: str, file: TextIO | None = None) -> None:
+    # A dropped terminal (SIGHUP after ssh died) must not turn the summary
+    # into a traceback: the axes are already stopped when this runs.
+    try:
+        print(line, file=file or sys.stdout, flush=True)
+    except OSError:
+        pass
+
+
 def main(args: argparse.Namespace) -> int:
     from ddmr import Gains, Robot
     from ddmr.can.bus import BusOpenError, open_bus
-    from ddmr.can.logs import LineLog
+    from ddmr.can.logs import LogPathError, LogSpec
     from ddmr.can.presets import preset
     from ddmr.can.protocol import InputMode
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
+    from ddmr.can.supervision import Fault, stop_signals
 
     try:
         traj = preset(args.trajectory, args.period)
@@ -39,24 +50,33 @@ def main(args: argparse.Namespace) -> int:
             else InputMode.PASSTHROUGH,
             vel_limit=args.vel_limit,
             startup_timeout=args.startup_timeout,
+            startup_retries=args.startup_retries,
             heartbeat_timeout=args.heartbeat_timeout,
+            stale_ticks=args.stale_ticks,
+            follow_tolerance=args.follow_tolerance,
+            follow_time=args.follow_time,
+            vel_ramp_rate=args.vel_ramp_rate,
+            jump_margin=args.jump_margin,
+            send_error_limit=args.send_error_limit,
+            send_error_window=args.send_error_window,
             dtype=args.dtype,
         )
-        log = LineLog(args.log, LOG_COLUMNS, args.log_format) if args.log else None
+        log = None
+        if args.log:
+            log = LogSpec(Path(args.log), LOG_COLUMNS, args.log_format, args.overwrite)
+            log.check()  # before anything moves; the file is created once armed
     except ValueError as e:
-        print(f"ddmr run: {e}", file=sys.stderr)
-        return 2
+        _say(f"ddmr run: {e}", sys.stderr)
+        return int(Fault.USAGE)
 
     if args.emulate and args.interface != "virtual":
-        print("ddmr run: --emulate needs --interface virtual", file=sys.stderr)
-        return 2
+        _say("ddmr run: --emulate needs --interface virtual", sys.stderr)
+        return int(Fault.USAGE)
     try:
         bus = open_bus(args.interface, args.channel)
     except BusOpenError as e:
-        print(f"ddmr run: {e}", file=sys.stderr)
-        if log is not None:
-            log.close()
-        return 1
+        _say(f"ddmr run: {e}", sys.stderr)
+        return int(Fault.STARTUP)
     emu = emu_bus = emu_thread = None
     if args.emulate:
         from firmware_sim import Emulator, make_config
@@ -68,51 +88,56 @@ def main(args: argparse.Namespace) -> int:
         )
         emu_thread = emu.run_in_thread()
 
-    def on_term(signum: int, _frame: object) -> None:
-        raise KeyboardInterrupt
-
-    signal.signal(signal.SIGTERM, on_term)
     show = None
     if not args.quiet:
 
         def show(line: str) -> None:
-            print(f"\r{line}", end="", file=sys.stderr, flush=True)
+            try:
+                print(f"\r{line}", end="", file=sys.stderr, flush=True)
+            except OSError:
+                pass
 
-    try:
-        summary = run(bus, cfg, log, show)
-    except RunError as e:
-        print(f"ddmr run: {e}", file=sys.stderr)
-        return 1
-    finally:
+    with stop_signals() as stop:
+        try:
+            summary = run(bus, cfg, log, show, stop)
+        except (RunError, LogPathError) as e:
+            if show is not None:
+                _say("", sys.stderr)
+            _say(f"ddmr run: {e}", sys.stderr)
+            return int(Fault.USAGE if isinstance(e, LogPathError) else Fault.STARTUP)
+        finally:
+            bus.shutdown()
+            if emu is not None:
+                emu.stop()
+                emu_thread.join(2.0)  # type: ignore[union-attr]
+                emu_bus.shutdown()  # type: ignore[union-attr]
         if show is not None:
-            print(file=sys.stderr)
-        bus.shutdown()
-        if log is not None:
-            log.close()
+            _say("", sys.stderr)
+        if not summary.ok:
+            _say(f"ddmr run: stopped: {summary.reason}", sys.stderr)
+        _say(summary.describe())
         if emu is not None:
-            emu.stop()
-            emu_thread.join(2.0)  # type: ignore[union-attr]
-            emu_bus.shutdown()  # type: ignore[union-attr]
-    print(summary.describe())
-    if emu is not None:
-        err = _emulator_error(emu.pose, summary.final_reference)
-        print(f"ground truth (in-process emulator): final position error {err * 100:.2f} cm")
-    if summary.ok:
-        return 0
-    return 130 if summary.reason == "interrupted" else 1
+            err = _emulator_error(emu.pose, summary.final_reference)
+            _say(f"ground truth (in-process emulator): final position error {err * 100:.2f} cm")
+        return summary.exit_status
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
     from ddmr.can.presets import PRESETS
+    from ddmr.can.supervision import EXIT_STATUS_HELP
 
     p = sub.add_parser(
         "run",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=EXIT_STATUS_HELP
+        + "\n\nEvery stop (end, fault, signal) zeroes both axes and sets them IDLE; "
+        "see docs/fault-matrix.md.",
         help="track a trajectory with two ODrive motor drivers over CAN",
         description=(
             "The 100 Hz controller: waits for both drives' heartbeats, arms them in "
             "velocity control, tracks the trajectory from encoder odometry, then stops "
-            "them (also on error or Ctrl-C)."
+            "them (also on a supervised fault, SIGINT, SIGTERM or SIGHUP)."
         ),
     )
     add_bus_arguments(p)
@@ -132,9 +157,44 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--vel-limit", type=float, default=None, help="drives' vel_limit, rev/s")
     p.add_argument("--dtype", choices=("float64", "float32"), default="float64")
     p.add_argument("--startup-timeout", type=float, default=5.0, help="s (5)")
-    p.add_argument("--heartbeat-timeout", type=float, default=0.5, help="s (0.5)")
+    p.add_argument(
+        "--startup-retries",
+        type=int,
+        default=3,
+        help="sends of each configuration frame, arming attempts (3)",
+    )
+    g = p.add_argument_group("supervision (each fault stops both axes; exit status below)")
+    g.add_argument("--heartbeat-timeout", type=float, default=0.5, help="s (0.5)")
+    g.add_argument(
+        "--stale-ticks",
+        type=int,
+        default=5,
+        help="ticks in a row without a new encoder estimate (5)",
+    )
+    g.add_argument(
+        "--follow-tolerance",
+        type=float,
+        default=None,
+        help="|encoder velocity - command|, rev/s (a quarter of vel_limit)",
+    )
+    g.add_argument("--follow-time", type=float, default=0.5, help="...for this long, s (0.5)")
+    g.add_argument(
+        "--vel-ramp-rate",
+        type=float,
+        default=1.0,
+        help="the drives' VEL_RAMP rate, rev/s^2: lengthens the follow time (1)",
+    )
+    g.add_argument(
+        "--jump-margin",
+        type=float,
+        default=2.0,
+        help="implausible: a step or velocity beyond this x vel_limit (2)",
+    )
+    g.add_argument("--send-error-limit", type=int, default=5, help="refused sends... (5)")
+    g.add_argument("--send-error-window", type=float, default=0.5, help="...within s (0.5)")
     p.add_argument("--log", default=None, help="per-step log (.csv or .jsonl)")
     p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --log file")
     p.add_argument("--quiet", action="store_true", help="no live status line")
     p.add_argument(
         "--emulate",

@@ -1,22 +1,47 @@
-"""Line logs: CSV or JSON lines, one record a line, flushed as written.
+"""Line logs: CSV or JSON lines, one record a line, each on disk as written.
 
-Line-buffered so that a process killed mid-run (the controller in the
-watchdog test, a user's Ctrl-C) loses nothing it had written.
+Every row goes to the file in one ``write`` of its own (no Python buffer), so
+that a process killed mid-run (the controller in the watchdog test, a user's
+Ctrl-C) loses nothing it had written. When the disk fills, a row may land
+only in part; the file is then cut back to its last complete row, so a
+reader never sees a torn record, and the error says how many rows were kept.
+
+A log is never truncated by accident: :class:`LogSpec` checks its path before
+anything moves and refuses an existing file unless told to overwrite it.
 """
 
 from __future__ import annotations
 
 import csv
+import io
 import json
 import math
+import os
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
-__all__ = ["FORMATS", "LineLog", "log_format"]
+__all__ = [
+    "FORMATS",
+    "LineLog",
+    "LogPathError",
+    "LogSpec",
+    "LogWriteError",
+    "log_format",
+    "read_log",
+]
 
 #: File suffix → format.
 FORMATS = {".csv": "csv", ".jsonl": "jsonl", ".ndjson": "jsonl", ".json": "jsonl"}
+
+
+class LogPathError(ValueError):
+    """The log's path cannot be used (found before anything moves)."""
+
+
+class LogWriteError(OSError):
+    """A row could not be written; the file ends with the last complete row."""
 
 
 def log_format(path: str | Path, fmt: str | None = None) -> str:
@@ -41,35 +66,136 @@ def _json_value(v: Any) -> Any:
 
 
 class LineLog:
-    """Writes rows of ``columns`` to ``path`` as CSV (with a header) or JSON lines."""
+    """Writes rows of ``columns`` to ``path`` as CSV (with a header) or JSON lines.
 
-    def __init__(self, path: str | Path, columns: Sequence[str], fmt: str | None = None):
+    ``overwrite=False`` creates the file exclusively (an existing one is an
+    error, never truncated). ``file`` replaces the opened file by any binary
+    file object (tests use one that fills up like a disk).
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        columns: Sequence[str],
+        fmt: str | None = None,
+        *,
+        overwrite: bool = True,
+        file: BinaryIO | None = None,
+    ):
         self.path = Path(path)
         self.columns = tuple(columns)
         self.format = log_format(path, fmt)
-        self._file = open(self.path, "w", buffering=1, newline="")
-        self._csv = csv.writer(self._file, lineterminator="\n") if self.format == "csv" else None
-        if self._csv is not None:
-            self._csv.writerow(self.columns)
+        self.rows = 0  #: complete rows written
+        self._good = 0  #: bytes of complete lines in the file
+        self._file: BinaryIO = (
+            file if file is not None else open(self.path, "wb" if overwrite else "xb", buffering=0)
+        )
+        if self.format == "csv":
+            try:
+                self._put(self._csv_line(self.columns), header=True)
+            except OSError:
+                self.close()
+                raise
+
+    @staticmethod
+    def _csv_line(values: Sequence[Any]) -> str:
+        buf = io.StringIO()
+        csv.writer(buf, lineterminator="\n").writerow(values)
+        return buf.getvalue()
 
     def write(self, row: Sequence[Any]) -> None:
         """One record; ``row`` lists the values in column order."""
         if len(row) != len(self.columns):
             raise ValueError(f"row must have {len(self.columns)} values, got {len(row)}")
-        if self._csv is not None:
-            self._csv.writerow(row)
+        if self.format == "csv":
+            line = self._csv_line(row)
         else:
-            rec = {k: _json_value(v) for k, v in zip(self.columns, row)}
-            self._file.write(json.dumps(rec) + "\n")
+            line = json.dumps({k: _json_value(v) for k, v in zip(self.columns, row)}) + "\n"
+        self._put(line)
+
+    def _put(self, line: str, header: bool = False) -> None:
+        data = memoryview(line.encode())
+        try:
+            while data:
+                n = self._file.write(data)
+                if n is None:  # a non-blocking raw file that took nothing
+                    continue
+                data = data[n:]
+        except OSError as e:
+            self._cut_back()
+            what = "its header" if header else f"row {self.rows + 1}"
+            raise LogWriteError(
+                e.errno,
+                f"cannot write {what} to log {self.path}: {e.strerror or e}; "
+                f"{self.rows} complete rows kept",
+            ) from e
+        self._good += len(line.encode())
+        if not header:
+            self.rows += 1
+
+    def _cut_back(self) -> None:
+        # A partial row is worse than none: shrink the file to the complete
+        # ones (shrinking needs no free space). Devices such as /dev/full
+        # cannot be truncated; they keep nothing anyway.
+        try:
+            self._file.flush()
+            os.ftruncate(self._file.fileno(), self._good)
+        except (OSError, AttributeError, io.UnsupportedOperation):
+            pass
 
     def close(self) -> None:
-        self._file.close()
+        try:
+            self._file.close()
+        except OSError:
+            pass  # every complete row is already on disk
 
     def __enter__(self) -> LineLog:
         return self
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+@dataclass(frozen=True)
+class LogSpec:
+    """A log to open once the run is armed: checked first, opened late.
+
+    :meth:`check` finds the usual mistakes (no such directory, no write
+    permission, an existing file) before the bus is even opened; :meth:`open`
+    creates the file only when nothing is left that could stop the run from
+    starting, so a run that never starts leaves any file there untouched.
+    """
+
+    path: Path
+    columns: tuple[str, ...]
+    fmt: str | None = None
+    overwrite: bool = False
+
+    def check(self) -> None:
+        log_format(self.path, self.fmt)
+        p = self.path
+        parent = p.parent if str(p.parent) else Path(".")
+        if p.is_dir():
+            raise LogPathError(f"log {p} is a directory")
+        if p.exists() or p.is_symlink():
+            if not self.overwrite:
+                raise LogPathError(f"log {p} exists (give --overwrite to replace it)")
+            if not os.access(p, os.W_OK):
+                raise LogPathError(f"log {p} is not writable")
+            return
+        if not parent.is_dir():
+            raise LogPathError(f"log directory {parent} does not exist")
+        if not os.access(parent, os.W_OK | os.X_OK):
+            raise LogPathError(f"log directory {parent} is not writable")
+
+    def open(self) -> LineLog:
+        """The log, created now; raises :class:`LogPathError` if that fails."""
+        try:
+            return LineLog(self.path, self.columns, self.fmt, overwrite=self.overwrite)
+        except FileExistsError:
+            raise LogPathError(f"log {self.path} exists (give --overwrite to replace it)") from None
+        except OSError as e:
+            raise LogPathError(f"cannot open log {self.path}: {e.strerror or e}") from None
 
 
 def read_log(path: str | Path) -> dict[str, list[float]]:

@@ -1,15 +1,19 @@
-"""The 100 Hz controller over CAN: start-up, the fixed-rate loop, shutdown.
+"""The 100 Hz controller over CAN: start-up, the supervised loop, shutdown.
 
 Start-up is what real drives need: wait for both heartbeats, clear errors,
-set velocity control, set limits, request CLOSED_LOOP_CONTROL and wait until
-both axes report it. The loop then runs on absolute deadlines
-(:class:`~ddmr.can.timing.FixedRateLoop`): between ticks it receives frames;
-at each tick it folds the latest encoder positions into the odometry, runs
-the core's controller step at loop time ``k·Ts`` and sends both wheel
-speeds. It never reads the emulator's ground truth.
+set velocity control and limits (each frame sent a few times: CAN Simple
+acknowledges none of them), request CLOSED_LOOP_CONTROL until the heartbeat
+reports it, and wait for the encoder stream. The loop then runs on absolute
+deadlines (:class:`~ddmr.can.timing.FixedRateLoop`): between ticks it
+receives frames; at each tick the :class:`~ddmr.can.supervision.Supervisor`
+judges what arrived, then the latest encoder positions go into the odometry,
+the core's controller step runs at loop time ``k·Ts`` and both wheel speeds
+go out. It never reads the emulator's ground truth.
 
-Whatever ends the run (the duration, an axis error, a lost heartbeat,
-Ctrl-C), the axes are commanded to zero and returned to IDLE.
+Whatever ends the run (the duration, a supervised fault, a stop signal), the
+axes are commanded to zero and IDLE, and the heartbeats must confirm IDLE;
+the summary names the cause, and its :class:`~ddmr.can.supervision.Fault` is
+the command's exit status.
 """
 
 from __future__ import annotations
@@ -19,24 +23,29 @@ import sys
 import threading
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
+from typing import Protocol
 
 import can
 import numpy as np
 
 from ddmr import _core
-from ddmr._args import dtype_name, finite_tuple
+from ddmr._args import DTYPES, dtype_name, finite_tuple
 from ddmr._core import Gains, Odometry, Robot, Trajectory
 from ddmr.can.axis import AxisBus, BusCounters, ODriveAxis
 from ddmr.can.bus import START
-from ddmr.can.logs import LineLog
+from ddmr.can.logs import LineLog, LogSpec, LogWriteError
 from ddmr.can.protocol import AxisError, AxisState, ControlMode, InputMode
+from ddmr.can.supervision import Fault, Supervisor, SupervisorLimits, Trip
 from ddmr.can.timing import FixedRateLoop, TimingStats
 
 __all__ = ["LOG_COLUMNS", "RunConfig", "RunError", "RunSummary", "run"]
 
 #: Controller log columns: loop time, monotonic time, odometry pose,
 #: reference pose, tracking error, wheel commands (rad/s), encoder positions
-#: (rev), saturation flag and tick lateness (s).
+#: (rev), saturation flag, tick lateness (s) and status (0 while running; a
+#: run stopped by a fault or a signal ends with one row whose status is the
+#: exit status and whose wheel commands are the zeros sent).
 LOG_COLUMNS = (
     "t",
     "mono",
@@ -55,16 +64,22 @@ LOG_COLUMNS = (
     "pos_left",
     "saturated",
     "lateness",
+    "status",
 )
 
 
 class RunError(RuntimeError):
-    """Start-up failed or the run was aborted (the axes were stopped)."""
+    """Start-up failed (the axes were stopped)."""
+
+
+class StopRequest(Protocol):
+    def is_set(self) -> bool: ...
 
 
 @dataclass(frozen=True)
 class RunConfig:
-    """What to track and how. Lengths in m, angles in rad, times in s."""
+    """What to track, how, and when to give up. Lengths in m, angles in rad,
+    times in s, wheel speeds at the drive in rev/s."""
 
     trajectory: Trajectory
     gains: Gains
@@ -78,7 +93,31 @@ class RunConfig:
     vel_limit: float | None = None  #: rev/s; None: the robot's wheel limit (or 10)
     current_limit: float = 10.0  #: A
     startup_timeout: float = 5.0
+    startup_retries: int = 3  #: sends of each configuration frame; arming attempts
     heartbeat_timeout: float = 0.5  #: abort if an axis is silent this long
+    #: Abort after this many ticks in a row without a new encoder estimate
+    #: from an axis. 5 at 100 Hz is 50 ms of blind driving (≤ 11 mm at a
+    #: Burger's 0.22 m/s), and tolerates 4 lost or late estimates in a row
+    #: (a loaded host, a noisy bus) that would otherwise end healthy runs.
+    stale_ticks: int = 5
+    #: |encoder velocity − command| (rev/s) above which a wheel is "not
+    #: following"; None: a quarter of the drives' vel_limit.
+    follow_tolerance: float | None = None
+    #: …for this long (s). Half a second is 25 times the worst lag of a
+    #: healthy drive in PASSTHROUGH (the command acts within the next encoder
+    #: period, ≤ 2 ticks) and shorter than the time a stuck wheel needs to
+    #: turn the robot visibly off its path.
+    follow_time: float = 0.5
+    #: The drives' VEL_RAMP rate (rev/s²), which CAN Simple cannot set: in
+    #: VEL_RAMP mode a full reversal ramps for 2·vel_limit/vel_ramp_rate, and
+    #: that time is added to follow_time. 1 rev/s² is ODrive's factory default
+    #: (the slowest a drive ramps unless configured otherwise).
+    vel_ramp_rate: float = 1.0
+    #: A position step (or velocity) beyond jump_margin × vel_limit is no
+    #: wheel's: the drive itself faults at 1.2 × vel_limit.
+    jump_margin: float = 2.0
+    send_error_limit: int = 5  #: abort when this many sends are refused…
+    send_error_window: float = 0.5  #: …within this many seconds
     dtype: str = "float64"  #: the controller's scalar (float32 as on a Cortex-M4F)
 
     def __post_init__(self) -> None:
@@ -86,11 +125,18 @@ class RunConfig:
             if not ok:
                 raise ValueError(f"{name} must be {allowed}, got {getattr(self, name)!r}")
 
+        def positive(name: str, unit: str) -> None:
+            v = getattr(self, name)
+            need(name, _real(v) and math.isfinite(v) and v > 0, f"finite and > 0 {unit}")
+
+        def count(name: str, lo: int, hi: int) -> None:
+            v = getattr(self, name)
+            need(name, isinstance(v, int) and lo <= v <= hi, f"an integer in {lo}..={hi}")
+
         need("duration", math.isfinite(self.duration) and self.duration > 0, "finite and > 0 s")
         need("rate", math.isfinite(self.rate) and 1 <= self.rate <= 1000, "in [1, 1000] Hz")
         for n in ("left_node", "right_node"):
-            v = getattr(self, n)
-            need(n, isinstance(v, int) and 0 <= v <= 0x3F, "an integer in 0..=63")
+            count(n, 0, 0x3F)
         need("right_node", self.left_node != self.right_node, "different from left_node")
         need(
             "input_mode",
@@ -98,20 +144,46 @@ class RunConfig:
             "PASSTHROUGH or VEL_RAMP",
         )
         if self.vel_limit is not None:
-            need(
-                "vel_limit",
-                math.isfinite(self.vel_limit) and self.vel_limit > 0,
-                "finite and > 0 rev/s",
-            )
-        need(
-            "current_limit",
-            math.isfinite(self.current_limit) and self.current_limit > 0,
-            "finite and > 0 A",
-        )
-        need("startup_timeout", self.startup_timeout > 0, "> 0 s")
-        need("heartbeat_timeout", self.heartbeat_timeout > 0, "> 0 s")
+            positive("vel_limit", "rev/s")
+        positive("current_limit", "A")
+        positive("startup_timeout", "s")
+        positive("heartbeat_timeout", "s")
+        count("startup_retries", 1, 10)
+        count("stale_ticks", 1, 1000)
+        if self.follow_tolerance is not None:
+            positive("follow_tolerance", "rev/s")
+        positive("follow_time", "s")
+        positive("vel_ramp_rate", "rev/s²")
+        need("jump_margin", _real(self.jump_margin) and 1 <= self.jump_margin <= 100, "in [1, 100]")
+        count("send_error_limit", 1, 100000)
+        positive("send_error_window", "s")
         object.__setattr__(self, "start", finite_tuple("start", self.start, 3))
         object.__setattr__(self, "dtype", dtype_name(self.dtype))
+        self._preflight()
+
+    def _preflight(self) -> None:
+        """One controller step from the start pose, before anything moves:
+        a start the controller cannot work from (``1e308``, or past float32's
+        range) is an argument error, not a fault mid-run."""
+        big = float(np.finfo(DTYPES[self.dtype]).max)
+        bad = f"start must be a pose the {self.dtype} controller can work from, got {self.start!r}"
+        if any(abs(c) >= big for c in self.start):
+            raise ValueError(bad)
+        q = np.asarray([self.start], dtype=self.dtype)
+        try:
+            out = _core.controller_step(
+                self.robot,
+                self.gains,
+                self.trajectory,
+                1.0 / self.rate,
+                q,
+                np.zeros(1, dtype=self.dtype),
+                self.dtype,
+            )
+        except ValueError as e:
+            raise ValueError(f"{bad} ({e})") from None
+        if not np.all(np.isfinite(out["wheel"])):
+            raise ValueError(bad)
 
     @property
     def steps(self) -> int:
@@ -126,12 +198,38 @@ class RunConfig:
         w = self.robot.max_wheel_speed
         return 10.0 if w is None else 1.05 * w / math.tau
 
+    def follow_window(self) -> float:
+        """How long (s) a wheel may stay off its command."""
+        ramp = 0.0
+        if self.input_mode == InputMode.VEL_RAMP:
+            ramp = 2 * self.bus_vel_limit() / self.vel_ramp_rate
+        return self.follow_time + ramp
+
+    def limits(self) -> SupervisorLimits:
+        vl = self.bus_vel_limit()
+        tol = self.follow_tolerance if self.follow_tolerance is not None else 0.25 * vl
+        return SupervisorLimits(
+            period=1.0 / self.rate,
+            vel_limit=vl,
+            stale_ticks=self.stale_ticks,
+            follow_tolerance=tol,
+            follow_ticks=max(1, math.ceil(self.follow_window() * self.rate)),
+            jump_margin=self.jump_margin,
+            send_error_limit=self.send_error_limit,
+            send_error_ticks=max(1, round(self.send_error_window * self.rate)),
+            heartbeat_timeout=self.heartbeat_timeout,
+        )
+
+
+def _real(v: object) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
 
 @dataclass(frozen=True)
 class RunSummary:
     """How a run went."""
 
-    reason: str  #: "finished", "interrupted" or the abort's cause
+    reason: str  #: "finished", "interrupted…" or the fault's one-line cause
     steps: int  #: control steps run
     t_end: float  #: loop time when the axes were stopped (s)
     timing: TimingStats
@@ -142,88 +240,164 @@ class RunSummary:
     max_error: float  #: its maximum (m)
     final_pose: tuple[float, float, float]  #: odometry pose at the end
     final_reference: tuple[float, float, float]  #: reference at the last step
+    fault: Fault = Fault.FINISHED  #: why it ended; its value is the exit status
+    fault_tick: int | None = None  #: loop tick k at which the fault was found
+    stopped: bool = False  #: both heartbeats confirmed IDLE after the stop
+    log_rows: int | None = None  #: complete rows in the log (None: no log)
 
     @property
     def ok(self) -> bool:
-        return self.reason == "finished"
+        return self.fault == Fault.FINISHED
+
+    @property
+    def exit_status(self) -> int:
+        return int(self.fault)
 
     def describe(self) -> str:
         c = self.counters
-        return "\n".join(
-            [
-                f"run {self.reason} after {self.steps} steps (t = {self.t_end:.2f} s)",
-                f"tracking (odometry vs reference): final {self.final_error * 100:.2f} cm, "
-                f"RMS {self.rms_error * 100:.2f} cm, max {self.max_error * 100:.2f} cm",
-                f"loop: {self.timing.describe()}",
-                f"frames: rx {c.rx}, tx {c.tx}, malformed {c.malformed}, "
-                f"other nodes {c.foreign}, ignored {c.ignored}, send errors {c.tx_errors}, "
-                f"stale encoder ticks {self.stale}",
-            ]
+        stop = (
+            "both axes zeroed and IDLE (confirmed by their heartbeats)"
+            if self.stopped
+            else "IDLE NOT confirmed by the heartbeats (the drives' watchdog must stop them)"
         )
+        lines = [
+            f"run {self.reason} after {self.steps} steps (t = {self.t_end:.2f} s)",
+            f"stop: {stop}",
+            f"tracking (odometry vs reference): final {self.final_error * 100:.2f} cm, "
+            f"RMS {self.rms_error * 100:.2f} cm, max {self.max_error * 100:.2f} cm",
+            f"loop: {self.timing.describe()}",
+            f"frames: rx {c.rx}, tx {c.tx}, malformed {c.malformed}, "
+            f"other nodes {c.foreign}, ignored {c.ignored}, send errors {c.tx_errors}, "
+            f"stale encoder ticks {self.stale}",
+        ]
+        if not self.ok:
+            lines.insert(1, f"fault: {self.fault.name} (exit status {self.exit_status})")
+        if self.log_rows is not None:
+            lines.append(f"log: {self.log_rows} complete rows")
+        return "\n".join(lines)
 
 
-def _startup(ab: AxisBus, axes: Sequence[ODriveAxis], cfg: RunConfig) -> None:
-    if not ab.wait_for(lambda: all(a.heartbeat is not None for a in axes), cfg.startup_timeout):
+class _Interrupted(Exception):
+    """A stop request arrived during start-up."""
+
+
+def _send(ab: AxisBus, send: Callable[[], bool], tries: int) -> bool:
+    """One frame, tried again (after 2 ms of receiving) while the bus refuses it."""
+    for _ in range(tries):
+        if send():
+            return True
+        ab.pump_until(ab.clock() + 0.002)
+    return False
+
+
+def _wait(ab: AxisBus, cond: Callable[[], bool], timeout: float, stop: StopRequest | None) -> bool:
+    def done() -> bool:
+        if stop is not None and stop.is_set():
+            raise _Interrupted
+        return cond()
+
+    return ab.wait_for(done, timeout)
+
+
+def _state(a: ODriveAxis) -> str:
+    hb = a.heartbeat
+    if hb is None:
+        return f"{a.name}: silent"
+    return f"{a.name}: state {hb.axis_state}, error {AxisError(hb.axis_error)!r}"
+
+
+def _all(axes: Sequence[ODriveAxis], pred: Callable[[ODriveAxis, float], bool], t: float) -> bool:
+    return all(pred(a, t) for a in axes)
+
+
+def _armed_since(a: ODriveAxis, t: float) -> bool:
+    """The heartbeat, sent at or after ``t``, reports closed loop without error."""
+    hb = a.heartbeat
+    return hb is not None and hb.t >= t and a.in_closed_loop() and not hb.axis_error
+
+
+def _idle_since(a: ODriveAxis, t: float) -> bool:
+    hb = a.heartbeat
+    return hb is not None and hb.t >= t and hb.axis_state == AxisState.IDLE
+
+
+def _startup(
+    ab: AxisBus, axes: Sequence[ODriveAxis], cfg: RunConfig, stop: StopRequest | None
+) -> None:
+    n = cfg.startup_retries
+    if not _wait(ab, lambda: all(a.heartbeat is not None for a in axes), cfg.startup_timeout, stop):
         silent = [f"{a.name} (node {a.node})" for a in axes if a.heartbeat is None]
         raise RunError(f"no heartbeat within {cfg.startup_timeout} s from {', '.join(silent)}")
+    # Configuration: nothing in CAN Simple reads these back, so each goes out
+    # n times (idempotent); a mode lost all n times is caught by the
+    # velocity-follow check once the loop runs.
     for a in axes:
-        a.clear_errors()
-        a.set_controller_mode(ControlMode.VELOCITY, cfg.input_mode)
-        a.set_limits(cfg.bus_vel_limit(), cfg.current_limit)
-        a.set_input_vel(0.0)
-        a.heartbeat = None  # wait for a report made after the request
-        a.set_axis_state(AxisState.CLOSED_LOOP_CONTROL)
-    for a in axes:
-        a.request("Heartbeat")
-    ready = ab.wait_for(
-        lambda: all(a.in_closed_loop() and a.encoder is not None for a in axes),
-        cfg.startup_timeout,
-    )
-    if not ready:
-        states = ", ".join(
-            f"{a.name}: "
-            + (
-                "silent"
-                if a.heartbeat is None
-                else f"state {a.heartbeat.axis_state}, error {AxisError(a.heartbeat.axis_error)!r}"
-            )
-            for a in axes
-        )
+        for _ in range(n):
+            _send(ab, a.clear_errors, n)
+            _send(ab, partial(a.set_controller_mode, ControlMode.VELOCITY, cfg.input_mode), n)
+            _send(ab, partial(a.set_limits, cfg.bus_vel_limit(), cfg.current_limit), n)
+        _send(ab, partial(a.set_input_vel, 0.0), n)
+    # Arming: read back through the heartbeat, asked for after the request.
+    per_try = cfg.startup_timeout / n
+
+    armed = False
+    for attempt in range(n):
+        t_req = ab.clock()
+        for a in axes:
+            if attempt:
+                _send(ab, a.clear_errors, n)
+            _send(ab, partial(a.set_axis_state, AxisState.CLOSED_LOOP_CONTROL), n)
+            _send(ab, partial(a.request, "Heartbeat"), n)
+        if _wait(ab, partial(_all, axes, _armed_since, t_req), per_try, stop):
+            armed = True
+            break
+    if not armed:
+        states = ", ".join(_state(a) for a in axes)
         raise RunError(f"axes did not reach CLOSED_LOOP_CONTROL ({states})")
+    # The encoder stream: two fresh estimates from each axis.
+    counts = {a.node: a.encoder_count for a in axes}
+    if not _wait(
+        ab,
+        lambda: all(a.encoder_count >= counts[a.node] + 2 for a in axes),
+        cfg.startup_timeout,
+        stop,
+    ):
+        quiet = [a.name for a in axes if a.encoder_count < counts[a.node] + 2]
+        raise RunError(f"no encoder estimates within {cfg.startup_timeout} s from {quiet}")
 
 
-def _health(axes: Sequence[ODriveAxis], now: float, timeout: float) -> str | None:
-    for a in axes:
-        hb = a.heartbeat
-        if hb is None or now - hb.t > timeout:
-            return f"heartbeat of {a.name} (node {a.node}) lost for > {timeout} s"
-        if hb.axis_error:
-            return f"{a.name} (node {a.node}) reports {AxisError(hb.axis_error)!r}"
-        if hb.axis_state != AxisState.CLOSED_LOOP_CONTROL:
-            return f"{a.name} (node {a.node}) left CLOSED_LOOP_CONTROL (state {hb.axis_state})"
-    return None
+def _shutdown(ab: AxisBus, axes: Sequence[ODriveAxis], tries: int) -> bool:
+    """Zero, IDLE, then the heartbeats' word for it (asked for, 2 × 0.25 s)."""
+    for _ in range(2):
+        for a in axes:
+            _send(ab, partial(a.set_input_vel, 0.0), tries)
+        for a in axes:
+            _send(ab, partial(a.set_axis_state, AxisState.IDLE), tries)
+        t0 = ab.clock()
+        for a in axes:
+            _send(ab, partial(a.request, "Heartbeat"), tries)
 
-
-def _shutdown(ab: AxisBus, axes: Sequence[ODriveAxis]) -> None:
-    for a in axes:
-        a.set_input_vel(0.0)
-    for a in axes:
-        a.set_axis_state(AxisState.IDLE)
+        if ab.wait_for(partial(_all, axes, _idle_since, t0), 0.25):
+            return True
+    return False
 
 
 def run(
     bus: can.BusABC,
     cfg: RunConfig,
-    log: LineLog | None = None,
+    log: LineLog | LogSpec | None = None,
     status: Callable[[str], None] | None = None,
-    stop: threading.Event | None = None,
+    stop: StopRequest | threading.Event | None = None,
 ) -> RunSummary:
     """Tracks ``cfg.trajectory`` with the two axes on ``bus``.
 
+    ``log`` is an open :class:`LineLog` (the caller closes it) or a
+    :class:`LogSpec`, opened once the axes are armed and closed here.
     ``status`` gets a one-line progress report twice a second; ``stop``, when
-    set from another thread, ends the run as Ctrl-C would. Raises
-    :class:`RunError` if start-up fails; once running, an abort is reported in
-    the summary's ``reason`` (the axes are stopped either way).
+    set (another thread, a signal handler), ends the run as ``interrupted``.
+    Raises :class:`RunError` if start-up fails and :class:`LogPathError` if
+    the log cannot be created; once running, every abort is reported in the
+    summary (``fault``, ``reason``). The axes are stopped either way.
     """
     ab = AxisBus(bus)
     left = ab.axis(cfg.left_node, "left")
@@ -232,65 +406,87 @@ def run(
     loop = FixedRateLoop(1.0 / cfg.rate, ab.clock)
     dt = loop.period
     odo = Odometry(cfg.robot, cfg.start)
-    seen = {a.node: -1 for a in axes}
-    stale = 0
+    sup: Supervisor | None = None
     sum_e2 = 0.0
     max_e = 0.0
     pos_e = math.nan
     q_ref = (math.nan,) * 3
-    reason = "finished"
+    trip = Trip(Fault.FINISHED, "finished")
     steps = 0
     status_every = max(1, round(cfg.rate / 2))
     q_buf = np.zeros((1, 3))
     t_buf = np.zeros(1)
+    out_log = log if isinstance(log, LineLog) else None
+    own_log = False
+    log_ok = True
+    fault_tick = None
+    stopped = False
+    pr = pl = math.nan
+
+    def interrupted() -> Trip:
+        name = getattr(stop, "name", None)
+        return Trip(Fault.INTERRUPTED, f"interrupted by {name}" if name else "interrupted")
+
     try:
-        _startup(ab, axes, cfg)
-        odo.update(right.encoder.pos, left.encoder.pos)  # type: ignore[union-attr]
-        for a in axes:
-            seen[a.node] = a.encoder_count
-        loop.start()
-        while loop.k < cfg.steps:
+        try:
+            _startup(ab, axes, cfg, stop)
+        except _Interrupted:
+            trip = interrupted()
+        else:
+            if isinstance(log, LogSpec):
+                out_log = log.open()
+                own_log = True
+            pr, pl = right.encoder.pos, left.encoder.pos  # type: ignore[union-attr]
+            odo.update(pr, pl)
+            sup = Supervisor(axes, cfg.limits(), ab.counters.tx_errors)
+            loop.start()
+        while sup is not None and loop.k < cfg.steps:
             ab.pump_until(loop.deadline)
             now = ab.clock()
             loop.begin(now)
-            if stop is not None and stop.is_set():
-                reason = "interrupted"
+            found = interrupted() if stop is not None and stop.is_set() else None
+            found = found or sup.before_step(loop.k, now, ab.counters.tx_errors)
+            if found is None:
+                pr, pl = right.encoder.pos, left.encoder.pos  # type: ignore[union-attr]
+                q = odo.update(pr, pl)
+                t = loop.t
+                q_buf[0] = q
+                t_buf[0] = t
+                try:
+                    out = _core.controller_step(
+                        cfg.robot,
+                        cfg.gains,
+                        cfg.trajectory,
+                        dt,
+                        q_buf.astype(cfg.dtype),
+                        t_buf.astype(cfg.dtype),
+                        cfg.dtype,
+                    )
+                except ValueError as e:
+                    found = Trip(Fault.CONTROLLER, f"controller step failed: {e}")
+            if found is not None:
+                trip, fault_tick = found, loop.k
                 break
-            bad = _health(axes, now, cfg.heartbeat_timeout)
-            if bad is not None:
-                reason = bad
-                break
-            for a in axes:
-                if a.encoder_count == seen[a.node]:
-                    stale += 1  # odometry holds: positions are absolute
-                seen[a.node] = a.encoder_count
-            pr, pl = right.encoder.pos, left.encoder.pos  # type: ignore[union-attr]
-            q = odo.update(pr, pl)
-            t = loop.t
-            q_buf[0] = q
-            t_buf[0] = t
-            out = _core.controller_step(
-                cfg.robot,
-                cfg.gains,
-                cfg.trajectory,
-                dt,
-                q_buf.astype(cfg.dtype),
-                t_buf.astype(cfg.dtype),
-                cfg.dtype,
-            )
             w_r, w_l = (float(x) for x in out["wheel"][0])
             right.set_input_vel(w_r, cfg.dtype)
             left.set_input_vel(w_l, cfg.dtype)
+            sup.commanded(right, w_r / math.tau)
+            sup.commanded(left, w_l / math.tau)
             e = out["e"][0]
             pos_e = math.hypot(float(e[0]), float(e[1]))
             sum_e2 += pos_e * pos_e
             max_e = max(max_e, pos_e)
             q_ref = tuple(float(x) for x in out["reference"][0][:3])
             steps += 1
-            if log is not None:
+            if out_log is not None:
                 err = (float(x) for x in e)
                 sat = int(out["saturated"][0])
-                log.write((t, now, *q, *q_ref, *err, w_r, w_l, pr, pl, sat, now - loop.deadline))
+                row = (t, now, *q, *q_ref, *err, w_r, w_l, pr, pl, sat, now - loop.deadline, 0)
+                try:
+                    out_log.write(row)
+                except LogWriteError as exc:
+                    trip, fault_tick, log_ok = Trip(Fault.LOG_FAILED, str(exc)), loop.k, False
+                    break
             if status is not None and steps % status_every == 0:
                 status(
                     f"t {t:6.2f}/{cfg.duration:.2f} s  pose ({q[0]:+.3f}, {q[1]:+.3f}, "
@@ -298,22 +494,39 @@ def run(
                 )
             loop.end(ab.clock())
     except KeyboardInterrupt:
-        reason = "interrupted"
+        trip, fault_tick = Trip(Fault.INTERRUPTED, "interrupted"), loop.k
     finally:
+        hold = getattr(stop, "hold", None)
+        if hold is not None:
+            hold()  # no second signal cuts the shutdown short
         try:
-            _shutdown(ab, axes)
+            stopped = _shutdown(ab, axes, cfg.startup_retries)
         except Exception as exc:  # the bus itself failed: nothing else to try
             print(f"ddmr: could not stop the axes: {exc}", file=sys.stderr)
+        if out_log is not None and log_ok and trip.fault != Fault.FINISHED:
+            now = ab.clock()
+            nan3 = (math.nan,) * 3
+            row = (loop.t, now, *odo.pose, *nan3, *nan3, 0.0, 0.0, pr, pl, 0, math.nan)
+            try:
+                out_log.write((*row, int(trip.fault)))
+            except LogWriteError:
+                pass  # the summary still names the cause
+        if own_log and out_log is not None:
+            out_log.close()
     return RunSummary(
-        reason=reason,
+        reason=trip.reason,
         steps=steps,
         t_end=loop.t if steps else 0.0,
         timing=loop.stats(),
         counters=ab.counters,
-        stale=stale,
+        stale=sup.stale.stale if sup is not None else 0,
         final_error=pos_e,
         rms_error=math.sqrt(sum_e2 / steps) if steps else math.nan,
         max_error=max_e if steps else math.nan,
         final_pose=odo.pose,
         final_reference=q_ref,  # type: ignore[arg-type]
+        fault=trip.fault,
+        fault_tick=fault_tick,
+        stopped=stopped,
+        log_rows=out_log.rows if out_log is not None else None,
     )

@@ -1,0 +1,344 @@
+"""Fail-safe supervision of the CAN loop: what stops a run, and with which status.
+
+Each check looks at what the host itself receives and sends (never the
+emulator's ground truth) and answers, once per loop tick, with a
+:class:`Trip` naming the :class:`Fault` or nothing. The runner then stops
+both axes (zero velocity, IDLE), flushes its log and ends with the fault's
+exit status. The checks are separate classes so that each can be tested and
+reasoned about on its own; :class:`Supervisor` only runs them in order.
+
+Limits are in loop ticks or in the drive's own units (rev, rev/s), the units
+the quantities arrive in; see ``docs/fault-matrix.md`` for the defaults and
+why they never trip on a healthy run.
+"""
+
+from __future__ import annotations
+
+import enum
+import signal
+import threading
+from collections import deque
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+from ddmr.can.axis import EncoderEstimate, ODriveAxis
+from ddmr.can.protocol import AxisError, AxisState
+
+__all__ = [
+    "EXIT_STATUS_HELP",
+    "FAULT_HELP",
+    "Fault",
+    "StopSignals",
+    "Supervisor",
+    "SupervisorLimits",
+    "Trip",
+    "stop_signals",
+]
+
+
+class Fault(enum.IntEnum):
+    """Why a run ended; the value is ``ddmr run``'s exit status."""
+
+    FINISHED = 0
+    STARTUP = 1  #: start-up failed (no drives, not armed) or the bus could not be opened
+    USAGE = 2  #: bad arguments or an unwritable log, found before anything moved
+    DRIVE_ERROR = 3  #: a Heartbeat reports an axis error or a state other than closed loop
+    HEARTBEAT_LOST = 4
+    STALE_FEEDBACK = 5  #: no new encoder estimate for too many ticks
+    NOT_FOLLOWING = 6  #: encoder velocity far from the command for too long
+    IMPLAUSIBLE_FEEDBACK = 7  #: a position jump or velocity no wheel can make, or non-finite
+    SEND_FAILED = 8  #: too many refused sends within a window
+    LOG_FAILED = 9  #: the log could not be written mid-run (e.g. disk full)
+    CONTROLLER = 10  #: the controller could not compute a command from the feedback
+    INTERRUPTED = 130  #: SIGINT, SIGTERM or SIGHUP
+
+
+#: What each exit status means, for ``ddmr run --help`` and the docs.
+FAULT_HELP = {
+    Fault.FINISHED: "the trajectory ran to its end",
+    Fault.STARTUP: "start-up failed (bus, heartbeats, arming, encoder stream)",
+    Fault.USAGE: "bad argument or unusable --log, found before anything moved",
+    Fault.DRIVE_ERROR: "a heartbeat reported an axis error or a state other than closed loop",
+    Fault.HEARTBEAT_LOST: "an axis's heartbeat stopped for --heartbeat-timeout",
+    Fault.STALE_FEEDBACK: "no new encoder estimate from an axis for --stale-ticks ticks",
+    Fault.NOT_FOLLOWING: "a wheel's encoder velocity stayed off its command (--follow-*)",
+    Fault.IMPLAUSIBLE_FEEDBACK: "encoder value non-finite or beyond --jump-margin x vel_limit",
+    Fault.SEND_FAILED: "--send-error-limit sends refused within --send-error-window",
+    Fault.LOG_FAILED: "the log could not be written mid-run (complete rows kept)",
+    Fault.CONTROLLER: "the controller could not compute a command from the feedback",
+    Fault.INTERRUPTED: "SIGINT, SIGTERM or SIGHUP",
+}
+
+#: The exit-status table for ``ddmr run --help``.
+EXIT_STATUS_HELP = "exit status:\n" + "\n".join(
+    f"  {f.value:3d}  {f.name.lower():20s} {FAULT_HELP[f]}" for f in Fault
+)
+
+
+@dataclass(frozen=True)
+class Trip:
+    """A fault found at a tick: its kind and a one-line reason."""
+
+    fault: Fault
+    reason: str
+
+
+@dataclass(frozen=True)
+class SupervisorLimits:
+    """The checks' limits (see :class:`ddmr.can.runner.RunConfig` for defaults)."""
+
+    period: float  #: loop period (s)
+    vel_limit: float  #: the drives' vel_limit (rev/s)
+    stale_ticks: int
+    follow_tolerance: float  #: rev/s
+    follow_ticks: int
+    jump_margin: float
+    send_error_limit: int
+    send_error_ticks: int
+    heartbeat_timeout: float  #: s
+
+
+def _name(a: ODriveAxis) -> str:
+    return f"{a.name} (node {a.node})"
+
+
+class HeartbeatCheck:
+    """The drive's own verdict: an error bit, a state change, or silence."""
+
+    def __init__(self, timeout: float):
+        self.timeout = timeout
+
+    def check(self, axes: Sequence[ODriveAxis], now: float) -> Trip | None:
+        for a in axes:
+            hb = a.heartbeat
+            if hb is None or now - hb.t > self.timeout:
+                return Trip(
+                    Fault.HEARTBEAT_LOST, f"heartbeat of {_name(a)} lost for > {self.timeout} s"
+                )
+            if hb.axis_error:
+                return Trip(Fault.DRIVE_ERROR, f"{_name(a)} reports {AxisError(hb.axis_error)!r}")
+            if hb.axis_state != AxisState.CLOSED_LOOP_CONTROL:
+                return Trip(
+                    Fault.DRIVE_ERROR,
+                    f"{_name(a)} left CLOSED_LOOP_CONTROL (state {hb.axis_state})",
+                )
+        return None
+
+
+class StaleCheck:
+    """Counts, per axis, the ticks in a row that brought no new encoder estimate.
+
+    Counted in ticks run, not in elapsed time: when the host itself is late,
+    the estimates wait in the socket's queue and arrive with the next tick, so
+    only a drive that really stopped reporting (or a bus that lost its frames)
+    builds up a run of empty ticks.
+    """
+
+    def __init__(self, axes: Sequence[ODriveAxis], limit: int):
+        self.limit = limit
+        self.seen = {a.node: a.encoder_count for a in axes}
+        self.empty = {a.node: 0 for a in axes}
+        self.stale = 0  #: axis-ticks without a new estimate, over the run
+
+    def check(self, axes: Sequence[ODriveAxis]) -> Trip | None:
+        for a in axes:
+            if a.encoder_count == self.seen[a.node]:
+                self.empty[a.node] += 1
+                self.stale += 1
+            else:
+                self.empty[a.node] = 0
+            self.seen[a.node] = a.encoder_count
+        for a in axes:
+            if self.empty[a.node] >= self.limit:
+                return Trip(
+                    Fault.STALE_FEEDBACK,
+                    f"no encoder estimate from {_name(a)} for {self.empty[a.node]} ticks "
+                    f"(limit {self.limit})",
+                )
+        return None
+
+
+class PlausibilityCheck:
+    """Feedback a wheel cannot produce: non-finite values, a velocity beyond
+    ``margin × vel_limit``, or a position step larger than the wheel can turn
+    at that speed in the time between the two estimates (plus one period, for
+    the estimates' own send jitter).
+
+    Runs before the odometry takes the new positions, so a corrupt frame can
+    never enter the pose.
+    """
+
+    def __init__(self, axes: Sequence[ODriveAxis], vel_limit: float, margin: float, period: float):
+        self.max_vel = margin * vel_limit
+        self.period = period
+        self.last: dict[int, EncoderEstimate | None] = {a.node: a.encoder for a in axes}
+        self.rejected = {a.node: a.encoder_rejected for a in axes}
+
+    def check(self, axes: Sequence[ODriveAxis]) -> Trip | None:
+        for a in axes:
+            if a.encoder_rejected != self.rejected[a.node]:
+                return Trip(
+                    Fault.IMPLAUSIBLE_FEEDBACK, f"non-finite encoder estimate from {_name(a)}"
+                )
+            new, old = a.encoder, self.last[a.node]
+            if new is None or new is old:
+                continue
+            if abs(new.vel) > self.max_vel:
+                return Trip(
+                    Fault.IMPLAUSIBLE_FEEDBACK,
+                    f"encoder velocity {new.vel:.6g} rev/s from {_name(a)} beyond "
+                    f"{self.max_vel:.6g} rev/s",
+                )
+            if old is not None:
+                step = abs(new.pos - old.pos)
+                allowed = self.max_vel * (max(new.t - old.t, 0.0) + self.period)
+                if not step <= allowed:
+                    return Trip(
+                        Fault.IMPLAUSIBLE_FEEDBACK,
+                        f"encoder position of {_name(a)} jumped {step:.6g} rev "
+                        f"(at most {allowed:.6g} rev possible)",
+                    )
+            self.last[a.node] = new
+        return None
+
+
+class FollowCheck:
+    """A wheel that does not follow its command: the encoder velocity farther
+    than ``tolerance`` from the previous tick's command (clamped to the drive's
+    vel_limit, as the drive clamps it) for ``ticks`` ticks in a row.
+
+    CAN Simple gives no read-back of the control mode, so this is what catches
+    a lost Set_Controller_Mode or another node switching an axis to position
+    control: the wheel then holds still whatever it is told.
+    """
+
+    def __init__(self, axes: Sequence[ODriveAxis], vel_limit: float, tolerance: float, ticks: int):
+        self.vel_limit = vel_limit
+        self.tolerance = tolerance
+        self.ticks = ticks
+        self.off = {a.node: 0 for a in axes}
+        self.commanded: dict[int, float | None] = {a.node: None for a in axes}
+
+    def command(self, a: ODriveAxis, rev_s: float) -> None:
+        """Records what ``a`` was just told (rev/s), for the next tick's check."""
+        self.commanded[a.node] = min(max(rev_s, -self.vel_limit), self.vel_limit)
+
+    def check(self, axes: Sequence[ODriveAxis]) -> Trip | None:
+        for a in axes:
+            cmd = self.commanded[a.node]
+            if cmd is None or a.encoder is None:
+                continue
+            if abs(a.encoder.vel - cmd) > self.tolerance:
+                self.off[a.node] += 1
+            else:
+                self.off[a.node] = 0
+            if self.off[a.node] >= self.ticks:
+                return Trip(
+                    Fault.NOT_FOLLOWING,
+                    f"{_name(a)} does not follow its command: {a.encoder.vel:+.3f} rev/s "
+                    f"for {cmd:+.3f} rev/s over {self.off[a.node]} ticks "
+                    f"(tolerance {self.tolerance:.3f} rev/s)",
+                )
+        return None
+
+
+class SendCheck:
+    """Refused sends (e.g. ENOBUFS): ``limit`` of them within ``ticks`` ticks."""
+
+    def __init__(self, limit: int, ticks: int, errors: int = 0):
+        self.limit = limit
+        self.ticks = ticks
+        self.total = errors
+        self.window: deque[tuple[int, int]] = deque()  #: (tick, new errors)
+        self.in_window = 0
+
+    def check(self, tick: int, errors: int) -> Trip | None:
+        new, self.total = errors - self.total, errors
+        if new:
+            self.window.append((tick, new))
+            self.in_window += new
+        while self.window and self.window[0][0] <= tick - self.ticks:
+            self.in_window -= self.window.popleft()[1]
+        if self.in_window >= self.limit:
+            return Trip(
+                Fault.SEND_FAILED,
+                f"{self.in_window} sends refused within {self.ticks} ticks (limit {self.limit})",
+            )
+        return None
+
+
+class Supervisor:
+    """All checks, in the order a tick needs them: the drive's own report,
+    then whether feedback came, then whether it is believable, then whether
+    the wheels do what they are told, then whether commands leave the host."""
+
+    def __init__(self, axes: Sequence[ODriveAxis], lim: SupervisorLimits, send_errors: int = 0):
+        self.axes = tuple(axes)
+        self.heartbeat = HeartbeatCheck(lim.heartbeat_timeout)
+        self.stale = StaleCheck(axes, lim.stale_ticks)
+        self.plausible = PlausibilityCheck(axes, lim.vel_limit, lim.jump_margin, lim.period)
+        self.follow = FollowCheck(axes, lim.vel_limit, lim.follow_tolerance, lim.follow_ticks)
+        self.send = SendCheck(lim.send_error_limit, lim.send_error_ticks, send_errors)
+
+    def before_step(self, tick: int, now: float, send_errors: int) -> Trip | None:
+        """The checks on what arrived since the previous tick."""
+        return (
+            self.heartbeat.check(self.axes, now)
+            or self.stale.check(self.axes)
+            or self.plausible.check(self.axes)
+            or self.follow.check(self.axes)
+            or self.send.check(tick, send_errors)
+        )
+
+    def commanded(self, a: ODriveAxis, rev_s: float) -> None:
+        self.follow.command(a, rev_s)
+
+
+# Signals ---------------------------------------------------------------------
+
+#: The signals that stop a run: Ctrl-C, kill, and a dropped terminal (ssh).
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+class StopSignals:
+    """Set by the first stop signal; the signals are ignored from then on, so
+    that a second one cannot cut the shutdown short. Duck-types
+    :class:`threading.Event`'s ``is_set`` for :func:`ddmr.can.runner.run`."""
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+        self.signum: int | None = None
+
+    def handle(self, signum: int, _frame: object) -> None:
+        for s in STOP_SIGNALS:
+            signal.signal(s, signal.SIG_IGN)
+        if self.signum is None:
+            self.signum = signum
+        self.event.set()
+
+    def is_set(self) -> bool:
+        return self.event.is_set()
+
+    def hold(self) -> None:
+        """Ignores the stop signals from now on (the run is shutting down anyway)."""
+        for s in STOP_SIGNALS:
+            signal.signal(s, signal.SIG_IGN)
+
+    @property
+    def name(self) -> str:
+        return signal.Signals(self.signum).name if self.signum is not None else "stop request"
+
+
+@contextmanager
+def stop_signals() -> Iterator[StopSignals]:
+    """SIGINT, SIGTERM and SIGHUP set a :class:`StopSignals` instead of killing
+    the process (or raising KeyboardInterrupt mid-shutdown); the previous
+    handlers come back on exit. Main thread only, as Python's signals are."""
+    stop = StopSignals()
+    old = {s: signal.signal(s, stop.handle) for s in STOP_SIGNALS}
+    try:
+        yield stop
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
