@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -77,6 +78,10 @@ class ODriveAxis:
         #: estimates refused for a non-finite value (kept out of :attr:`encoder`,
         #: counted so that the supervisor can stop on them)
         self.encoder_rejected = 0
+        #: every estimate since the supervisor last looked, not only the
+        #: newest: a corrupt one followed by a good one within a tick must
+        #: still be seen (bounded, for users that never look)
+        self.fresh: deque[EncoderEstimate] = deque(maxlen=64)
         self.error: tuple[int, int] | None = None  #: (active_errors, disarm_reason)
 
     # Commands -----------------------------------------------------------
@@ -139,6 +144,7 @@ class ODriveAxis:
                 return True
             self.encoder = EncoderEstimate(t, f["pos"], f["vel"])
             self.encoder_count += 1
+            self.fresh.append(self.encoder)
         elif d.name == "Get_Error":
             self.error = (f["active_errors"], f["disarm_reason"])
         else:

@@ -89,9 +89,11 @@ def main(args: argparse.Namespace) -> int:
         emu_thread = emu.run_in_thread()
 
     show = None
+    shown = []  # whether a status line waits for its newline
     if not args.quiet:
 
         def show(line: str) -> None:
+            shown.append(True)
             try:
                 print(f"\r{line}", end="", file=sys.stderr, flush=True)
             except OSError:
@@ -101,7 +103,7 @@ def main(args: argparse.Namespace) -> int:
         try:
             summary = run(bus, cfg, log, show, stop)
         except (RunError, LogPathError) as e:
-            if show is not None:
+            if shown:
                 _say("", sys.stderr)
             _say(f"ddmr run: {e}", sys.stderr)
             return int(Fault.USAGE if isinstance(e, LogPathError) else Fault.STARTUP)
@@ -111,7 +113,7 @@ def main(args: argparse.Namespace) -> int:
                 emu.stop()
                 emu_thread.join(2.0)  # type: ignore[union-attr]
                 emu_bus.shutdown()  # type: ignore[union-attr]
-        if show is not None:
+        if shown:
             _say("", sys.stderr)
         if not summary.ok:
             _say(f"ddmr run: stopped: {summary.reason}", sys.stderr)

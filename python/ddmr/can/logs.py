@@ -194,6 +194,8 @@ class LogSpec:
             return LineLog(self.path, self.columns, self.fmt, overwrite=self.overwrite)
         except FileExistsError:
             raise LogPathError(f"log {self.path} exists (give --overwrite to replace it)") from None
+        except LogWriteError as e:
+            raise LogPathError(e.strerror) from None
         except OSError as e:
             raise LogPathError(f"cannot open log {self.path}: {e.strerror or e}") from None
 

@@ -496,9 +496,6 @@ def run(
     except KeyboardInterrupt:
         trip, fault_tick = Trip(Fault.INTERRUPTED, "interrupted"), loop.k
     finally:
-        hold = getattr(stop, "hold", None)
-        if hold is not None:
-            hold()  # no second signal cuts the shutdown short
         try:
             stopped = _shutdown(ab, axes, cfg.startup_retries)
         except Exception as exc:  # the bus itself failed: nothing else to try

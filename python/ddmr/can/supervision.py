@@ -174,6 +174,8 @@ class PlausibilityCheck:
         self.period = period
         self.last: dict[int, EncoderEstimate | None] = {a.node: a.encoder for a in axes}
         self.rejected = {a.node: a.encoder_rejected for a in axes}
+        for a in axes:
+            a.fresh.clear()
 
     def check(self, axes: Sequence[ODriveAxis]) -> Trip | None:
         for a in axes:
@@ -181,25 +183,30 @@ class PlausibilityCheck:
                 return Trip(
                     Fault.IMPLAUSIBLE_FEEDBACK, f"non-finite encoder estimate from {_name(a)}"
                 )
-            new, old = a.encoder, self.last[a.node]
-            if new is None or new is old:
-                continue
-            if abs(new.vel) > self.max_vel:
+            while a.fresh:
+                trip = self._judge(a, a.fresh.popleft())
+                if trip is not None:
+                    return trip
+        return None
+
+    def _judge(self, a: ODriveAxis, new: EncoderEstimate) -> Trip | None:
+        if abs(new.vel) > self.max_vel:
+            return Trip(
+                Fault.IMPLAUSIBLE_FEEDBACK,
+                f"encoder velocity {new.vel:.6g} rev/s from {_name(a)} beyond "
+                f"{self.max_vel:.6g} rev/s",
+            )
+        old = self.last[a.node]
+        if old is not None:
+            step = abs(new.pos - old.pos)
+            allowed = self.max_vel * (max(new.t - old.t, 0.0) + self.period)
+            if not step <= allowed:
                 return Trip(
                     Fault.IMPLAUSIBLE_FEEDBACK,
-                    f"encoder velocity {new.vel:.6g} rev/s from {_name(a)} beyond "
-                    f"{self.max_vel:.6g} rev/s",
+                    f"encoder position of {_name(a)} jumped {step:.6g} rev "
+                    f"(at most {allowed:.6g} rev possible)",
                 )
-            if old is not None:
-                step = abs(new.pos - old.pos)
-                allowed = self.max_vel * (max(new.t - old.t, 0.0) + self.period)
-                if not step <= allowed:
-                    return Trip(
-                        Fault.IMPLAUSIBLE_FEEDBACK,
-                        f"encoder position of {_name(a)} jumped {step:.6g} rev "
-                        f"(at most {allowed:.6g} rev possible)",
-                    )
-            self.last[a.node] = new
+        self.last[a.node] = new
         return None
 
 
@@ -302,28 +309,24 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 class StopSignals:
-    """Set by the first stop signal; the signals are ignored from then on, so
-    that a second one cannot cut the shutdown short. Duck-types
-    :class:`threading.Event`'s ``is_set`` for :func:`ddmr.can.runner.run`."""
+    """Set by the first stop signal, which it names; later ones change
+    nothing. The handler only sets an event, so no signal can interrupt the
+    shutdown (Python's default SIGINT handler raises KeyboardInterrupt
+    wherever the main thread is, SIGTERM and SIGHUP kill the process without
+    a stop). Duck-types :class:`threading.Event`'s ``is_set`` for
+    :func:`ddmr.can.runner.run`."""
 
     def __init__(self) -> None:
         self.event = threading.Event()
         self.signum: int | None = None
 
     def handle(self, signum: int, _frame: object) -> None:
-        for s in STOP_SIGNALS:
-            signal.signal(s, signal.SIG_IGN)
         if self.signum is None:
             self.signum = signum
         self.event.set()
 
     def is_set(self) -> bool:
         return self.event.is_set()
-
-    def hold(self) -> None:
-        """Ignores the stop signals from now on (the run is shutting down anyway)."""
-        for s in STOP_SIGNALS:
-            signal.signal(s, signal.SIG_IGN)
 
     @property
     def name(self) -> str:
