@@ -172,7 +172,7 @@ class Injection:
 
 
 def assert_stopped(emu: Emulator, s: RunSummary, fault: Fault) -> None:
-    assert s.fault == fault, s.reason
+    assert s.fault == fault, s
     assert s.exit_status == int(fault)
     assert s.stopped, "the heartbeats did not confirm IDLE"
     time.sleep(0.05)  # frames in flight
@@ -196,6 +196,7 @@ def test_frozen_encoder_stream_with_live_heartbeats_is_stale_feedback(
     channel: str, nodes: tuple[int, ...], tmp_path: Path
 ) -> None:
     n, at = 5, 100
+    n_ticks = n
     frozen = threading.Event()
     inj = Injection()
 
@@ -211,7 +212,9 @@ def test_frozen_encoder_stream_with_live_heartbeats_is_stale_feedback(
         with LineLog(tmp_path / "run.csv", LOG_COLUMNS) as log:
             s = run(host, config(stale_ticks=n), log)
         assert_stopped(emu, s, Fault.STALE_FEEDBACK)
-    assert "no encoder estimate from right (node 1)" in s.reason
+    # With both frozen, either may run out first (an estimate of the other in flight).
+    names = ("right (node 1)",) if nodes == (RIGHT,) else ("right (node 1)", "left (node 0)")
+    assert any(f"no encoder estimate from {n} for {n_ticks} ticks" in s.reason for n in names)
     # Steps at..at+n-1 may still see the estimate in flight at the freeze;
     # the n-th empty tick in a row ends the run before its step.
     assert n - 1 <= s.steps - at <= n + 1, s.steps
@@ -226,7 +229,7 @@ def test_a_healthy_run_with_latency_and_vel_ramp_never_trips(channel: str) -> No
     """The defaults on a healthy run: 5 ms each way, VEL_RAMP at the
     emulator's 10 rev/s² (faster than the 1 rev/s² the follow window allows),
     the figure-eight's reversals and its 10 cm start offset."""
-    with rig(channel, delay=0.005) as (emu, _, host, _idle):
+    with rig(channel, delay=0.005) as (_emu, _, host, _idle):
         s = run(host, config(6.0, "figure-eight", input_mode=InputMode.VEL_RAMP))
     assert s.ok, s.reason
     assert s.stopped
@@ -261,7 +264,7 @@ def test_one_lost_arming_request_is_sent_again(channel: str) -> None:
             return None
         return msg
 
-    with rig(channel) as (emu, _, host, _idle):
+    with rig(channel) as (_emu, _, host, _idle):
         host.on_send.append(lose_first_arm)
         s = run(host, config(1.0, startup_timeout=3.0))
     assert lost and s.ok, s.reason
@@ -478,7 +481,7 @@ def test_a_failing_controller_step_is_a_supervised_fault(
     with rig(channel) as (emu, _, host, _idle):
         s = run(host, config())
         assert_stopped(emu, s, Fault.CONTROLLER)
-    assert "wheel-speed command is not finite" in s.reason and s.steps == 100
+    assert "wheel-speed command is not finite" in s.reason and s.steps == 100, s
 
 
 # Signals -------------------------------------------------------------------------
@@ -487,7 +490,7 @@ def test_a_failing_controller_step_is_a_supervised_fault(
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_stop_signals_stop_safely_and_a_second_one_is_ignored(channel: str, sig) -> None:
     at = 50
-    with rig(channel) as (emu, _, host, idle), stop_signals() as stop:
+    with rig(channel) as (emu, _, host, _idle), stop_signals() as stop:
 
         def kill_twice() -> None:
             os.kill(os.getpid(), sig)
