@@ -34,7 +34,7 @@ import pytest
 from ddmr import Gains
 from ddmr.can.logs import LineLog, read_log
 from ddmr.can.presets import preset
-from ddmr.can.protocol import AxisState, ControlMode, InputMode, decode, encode
+from ddmr.can.protocol import AxisError, AxisState, ControlMode, InputMode, decode, encode
 from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunSummary, run
 from ddmr.can.supervision import Fault, stop_signals
 from firmware_sim import Emulator, make_config
@@ -362,6 +362,32 @@ def test_every_send_refused_with_the_watchdog_off_is_reported_not_hidden(
     assert not s.stopped and "IDLE NOT confirmed" in s.describe()
     assert still_turning  # the truth the summary admits: no frame reached the drive
     assert s.steps - at == 2
+
+
+def test_a_silent_host_is_stopped_by_the_drive_watchdog(channel: str) -> None:
+    """A killed controller, as the drives see it: from one step on, nothing
+    the host sends reaches them (here the frames vanish; in the SocketCAN
+    suite the process gets SIGKILL). Their watchdog disarms both within its
+    timeout of the last frame, and the still-running loop reports that."""
+    at, timeout = 100, 0.1
+    mute = threading.Event()
+    with rig(channel, watchdog_timeout=timeout) as (emu, _, host, _idle):
+        host.on_send.append(lambda msg: None if mute.is_set() else msg)
+        host.at_step[at] = mute.set
+        s = run(host, config())
+        last = max(emu.left.last_feed, emu.right.last_feed)
+        time.sleep(0.05)
+        for ax in (emu.left, emu.right):
+            assert ax.axis_state == AxisState.IDLE and ax.vel == 0.0
+            assert ax.axis_error & AxisError.WATCHDOG_TIMER_EXPIRED
+            # Sim time: disarmed at the first 1 ms tick past the timeout.
+            assert ax.disarm_time - last <= timeout + 0.002
+    assert s.fault == Fault.DRIVE_ERROR and "WATCHDOG_TIMER_EXPIRED" in s.reason
+    record(
+        "silent_host_watchdog",
+        last_frame_to_disarm_s=max(emu.left.disarm_time, emu.right.disarm_time) - last,
+        watchdog_timeout_s=timeout,
+    )
 
 
 # Implausible feedback ------------------------------------------------------------
