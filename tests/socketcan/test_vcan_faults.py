@@ -81,29 +81,29 @@ def emulator_here(
         bus.shutdown()
 
 
-def wait_rows(path: Path, n: int, timeout: float = 60.0) -> None:
+def wait_rows(path: Path, n: int, proc, out: Path, timeout: float = 60.0) -> None:
     end = time.monotonic() + timeout
-    while time.monotonic() < end:
+    while time.monotonic() < end and proc.poll() is None:
         if path.exists() and path.read_text().count("\n") > n:
             return
         time.sleep(0.05)
-    raise AssertionError(f"{path} never reached {n} rows")
+    raise AssertionError(f"{path} never reached {n} rows: {out.read_text()}")
 
 
 def test_frozen_encoder_stream_stops_the_controller_over_vcan(
     tmp_path: Path, channel: str, report
 ) -> None:
     run_log, out = tmp_path / "run.csv", tmp_path / "run.out"
-    stale = 5
+    stale = 20  # the default
     with emulator_here(channel, nodes=(1,)) as (emu, filt):
         wait_for_heartbeats(channel, (0, 1))
         ctl = ddmr(
             "run", "--interface", "socketcan", "--channel", channel, "--trajectory", "line",
-            "--duration", "30", "--stale-ticks", str(stale), "--quiet", "--log", str(run_log),
+            "--duration", "30", "--quiet", "--log", str(run_log),
             log=out,
         )  # fmt: skip
         try:
-            wait_rows(run_log, 100)
+            wait_rows(run_log, 100, ctl, out)
             filt.freeze()
             rc = ctl.wait(60)
         finally:
@@ -151,7 +151,7 @@ def test_signals_stop_both_drives_over_vcan(tmp_path: Path, channel: str, sigs, 
             "--duration", "60", "--quiet", "--log", str(run_log), log=tmp_path / "run.out",
         )  # fmt: skip
         try:
-            wait_rows(run_log, 100)
+            wait_rows(run_log, 100, ctl, tmp_path / "run.out")
             t_sig = time.monotonic()
             for k, sig in enumerate(sigs):
                 if k:
@@ -198,7 +198,7 @@ def test_a_killed_controller_is_stopped_by_the_drive_watchdog_over_vcan(
             "--duration", "60", "--quiet", "--log", str(run_log), log=tmp_path / "run.out",
         )  # fmt: skip
         try:
-            wait_rows(run_log, 100)
+            wait_rows(run_log, 100, ctl, tmp_path / "run.out")
             t_kill = time.monotonic()
             ctl.send_signal(signal.SIGKILL)
             ctl.wait(10)

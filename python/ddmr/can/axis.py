@@ -49,6 +49,9 @@ class EncoderEstimate:
     t: float  #: monotonic receive time (s)
     pos: float  #: rev (f32 widened)
     vel: float  #: rev/s
+    #: the bus's own receive timestamp (s; SocketCAN: the kernel's, on the
+    #: wall clock): frames read in one burst after a stall keep their spacing
+    stamp: float = math.nan
 
 
 @dataclass
@@ -125,8 +128,9 @@ class ODriveAxis:
 
     # Reports ------------------------------------------------------------
 
-    def handle(self, d: Decoded, t: float) -> bool:
-        """Takes a frame from this axis; False if it carried nothing of use."""
+    def handle(self, d: Decoded, t: float, stamp: float = math.nan) -> bool:
+        """Takes a frame from this axis (received at monotonic ``t``, stamped
+        ``stamp`` by the bus); False if it carried nothing of use."""
         f = d.fields
         if d.is_request:
             return False
@@ -142,7 +146,7 @@ class ODriveAxis:
             if not (math.isfinite(f["pos"]) and math.isfinite(f["vel"])):
                 self.encoder_rejected += 1
                 return True
-            self.encoder = EncoderEstimate(t, f["pos"], f["vel"])
+            self.encoder = EncoderEstimate(t, f["pos"], f["vel"], stamp)
             self.encoder_count += 1
             self.fresh.append(self.encoder)
         elif d.name == "Get_Error":
@@ -191,7 +195,7 @@ class AxisBus:
         ax = self.axes.get(d.node)
         if ax is None:
             self.counters.foreign += 1
-        elif not ax.handle(d, t):
+        elif not ax.handle(d, t, msg.timestamp):
             self.counters.ignored += 1
 
     def pump_until(self, deadline: float) -> None:

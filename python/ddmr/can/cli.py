@@ -170,8 +170,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     g.add_argument(
         "--stale-ticks",
         type=int,
-        default=5,
-        help="ticks in a row without a new encoder estimate (5)",
+        default=20,
+        help="ticks in a row without a new encoder estimate (20)",
     )
     g.add_argument(
         "--follow-tolerance",

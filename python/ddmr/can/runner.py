@@ -96,10 +96,13 @@ class RunConfig:
     startup_retries: int = 3  #: sends of each configuration frame; arming attempts
     heartbeat_timeout: float = 0.5  #: abort if an axis is silent this long
     #: Abort after this many ticks in a row without a new encoder estimate
-    #: from an axis. 5 at 100 Hz is 50 ms of blind driving (≤ 11 mm at a
-    #: Burger's 0.22 m/s), and tolerates 4 lost or late estimates in a row
-    #: (a loaded host, a noisy bus) that would otherwise end healthy runs.
-    stale_ticks: int = 5
+    #: from an axis. 20 at 100 Hz is 200 ms, the silence a drive's watchdog
+    #: commonly tolerates from the host (≤ 44 mm of blind driving at a
+    #: Burger's 0.22 m/s). The emulator under User-Mode Linux on a loaded
+    #: host leaves gaps of up to 136 ms between estimates (measured; see
+    #: docs/fault-matrix.md); a real drive's firmware timer sends every 10 ms,
+    #: so with real drives 5 is a sound choice.
+    stale_ticks: int = 20
     #: |encoder velocity − command| (rev/s) above which a wheel is "not
     #: following"; None: a quarter of the drives' vel_limit.
     follow_tolerance: float | None = None

@@ -163,7 +163,8 @@ class PlausibilityCheck:
     """Feedback a wheel cannot produce: non-finite values, a velocity beyond
     ``margin × vel_limit``, or a position step larger than the wheel can turn
     at that speed in the time between the two estimates (plus one period, for
-    the estimates' own send jitter).
+    the estimates' own send jitter). Every estimate is judged, not only the
+    newest of a tick.
 
     Runs before the odometry takes the new positions, so a corrupt frame can
     never enter the pose.
@@ -199,7 +200,11 @@ class PlausibilityCheck:
         old = self.last[a.node]
         if old is not None:
             step = abs(new.pos - old.pos)
-            allowed = self.max_vel * (max(new.t - old.t, 0.0) + self.period)
+            # The longer of the two spacings: frames that waited in the
+            # socket while this process stalled arrive together, but their
+            # bus timestamps still tell how far apart the drive sent them.
+            spacing = max(new.t - old.t, new.stamp - old.stamp, 0.0)
+            allowed = self.max_vel * (spacing + self.period)
             if not step <= allowed:
                 return Trip(
                     Fault.IMPLAUSIBLE_FEEDBACK,
