@@ -162,17 +162,24 @@ class StaleCheck:
 class PlausibilityCheck:
     """Feedback a wheel cannot produce: non-finite values, a velocity beyond
     ``margin × vel_limit``, or a position step larger than the wheel can turn
-    at that speed in the time between the two estimates (plus one period, for
-    the estimates' own send jitter). Every estimate is judged, not only the
-    newest of a tick.
+    at that speed in the time between the two estimates plus ``slack``.
+    Every estimate is judged, not only the newest of a tick.
+
+    The slack is there because an estimate's sampling time is not its
+    arrival time: a sender that stalls between sampling and sending (the
+    emulator on a loaded host: 80 ms measured under UML) delivers two
+    estimates milliseconds apart that were sampled far apart. The stale
+    limit is the silence the supervision accepts anyway, so it is the slack;
+    what this check is for (1e20 rev, a flipped exponent bit, a spoofing
+    node) is orders of magnitude beyond it.
 
     Runs before the odometry takes the new positions, so a corrupt frame can
     never enter the pose.
     """
 
-    def __init__(self, axes: Sequence[ODriveAxis], vel_limit: float, margin: float, period: float):
+    def __init__(self, axes: Sequence[ODriveAxis], vel_limit: float, margin: float, slack: float):
         self.max_vel = margin * vel_limit
-        self.period = period
+        self.slack = slack
         self.last: dict[int, EncoderEstimate | None] = {a.node: a.encoder for a in axes}
         self.rejected = {a.node: a.encoder_rejected for a in axes}
         for a in axes:
@@ -204,7 +211,7 @@ class PlausibilityCheck:
             # socket while this process stalled arrive together, but their
             # bus timestamps still tell how far apart the drive sent them.
             spacing = max(new.t - old.t, new.stamp - old.stamp, 0.0)
-            allowed = self.max_vel * (spacing + self.period)
+            allowed = self.max_vel * (spacing + self.slack)
             if not step <= allowed:
                 return Trip(
                     Fault.IMPLAUSIBLE_FEEDBACK,
@@ -289,7 +296,9 @@ class Supervisor:
         self.axes = tuple(axes)
         self.heartbeat = HeartbeatCheck(lim.heartbeat_timeout)
         self.stale = StaleCheck(axes, lim.stale_ticks)
-        self.plausible = PlausibilityCheck(axes, lim.vel_limit, lim.jump_margin, lim.period)
+        self.plausible = PlausibilityCheck(
+            axes, lim.vel_limit, lim.jump_margin, lim.stale_ticks * lim.period
+        )
         self.follow = FollowCheck(axes, lim.vel_limit, lim.follow_tolerance, lim.follow_ticks)
         self.send = SendCheck(lim.send_error_limit, lim.send_error_ticks, send_errors)
 
