@@ -516,9 +516,11 @@ def test_a_failing_controller_step_is_a_supervised_fault(
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP])
 def test_stop_signals_stop_safely_and_a_second_one_is_ignored(channel: str, sig) -> None:
     at = 50
-    with rig(channel) as (emu, _, host, _idle), stop_signals() as stop:
+    inj = Injection()
+    with rig(channel) as (emu, _, host, idle), stop_signals() as stop:
 
         def kill_twice() -> None:
+            inj.mark(at)
             os.kill(os.getpid(), sig)
             os.kill(os.getpid(), signal.SIGINT)  # at once, during the shutdown
 
@@ -529,6 +531,7 @@ def test_stop_signals_stop_safely_and_a_second_one_is_ignored(channel: str, sig)
     assert s.reason in {f"interrupted by {signal.Signals(x).name}" for x in (sig, signal.SIGINT)}
     assert s.exit_status == 130
     assert at <= s.steps <= at + 2
+    detection(f"signal_{signal.Signals(sig).name}", inj, idle, s)
 
 
 # Logs --------------------------------------------------------------------------------
