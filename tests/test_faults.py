@@ -534,6 +534,20 @@ def test_stop_signals_stop_safely_and_a_second_one_is_ignored(channel: str, sig)
     detection(f"signal_{signal.Signals(sig).name}", inj, idle, s)
 
 
+def test_a_stop_request_during_start_up_is_an_interrupt_not_a_start_up_failure(
+    channel: str,
+) -> None:
+    """No drives answer; the stop comes while start-up waits for heartbeats."""
+    stop = threading.Event()
+    with other_node(channel) as bus:
+        timer = threading.Timer(0.2, stop.set)
+        timer.start()
+        s = run(bus, config(startup_timeout=30.0), stop=stop)
+        timer.join()
+    assert s.fault == Fault.INTERRUPTED and s.steps == 0
+    assert s.timing.ticks == 0  # it never armed, so no tick ran
+
+
 # Logs --------------------------------------------------------------------------------
 
 
