@@ -36,7 +36,8 @@ from ddmr.can.logs import LineLog, read_log
 from ddmr.can.presets import preset
 from ddmr.can.protocol import AxisError, AxisState, ControlMode, InputMode, decode, encode
 from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunSummary, run
-from ddmr.can.supervision import Fault, stop_signals
+from ddmr.can.signals import stop_signals
+from ddmr.can.supervision import Fault
 from firmware_sim import Emulator, make_config
 
 _channels = itertools.count()

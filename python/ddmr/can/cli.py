@@ -30,7 +30,8 @@ def main(args: argparse.Namespace) -> int:
     from ddmr.can.presets import preset
     from ddmr.can.protocol import InputMode
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
-    from ddmr.can.supervision import Fault, stop_signals
+    from ddmr.can.signals import stop_signals
+    from ddmr.can.supervision import Fault
 
     try:
         traj = preset(args.trajectory, args.period)

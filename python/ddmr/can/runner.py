@@ -21,10 +21,8 @@ from __future__ import annotations
 import math
 import sys
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from functools import partial
-from typing import Protocol
 
 import can
 import numpy as np
@@ -32,10 +30,11 @@ import numpy as np
 from ddmr import _core
 from ddmr._args import DTYPES, dtype_name, finite_tuple
 from ddmr._core import Gains, Odometry, Robot, Trajectory
-from ddmr.can.axis import AxisBus, BusCounters, ODriveAxis
+from ddmr.can.arming import Interrupted, RunError, StopRequest, arm, disarm
+from ddmr.can.axis import AxisBus, BusCounters
 from ddmr.can.bus import START
 from ddmr.can.logs import LineLog, LogSpec, LogWriteError
-from ddmr.can.protocol import AxisError, AxisState, ControlMode, InputMode
+from ddmr.can.protocol import InputMode
 from ddmr.can.supervision import Fault, Supervisor, SupervisorLimits, Trip
 from ddmr.can.timing import FixedRateLoop, TimingStats
 
@@ -66,14 +65,6 @@ LOG_COLUMNS = (
     "lateness",
     "status",
 )
-
-
-class RunError(RuntimeError):
-    """Start-up failed (the axes were stopped)."""
-
-
-class StopRequest(Protocol):
-    def is_set(self) -> bool: ...
 
 
 @dataclass(frozen=True)
@@ -280,111 +271,6 @@ class RunSummary:
         return "\n".join(lines)
 
 
-class _Interrupted(Exception):
-    """A stop request arrived during start-up."""
-
-
-def _send(ab: AxisBus, send: Callable[[], bool], tries: int) -> bool:
-    """One frame, tried again (after 2 ms of receiving) while the bus refuses it."""
-    for _ in range(tries):
-        if send():
-            return True
-        ab.pump_until(ab.clock() + 0.002)
-    return False
-
-
-def _wait(ab: AxisBus, cond: Callable[[], bool], timeout: float, stop: StopRequest | None) -> bool:
-    def done() -> bool:
-        if stop is not None and stop.is_set():
-            raise _Interrupted
-        return cond()
-
-    return ab.wait_for(done, timeout)
-
-
-def _state(a: ODriveAxis) -> str:
-    hb = a.heartbeat
-    if hb is None:
-        return f"{a.name}: silent"
-    return f"{a.name}: state {hb.axis_state}, error {AxisError(hb.axis_error)!r}"
-
-
-def _all(axes: Sequence[ODriveAxis], pred: Callable[[ODriveAxis, float], bool], t: float) -> bool:
-    return all(pred(a, t) for a in axes)
-
-
-def _armed_since(a: ODriveAxis, t: float) -> bool:
-    """The heartbeat, sent at or after ``t``, reports closed loop without error."""
-    hb = a.heartbeat
-    return hb is not None and hb.t >= t and a.in_closed_loop() and not hb.axis_error
-
-
-def _idle_since(a: ODriveAxis, t: float) -> bool:
-    hb = a.heartbeat
-    return hb is not None and hb.t >= t and hb.axis_state == AxisState.IDLE
-
-
-def _startup(
-    ab: AxisBus, axes: Sequence[ODriveAxis], cfg: RunConfig, stop: StopRequest | None
-) -> None:
-    n = cfg.startup_retries
-    if not _wait(ab, lambda: all(a.heartbeat is not None for a in axes), cfg.startup_timeout, stop):
-        silent = [f"{a.name} (node {a.node})" for a in axes if a.heartbeat is None]
-        raise RunError(f"no heartbeat within {cfg.startup_timeout} s from {', '.join(silent)}")
-    # Configuration: nothing in CAN Simple reads these back, so each goes out
-    # n times (idempotent); a mode lost all n times is caught by the
-    # velocity-follow check once the loop runs.
-    for a in axes:
-        for _ in range(n):
-            _send(ab, a.clear_errors, n)
-            _send(ab, partial(a.set_controller_mode, ControlMode.VELOCITY, cfg.input_mode), n)
-            _send(ab, partial(a.set_limits, cfg.bus_vel_limit(), cfg.current_limit), n)
-        _send(ab, partial(a.set_input_vel, 0.0), n)
-    # Arming: read back through the heartbeat, asked for after the request.
-    per_try = cfg.startup_timeout / n
-
-    armed = False
-    for attempt in range(n):
-        t_req = ab.clock()
-        for a in axes:
-            if attempt:
-                _send(ab, a.clear_errors, n)
-            _send(ab, partial(a.set_axis_state, AxisState.CLOSED_LOOP_CONTROL), n)
-            _send(ab, partial(a.request, "Heartbeat"), n)
-        if _wait(ab, partial(_all, axes, _armed_since, t_req), per_try, stop):
-            armed = True
-            break
-    if not armed:
-        states = ", ".join(_state(a) for a in axes)
-        raise RunError(f"axes did not reach CLOSED_LOOP_CONTROL ({states})")
-    # The encoder stream: two fresh estimates from each axis.
-    counts = {a.node: a.encoder_count for a in axes}
-    if not _wait(
-        ab,
-        lambda: all(a.encoder_count >= counts[a.node] + 2 for a in axes),
-        cfg.startup_timeout,
-        stop,
-    ):
-        quiet = [a.name for a in axes if a.encoder_count < counts[a.node] + 2]
-        raise RunError(f"no encoder estimates within {cfg.startup_timeout} s from {quiet}")
-
-
-def _shutdown(ab: AxisBus, axes: Sequence[ODriveAxis], tries: int) -> bool:
-    """Zero, IDLE, then the heartbeats' word for it (asked for, 2 × 0.25 s)."""
-    for _ in range(2):
-        for a in axes:
-            _send(ab, partial(a.set_input_vel, 0.0), tries)
-        for a in axes:
-            _send(ab, partial(a.set_axis_state, AxisState.IDLE), tries)
-        t0 = ab.clock()
-        for a in axes:
-            _send(ab, partial(a.request, "Heartbeat"), tries)
-
-        if ab.wait_for(partial(_all, axes, _idle_since, t0), 0.25):
-            return True
-    return False
-
-
 def run(
     bus: can.BusABC,
     cfg: RunConfig,
@@ -432,8 +318,17 @@ def run(
 
     try:
         try:
-            _startup(ab, axes, cfg, stop)
-        except _Interrupted:
+            arm(
+                ab,
+                axes,
+                input_mode=cfg.input_mode,
+                vel_limit=cfg.bus_vel_limit(),
+                current_limit=cfg.current_limit,
+                timeout=cfg.startup_timeout,
+                retries=cfg.startup_retries,
+                stop=stop,
+            )
+        except Interrupted:
             trip = interrupted()
         else:
             if isinstance(log, LogSpec):
@@ -500,7 +395,7 @@ def run(
         trip, fault_tick = Trip(Fault.INTERRUPTED, "interrupted"), loop.k
     finally:
         try:
-            stopped = _shutdown(ab, axes, cfg.startup_retries)
+            stopped = disarm(ab, axes, cfg.startup_retries)
         except Exception as exc:  # the bus itself failed: nothing else to try
             print(f"ddmr: could not stop the axes: {exc}", file=sys.stderr)
         if out_log is not None and log_ok and trip.fault != Fault.FINISHED:

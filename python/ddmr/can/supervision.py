@@ -15,11 +15,8 @@ why they never trip on a healthy run.
 from __future__ import annotations
 
 import enum
-import signal
-import threading
 from collections import deque
-from collections.abc import Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from ddmr.can.axis import EncoderEstimate, ODriveAxis
@@ -29,11 +26,9 @@ __all__ = [
     "EXIT_STATUS_HELP",
     "FAULT_HELP",
     "Fault",
-    "StopSignals",
     "Supervisor",
     "SupervisorLimits",
     "Trip",
-    "stop_signals",
 ]
 
 
@@ -314,48 +309,3 @@ class Supervisor:
 
     def commanded(self, a: ODriveAxis, rev_s: float) -> None:
         self.follow.command(a, rev_s)
-
-
-# Signals ---------------------------------------------------------------------
-
-#: The signals that stop a run: Ctrl-C, kill, and a dropped terminal (ssh).
-STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
-
-
-class StopSignals:
-    """Set by the first stop signal, which it names; later ones change
-    nothing. The handler only sets an event, so no signal can interrupt the
-    shutdown (Python's default SIGINT handler raises KeyboardInterrupt
-    wherever the main thread is, SIGTERM and SIGHUP kill the process without
-    a stop). Duck-types :class:`threading.Event`'s ``is_set`` for
-    :func:`ddmr.can.runner.run`."""
-
-    def __init__(self) -> None:
-        self.event = threading.Event()
-        self.signum: int | None = None
-
-    def handle(self, signum: int, _frame: object) -> None:
-        if self.signum is None:
-            self.signum = signum
-        self.event.set()
-
-    def is_set(self) -> bool:
-        return self.event.is_set()
-
-    @property
-    def name(self) -> str:
-        return signal.Signals(self.signum).name if self.signum is not None else "stop request"
-
-
-@contextmanager
-def stop_signals() -> Iterator[StopSignals]:
-    """SIGINT, SIGTERM and SIGHUP set a :class:`StopSignals` instead of killing
-    the process (or raising KeyboardInterrupt mid-shutdown); the previous
-    handlers come back on exit. Main thread only, as Python's signals are."""
-    stop = StopSignals()
-    old = {s: signal.signal(s, stop.handle) for s in STOP_SIGNALS}
-    try:
-        yield stop
-    finally:
-        for s, h in old.items():
-            signal.signal(s, h)

@@ -1,0 +1,143 @@
+"""Arming and disarming two ODrive axes over CAN Simple, with read-back.
+
+CAN Simple acknowledges no command. What can be read back is read back:
+the axis state and error through a heartbeat asked for after the request,
+the encoder stream by its fresh estimates. What cannot (control mode,
+limits) is sent several times, idempotently; if it is lost all the same, the
+supervisor's velocity-follow check finds the wheel that does not move.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from functools import partial
+from typing import Protocol
+
+from ddmr.can.axis import AxisBus, ODriveAxis
+from ddmr.can.protocol import AxisError, AxisState, ControlMode, InputMode
+
+__all__ = ["Interrupted", "RunError", "StopRequest", "arm", "disarm"]
+
+
+class RunError(RuntimeError):
+    """Start-up failed (the axes were stopped)."""
+
+
+class StopRequest(Protocol):
+    def is_set(self) -> bool: ...
+
+
+class Interrupted(Exception):
+    """A stop request arrived during start-up."""
+
+
+def _send(ab: AxisBus, send: Callable[[], bool], tries: int) -> bool:
+    """One frame, tried again (after 2 ms of receiving) while the bus refuses it."""
+    for _ in range(tries):
+        if send():
+            return True
+        ab.pump_until(ab.clock() + 0.002)
+    return False
+
+
+def _wait(ab: AxisBus, cond: Callable[[], bool], timeout: float, stop: StopRequest | None) -> bool:
+    def done() -> bool:
+        if stop is not None and stop.is_set():
+            raise Interrupted
+        return cond()
+
+    return ab.wait_for(done, timeout)
+
+
+def _state(a: ODriveAxis) -> str:
+    hb = a.heartbeat
+    if hb is None:
+        return f"{a.name}: silent"
+    return f"{a.name}: state {hb.axis_state}, error {AxisError(hb.axis_error)!r}"
+
+
+def _all(axes: Sequence[ODriveAxis], pred: Callable[[ODriveAxis, float], bool], t: float) -> bool:
+    return all(pred(a, t) for a in axes)
+
+
+def _armed_since(a: ODriveAxis, t: float) -> bool:
+    """The heartbeat, sent at or after ``t``, reports closed loop without error."""
+    hb = a.heartbeat
+    return hb is not None and hb.t >= t and a.in_closed_loop() and not hb.axis_error
+
+
+def _idle_since(a: ODriveAxis, t: float) -> bool:
+    hb = a.heartbeat
+    return hb is not None and hb.t >= t and hb.axis_state == AxisState.IDLE
+
+
+def arm(
+    ab: AxisBus,
+    axes: Sequence[ODriveAxis],
+    *,
+    input_mode: InputMode,
+    vel_limit: float,
+    current_limit: float,
+    timeout: float,
+    retries: int,
+    stop: StopRequest | None = None,
+) -> None:
+    """Velocity control in ``input_mode`` at ``vel_limit`` (rev/s), armed and
+    streaming; raises :class:`RunError` naming what did not happen within
+    ``timeout`` s, :class:`Interrupted` if ``stop`` is set meanwhile."""
+    n = retries
+    if not _wait(ab, lambda: all(a.heartbeat is not None for a in axes), timeout, stop):
+        silent = [f"{a.name} (node {a.node})" for a in axes if a.heartbeat is None]
+        raise RunError(f"no heartbeat within {timeout} s from {', '.join(silent)}")
+    # Configuration: nothing in CAN Simple reads these back, so each goes out
+    # n times (idempotent); a mode lost all n times is caught by the
+    # velocity-follow check once the loop runs.
+    for a in axes:
+        for _ in range(n):
+            _send(ab, a.clear_errors, n)
+            _send(ab, partial(a.set_controller_mode, ControlMode.VELOCITY, input_mode), n)
+            _send(ab, partial(a.set_limits, vel_limit, current_limit), n)
+        _send(ab, partial(a.set_input_vel, 0.0), n)
+    # Arming: read back through the heartbeat, asked for after the request.
+    per_try = timeout / n
+
+    armed = False
+    for attempt in range(n):
+        t_req = ab.clock()
+        for a in axes:
+            if attempt:
+                _send(ab, a.clear_errors, n)
+            _send(ab, partial(a.set_axis_state, AxisState.CLOSED_LOOP_CONTROL), n)
+            _send(ab, partial(a.request, "Heartbeat"), n)
+        if _wait(ab, partial(_all, axes, _armed_since, t_req), per_try, stop):
+            armed = True
+            break
+    if not armed:
+        states = ", ".join(_state(a) for a in axes)
+        raise RunError(f"axes did not reach CLOSED_LOOP_CONTROL ({states})")
+    # The encoder stream: two fresh estimates from each axis.
+    counts = {a.node: a.encoder_count for a in axes}
+    if not _wait(
+        ab,
+        lambda: all(a.encoder_count >= counts[a.node] + 2 for a in axes),
+        timeout,
+        stop,
+    ):
+        quiet = [a.name for a in axes if a.encoder_count < counts[a.node] + 2]
+        raise RunError(f"no encoder estimates within {timeout} s from {quiet}")
+
+
+def disarm(ab: AxisBus, axes: Sequence[ODriveAxis], tries: int) -> bool:
+    """Zero, IDLE, then the heartbeats' word for it (asked for, 2 × 0.25 s)."""
+    for _ in range(2):
+        for a in axes:
+            _send(ab, partial(a.set_input_vel, 0.0), tries)
+        for a in axes:
+            _send(ab, partial(a.set_axis_state, AxisState.IDLE), tries)
+        t0 = ab.clock()
+        for a in axes:
+            _send(ab, partial(a.request, "Heartbeat"), tries)
+
+        if ab.wait_for(partial(_all, axes, _idle_since, t0), 0.25):
+            return True
+    return False
