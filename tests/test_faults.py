@@ -724,3 +724,18 @@ def test_the_command_stops_safely_on_signals(sigs, tmp_path: Path) -> None:
     assert "both axes zeroed and IDLE (confirmed by their heartbeats)" in out
     rows = read_log(tmp_path / "run.csv")
     assert rows["status"][-1] == 130 and rows["w_right"][-1] == 0.0
+
+
+def test_help_and_docs_list_every_exit_status(tmp_path: Path) -> None:
+    r = subprocess.run(
+        [sys.executable, "-m", "ddmr", "run", "--help"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    table = (Path(__file__).parents[1] / "docs" / "fault-matrix.md").read_text()
+    for f in Fault:
+        name = f.name.lower()
+        assert f"{f.value:3d}  {name}" in r.stdout, name
+        assert f"| {f.value} | {name.replace('_', ' ')} |" in table, name

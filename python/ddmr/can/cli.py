@@ -138,8 +138,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "see docs/fault-matrix.md.",
         help="track a trajectory with two ODrive motor drivers over CAN",
         description=(
-            "The 100 Hz controller: waits for both drives' heartbeats, arms them in "
-            "velocity control, tracks the trajectory from encoder odometry, then stops "
+            "The 100 Hz controller: waits for both drives' heartbeats, arms them in\n"
+            "velocity control, tracks the trajectory from encoder odometry, then stops\n"
             "them (also on a supervised fault, SIGINT, SIGTERM or SIGHUP)."
         ),
     )
