@@ -120,14 +120,16 @@ def test_frozen_encoder_stream_stops_the_controller_over_vcan(
     assert states == (AxisState.IDLE, AxisState.IDLE) and speeds == (0.0, 0.0)
     rows = columns(run_log)
     assert rows["status"][-1] == Fault.STALE_FEEDBACK
-    # Frozen between two rows: at least `stale` empty ticks, and the rows
-    # written after the freeze are at most that many plus the estimate in flight.
-    after = np.count_nonzero(rows["mono"][:-1] > filt.t_frozen)
-    assert stale - 2 <= after <= stale + 1, after
+    # In ticks, not time (a loaded controller may still be reading frames
+    # sent before the freeze): the row that took the last estimate, then
+    # stale − 1 steps on the same position; the stale-th empty tick stops.
+    pos = rows["pos_right"][:-1]
+    held = int(np.argmax(pos[::-1] != pos[-1]))
+    assert held == stale, (held, pos[-30:])
     report(
         "stale_feedback_vcan",
         injection_to_idle_s=max(idle_at.values()) - filt.t_frozen,
-        steps_after_injection=int(after),
+        steps_on_the_last_estimate=held,
         stale_ticks=stale,
     )
 
