@@ -29,6 +29,7 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import can
+import numpy as np
 import pytest
 
 from ddmr import Gains
@@ -216,11 +217,16 @@ def test_frozen_encoder_stream_with_live_heartbeats_is_stale_feedback(
     # With both frozen, either may run out first (an estimate of the other in flight).
     names = ("right (node 1)",) if nodes == (RIGHT,) else ("right (node 1)", "left (node 0)")
     assert any(f"no encoder estimate from {n} for {n_ticks} ticks" in s.reason for n in names)
-    # Steps at..at+n-1 may still see the estimate in flight at the freeze;
-    # the n-th empty tick in a row ends the run before its step.
-    assert n - 1 <= s.steps - at <= n + 1, s.steps
-    detection(f"stale_{len(nodes)}_wheel", inj, idle, s, stale_ticks=n)
     rows = read_log(tmp_path / "run.csv")
+    # In ticks: the row that took the last estimate, then n − 1 steps on the
+    # same position; the n-th empty tick stops the run before its step. (It
+    # may have started to count before the freeze, on a loaded host.)
+    side = "pos_right" if "right" in s.reason else "pos_left"
+    pos = np.asarray(rows[side][:-1])
+    assert int(np.argmax(pos[::-1] != pos[-1])) == n
+    # One estimate may have been on its way at the freeze.
+    assert s.steps - at <= n + 1, s.steps
+    detection(f"stale_{len(nodes)}_wheel", inj, idle, s, stale_ticks=n)
     assert len(rows["t"]) == s.steps + 1  # and the stop row, with the cause
     assert rows["status"][-1] == Fault.STALE_FEEDBACK and set(rows["status"][:-1]) == {0}
     assert rows["w_right"][-1] == rows["w_left"][-1] == 0

@@ -199,18 +199,22 @@ class AxisBus:
             self.counters.ignored += 1
 
     def pump_until(self, deadline: float) -> None:
-        """Receives and dispatches frames until the monotonic ``deadline``."""
+        """Receives and dispatches frames until the monotonic ``deadline``,
+        and at least those already waiting: a late tick must still see the
+        frames that came meanwhile, or it would count them as missing."""
         while True:
             remaining = deadline - self.clock()
             if remaining <= 0:
+                self.drain()
                 return
             msg = self.can.recv(timeout=remaining)
             if msg is not None:
                 self.dispatch(msg, self.clock())
 
-    def drain(self) -> None:
-        """Dispatches the frames already waiting, without blocking."""
-        while True:
+    def drain(self, limit: int = 1024) -> None:
+        """Dispatches the frames already waiting, without blocking (at most
+        ``limit``, so that a flooded bus cannot hold the caller forever)."""
+        for _ in range(limit):
             msg = self.can.recv(timeout=0)
             if msg is None:
                 return
