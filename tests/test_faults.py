@@ -620,7 +620,7 @@ def one_line_error(r: subprocess.CompletedProcess, status: int, text: str) -> No
     [
         (["--start", "1e308", "1e308", "0"], "start must be a pose the float64 controller"),
         (["--dtype", "float32", "--start", "1e39", "0", "0"], "the float32 controller"),
-        (["--log", "no/such/dir/run.csv"], "log directory no/such/dir does not exist"),
+        (["--log", "no/such/dir/run.csv"], "argument --log: no folder 'no/such/dir'"),
         (["--log", "/dev/full", "--log-format", "csv"], "log /dev/full exists (give --overwrite"),
         (["--stale-ticks", "0"], "stale_ticks must be an integer in 1..=1000"),
         (["--follow-time", "nan"], "follow_time must be finite and > 0 s"),

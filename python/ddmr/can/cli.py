@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from pathlib import Path
+from contextlib import ExitStack
 from typing import TextIO
 
 __all__ = ["main", "register"]
@@ -24,98 +24,83 @@ def _say(line: str, file: TextIO | None = None) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    """Bad arguments, an unusable ``--log`` and a bus that cannot open raise
+    ``ValueError`` or ``OSError`` before anything is armed: ``ddmr.cli``
+    reports either as one line, exit 2. Once the drives are involved, the
+    exit status is the run's :class:`~ddmr.can.supervision.Fault`."""
     from ddmr import Gains, Robot
-    from ddmr.can.bus import BusOpenError, open_bus
-    from ddmr.can.logs import LogPathError, LogSpec
+    from ddmr.can.bus import open_bus
+    from ddmr.can.logs import LogSpec
     from ddmr.can.presets import preset
     from ddmr.can.protocol import InputMode
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
     from ddmr.can.signals import stop_signals
     from ddmr.can.supervision import Fault
 
-    try:
-        traj = preset(args.trajectory, args.period)
-        period = traj.params.get("period")
-        duration = args.duration if args.duration is not None else (period or 30.0)
-        cfg = RunConfig(
-            trajectory=traj,
-            gains=Gains.scheduled(args.zeta, args.g),
-            robot=Robot.turtlebot3_burger(),
-            duration=duration,
-            start=tuple(args.start),
-            rate=args.rate,
-            left_node=args.left_node,
-            right_node=args.right_node,
-            input_mode=InputMode.VEL_RAMP
-            if args.input_mode == "vel-ramp"
-            else InputMode.PASSTHROUGH,
-            vel_limit=args.vel_limit,
-            startup_timeout=args.startup_timeout,
-            startup_retries=args.startup_retries,
-            heartbeat_timeout=args.heartbeat_timeout,
-            stale_ticks=args.stale_ticks,
-            follow_tolerance=args.follow_tolerance,
-            follow_time=args.follow_time,
-            vel_ramp_rate=args.vel_ramp_rate,
-            jump_margin=args.jump_margin,
-            send_error_limit=args.send_error_limit,
-            send_error_window=args.send_error_window,
-            dtype=args.dtype,
-        )
-        log = None
-        if args.log:
-            log = LogSpec(Path(args.log), LOG_COLUMNS, args.log_format, args.overwrite)
-            log.check()  # before anything moves; the file is created once armed
-    except ValueError as e:
-        _say(f"ddmr run: {e}", sys.stderr)
-        return int(Fault.USAGE)
-
+    traj = preset(args.trajectory, args.period)
+    period = traj.params.get("period")
+    duration = args.duration if args.duration is not None else (period or 30.0)
+    cfg = RunConfig(
+        trajectory=traj,
+        gains=Gains.scheduled(args.zeta, args.g),
+        robot=Robot.turtlebot3_burger(),
+        duration=duration,
+        start=tuple(args.start),
+        rate=args.rate,
+        left_node=args.left_node,
+        right_node=args.right_node,
+        input_mode=InputMode.VEL_RAMP if args.input_mode == "vel-ramp" else InputMode.PASSTHROUGH,
+        vel_limit=args.vel_limit,
+        startup_timeout=args.startup_timeout,
+        startup_retries=args.startup_retries,
+        heartbeat_timeout=args.heartbeat_timeout,
+        stale_ticks=args.stale_ticks,
+        follow_tolerance=args.follow_tolerance,
+        follow_time=args.follow_time,
+        vel_ramp_rate=args.vel_ramp_rate,
+        jump_margin=args.jump_margin,
+        send_error_limit=args.send_error_limit,
+        send_error_window=args.send_error_window,
+        dtype=args.dtype,
+    )
+    log = None
+    if args.log:
+        log = LogSpec(args.log, LOG_COLUMNS, args.log_format, args.overwrite)
+        log.check()  # before anything moves; the file is created once armed
     if args.emulate and args.interface != "virtual":
-        _say("ddmr run: --emulate needs --interface virtual", sys.stderr)
-        return int(Fault.USAGE)
-    try:
-        bus = open_bus(args.interface, args.channel)
-    except BusOpenError as e:
-        _say(f"ddmr run: {e}", sys.stderr)
-        return int(Fault.STARTUP)
-    emu = emu_bus = emu_thread = None
-    if args.emulate:
-        from firmware_sim import Emulator, make_config
+        raise ValueError("--emulate needs --interface virtual")
 
-        emu_bus = open_bus("virtual", args.channel)
-        emu = Emulator(
-            emu_bus,
-            make_config(left_node=args.left_node, right_node=args.right_node, start=args.start),
-        )
-        emu_thread = emu.run_in_thread()
-
-    show = None
-    shown = []  # whether a status line waits for its newline
-    if not args.quiet:
-
-        def show(line: str) -> None:
-            shown.append(True)
-            try:
-                print(f"\r{line}", end="", file=sys.stderr, flush=True)
-            except OSError:
-                pass
-
+    # Signals are caught from before the bus opens until the report is out.
     with stop_signals() as stop:
-        try:
-            summary = run(bus, cfg, log, show, stop)
-        except (RunError, LogPathError) as e:
+        with ExitStack() as stack:
+            bus = open_bus(args.interface, args.channel, trace=args.trace)
+            stack.callback(bus.shutdown)
+            emu = None
+            if args.emulate:
+                emu = _start_emulator(stack, args)
+            show = None
+            shown = []  # whether a status line waits for its newline
+            if not args.quiet:
+
+                def show(line: str) -> None:
+                    shown.append(True)
+                    try:
+                        print(f"\r{line}", end="", file=sys.stderr, flush=True)
+                    except OSError:
+                        pass
+
+            try:
+                summary = run(bus, cfg, log, show, stop)
+            except RunError as e:
+                # The drives misbehaved (no heartbeat, not armed): a failure of
+                # the run, not of its arguments, hence 1 and not 2.
+                if shown:
+                    _say("", sys.stderr)
+                _say(f"ddmr run: {e}", sys.stderr)
+                return int(Fault.STARTUP)
             if shown:
                 _say("", sys.stderr)
-            _say(f"ddmr run: {e}", sys.stderr)
-            return int(Fault.USAGE if isinstance(e, LogPathError) else Fault.STARTUP)
-        finally:
-            bus.shutdown()
-            if emu is not None:
-                emu.stop()
-                emu_thread.join(2.0)  # type: ignore[union-attr]
-                emu_bus.shutdown()  # type: ignore[union-attr]
-        if shown:
-            _say("", sys.stderr)
+        # Everything is stopped and closed; only the report is left.
         if not summary.ok:
             _say(f"ddmr run: stopped: {summary.reason}", sys.stderr)
         _say(summary.describe())
@@ -125,10 +110,28 @@ def main(args: argparse.Namespace) -> int:
         return summary.exit_status
 
 
+def _start_emulator(stack: ExitStack, args: argparse.Namespace):
+    """The emulator on its own handle of the virtual bus, stopped when ``stack`` closes.
+
+    Found through the ``ddmr.emulators`` entry point (:mod:`ddmr.plugins`):
+    ddmr does not import the emulator's package by name.
+    """
+    from ddmr import plugins
+    from ddmr.can.bus import open_bus
+
+    start = plugins.emulator("odrive")
+    emu_bus = open_bus("virtual", args.channel)
+    stack.callback(emu_bus.shutdown)
+    emu = start(emu_bus, left_node=args.left_node, right_node=args.right_node, start=args.start)
+    stack.callback(emu.stop)
+    return emu
+
+
 def register(sub: argparse._SubParsersAction) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
     from ddmr.can.presets import PRESETS
     from ddmr.can.supervision import EXIT_STATUS_HELP
+    from ddmr.cli import name, output_file
 
     p = sub.add_parser(
         "run",
@@ -146,6 +149,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_bus_arguments(p)
     p.add_argument(
         "--trajectory",
+        type=name,
         choices=tuple(PRESETS),
         default="figure-eight",
         help="; ".join(f"{k}: {v[0]}" for k, v in PRESETS.items()),
@@ -195,7 +199,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     g.add_argument("--send-error-limit", type=int, default=5, help="refused sends... (5)")
     g.add_argument("--send-error-window", type=float, default=0.5, help="...within s (0.5)")
-    p.add_argument("--log", default=None, help="per-step log (.csv or .jsonl)")
+    p.add_argument("--log", type=output_file, default=None, help="per-step log (.csv or .jsonl)")
     p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
     p.add_argument("--overwrite", action="store_true", help="replace an existing --log file")
     p.add_argument("--quiet", action="store_true", help="no live status line")

@@ -140,8 +140,8 @@ class RunConfig:
         if self.vel_limit is not None:
             positive("vel_limit", "rev/s")
         positive("current_limit", "A")
-        positive("startup_timeout", "s")
-        positive("heartbeat_timeout", "s")
+        need("startup_timeout", self.startup_timeout > 0, "> 0 s")
+        need("heartbeat_timeout", self.heartbeat_timeout > 0, "> 0 s")
         count("startup_retries", 1, 10)
         count("stale_ticks", 1, 1000)
         if self.follow_tolerance is not None:

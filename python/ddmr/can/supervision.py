@@ -36,8 +36,8 @@ class Fault(enum.IntEnum):
     """Why a run ended; the value is ``ddmr run``'s exit status."""
 
     FINISHED = 0
-    STARTUP = 1  #: start-up failed (no drives, not armed) or the bus could not be opened
-    USAGE = 2  #: bad arguments or an unwritable log, found before anything moved
+    STARTUP = 1  #: start-up failed (no drives, not armed, no encoder stream)
+    USAGE = 2  #: bad arguments, an unusable log or bus, found before anything moved
     DRIVE_ERROR = 3  #: a Heartbeat reports an axis error or a state other than closed loop
     HEARTBEAT_LOST = 4
     STALE_FEEDBACK = 5  #: no new encoder estimate for too many ticks
@@ -52,8 +52,8 @@ class Fault(enum.IntEnum):
 #: What each exit status means, for ``ddmr run --help`` and the docs.
 FAULT_HELP = {
     Fault.FINISHED: "the trajectory ran to its end",
-    Fault.STARTUP: "start-up failed (bus, heartbeats, arming, encoder stream)",
-    Fault.USAGE: "bad argument or unusable --log, found before anything moved",
+    Fault.STARTUP: "start-up failed (heartbeats, arming, encoder stream)",
+    Fault.USAGE: "bad argument, unusable --log or bus, found before anything moved",
     Fault.DRIVE_ERROR: "a heartbeat reported an axis error or a state other than closed loop",
     Fault.HEARTBEAT_LOST: "an axis's heartbeat stopped for --heartbeat-timeout",
     Fault.STALE_FEEDBACK: "no new encoder estimate from an axis for --stale-ticks ticks",
