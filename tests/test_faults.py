@@ -305,13 +305,14 @@ def test_another_node_switching_an_axis_to_position_control(channel: str) -> Non
     cfg = config()
     ticks = cfg.limits().follow_ticks
     inj = Injection()
-    with rig(channel) as (emu, _, host, idle), other_node(channel) as other:
+    with rig(channel) as (emu, _, host, idle):
 
         def switch() -> None:
             inj.mark(at)
-            other.send(
-                encode("Set_Controller_Mode", LEFT, control_mode=3, input_mode=1)  # POSITION
-            )
+            # What another node's Set_Controller_Mode(POSITION, PASSTHROUGH)
+            # does to a real drive. The emulator runs velocity control only
+            # (it refuses that frame), so the switch is made in its state.
+            emu.left.control_mode = ControlMode.POSITION
 
         host.at_step[at] = switch
         s = run(host, cfg)
