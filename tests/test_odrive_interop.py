@@ -228,8 +228,10 @@ class MockAxes:
 
     def __exit__(self, *exc: object) -> None:
         assert self._loop is not None
-        for t in self._tasks:
-            self._loop.call_soon_threadsafe(t.cancel)
+        # All at once: the first cancel ends the gather, and the loop may be
+        # closed before a second call_soon_threadsafe gets to it.
+        tasks = list(self._tasks)
+        self._loop.call_soon_threadsafe(lambda: [t.cancel() for t in tasks])
         self._thread.join(5)
         for m in self.mocks:
             m.notifier.stop()
