@@ -36,6 +36,7 @@ COMMANDS = [
     (["sweep", "--plots", "img"], {2}, "--plots needs matplotlib, which is not installed: "),
     (["sweep", "--paper", "--plots", "img", "--markdown", "paper.md"], {2}, INSTALL),
     (["compare"], {0}, "the 'placed K' law needs python-control"),
+    (["compare"], {0}, "the 'LTV (LQR)' law needs SciPy"),
     (["compare", "--plots", "img"], {2}, INSTALL),
     (["parity", "--duration", "1", "--rows", "20"], {0}, ""),
     (["parity", "--math", "platform", "--duration", "1"], {0}, ""),
@@ -133,7 +134,9 @@ def test_every_command_works_or_names_the_extra(bare, args, statuses, text, tmp_
     if args[:1] == ["sweep"] and r.returncode == 0:
         assert r.stderr == ""  # progress bar asked for (the default), none without tqdm
     if args[:1] == ["compare"] and r.returncode == 0:
-        assert r.stderr.count("\n") == 1  # the one note, once
-        assert "placed K" not in r.stdout and "RAMSETE" in r.stdout
+        # One note per law left out, each once: python-control's placed K and
+        # the LTV law (its gains need SciPy's Riccati solver).
+        assert r.stderr.count("\n") == 2, r.stderr
+        assert "placed K" not in r.stdout and "LTV" not in r.stdout and "RAMSETE" in r.stdout
     if "--plots" in args:
         assert not (tmp_path / "img").exists()

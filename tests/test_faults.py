@@ -158,7 +158,7 @@ def other_node(channel: str) -> Iterator[can.BusABC]:
 
 def config(duration: float = 4.0, traj: str = "line", **kw) -> RunConfig:
     return RunConfig(
-        trajectory=preset(traj), gains=Gains.scheduled(0.9, 85.0), duration=duration, **kw
+        trajectory=preset(traj), law=Gains.scheduled(0.9, 85.0), duration=duration, **kw
     )
 
 
@@ -500,20 +500,28 @@ def test_a_failing_controller_step_is_a_supervised_fault(
 ) -> None:
     """Defence in depth: the core refuses to return a non-finite command;
     past the plausibility check no bus input reaches that, so the refusal is
-    injected where the runner calls the core."""
+    injected where the runner makes its controller."""
     import ddmr.can.runner as runner
 
-    real = runner._core.controller_step
-    calls = itertools.count()
+    real = runner.Controller
 
-    def failing(*a, **kw):
-        if next(calls) > 100:
-            raise ValueError("row 0: wheel-speed command is not finite (NaN or infinite)")
-        return real(*a, **kw)
+    class Failing:
+        """The real controller, refusing from step 100 on as the core does."""
 
-    monkeypatch.setattr(runner._core, "controller_step", failing)
+        def __init__(self, *args, **kw) -> None:
+            self.inner = real(*args, **kw)
+            self.calls = 0
+
+        def step(self, q, t):
+            self.calls += 1
+            if self.calls > 100:
+                raise ValueError("wheel-speed command is not finite (NaN or infinite)")
+            return self.inner.step(q, t)
+
     with rig(channel) as (emu, _, host, _idle):
-        s = run(host, config())
+        cfg = config()  # its start-pose check uses the real controller
+        monkeypatch.setattr(runner, "Controller", Failing)
+        s = run(host, cfg)
         assert_stopped(emu, s, Fault.CONTROLLER)
     assert "wheel-speed command is not finite" in s.reason and s.steps == 100, s
 

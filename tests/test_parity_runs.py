@@ -51,8 +51,11 @@ def test_every_trajectory_and_law_is_bit_identical_for_60000_steps(dtype):
     assert (core["line/explicit"].u_ref[:, 0] < 0).all()
     e3 = np.concatenate([r.e[:, 2] for r in core.values()])
     assert np.abs(e3).max() > 3.0
-    theta_ref = core["arc/explicit"].q_ref[:, 2]
-    assert theta_ref.max() > 2 * np.pi  # unwrapped reference heading, wrapped error
+    # The robot's heading is not wrapped; the reference's wraps by whole
+    # turns at each cycle (Trajectory::sample_clock); the error wraps.
+    arc = core["arc/explicit"]
+    assert arc.q[:, 2].max() > 2 * np.pi
+    assert np.abs(np.diff(arc.q_ref[:, 2])).max() > 6.0
 
 
 @pytest.mark.parametrize("dtype", ["float64", "float32"])
@@ -86,7 +89,7 @@ def test_a_refused_step_truncates_both_sides_at_the_same_step(dtype):
 
 
 def _args(run: Run) -> tuple:
-    return (run.trajectory, run.gains, run.robot, run.q0, run.duration, run.dt)
+    return (run.trajectory, run.law, run.robot, run.q0, run.duration, run.dt)
 
 
 def test_reference_simulate_takes_the_arguments_of_ddmr_simulate():
@@ -120,13 +123,13 @@ def test_default_robot_and_result_type(dtype):
         {"dtype": np.int32},
         {"robot": ddmr.Robot(1e-300, 0.1, None), "dtype": np.float32},  # r underflows in f32
         {"q0": (1e39, 0.0, 0.0), "dtype": np.float32},  # q0.x overflows in f32
-        {"gains": ddmr.Gains.scheduled(1e-50, 1.0), "dtype": np.float32},  # zeta → 0
+        {"law": ddmr.Gains.scheduled(1e-50, 1.0), "dtype": np.float32},  # zeta → 0
     ],
 )
 def test_invalid_arguments_are_refused_by_both(kwargs):
     args = {
         "trajectory": ddmr.trajectories.line(0.1),
-        "gains": ddmr.Gains.explicit(1.0, 1.0, 1.0),
+        "law": ddmr.Gains.explicit(1.0, 1.0, 1.0),
         "duration": 1.0,
         **kwargs,
     }

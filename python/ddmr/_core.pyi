@@ -1,9 +1,50 @@
 """Type stubs for the Rust extension ``ddmr._core`` (see crates/ddmr-py)."""
 
-from typing import Any, Literal
+from collections.abc import Iterator
+from typing import Any, Literal, final, overload
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "DEFAULT_TS",
+    "DEFAULT_V_MIN",
+    "CanCodecError",
+    "ControlStep",
+    "Controller",
+    "Gains",
+    "Law",
+    "Odometry",
+    "Robot",
+    "Trajectory",
+    "WheelPair",
+    "__version__",
+    "body_to_wheels",
+    "can_decode",
+    "can_encode",
+    "can_messages",
+    "can_set_input_vel",
+    "controller_step",
+    "gains_at",
+    "law_command",
+    "law_ltv",
+    "libm_atan2",
+    "libm_cos",
+    "libm_sin",
+    "odometry_track",
+    "plan_waypoints",
+    "run_metrics",
+    "sampled_derive",
+    "sampled_path",
+    "saturate",
+    "simulate",
+    "simulate_batch",
+    "tracking_error",
+    "trajectory_sample",
+    "unicycle_rk4",
+    "wheels_to_body",
+    "wrap_angle",
+]
 
 __version__: str
 DEFAULT_TS: float
@@ -12,10 +53,18 @@ DEFAULT_V_MIN: float
 _DType = Literal["float64", "float32"]
 _Array = NDArray[np.floating[Any]]
 
+@final
 class Robot:
-    def __init__(
-        self, wheel_radius: float, half_track: float, max_wheel_speed: float | None = None
-    ) -> None: ...
+    def __new__(
+        cls,
+        wheel_radius: float,
+        half_track: float | None = None,
+        max_wheel_speed: float | None = None,
+        *,
+        wheel_separation: float | None = None,
+    ) -> Robot: ...
+    @property
+    def wheel_separation(self) -> float: ...
     @staticmethod
     def turtlebot3_burger() -> Robot: ...
     @property
@@ -27,6 +76,7 @@ class Robot:
     def with_wheel_radius(self, wheel_radius: float) -> Robot: ...
     def unlimited(self) -> Robot: ...
 
+@final
 class Gains:
     @staticmethod
     def explicit(k1: float, k2: float, k3: float) -> Gains: ...
@@ -40,6 +90,7 @@ class Gains:
     @property
     def params(self) -> dict[str, float]: ...
 
+@final
 class Trajectory:
     @staticmethod
     def constant(v: float, w: float, start: tuple[float, float, float]) -> Trajectory: ...
@@ -55,9 +106,12 @@ class Trajectory:
     ) -> Trajectory: ...
     @staticmethod
     def lemniscate(a: float, period: float, center: tuple[float, float]) -> Trajectory: ...
+    @overload
     def sample(self, t: float) -> tuple[float, float, float, float, float]: ...
+    @overload
+    def sample(self, t: ArrayLike) -> NDArray[np.float64]: ...
     @property
-    def kind(self) -> Literal["constant", "circle", "figure_eight", "lemniscate"]: ...
+    def kind(self) -> Literal["constant", "circle", "figure_eight", "lemniscate", "sampled"]: ...
     @property
     def params(self) -> dict[str, Any]: ...
 
@@ -73,6 +127,9 @@ def saturate(robot: Robot, wheels: _Array, dtype: _DType) -> tuple[_Array, list[
 def gains_at(gains: Gains, v_r: _Array, w_r: _Array, dtype: _DType) -> _Array: ...
 def law_command(law: Gains | Law, e: _Array, v_r: _Array, w_r: _Array, dtype: _DType) -> _Array: ...
 def trajectory_sample(trajectory: Trajectory, t: _Array, dtype: _DType) -> _Array: ...
+def trajectory_sample_clock(trajectory: Trajectory, t: _Array, dtype: _DType) -> _Array:
+    """Rows at float64 clock times ``t`` (k·Ts), the phase wrapped in float64 first."""
+
 def controller_step(
     robot: Robot,
     law: Gains | Law,
@@ -82,6 +139,17 @@ def controller_step(
     t: _Array,
     dtype: _DType,
 ) -> dict[str, Any]: ...
+def controller_step_at(
+    robot: Robot,
+    law: Gains | Law,
+    trajectory: Trajectory,
+    dt: float,
+    q: _Array,
+    k: _Array,
+    dtype: _DType,
+) -> dict[str, Any]:
+    """``controller_step`` at loop steps ``k`` (uint64): the reference at the exact clock k·dt."""
+
 def simulate(
     trajectory: Trajectory,
     law: Gains | Law,
@@ -93,6 +161,7 @@ def simulate(
     plant: Robot | None = None,
 ) -> dict[str, Any]: ...
 
+@final
 class Law:
     @staticmethod
     def linear(gains: Gains) -> Law: ...
@@ -103,10 +172,19 @@ class Law:
     @staticmethod
     def matrix_gain(k: list[list[float]]) -> Law: ...
     @property
-    def kind(self) -> Literal["linear", "kanayama", "ramsete", "matrix_gain"]: ...
+    def kind(self) -> Literal["linear", "kanayama", "ramsete", "matrix_gain", "ltv"]: ...
     @property
     def params(self) -> dict[str, Any]: ...
 
+def law_ltv(
+    v_start: float,
+    v_step: float,
+    v_nodes: int,
+    w_start: float,
+    w_step: float,
+    w_nodes: int,
+    k: list[list[list[float]]],
+) -> Law: ...
 def simulate_batch(
     runs: list[tuple[Trajectory, Gains | Law, Robot, Robot | None, tuple[float, float, float]]],
     samples: int,
@@ -151,8 +229,9 @@ _SignalRow = tuple[str, str, int, int, bool, bool, float, str]
 def can_layout() -> list[tuple[str, int, list[_SignalRow]]]: ...
 def can_enums() -> list[tuple[str, bool, list[tuple[str, int]]]]: ...
 
+@final
 class Odometry:
-    def __init__(self, robot: Robot, q0: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> None: ...
+    def __new__(cls, robot: Robot, q0: tuple[float, float, float] = ...) -> Odometry: ...
     def update(self, right_rev: float, left_rev: float) -> tuple[float, float, float]: ...
     def reset(self, q: tuple[float, float, float]) -> None: ...
     @property
@@ -163,3 +242,90 @@ class Odometry:
 def odometry_track(
     robot: Robot, q0: tuple[float, float, float], positions: _Array, dtype: _DType
 ) -> _Array: ...
+
+@final
+class WheelPair:
+    """A wheel pair, right wheel first (rad/s)."""
+
+    def __new__(cls, right: float, left: float) -> WheelPair: ...
+    @property
+    def right(self) -> float: ...
+    @property
+    def left(self) -> float: ...
+    def __len__(self) -> int: ...
+    def __getitem__(self, key: int, /) -> float: ...
+    def __iter__(self) -> Iterator[float]: ...
+
+@final
+class ControlStep:
+    """One control step: the wheel command and what a firmware would log."""
+
+    @property
+    def t(self) -> float: ...
+    @property
+    def q_ref(self) -> tuple[float, float, float]: ...
+    @property
+    def u_ref(self) -> tuple[float, float]: ...
+    @property
+    def e(self) -> tuple[float, float, float]: ...
+    @property
+    def u_cmd(self) -> tuple[float, float]: ...
+    @property
+    def wheel(self) -> WheelPair: ...
+    @property
+    def u(self) -> tuple[float, float]: ...
+    @property
+    def saturated(self) -> bool: ...
+
+@final
+class Controller:
+    """A tracking controller for the caller's own loop."""
+
+    def __new__(
+        cls,
+        robot: Robot,
+        law: Gains | Law,
+        trajectory: Trajectory,
+        dt: float = ...,
+        dtype: object = None,
+    ) -> Controller: ...
+    def step(self, pose: tuple[float, float, float], t: float | None = None) -> ControlStep: ...
+    def step_many(self, poses: ArrayLike, t: ArrayLike) -> dict[str, Any]: ...
+    def reset(self) -> None: ...
+    @property
+    def k(self) -> int: ...
+    @property
+    def last(self) -> ControlStep | None: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def dtype(self) -> _DType: ...
+    @property
+    def robot(self) -> Robot: ...
+    @property
+    def law(self) -> Gains | Law: ...
+    @property
+    def trajectory(self) -> Trajectory: ...
+
+def sampled_path(
+    t: ArrayLike, x: ArrayLike, y: ArrayLike, theta: ArrayLike, v: ArrayLike, w: ArrayLike
+) -> Trajectory: ...
+def sampled_derive(
+    t: ArrayLike,
+    x: ArrayLike,
+    y: ArrayLike,
+    theta: ArrayLike | None,
+    need_v: bool,
+    need_w: bool,
+    dtype: _DType,
+) -> dict[str, _Array]: ...
+def plan_waypoints(
+    x: ArrayLike,
+    y: ArrayLike,
+    robot: Robot,
+    max_speed: float,
+    max_accel: float,
+    wheel_fraction: float,
+    samples: int,
+    dtype: _DType,
+) -> dict[str, _Array]: ...

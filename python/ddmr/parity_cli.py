@@ -30,9 +30,8 @@ def _runs(args: argparse.Namespace, duration: float) -> list:
     from ddmr import parity
     from ddmr._args import step_count
     from ddmr.cli import name
-    from ddmr.simulation import MAX_SAMPLES
 
-    step_count(duration, args.dt, MAX_SAMPLES - 1)  # before the first run, not inside it
+    step_count(duration, args.dt)  # before the first run, not inside it
     runs = [(name(n), r) for n, r in parity.standard_runs(duration, args.dt)]
     chosen = [(n, r) for n, r in runs if args.only in n]
     if not chosen:

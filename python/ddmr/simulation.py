@@ -6,20 +6,31 @@ arguments and wraps the arrays.
 
 from __future__ import annotations
 
+import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ddmr import _core
-from ddmr._args import dtype_name, finite_tuple, step_count
+from ddmr._args import MAX_STEPS, dtype_name, finite_tuple, radians, real, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
+from ddmr._deprecated import resolve_law
 
-__all__ = ["MAX_SAMPLES", "SimResult", "SimulationError", "simulate"]
+__all__ = ["MAX_SAMPLES", "MAX_STEPS", "SimResult", "SimulationError", "WheelArrays", "simulate"]
 
-#: Upper bound on samples in one run (about 8 GB of float64 results).
-MAX_SAMPLES = 50_000_000
+#: Upper bound on samples in one run: :data:`ddmr._args.MAX_STEPS` steps and
+#: the sample after the last one.
+MAX_SAMPLES = MAX_STEPS + 1
+
+
+class WheelArrays(NamedTuple):
+    """A wheel pair of arrays, right wheel first (the column order of ``wheel``)."""
+
+    right: NDArray
+    left: NDArray
 
 
 @dataclass(frozen=True)
@@ -37,7 +48,7 @@ class SimResult:
     u_ref: NDArray  #: (n+1, 2) reference speeds (v_r, ω_r)
     e: NDArray  #: (n+1, 3) tracking error (e1, e2, e3), eq. (10)
     u_cmd: NDArray  #: (n+1, 2) the law's (v, ω) demand, before saturation
-    wheel: NDArray  #: (n+1, 2) wheel commands (θ̇_R, θ̇_L), rad/s, after saturation
+    wheel: NDArray  #: (n+1, 2) wheel commands, right first (θ̇_R, θ̇_L), rad/s, after saturation
     u: NDArray  #: (n+1, 2) body speeds (v, ω) the plant's wheels produce
     saturated: NDArray  #: (n+1,) whether the wheel limit scaled the command
     dt: float = field(default=0.01)
@@ -51,6 +62,11 @@ class SimResult:
         """
         e = self.e.astype(np.float64)
         return np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1])
+
+    @property
+    def wheels(self) -> WheelArrays:
+        """The wheel commands by name: ``.right`` and ``.left`` (rad/s), views of ``wheel``."""
+        return WheelArrays(self.wheel[:, 0], self.wheel[:, 1])
 
     @property
     def time_saturated(self) -> float:
@@ -88,9 +104,62 @@ class SimulationError(ValueError):
         self.result = result
 
 
+def check_kinds(
+    *,
+    trajectory: object,
+    gains: object,
+    robot: object = None,
+    plant: object = None,
+    prefix: str = "",
+    gains_name: str = "gains",
+) -> None:
+    """TypeError naming the first argument that is not the ddmr class it must be."""
+    if not isinstance(trajectory, Trajectory):
+        raise TypeError(
+            f"{prefix}trajectory must be a ddmr.Trajectory, got {type(trajectory).__name__}"
+        )
+    if not isinstance(gains, (Gains, Law)):
+        raise TypeError(
+            f"{prefix}{gains_name} must be a ddmr.Gains or a ddmr.Law, got {type(gains).__name__}"
+        )
+    for name, r in (("robot", robot), ("plant", plant)):
+        if r is not None and not isinstance(r, Robot):
+            raise TypeError(f"{prefix}{name} must be a ddmr.Robot or None, got {type(r).__name__}")
+
+
+def check_runs(runs: object) -> None:
+    """The runs of a batch, field by field; errors name ``runs[i].field``."""
+    if isinstance(runs, (str, bytes)) or not isinstance(runs, Sequence):
+        raise TypeError(f"runs must be a sequence of Run, got {type(runs).__name__}")
+    if not runs:
+        raise ValueError("runs must hold at least one Run")
+    fields = ("trajectory", "law", "robot", "plant", "q0", "encoders", "as_tuple")
+    for i, r in enumerate(runs):
+        at = f"runs[{i}]"
+        if not all(hasattr(r, f) for f in fields):
+            raise TypeError(f"{at} must be a ddmr.experiments.batch.Run, got {type(r).__name__}")
+        check_kinds(
+            trajectory=r.trajectory, gains=r.law, plant=r.plant, prefix=f"{at}.", gains_name="law"
+        )
+        if not isinstance(r.robot, Robot):
+            raise TypeError(f"{at}.robot must be a ddmr.Robot, got {type(r.robot).__name__}")
+        finite_tuple(f"{at}.q0", r.q0, 3)
+        enc = r.encoders
+        if enc is None:
+            continue
+        # Types here; ranges (cpr >= 1, noise >= 0) the binding checks.
+        real(f"{at}.encoders.cpr", enc.cpr)
+        real(f"{at}.encoders.noise_counts", enc.noise_counts)
+        seed = enc.seed
+        if isinstance(seed, bool) or not isinstance(seed, numbers.Integral):
+            raise TypeError(f"{at}.encoders.seed must be an int, got {type(seed).__name__}")
+        if not 0 <= int(seed) < 2**64:
+            raise ValueError(f"{at}.encoders.seed must be in [0, 2**64), got {seed!r}")
+
+
 def simulate(
     trajectory: Trajectory,
-    gains: Gains | Law,
+    law: Gains | Law | None = None,
     robot: Robot | None = None,
     q0: Sequence[float] = (0.0, 0.0, 0.0),
     duration: float = 10.0,
@@ -98,36 +167,52 @@ def simulate(
     *,
     plant: Robot | None = None,
     dtype: object = np.float64,
+    gains: Gains | Law | None = None,
 ) -> SimResult:
     """Simulates the closed loop from ``q0`` for ``duration`` seconds.
 
     Args:
         trajectory: the reference, from :mod:`ddmr.trajectories`.
-        gains: the paper's law with these :class:`ddmr.Gains`, or any
+        law: the paper's law with these :class:`ddmr.Gains`, or any
             :class:`ddmr.Law` (see :mod:`ddmr.controllers`).
         robot: the robot the controller assumes; TurtleBot3 Burger by default.
-        q0: initial pose (x, y, θ).
+        q0: initial pose (x, y, θ) in m, m, rad (a UserWarning if |θ| > 2π:
+            degrees by mistake?).
         duration: simulated time (s); the run has ``round(duration/dt)``
             steps and one more sample at the end.
         dt: control period and RK4 step (s), the firmware's Ts.
         plant: the robot the wheels really belong to, if it differs from
             ``robot`` (e.g. a wheel-radius mismatch).
         dtype: ``np.float64`` or ``np.float32`` (the microcontroller's type).
+        gains: deprecated alias of ``law`` (DeprecationWarning).
 
     Raises:
-        ValueError: an argument is out of range (the message names it).
+        TypeError, ValueError: an argument is of the wrong kind or out of
+            range (the message starts with its name); ``duration/dt`` may
+            give at most :data:`MAX_STEPS` steps.
+        MemoryError: the run's arrays do not fit in memory.
         SimulationError: the core refused a step; ``.result`` keeps the
             samples recorded before it.
+        KeyboardInterrupt: Ctrl-C (or another signal whose handler raised)
+            stopped the run; the exception's ``.result`` is a
+            :class:`SimResult` of the samples recorded before it. It stays a
+            ``KeyboardInterrupt``, not a ``SimulationError``, so that
+            ``except ValueError`` cannot swallow a user's Ctrl-C.
     """
-    if not isinstance(trajectory, Trajectory):
-        raise TypeError(f"trajectory must be a ddmr.Trajectory, got {type(trajectory).__name__}")
+    law = resolve_law("simulate", law, gains)
+    check_kinds(trajectory=trajectory, gains=law, robot=robot, plant=plant, gains_name="law")
     robot = Robot.turtlebot3_burger() if robot is None else robot
-    duration, dt, steps = step_count(duration, dt, MAX_SAMPLES - 1)
+    duration, dt, steps = step_count(duration, dt)
     q0 = finite_tuple("q0", q0, 3)
+    radians("q0[2] (heading)", q0[2])
     d = dtype_name(dtype)
-    out = _core.simulate(trajectory, gains, robot, q0, steps + 1, dt, d, plant)
+    out = _core.simulate(trajectory, law, robot, q0, steps + 1, dt, d, plant)
     error = out.pop("error")
+    interrupt = out.pop("interrupt")
     result = SimResult(**out, dt=dt)
+    if interrupt is not None:
+        interrupt.result = result
+        raise interrupt
     if error is not None:
         step, message = error
         raise SimulationError(f"step {step}: {message}", step, result)

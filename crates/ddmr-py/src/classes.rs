@@ -3,7 +3,9 @@
 //! Each holds the validated `f64` core value; `float32` runs cast it (and
 //! validate again) at call time, so one Python object serves both types.
 
+use crate::args::{finite, finite_n, finite_out, flag, real};
 use crate::errors::IntoPy;
+use crate::sampled::Kind;
 use ddmr_core::{
     gains, Gains as CoreGains, Pose, Robot as CoreRobot, Trajectory as CoreTrajectory,
 };
@@ -19,6 +21,19 @@ fn call_repr(class: &str, kind: &str, params: &Bound<'_, PyDict>) -> PyResult<St
     Ok(format!("{class}.{kind}({})", args.join(", ")))
 }
 
+/// A differential-drive robot: two driven wheels on one axle.
+///
+/// Args:
+///     wheel_radius (float): r in m, finite and > 0.
+///     half_track (float): the paper's b in m (the wheels are 2b apart),
+///         finite and > 0. Give it or wheel_separation, not both.
+///     max_wheel_speed (float | None): the wheel-speed limit in rad/s at the
+///         wheel, finite and > 0; None for unlimited.
+///     wheel_separation (float): the full distance 2b between the wheels in m
+///         (ROS's wheel_separation, WPILib's track width), finite and > 0.
+///
+/// Wheel pairs are right wheel first everywhere. Raises ValueError naming
+/// the argument and its allowed range.
 #[pyclass(frozen, module = "ddmr._core", name = "Robot")]
 #[derive(Clone, Copy)]
 pub struct Robot(pub CoreRobot<f64>);
@@ -26,35 +41,73 @@ pub struct Robot(pub CoreRobot<f64>);
 #[pymethods]
 impl Robot {
     #[new]
-    #[pyo3(signature = (wheel_radius, half_track, max_wheel_speed=None))]
-    fn new(wheel_radius: f64, half_track: f64, max_wheel_speed: Option<f64>) -> PyResult<Self> {
+    #[pyo3(signature = (wheel_radius, half_track=None, max_wheel_speed=None, *, wheel_separation=None))]
+    fn new(
+        wheel_radius: &Bound<'_, PyAny>,
+        half_track: Option<&Bound<'_, PyAny>>,
+        max_wheel_speed: Option<&Bound<'_, PyAny>>,
+        wheel_separation: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let optional = |v: Option<&Bound<'_, PyAny>>, name: &str| -> PyResult<Option<f64>> {
+            match v {
+                Some(w) if !w.is_none() => Ok(Some(real(w, name)?)),
+                _ => Ok(None),
+            }
+        };
+        let b = crate::conventions::half_track_of(
+            optional(half_track, "half_track")?,
+            optional(wheel_separation, "wheel_separation")?,
+        )?;
+        let max = optional(max_wheel_speed, "max_wheel_speed")?;
         Ok(Robot(
-            CoreRobot::new(wheel_radius, half_track, max_wheel_speed).py()?,
+            CoreRobot::new(real(wheel_radius, "wheel_radius")?, b, max).py()?,
         ))
     }
 
+    /// The distance between the two wheels' contact points, 2·half_track
+    /// (m): what ROS's diff_drive_controller and WPILib call the track width.
+    #[getter]
+    fn wheel_separation(&self) -> f64 {
+        self.0.half_track() * 2.0
+    }
+
+    /// turtlebot3_burger() -> Robot
+    ///
+    /// ROBOTIS TurtleBot3 Burger: r = 0.033 m, wheel separation 0.160 m, and
+    /// a wheel limit of 0.22/0.033 rad/s (its published 0.22 m/s top speed).
     #[staticmethod]
     fn turtlebot3_burger() -> Self {
         Robot(CoreRobot::turtlebot3_burger())
     }
 
+    /// Wheel radius r (m).
     #[getter]
     fn wheel_radius(&self) -> f64 {
         self.0.wheel_radius()
     }
+    /// Half-track b (m): half the distance between the wheels, the paper's b.
     #[getter]
     fn half_track(&self) -> f64 {
         self.0.half_track()
     }
+    /// Wheel-speed limit (rad/s at the wheel), or None if unlimited.
     #[getter]
     fn max_wheel_speed(&self) -> Option<f64> {
         self.0.max_wheel_speed()
     }
 
-    fn with_wheel_radius(&self, wheel_radius: f64) -> PyResult<Self> {
-        Ok(Robot(self.0.with_wheel_radius(wheel_radius).py()?))
+    /// with_wheel_radius(wheel_radius) -> Robot
+    ///
+    /// The same robot with another wheel radius (m, finite and > 0): the plant
+    /// of a wheel-radius-mismatch experiment.
+    fn with_wheel_radius(&self, wheel_radius: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let r = real(wheel_radius, "wheel_radius")?;
+        Ok(Robot(self.0.with_wheel_radius(r).py()?))
     }
 
+    /// unlimited() -> Robot
+    ///
+    /// The same robot without a wheel-speed limit.
     fn unlimited(&self) -> Self {
         Robot(self.0.unlimited())
     }
@@ -76,36 +129,73 @@ impl Robot {
     }
 }
 
+/// The gains k1, k2, k3 of the paper's law, eq. (16), in one of three forms.
+///
+/// Build with Gains.explicit, Gains.pole_placement or Gains.scheduled; pass
+/// it wherever a law goes (simulate, Controller, run_batch).
 #[pyclass(frozen, module = "ddmr._core", name = "Gains")]
 #[derive(Clone, Copy)]
 pub struct Gains(pub CoreGains<f64>);
 
 #[pymethods]
 impl Gains {
+    /// explicit(k1, k2, k3) -> Gains
+    ///
+    /// Fixed gains, as in the paper's tables: k1 (1/s) on e1, k2 (1/(m·s)) on
+    /// e2 (times sign(v_r)), k3 (1/s) on e3; each finite and > 0.
     #[staticmethod]
-    fn explicit(k1: f64, k2: f64, k3: f64) -> PyResult<Self> {
+    fn explicit(
+        k1: &Bound<'_, PyAny>,
+        k2: &Bound<'_, PyAny>,
+        k3: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let (k1, k2, k3) = (real(k1, "k1")?, real(k2, "k2")?, real(k3, "k3")?);
         Ok(Gains(CoreGains::explicit(k1, k2, k3).py()?))
     }
 
+    /// pole_placement(zeta, omega_n, v_min=0.001) -> Gains
+    ///
+    /// Eq. (17): k1 = k3 = 2ζω_n, k2 = (ω_n² − ω_r²)/max(|v_r|, v_min),
+    /// recomputed at every step from the reference speeds. zeta in (0, 1];
+    /// omega_n (rad/s) finite and > 0; v_min (m/s) finite and > 0, the floor
+    /// that keeps k2 finite as the reference stops.
     #[staticmethod]
-    #[pyo3(signature = (zeta, omega_n, v_min=gains::DEFAULT_V_MIN))]
-    fn pole_placement(zeta: f64, omega_n: f64, v_min: f64) -> PyResult<Self> {
+    #[pyo3(signature = (zeta, omega_n, v_min=None))]
+    fn pole_placement(
+        zeta: &Bound<'_, PyAny>,
+        omega_n: &Bound<'_, PyAny>,
+        v_min: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let v_min = match v_min {
+            Some(v) => real(v, "v_min")?,
+            None => gains::DEFAULT_V_MIN,
+        };
+        let (zeta, omega_n) = (real(zeta, "zeta")?, real(omega_n, "omega_n")?);
         Ok(Gains(
             CoreGains::pole_placement_with_guard(zeta, omega_n, v_min).py()?,
         ))
     }
 
+    /// scheduled(zeta, g) -> Gains
+    ///
+    /// Klančar's schedule ω_n = sqrt(ω_r² + g·v_r²): k1 = k3 = 2ζω_n,
+    /// k2 = g·|v_r|. zeta in (0, 1]; g (1/m²) finite and > 0.
     #[staticmethod]
-    fn scheduled(zeta: f64, g: f64) -> PyResult<Self> {
+    fn scheduled(zeta: &Bound<'_, PyAny>, g: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let (zeta, g) = (real(zeta, "zeta")?, real(g, "g")?);
         Ok(Gains(CoreGains::scheduled(zeta, g).py()?))
     }
 
-    /// (k1, k2, k3) at reference speeds (v_r, ω_r).
-    fn at(&self, v_r: f64, w_r: f64) -> (f64, f64, f64) {
-        let k = self.0.at(v_r, w_r);
-        (k.k1, k.k2, k.k3)
+    /// at(v_r, w_r) -> (k1, k2, k3)
+    ///
+    /// The gains at reference speeds v_r (m/s) and ω_r (rad/s).
+    fn at(&self, v_r: &Bound<'_, PyAny>, w_r: &Bound<'_, PyAny>) -> PyResult<(f64, f64, f64)> {
+        let k = self.0.at(finite(v_r, "v_r")?, finite(w_r, "w_r")?);
+        let [k1, k2, k3] = finite_out([k.k1, k.k2, k.k3], "v_r, w_r and the gains")?;
+        Ok((k1, k2, k3))
     }
 
+    /// The form's name, as the constructor that built it.
     #[getter]
     fn kind(&self) -> &'static str {
         match self.0 {
@@ -115,6 +205,7 @@ impl Gains {
         }
     }
 
+    /// The stored parameters, by the constructor's argument names.
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -150,63 +241,123 @@ impl Gains {
     }
 }
 
+/// A reference trajectory: where the robot should be at time t, and the
+/// feed-forward speeds (v_r, ω_r) that keep it there.
+///
+/// Build one with ddmr.trajectories (analytic shapes, sampled paths,
+/// waypoints, CSV files); sample(t) evaluates it. Times in s, lengths in m,
+/// angles in rad.
 #[pyclass(frozen, module = "ddmr._core", name = "Trajectory")]
-#[derive(Clone, Copy)]
-pub struct Trajectory(pub CoreTrajectory<f64>);
+#[derive(Clone)]
+pub struct Trajectory(pub Kind);
 
 #[pymethods]
 impl Trajectory {
+    /// constant(v, w, start) -> Trajectory
+    ///
+    /// Driven by constant v (m/s) and ω (rad/s) from start = (x, y, θ): the
+    /// paper's reference, an exact arc (a line when w = 0).
     #[staticmethod]
-    fn constant(v: f64, w: f64, start: (f64, f64, f64)) -> PyResult<Self> {
-        Ok(Trajectory(
-            CoreTrajectory::constant(v, w, Pose::new(start.0, start.1, start.2)).py()?,
-        ))
+    fn constant(
+        v: &Bound<'_, PyAny>,
+        w: &Bound<'_, PyAny>,
+        start: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let (v, w) = (real(v, "v")?, real(w, "w")?);
+        let [x, y, th] = finite_n::<3>(start, "start")?;
+        Ok(Trajectory(Kind::Analytic(
+            CoreTrajectory::constant(v, w, Pose::new(x, y, th)).py()?,
+        )))
     }
 
+    /// line(speed, heading, start) -> Trajectory
+    ///
+    /// A straight line from start = (x, y) along heading (rad) at speed (m/s;
+    /// negative drives it in reverse).
     #[staticmethod]
-    fn line(speed: f64, heading: f64, start: (f64, f64)) -> PyResult<Self> {
-        Ok(Trajectory(
-            CoreTrajectory::line(speed, heading, start.0, start.1).py()?,
-        ))
+    fn line(
+        speed: &Bound<'_, PyAny>,
+        heading: &Bound<'_, PyAny>,
+        start: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        // Checked here: the core would call them v and start.theta.
+        let (speed, heading) = (finite(speed, "speed")?, finite(heading, "heading")?);
+        let [x, y] = finite_n::<2>(start, "start")?;
+        Ok(Trajectory(Kind::Analytic(
+            CoreTrajectory::line(speed, heading, x, y).py()?,
+        )))
     }
 
+    /// circle(radius, speed, center, phase, clockwise) -> Trajectory
+    ///
+    /// A circle of radius (m, > 0) about center = (x, y) at speed (m/s), from
+    /// polar angle phase (rad); ω_r = ±speed/radius.
     #[staticmethod]
     fn circle(
-        radius: f64,
-        speed: f64,
-        center: (f64, f64),
-        phase: f64,
-        clockwise: bool,
+        radius: &Bound<'_, PyAny>,
+        speed: &Bound<'_, PyAny>,
+        center: &Bound<'_, PyAny>,
+        phase: &Bound<'_, PyAny>,
+        clockwise: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        Ok(Trajectory(
-            CoreTrajectory::circle(radius, speed, center.0, center.1, phase, clockwise).py()?,
-        ))
+        let (radius, speed) = (real(radius, "radius")?, real(speed, "speed")?);
+        let [cx, cy] = finite_n::<2>(center, "center")?;
+        let (phase, cw) = (real(phase, "phase")?, flag(clockwise, "clockwise")?);
+        Ok(Trajectory(Kind::Analytic(
+            CoreTrajectory::circle(radius, speed, cx, cy, phase, cw).py()?,
+        )))
     }
 
+    /// figure_eight(center, amplitude, period) -> Trajectory
+    ///
+    /// Klančar's figure-eight x = cx + ax·sin(Ωt), y = cy + ay·sin(2Ωt),
+    /// Ω = 2π/period: center (m), amplitude = (ax, ay) (m, > 0), period (s, > 0).
     #[staticmethod]
-    fn figure_eight(center: (f64, f64), amplitude: (f64, f64), period: f64) -> PyResult<Self> {
-        Ok(Trajectory(
-            CoreTrajectory::figure_eight(center.0, center.1, amplitude.0, amplitude.1, period)
-                .py()?,
-        ))
+    fn figure_eight(
+        center: &Bound<'_, PyAny>,
+        amplitude: &Bound<'_, PyAny>,
+        period: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let [cx, cy] = finite_n::<2>(center, "center")?;
+        let [ax, ay] = finite_n::<2>(amplitude, "amplitude")?;
+        let period = real(period, "period")?;
+        Ok(Trajectory(Kind::Analytic(
+            CoreTrajectory::figure_eight(cx, cy, ax, ay, period).py()?,
+        )))
     }
 
+    /// lemniscate(a, period, center) -> Trajectory
+    ///
+    /// A lemniscate of Gerono x = cx + a·cos(Ωt), y = cy + a·sin(Ωt)·cos(Ωt):
+    /// half-width a (m, > 0), period (s, > 0), center (m).
     #[staticmethod]
-    fn lemniscate(a: f64, period: f64, center: (f64, f64)) -> PyResult<Self> {
-        Ok(Trajectory(
-            CoreTrajectory::lemniscate(a, period, center.0, center.1).py()?,
-        ))
+    fn lemniscate(
+        a: &Bound<'_, PyAny>,
+        period: &Bound<'_, PyAny>,
+        center: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let (a, period) = (real(a, "a")?, real(period, "period")?);
+        let [cx, cy] = finite_n::<2>(center, "center")?;
+        Ok(Trajectory(Kind::Analytic(
+            CoreTrajectory::lemniscate(a, period, cx, cy).py()?,
+        )))
     }
 
-    /// (x_r, y_r, θ_r, v_r, ω_r) at time t.
-    fn sample(&self, t: f64) -> (f64, f64, f64, f64, f64) {
-        let r = self.0.sample(t);
-        (r.pose[0], r.pose[1], r.pose[2], r.v, r.w)
+    /// sample(t) -> (x_r, y_r, θ_r, v_r, ω_r) or an (n, 5) array
+    ///
+    /// The reference at time t (s), in float64: a tuple for a number, an
+    /// array of rows for an array of times (any array-like of numbers).
+    fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
+        crate::sampled::sample_any(py, &self.0, t)
     }
 
+    /// The form's name, as the constructor that built it.
     #[getter]
     fn kind(&self) -> &'static str {
-        match self.0 {
+        let Kind::Analytic(a) = &self.0 else {
+            return "sampled";
+        };
+        match a {
             CoreTrajectory::Constant { .. } => "constant",
             CoreTrajectory::Circle { .. } => "circle",
             CoreTrajectory::FigureEight { .. } => "figure_eight",
@@ -214,10 +365,18 @@ impl Trajectory {
         }
     }
 
+    /// The stored parameters, by the constructor's argument names.
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
-        match self.0 {
+        let a = match &self.0 {
+            Kind::Analytic(a) => *a,
+            Kind::Sampled(s) => {
+                crate::sampled::sampled_params(&d, s)?;
+                return Ok(d);
+            }
+        };
+        match a {
             CoreTrajectory::Constant { start, v, w } => {
                 d.set_item("v", v)?;
                 d.set_item("w", w)?;
@@ -264,40 +423,92 @@ impl Trajectory {
     }
 
     fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+        if let Kind::Sampled(s) = &self.0 {
+            return Ok(crate::sampled::sampled_repr(s));
+        }
         call_repr("Trajectory", self.kind(), &self.params(py)?)
     }
 }
 
-/// A tracking law other than the paper's gain forms (which are `Gains`).
+/// A tracking law: the paper's (Law.linear), Kanayama's, RAMSETE, a fixed
+/// gain matrix, or the LTV law (ddmr.controllers.ltv).
+///
+/// Pass it (or a Gains) wherever a law goes: simulate, Controller,
+/// run_batch. Raises ValueError naming a parameter out of its range.
 #[pyclass(frozen, module = "ddmr._core", name = "Law")]
 #[derive(Clone, Copy)]
 pub struct Law(pub ddmr_core::Law<f64>);
 
 #[pymethods]
 impl Law {
-    /// The paper's linear law with `gains` (what passing a `Gains` means).
+    /// linear(gains) -> Law
+    ///
+    /// The paper's law, eqs. (12) + (16), with these Gains (what passing
+    /// the Gains itself means).
     #[staticmethod]
-    fn linear(gains: PyRef<'_, Gains>) -> Self {
-        Law(ddmr_core::Law::Linear(gains.0))
+    fn linear(gains: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let g = gains.cast::<Gains>().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!(
+                "gains must be a ddmr.Gains, got {}",
+                gains
+                    .get_type()
+                    .name()
+                    .map_or_else(|_| "?".into(), |n| n.to_string())
+            ))
+        })?;
+        Ok(Law(ddmr_core::Law::Linear(g.get().0)))
     }
 
+    /// kanayama(kx, ky, kth) -> Law
+    ///
+    /// Kanayama et al. (1990): v = v_r·cos e3 + Kx·e1,
+    /// ω = ω_r + v_r·(Ky·e2 + Kθ·sin e3); kx (1/s), ky (1/m²), kth (1/m), each
+    /// finite and > 0.
     #[staticmethod]
-    fn kanayama(kx: f64, ky: f64, kth: f64) -> PyResult<Self> {
+    fn kanayama(
+        kx: &Bound<'_, PyAny>,
+        ky: &Bound<'_, PyAny>,
+        kth: &Bound<'_, PyAny>,
+    ) -> PyResult<Self> {
+        let (kx, ky, kth) = (real(kx, "kx")?, real(ky, "ky")?, real(kth, "kth")?);
         Ok(Law(ddmr_core::Law::kanayama(kx, ky, kth).py()?))
     }
 
+    /// ramsete(b, zeta) -> Law
+    ///
+    /// The Samson-style nonlinear law as WPILib's RAMSETE:
+    /// k = 2ζ·sqrt(ω_r² + b·v_r²), v = v_r·cos e3 + k·e1,
+    /// ω = ω_r + k·e3 + b·v_r·sinc(e3)·e2; b (1/m²) finite and > 0, zeta in (0, 1].
     #[staticmethod]
-    fn ramsete(b: f64, zeta: f64) -> PyResult<Self> {
+    fn ramsete(b: &Bound<'_, PyAny>, zeta: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let (b, zeta) = (real(b, "b")?, real(zeta, "zeta")?);
         Ok(Law(ddmr_core::Law::ramsete(b, zeta).py()?))
     }
 
-    /// A 2×3 gain matrix, rows (v, ω), columns (e1, e2, e3).
+    /// matrix_gain(k) -> Law
+    ///
+    /// Feed-forward plus K·e for a 2×3 gain matrix k (rows v, ω; columns
+    /// e1, e2, e3), every entry finite: v = v_r·cos e3 + (K·e)₀,
+    /// ω = ω_r + (K·e)₁.
     #[staticmethod]
-    fn matrix_gain(k: [[f64; 3]; 2]) -> PyResult<Self> {
+    fn matrix_gain(k: &Bound<'_, PyAny>) -> PyResult<Self> {
+        let rows: Vec<Bound<'_, PyAny>> = k.extract().map_err(|_| {
+            pyo3::exceptions::PyValueError::new_err(format!(
+                "K must be a 2×3 matrix of finite numbers, got {k}"
+            ))
+        })?;
+        if rows.len() != 2 {
+            return Err(pyo3::exceptions::PyValueError::new_err(format!(
+                "K must be a 2×3 matrix of finite numbers, got {} rows",
+                rows.len()
+            )));
+        }
+        let k = [finite_n::<3>(&rows[0], "K")?, finite_n::<3>(&rows[1], "K")?];
         let m = nalgebra::Matrix2x3::new(k[0][0], k[0][1], k[0][2], k[1][0], k[1][1], k[1][2]);
         Ok(Law(ddmr_core::Law::matrix_gain(m).py()?))
     }
 
+    /// The form's name, as the constructor that built it.
     #[getter]
     fn kind(&self) -> &'static str {
         match self.0 {
@@ -305,9 +516,11 @@ impl Law {
             ddmr_core::Law::Kanayama { .. } => "kanayama",
             ddmr_core::Law::Ramsete { .. } => "ramsete",
             ddmr_core::Law::MatrixGain(_) => "matrix_gain",
+            ddmr_core::Law::Ltv(_) => "ltv",
         }
     }
 
+    /// The stored parameters, by the constructor's argument names.
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let d = PyDict::new(py);
@@ -329,6 +542,7 @@ impl Law {
                 ];
                 d.set_item("K", rows)?;
             }
+            ddmr_core::Law::Ltv(table) => crate::ltv::table_params(&d, &table)?,
         }
         Ok(d)
     }

@@ -22,14 +22,14 @@ import math
 import sys
 import threading
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import InitVar, dataclass, field
 
 import can
 import numpy as np
 
-from ddmr import _core
-from ddmr._args import DTYPES, dtype_name, finite_tuple
-from ddmr._core import Gains, Odometry, Robot, Trajectory
+from ddmr._args import DTYPES, dtype_name, finite_tuple, radians
+from ddmr._core import Controller, Gains, Law, Odometry, Robot, Trajectory
+from ddmr._deprecated import gains_alias, resolve_law
 from ddmr.can.arming import Interrupted, RunError, StopRequest, arm, disarm
 from ddmr.can.axis import AxisBus, BusCounters
 from ddmr.can.bus import START
@@ -70,10 +70,13 @@ LOG_COLUMNS = (
 @dataclass(frozen=True)
 class RunConfig:
     """What to track, how, and when to give up. Lengths in m, angles in rad,
-    times in s, wheel speeds at the drive in rev/s."""
+    times in s, wheel speeds at the drive in rev/s.
+
+    ``gains`` is the deprecated alias of ``law`` (DeprecationWarning).
+    """
 
     trajectory: Trajectory
-    gains: Gains
+    law: Gains | Law = None  # type: ignore[assignment]  # required: checked in __post_init__
     robot: Robot = field(default_factory=Robot.turtlebot3_burger)
     duration: float = 60.0
     start: tuple[float, float, float] = START  #: where the robot stands
@@ -113,8 +116,11 @@ class RunConfig:
     send_error_limit: int = 5  #: abort when this many sends are refused…
     send_error_window: float = 0.5  #: …within this many seconds
     dtype: str = "float64"  #: the controller's scalar (float32 as on a Cortex-M4F)
+    gains: InitVar[Gains | Law | None] = None
 
-    def __post_init__(self) -> None:
+    def __post_init__(self, gains: Gains | Law | None) -> None:
+        object.__setattr__(self, "law", resolve_law("RunConfig", self.law, gains, stacklevel=4))
+
         def need(name: str, ok: bool, allowed: str) -> None:
             if not ok:
                 raise ValueError(f"{name} must be {allowed}, got {getattr(self, name)!r}")
@@ -152,6 +158,7 @@ class RunConfig:
         count("send_error_limit", 1, 100000)
         positive("send_error_window", "s")
         object.__setattr__(self, "start", finite_tuple("start", self.start, 3))
+        radians("start[2] (heading)", self.start[2], stacklevel=4)
         object.__setattr__(self, "dtype", dtype_name(self.dtype))
         self._preflight()
 
@@ -163,20 +170,12 @@ class RunConfig:
         bad = f"start must be a pose the {self.dtype} controller can work from, got {self.start!r}"
         if any(abs(c) >= big for c in self.start):
             raise ValueError(bad)
-        q = np.asarray([self.start], dtype=self.dtype)
         try:
-            out = _core.controller_step(
-                self.robot,
-                self.gains,
-                self.trajectory,
-                1.0 / self.rate,
-                q,
-                np.zeros(1, dtype=self.dtype),
-                self.dtype,
-            )
+            ctl = Controller(self.robot, self.law, self.trajectory, 1.0 / self.rate, self.dtype)
+            out = ctl.step(self.start, 0.0)
         except ValueError as e:
             raise ValueError(f"{bad} ({e})") from None
-        if not np.all(np.isfinite(out["wheel"])):
+        if not all(math.isfinite(w) for w in out.wheel):
             raise ValueError(bad)
 
     @property
@@ -213,6 +212,9 @@ class RunConfig:
             send_error_ticks=max(1, round(self.send_error_window * self.rate)),
             heartbeat_timeout=self.heartbeat_timeout,
         )
+
+
+gains_alias(RunConfig, "RunConfig")
 
 
 def _real(v: object) -> bool:
@@ -303,8 +305,7 @@ def run(
     trip = Trip(Fault.FINISHED, "finished")
     steps = 0
     status_every = max(1, round(cfg.rate / 2))
-    q_buf = np.zeros((1, 3))
-    t_buf = np.zeros(1)
+    ctl = Controller(cfg.robot, cfg.law, cfg.trajectory, dt, cfg.dtype)
     out_log = log if isinstance(log, LineLog) else None
     own_log = False
     log_ok = True
@@ -348,37 +349,27 @@ def run(
                 pr, pl = right.encoder.pos, left.encoder.pos  # type: ignore[union-attr]
                 q = odo.update(pr, pl)
                 t = loop.t
-                q_buf[0] = q
-                t_buf[0] = t
                 try:
-                    out = _core.controller_step(
-                        cfg.robot,
-                        cfg.gains,
-                        cfg.trajectory,
-                        dt,
-                        q_buf.astype(cfg.dtype),
-                        t_buf.astype(cfg.dtype),
-                        cfg.dtype,
-                    )
+                    out = ctl.step(q, t)
                 except ValueError as e:
                     found = Trip(Fault.CONTROLLER, f"controller step failed: {e}")
             if found is not None:
                 trip, fault_tick = found, loop.k
                 break
-            w_r, w_l = (float(x) for x in out["wheel"][0])
+            w_r, w_l = out.wheel
             right.set_input_vel(w_r, cfg.dtype)
             left.set_input_vel(w_l, cfg.dtype)
             sup.commanded(right, w_r / math.tau)
             sup.commanded(left, w_l / math.tau)
-            e = out["e"][0]
+            e = out.e
             pos_e = math.hypot(float(e[0]), float(e[1]))
             sum_e2 += pos_e * pos_e
             max_e = max(max_e, pos_e)
-            q_ref = tuple(float(x) for x in out["reference"][0][:3])
+            q_ref = out.q_ref
             steps += 1
             if out_log is not None:
                 err = (float(x) for x in e)
-                sat = int(out["saturated"][0])
+                sat = int(out.saturated)
                 row = (t, now, *q, *q_ref, *err, w_r, w_l, pr, pl, sat, now - loop.deadline, 0)
                 try:
                     out_log.write(row)

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import itertools
 import os
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -13,12 +14,11 @@ import numpy as np
 
 from ddmr import closed_loop_poles, desired_poles, simulate, trajectories
 from ddmr._args import step_count
-from ddmr._core import Gains, Robot
+from ddmr._core import Gains, Robot, Trajectory
 from ddmr.cli import name, output_file, positive_int
 from ddmr.experiments import compare as cmp
 from ddmr.experiments import extras, paper, report
 from ddmr.experiments.batch import Run, run_batch
-from ddmr.simulation import MAX_SAMPLES
 
 #: Most values in one a:b:n range, and most runs in one sweep grid: beyond
 #: them the grid alone would not fit in memory (and would run for hours).
@@ -55,7 +55,7 @@ def _outputs(p: argparse.ArgumentParser) -> None:
 
 def _check(args: argparse.Namespace) -> None:
     """What would otherwise fail only after the runs: the step count, the plots' extra."""
-    step_count(args.duration, args.dt, MAX_SAMPLES - 1)
+    step_count(args.duration, args.dt)
     if args.plots is not None:
         extras.require("matplotlib", "--plots")
 
@@ -211,7 +211,6 @@ def paper_findings(records: list[dict[str, Any]], duration: float) -> str:
 
 
 def _cmdline() -> str:
-    import sys
 
     return "ddmr " + " ".join(sys.argv[1:])
 
@@ -228,8 +227,19 @@ def _reference(name: str):
     }[name]
 
 
+def _path_file(args: argparse.Namespace) -> tuple[Trajectory, tuple[float, float, float]] | None:
+    """The ``--trajectory FILE.csv`` reference and its first pose, or None. A bad
+    file is a ValueError, which the CLI reports as one line (exit 2)."""
+    if not getattr(args, "trajectory", None):
+        return None
+    ref = trajectories.from_csv(args.trajectory)
+    x, y, th, _, _ = ref.sample(float(ref.params["t"][0]))
+    return ref, (x, y, th)
+
+
 def _sweep_grid(args: argparse.Namespace) -> int:
-    ref, q0 = _reference(args.reference)
+    path = _path_file(args)
+    ref, q0 = path if path else _reference(args.reference)
     robot = Robot.turtlebot3_burger() if args.limits == "burger" else Robot(0.033, 0.080)
     _check(args)
     if args.gains == "pole-placement":
@@ -309,11 +319,13 @@ def _compare_rows(records: list[dict[str, Any]]) -> list[list[Any]]:
     ]
 
 
-def _compare_plots(args: argparse.Namespace) -> list[tuple[str, Path]]:
+def _compare_plots(
+    args: argparse.Namespace, refs: dict[str, Trajectory] | None = None
+) -> list[tuple[str, Path]]:
     from ddmr.experiments import plots
 
     figs = []
-    for ref_name, ref in cmp.references().items():
+    for ref_name, ref in (cmp.references() if refs is None else refs).items():
         q0 = cmp.offset_start(ref, cmp.OFFSETS[0])
         runs = {
             name: simulate(ref, law, robot=cmp.BURGER, q0=q0, duration=args.duration, dt=args.dt)
@@ -360,8 +372,10 @@ def _unconverged(records: list[dict[str, Any]], tol: float = 0.01) -> str:
 
 def _compare(args: argparse.Namespace) -> int:
     _check(args)
+    path = _path_file(args)
+    refs = {Path(args.trajectory).stem: path[0]} if path else None
     t0 = time.perf_counter()
-    records = cmp.run(args.duration, args.dt, progress=not args.no_progress)
+    records = cmp.run(args.duration, args.dt, progress=not args.no_progress, refs=refs)
     elapsed = time.perf_counter() - t0
     rows = _compare_rows(records)
     print(report.text_table(COMPARE_HEADERS, rows))
@@ -374,7 +388,7 @@ def _compare(args: argparse.Namespace) -> int:
             print(f"  {i}. {law:<18} rank {rank:4.2f}   median {report.fmt(med)}")
     meta = {"duration": args.duration, "dt": args.dt, "offsets": cmp.OFFSETS}
     _write(args, records, meta)
-    figs = _compare_plots(args) if args.plots else []
+    figs = _compare_plots(args, refs) if args.plots else []
     if args.markdown:
         md = [COMPARE_SETUP, "", "## Rankings", ""]
         for m, ranked in rankings.items():
@@ -397,8 +411,9 @@ COMPARE_SETUP = f"""## Setup
   Burger's wheels into their limit.
 - Laws: the paper's with eq. (17) gains (ζ = 0.7, ω_n = 2) and with Klančar's
   scheduled gains (ζ = 0.9, g = 85); Kanayama et al. (Kx = 10, Ky = 64,
-  Kθ = 16); RAMSETE (b = 2, ζ = 0.7); and the paper's law with a 2×3 K from
-  python-control's `place` at the reference's initial (v_r, ω_r).
+  Kθ = 16); RAMSETE (b = 2, ζ = 0.7); the paper's law with a 2×3 K from
+  python-control's `place` at the reference's initial (v_r, ω_r); and the
+  LTV unicycle law (LQR gains scheduled on v_r, WPILib's Q and R).
 - Conditions: no wheel limit; the Burger's limit (6.67 rad/s); the limit
   with wheels 3 % larger than the controller assumes (feedback of the true
   pose); and the limit with the loop closed through the wheel encoders
@@ -432,6 +447,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         choices=("paper", "circle", "figure-eight", "lemniscate"),
         default="paper",
     )
+    p.add_argument(
+        "--trajectory", default=None, help="a path file (CSV: t,x,y[,theta,v,w]) as the reference"
+    )
     p.add_argument("--limits", choices=("none", "burger"), default="none")
     p.add_argument("--duration", type=float, default=20.0, help="seconds (default 20)")
     p.add_argument("--dt", type=float, default=0.01, help="control period, s (default 0.01)")
@@ -444,5 +462,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--duration", type=float, default=60.0, help="seconds (default 60)")
     c.add_argument("--dt", type=float, default=0.01, help="control period, s (default 0.01)")
     c.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
+    c.add_argument(
+        "--trajectory", default=None, help="a path file (CSV: t,x,y[,theta,v,w]) instead"
+    )
     _outputs(c)
     c.set_defaults(func=_compare)

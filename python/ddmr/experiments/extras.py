@@ -1,7 +1,8 @@
 """The optional packages of ``ddmr sweep`` and ``ddmr compare``.
 
 A plain ``pip install ddmr`` brings numpy and the CAN stack only; plots,
-python-control's pole placer and progress bars come with the
+python-control's pole placer, SciPy's Riccati solver (the LTV law's gains)
+and progress bars come with the
 ``experiments`` extra. Each feature asks here before it starts, so a user
 learns which extra is missing before a long run rather than after it.
 """
@@ -16,7 +17,12 @@ __all__ = ["INSTALL", "MODULES", "MissingExtraError", "installed", "missing", "r
 INSTALL = "pip install 'ddmr[experiments]'"
 
 #: Importable name → the project it comes from.
-MODULES = {"matplotlib": "matplotlib", "control": "python-control", "tqdm": "tqdm"}
+MODULES = {
+    "matplotlib": "matplotlib",
+    "control": "python-control",
+    "scipy": "SciPy",
+    "tqdm": "tqdm",
+}
 
 
 class MissingExtraError(ModuleNotFoundError):

@@ -1,6 +1,8 @@
 """The closed loop, mirroring ``sim::Simulation::step``: ``ddmr.simulate`` in NumPy.
 
-At step k: t_k = k·Ts (a product, as ``Controller::time_of``), the command
+At step k: t_k = k·Ts in float64 with Ts exactly as given (a product, as
+``Controller::clock``; the record's t is that rounded once to the dtype),
+the reference sampled from that clock (``Trajectory::sample_clock``), the command
 decided at (t_k, q_k), the plant's body speeds from the wheel commands
 through the plant's own robot, and q_{k+1} = RK4(q_k, u_k, Ts).
 
@@ -14,13 +16,14 @@ those it has alone.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import InitVar, dataclass
 from typing import Any
 
 import numpy as np
 
 from ddmr import _args
-from ddmr.reference import controller, integrate, kinematics, trajectory
+from ddmr._deprecated import gains_alias, resolve_law
+from ddmr.reference import controller, integrate, kinematics, ltv, trajectory
 from ddmr.reference import gains as gains_mod
 from ddmr.reference import math as rmath
 from ddmr.reference.params import (
@@ -35,7 +38,7 @@ from ddmr.reference.params import (
     stack_robots,
 )
 from ddmr.reference.vectors import GainSet, Pose, RefPoint, WheelSpeeds
-from ddmr.simulation import MAX_SAMPLES, SimResult, SimulationError
+from ddmr.simulation import SimResult, SimulationError
 
 __all__ = ["Run", "simulate", "simulate_many"]
 
@@ -45,15 +48,22 @@ DEFAULT_TS = 0.01
 
 @dataclass(frozen=True)
 class Run:
-    """The arguments of one ``ddmr.simulate`` call."""
+    """The arguments of one ``ddmr.simulate`` call (``gains``: deprecated alias of ``law``)."""
 
     trajectory: Any
-    gains: Any
+    law: Any = None
     robot: Any = None
     q0: Sequence[float] = (0.0, 0.0, 0.0)
     duration: float = 10.0
     dt: float = DEFAULT_TS
     plant: Any = None
+    gains: InitVar[Any] = None
+
+    def __post_init__(self, gains: Any) -> None:
+        object.__setattr__(self, "law", resolve_law("Run", self.law, gains, stacklevel=4))
+
+
+gains_alias(Run, "Run")
 
 
 @dataclass(frozen=True)
@@ -72,11 +82,11 @@ class _Prepared:
 
 def _prepare(run: Run, t: type) -> _Prepared:
     # ddmr.simulate's own argument checks, then the core's casts and checks.
-    _, dt, steps = _args.step_count(run.duration, run.dt, MAX_SAMPLES - 1)
+    _, dt, steps = _args.step_count(run.duration, run.dt)
     q0 = _args.finite_tuple("q0", run.q0, 3)
     robot = RobotParams.of(BURGER if run.robot is None else run.robot, t)
     plant = robot if run.plant is None else RobotParams.of(run.plant, t)
-    law = LawParams.of(run.gains, t)
+    law = LawParams.of(run.law, t)
     traj = TrajectoryParams.of(run.trajectory, t)
     ts = positive("dt", cast(dt, t))
     q0t = tuple(finite(n, cast(v, t)) for n, v in zip(("q0.x", "q0.y", "q0.theta"), q0))
@@ -111,15 +121,20 @@ def simulate_many(
 
 def _run(prep: list[_Prepared], n: int, t: type) -> list:
     ts = np.array([p.ts for p in prep], dtype=t)
-    # Controller::time_of: t_k = (k as T)·Ts.
-    times = np.arange(n, dtype=np.int64).astype(t)[None, :] * ts[:, None]
-    refs = [trajectory.sample(p.trajectory, times[b]) for b, p in enumerate(prep)]
+    # Controller::clock: t_k = (k as f64)·Ts, Ts the float64 dt; time_of
+    # rounds it once to T.
+    clock = np.arange(n, dtype=np.float64)[None, :] * np.array([p.dt for p in prep])[:, None]
+    times = clock.astype(t)
+    refs = [trajectory.sample_clock(p.trajectory, clock[b]) for b, p in enumerate(prep)]
     ref_cols = [np.stack(c) for c in zip(*(_flat_ref(r) for r in refs))]  # (B, n) each
     law = stack_laws([p.law for p in prep])
     k_cols = None
     if law.kind == "linear":  # Gains::at depends on (v_r, ω_r) alone: sampled up front
         ks = [gains_mod.gains_at(p.law.gains, r.v, r.w) for p, r in zip(prep, refs)]
         k_cols = [np.stack(c) for c in zip(*ks)]
+    elif law.kind == "ltv":  # so does the LTV table's K(v_r, ω_r)
+        mats = [ltv.gain_at(p.law.values, r.v, r.w) for p, r in zip(prep, refs)]
+        k_mats = [[np.stack([m[i][j] for m in mats]) for j in range(3)] for i in range(2)]
     robot = stack_robots([p.robot for p in prep])
     plant = stack_robots([p.plant for p in prep])
     q = Pose(*(np.array([p.q0[i] for p in prep], dtype=t) for i in range(3)))
@@ -130,7 +145,9 @@ def _run(prep: list[_Prepared], n: int, t: type) -> list:
     for k in range(n):
         x_r, y_r, th_r, v_r, w_r = (c[:, k] for c in ref_cols)
         ref = RefPoint(Pose(x_r, y_r, th_r), v_r, w_r)
-        gains_k = None if k_cols is None else GainSet(*(c[:, k] for c in k_cols))
+        gains_k: Any = None if k_cols is None else GainSet(*(c[:, k] for c in k_cols))
+        if law.kind == "ltv":
+            gains_k = tuple(tuple(c[:, k] for c in row) for row in k_mats)
         cmd = controller.decide(robot, ref, law, q, gains_k)
         u = kinematics.wheels_to_body(plant, cmd.wheels)
         log["q"].append(q)
@@ -179,7 +196,7 @@ def _flat_ref(r: RefPoint) -> tuple:
 
 def simulate(
     trajectory: Any,
-    gains: Any,
+    law: Any = None,
     robot: Any = None,
     q0: Sequence[float] = (0.0, 0.0, 0.0),
     duration: float = 10.0,
@@ -187,6 +204,7 @@ def simulate(
     *,
     plant: Any = None,
     dtype: object = np.float64,
+    gains: Any = None,
     math: str = "libm",
 ) -> SimResult:
     """``ddmr.simulate`` in NumPy: same arguments, same :class:`~ddmr.SimResult`.
@@ -199,7 +217,9 @@ def simulate(
         SimulationError: a step was refused; ``.result`` keeps the samples before it.
     """
     [(res, err)] = simulate_many(
-        [Run(trajectory, gains, robot, q0, duration, dt, plant)], dtype=dtype, math=math
+        [Run(trajectory, resolve_law("simulate", law, gains), robot, q0, duration, dt, plant)],
+        dtype=dtype,
+        math=math,
     )
     if err is not None:
         raise err

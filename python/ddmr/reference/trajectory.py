@@ -11,17 +11,19 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from ddmr.reference import math
+from ddmr.reference import math, sampled
 from ddmr.reference.params import TrajectoryParams
 from ddmr.reference.vectors import Pose, RefPoint
 
 __all__ = [
     "circle",
     "constant",
+    "cycle",
     "figure_eight",
     "from_derivatives",
     "lemniscate",
     "sample",
+    "sample_clock",
     "sinc",
 ]
 
@@ -145,6 +147,8 @@ def sample(traj: TrajectoryParams, t: NDArray) -> RefPoint:
     t = np.asarray(t)
     if any(np.result_type(v) != t.dtype for v in traj.values.values()):
         raise TypeError("trajectory parameters and t must share one dtype")
+    if traj.kind == "sampled":
+        return sampled.sample(traj.values, t)
     if traj.kind == "constant":
         return constant(**traj.values, t=t)
     if traj.kind == "circle":
@@ -154,3 +158,33 @@ def sample(traj: TrajectoryParams, t: NDArray) -> RefPoint:
     if traj.kind == "lemniscate":
         return lemniscate(**traj.values, t=t)
     raise ValueError(f"unknown trajectory kind {traj.kind!r}")
+
+
+def cycle(traj: TrajectoryParams) -> np.float64 | None:
+    """``Trajectory::cycle``: the time after which the reference repeats, in
+    float64 from the stored parameters (widened exactly): 2π/|ω| for an arc,
+    (2π·radius)/|speed| for a circle, the period otherwise; None for a line."""
+    v = {k: np.float64(x) for k, x in traj.values.items()}
+    tau = np.float64(2 * np.pi)
+    with np.errstate(divide="ignore", over="ignore"):
+        if traj.kind == "constant":
+            p = tau / np.abs(v["w"])
+        elif traj.kind == "circle":
+            p = tau * v["radius"] / np.abs(v["speed"])
+        elif traj.kind in ("figure_eight", "lemniscate"):
+            p = v["period"]
+        else:
+            raise ValueError(f"unknown trajectory kind {traj.kind!r}")
+    return p if np.isfinite(p) else None
+
+
+def sample_clock(traj: TrajectoryParams, t: NDArray) -> RefPoint:
+    """``Trajectory::sample_clock``: the reference at float64 clock times
+    ``t`` (k·Ts), each first reduced modulo :func:`cycle` (``fmod``, exact in
+    both implementations), then rounded once to the parameters' dtype."""
+    t = np.asarray(t, dtype=np.float64)
+    p = cycle(traj)
+    if p is not None:
+        t = np.fmod(t, p)
+    dtype = np.result_type(*traj.values.values())
+    return sample(traj, t.astype(dtype))
