@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
@@ -48,6 +49,9 @@ class EncoderEstimate:
     t: float  #: monotonic receive time (s)
     pos: float  #: rev (f32 widened)
     vel: float  #: rev/s
+    #: the bus's own receive timestamp (s; SocketCAN: the kernel's, on the
+    #: wall clock): frames read in one burst after a stall keep their spacing
+    stamp: float = math.nan
 
 
 @dataclass
@@ -74,6 +78,13 @@ class ODriveAxis:
         self.heartbeat: Heartbeat | None = None
         self.encoder: EncoderEstimate | None = None
         self.encoder_count = 0  #: encoder estimates received
+        #: estimates refused for a non-finite value (kept out of :attr:`encoder`,
+        #: counted so that the supervisor can stop on them)
+        self.encoder_rejected = 0
+        #: every estimate since the supervisor last looked, not only the
+        #: newest: a corrupt one followed by a good one within a tick must
+        #: still be seen (bounded, for users that never look)
+        self.fresh: deque[EncoderEstimate] = deque(maxlen=64)
         self.error: tuple[int, int] | None = None  #: (active_errors, disarm_reason)
 
     # Commands -----------------------------------------------------------
@@ -117,8 +128,9 @@ class ODriveAxis:
 
     # Reports ------------------------------------------------------------
 
-    def handle(self, d: Decoded, t: float) -> bool:
-        """Takes a frame from this axis; False if it carried nothing of use."""
+    def handle(self, d: Decoded, t: float, stamp: float = math.nan) -> bool:
+        """Takes a frame from this axis (received at monotonic ``t``, stamped
+        ``stamp`` by the bus); False if it carried nothing of use."""
         f = d.fields
         if d.is_request:
             return False
@@ -132,9 +144,11 @@ class ODriveAxis:
             )
         elif d.name == "Get_Encoder_Estimates":
             if not (math.isfinite(f["pos"]) and math.isfinite(f["vel"])):
-                return False
-            self.encoder = EncoderEstimate(t, f["pos"], f["vel"])
+                self.encoder_rejected += 1
+                return True
+            self.encoder = EncoderEstimate(t, f["pos"], f["vel"], stamp)
             self.encoder_count += 1
+            self.fresh.append(self.encoder)
         elif d.name == "Get_Error":
             self.error = (f["active_errors"], f["disarm_reason"])
         else:
@@ -181,22 +195,26 @@ class AxisBus:
         ax = self.axes.get(d.node)
         if ax is None:
             self.counters.foreign += 1
-        elif not ax.handle(d, t):
+        elif not ax.handle(d, t, msg.timestamp):
             self.counters.ignored += 1
 
     def pump_until(self, deadline: float) -> None:
-        """Receives and dispatches frames until the monotonic ``deadline``."""
+        """Receives and dispatches frames until the monotonic ``deadline``,
+        and at least those already waiting: a late tick must still see the
+        frames that came meanwhile, or it would count them as missing."""
         while True:
             remaining = deadline - self.clock()
             if remaining <= 0:
+                self.drain()
                 return
             msg = self.can.recv(timeout=remaining)
             if msg is not None:
                 self.dispatch(msg, self.clock())
 
-    def drain(self) -> None:
-        """Dispatches the frames already waiting, without blocking."""
-        while True:
+    def drain(self, limit: int = 1024) -> None:
+        """Dispatches the frames already waiting, without blocking (at most
+        ``limit``, so that a flooded bus cannot hold the caller forever)."""
+        for _ in range(limit):
             msg = self.can.recv(timeout=0)
             if msg is None:
                 return

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 from contextlib import ExitStack
+from typing import TextIO
 
 __all__ = ["main", "register"]
 
@@ -14,15 +14,28 @@ def _emulator_error(truth: tuple[float, float, float], ref: tuple[float, float, 
     return ((truth[0] - ref[0]) ** 2 + (truth[1] - ref[1]) ** 2) ** 0.5
 
 
+def _say(line: str, file: TextIO | None = None) -> None:
+    # A dropped terminal (SIGHUP after ssh died) must not turn the summary
+    # into a traceback: the axes are already stopped when this runs.
+    try:
+        print(line, file=file or sys.stdout, flush=True)
+    except OSError:
+        pass
+
+
 def main(args: argparse.Namespace) -> int:
-    """Bad arguments raise ``ValueError`` and a bus that cannot open ``OSError``,
-    before anything is armed: ``ddmr.cli`` reports either as one line, exit 2."""
+    """Bad arguments, an unusable ``--log`` and a bus that cannot open raise
+    ``ValueError`` or ``OSError`` before anything is armed: ``ddmr.cli``
+    reports either as one line, exit 2. Once the drives are involved, the
+    exit status is the run's :class:`~ddmr.can.supervision.Fault`."""
     from ddmr import Gains, Robot
     from ddmr.can.bus import open_bus
-    from ddmr.can.logs import LineLog, log_format
+    from ddmr.can.logs import LogSpec
     from ddmr.can.presets import preset
     from ddmr.can.protocol import InputMode
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
+    from ddmr.can.signals import stop_signals
+    from ddmr.can.supervision import Fault
     from ddmr.lawspec import parse_law
     from ddmr.trajectories import from_csv
 
@@ -48,52 +61,62 @@ def main(args: argparse.Namespace) -> int:
         input_mode=InputMode.VEL_RAMP if args.input_mode == "vel-ramp" else InputMode.PASSTHROUGH,
         vel_limit=args.vel_limit,
         startup_timeout=args.startup_timeout,
+        startup_retries=args.startup_retries,
         heartbeat_timeout=args.heartbeat_timeout,
+        stale_ticks=args.stale_ticks,
+        follow_tolerance=args.follow_tolerance,
+        follow_time=args.follow_time,
+        vel_ramp_rate=args.vel_ramp_rate,
+        jump_margin=args.jump_margin,
+        send_error_limit=args.send_error_limit,
+        send_error_window=args.send_error_window,
         dtype=args.dtype,
     )
+    log = None
     if args.log:
-        log_format(args.log, args.log_format)
+        log = LogSpec(args.log, LOG_COLUMNS, args.log_format, args.overwrite)
+        log.check()  # before anything moves; the file is created once armed
     if args.emulate and args.interface != "virtual":
         raise ValueError("--emulate needs --interface virtual")
 
-    with ExitStack() as stack:
-        bus = open_bus(args.interface, args.channel, trace=args.trace)
-        stack.callback(bus.shutdown)
-        log = None
-        if args.log:
-            log = LineLog(args.log, LOG_COLUMNS, args.log_format)
-            stack.callback(log.close)
-        emu = None
-        if args.emulate:
-            emu = _start_emulator(stack, args)
+    # Signals are caught from before the bus opens until the report is out.
+    with stop_signals() as stop:
+        with ExitStack() as stack:
+            bus = open_bus(args.interface, args.channel, trace=args.trace)
+            stack.callback(bus.shutdown)
+            emu = None
+            if args.emulate:
+                emu = _start_emulator(stack, args)
+            show = None
+            shown = []  # whether a status line waits for its newline
+            if not args.quiet:
 
-        def on_term(signum: int, _frame: object) -> None:
-            raise KeyboardInterrupt
+                def show(line: str) -> None:
+                    shown.append(True)
+                    try:
+                        print(f"\r{line}", end="", file=sys.stderr, flush=True)
+                    except OSError:
+                        pass
 
-        signal.signal(signal.SIGTERM, on_term)
-        show = None
-        if not args.quiet:
-
-            def show(line: str) -> None:
-                print(f"\r{line}", end="", file=sys.stderr, flush=True)
-
-        try:
-            summary = run(bus, cfg, log, show)
-        except RunError as e:
-            # The drives misbehaved (no heartbeat, an axis error): a failure of
-            # the run, not of its arguments, hence 1 and not 2.
-            print(f"ddmr run: {e}", file=sys.stderr)
-            return 1
-        finally:
-            if show is not None:
-                print(file=sys.stderr)
-    print(summary.describe())
-    if emu is not None:
-        err = _emulator_error(emu.pose, summary.final_reference)
-        print(f"ground truth (in-process emulator): final position error {err * 100:.2f} cm")
-    if summary.ok:
-        return 0
-    return 130 if summary.reason == "interrupted" else 1
+            try:
+                summary = run(bus, cfg, log, show, stop)
+            except RunError as e:
+                # The drives misbehaved (no heartbeat, not armed): a failure of
+                # the run, not of its arguments, hence 1 and not 2.
+                if shown:
+                    _say("", sys.stderr)
+                _say(f"ddmr run: {e}", sys.stderr)
+                return int(Fault.STARTUP)
+            if shown:
+                _say("", sys.stderr)
+        # Everything is stopped and closed; only the report is left.
+        if not summary.ok:
+            _say(f"ddmr run: stopped: {summary.reason}", sys.stderr)
+        _say(summary.describe())
+        if emu is not None:
+            err = _emulator_error(emu.pose, summary.final_reference)
+            _say(f"ground truth (in-process emulator): final position error {err * 100:.2f} cm")
+        return summary.exit_status
 
 
 def _start_emulator(stack: ExitStack, args: argparse.Namespace):
@@ -123,15 +146,20 @@ def _trajectory_name(text: str) -> str:
 def register(sub: argparse._SubParsersAction) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
     from ddmr.can.presets import PRESETS
+    from ddmr.can.supervision import EXIT_STATUS_HELP
     from ddmr.cli import output_file
 
     p = sub.add_parser(
         "run",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog=EXIT_STATUS_HELP
+        + "\n\nEvery stop (end, fault, signal) zeroes both axes and sets them IDLE; "
+        "see docs/fault-matrix.md.",
         help="track a trajectory with two ODrive motor drivers over CAN",
         description=(
-            "The 100 Hz controller: waits for both drives' heartbeats, arms them in "
-            "velocity control, tracks the trajectory from encoder odometry, then stops "
-            "them (also on error or Ctrl-C)."
+            "The 100 Hz controller: waits for both drives' heartbeats, arms them in\n"
+            "velocity control, tracks the trajectory from encoder odometry, then stops\n"
+            "them (also on a supervised fault, SIGINT, SIGTERM or SIGHUP)."
         ),
     )
     add_bus_arguments(p)
@@ -159,9 +187,44 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--vel-limit", type=float, default=None, help="drives' vel_limit, rev/s")
     p.add_argument("--dtype", choices=("float64", "float32"), default="float64")
     p.add_argument("--startup-timeout", type=float, default=5.0, help="s (5)")
-    p.add_argument("--heartbeat-timeout", type=float, default=0.5, help="s (0.5)")
+    p.add_argument(
+        "--startup-retries",
+        type=int,
+        default=3,
+        help="sends of each configuration frame, arming attempts (3)",
+    )
+    g = p.add_argument_group("supervision (each fault stops both axes; exit status below)")
+    g.add_argument("--heartbeat-timeout", type=float, default=0.5, help="s (0.5)")
+    g.add_argument(
+        "--stale-ticks",
+        type=int,
+        default=20,
+        help="ticks in a row without a new encoder estimate (20)",
+    )
+    g.add_argument(
+        "--follow-tolerance",
+        type=float,
+        default=None,
+        help="|encoder velocity - command|, rev/s (a quarter of vel_limit)",
+    )
+    g.add_argument("--follow-time", type=float, default=0.5, help="...for this long, s (0.5)")
+    g.add_argument(
+        "--vel-ramp-rate",
+        type=float,
+        default=1.0,
+        help="the drives' VEL_RAMP rate, rev/s^2: lengthens the follow time (1)",
+    )
+    g.add_argument(
+        "--jump-margin",
+        type=float,
+        default=2.0,
+        help="implausible: a step or velocity beyond this x vel_limit (2)",
+    )
+    g.add_argument("--send-error-limit", type=int, default=5, help="refused sends... (5)")
+    g.add_argument("--send-error-window", type=float, default=0.5, help="...within s (0.5)")
     p.add_argument("--log", type=output_file, default=None, help="per-step log (.csv or .jsonl)")
     p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --log file")
     p.add_argument("--quiet", action="store_true", help="no live status line")
     p.add_argument(
         "--emulate",
