@@ -51,6 +51,7 @@ def test_docs_give_units_and_ranges() -> None:
     assert "dt (float): the control period Ts in s" in _core.Controller.__doc__
 
 
+@pytest.mark.slow
 def test_stubs_match_the_extension(tmp_path) -> None:
     # Run from an empty folder so that the installed ddmr (with its stub) is checked.
     out = subprocess.run(

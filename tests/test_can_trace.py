@@ -81,6 +81,7 @@ def test_can_utils_read_the_candump_log_frame_for_frame(traced_run):
     assert sum(" Tx " in row for row in rows) == tx
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("suffix", [".asc", ".blf"])
 def test_the_emulator_traces_as_vector_logs(suffix, tmp_path):
     r = ddmr(

@@ -304,6 +304,7 @@ def test_no_progress_bar_without_tqdm(monkeypatch, capsys):
     assert out.out.startswith("1 runs × 101 samples")
 
 
+@pytest.mark.slow
 def test_compare_without_python_control_leaves_placed_k_out_with_one_line(monkeypatch, capsys):
     _absent(monkeypatch, "control")
     assert cli.main(["compare", "--duration", "1", "--no-progress"]) == 0

@@ -246,6 +246,7 @@ def test_sweep_grid_of_10000_runs(capsys):
     assert "best 5 by rms_position" in out
 
 
+@pytest.mark.slow
 def test_compare_ranks_every_law_on_every_metric():
     records = compare.run(duration=20.0)
     laws = {r["law"] for r in records}

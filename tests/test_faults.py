@@ -43,6 +43,10 @@ from firmware_sim import Emulator, make_config
 
 _channels = itertools.count()
 RIGHT, LEFT = 1, 0  #: default node ids
+
+#: Real-time runs on the virtual bus, a second or more each: the full run has them.
+pytestmark = pytest.mark.slow
+
 RATE = 100.0
 
 

@@ -54,6 +54,7 @@ def test_a_short_series_is_exact():
         assert s.quantile(p) == np.percentile(x, p)
 
 
+@pytest.mark.slow
 def test_loop_statistics_do_not_grow_with_the_ticks():
     period = 0.01
     loop = FixedRateLoop(period, clock=lambda: 0.0)

@@ -93,6 +93,7 @@ def test_lqr_gain_stabilises_the_discretised_error_model(v_r: float, w_r: float)
     assert np.max(np.abs(np.linalg.eigvals(phi[:3, :3] - phi[:3, 3:] @ k))) < 1.0
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("dtype", ["float64", "float32"])
 def test_whole_runs_are_bit_identical_to_the_reference(dtype: str) -> None:
     burger = ddmr.Robot.turtlebot3_burger()

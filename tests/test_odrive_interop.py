@@ -107,6 +107,7 @@ def heartbeat(drv: ODriveCAN) -> dict:
     return drv._last_heartbeat.data
 
 
+@pytest.mark.slow
 def test_odrive_can_client_drives_the_emulator(channel: str) -> None:
     with emulator_on(channel) as (emu, guard):
         asyncio.run(_drive_with_the_client(channel, emu))

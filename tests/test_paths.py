@@ -197,6 +197,7 @@ def _ddmr(*args: str) -> subprocess.CompletedProcess:
     )
 
 
+@pytest.mark.slow
 def test_cli_takes_a_path_file(tmp_path) -> None:
     f = _write_path(tmp_path)
     out = _ddmr("compare", "--duration", "5", "--no-progress", "--trajectory", str(f))
