@@ -178,6 +178,45 @@ def loop_control() -> np.ndarray:
     return np.asarray(res.outputs).T
 
 
+def loop_controller_step() -> np.ndarray:
+    """``ddmr.Controller.step`` in the user's own loop, with the user's own plant
+    (the plain-Python RK4 above, wheel speeds to body speeds by eq. (4))."""
+    r, b = 0.033, 0.08
+    ctl = ddmr.Controller(
+        Robot(r, b), Gains.scheduled(ZETA, G), trajectories.klancar_figure_eight(), DT
+    )
+    q = START
+    out = [q]
+    for _ in range(STEPS):
+        w = ctl.step(q).wheel
+        v, om = r * (w.right + w.left) / 2, r * (w.right - w.left) / (2 * b)
+        q = rk4_py(q, v, om, DT)
+        out.append(q)
+    return np.array(out)
+
+
+_POSES: dict[str, np.ndarray] = {}
+
+
+def loop_step_many() -> np.ndarray:
+    """``Controller.step_many`` over the 6001 poses of a recorded run (no plant:
+    what a replay or an offline evaluation costs per row)."""
+    if "q" not in _POSES:
+        res = ddmr.simulate(
+            trajectories.klancar_figure_eight(),
+            Gains.scheduled(ZETA, G),
+            robot=Robot(0.033, 0.08),
+            q0=START,
+            duration=STEPS * DT,
+        )
+        _POSES["q"], _POSES["t"] = res.q, res.t
+    ctl = ddmr.Controller(
+        Robot(0.033, 0.08), Gains.scheduled(ZETA, G), trajectories.klancar_figure_eight(), DT
+    )
+    ctl.step_many(_POSES["q"], _POSES["t"])
+    return _POSES["q"]
+
+
 def loop_ddmr() -> np.ndarray:
     res = ddmr.simulate(
         trajectories.klancar_figure_eight(),
@@ -194,6 +233,8 @@ VARIANTS: dict[str, tuple[Callable[[], np.ndarray], float, str]] = {
     "ddmr.simulate": (loop_ddmr, 0.0, "Rust core, one call"),
     "plain Python": (loop_python, 1e-9, "math module, RK4"),
     "NumPy scalars": (loop_numpy_scalars, 1e-9, "np.float64 scalars, RK4"),
+    "Controller.step": (loop_controller_step, 1e-9, "one call a step, the user's own plant"),
+    "Controller.step_many": (loop_step_many, 0.0, "a recorded run's poses, one call"),
     "SciPy solve_ivp": (loop_scipy, 1e-6, "RK45 per step, command held"),
     "python-control": (loop_control, 5e-2, "input_output_response, continuous feedback"),
 }
