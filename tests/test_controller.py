@@ -149,3 +149,28 @@ def test_user_script_reproduces_simulate() -> None:
     )
     assert out.returncode == 0, out.stdout + out.stderr
     assert "bit-identical to ddmr.simulate" in out.stdout
+
+
+def test_a_float32_controller_on_the_callers_f64_clock_does_not_repeat_after_30_days():
+    """The CAN loop passes its own f64 time k·Ts: the reference is sampled as
+    the firmware's exact clock samples it (step_at), bit for bit, even where a
+    float32 time would have stopped advancing."""
+    from ddmr import _core
+
+    robot, law = ddmr.Robot.turtlebot3_burger(), ddmr.Gains.scheduled(0.9, 85.0)
+    traj = ddmr.trajectories.figure_eight(period=60.0)
+    ctl = ddmr.Controller(robot, law, traj, dtype=np.float32)
+    k = 30 * 86_400 * 100
+    pose = (1.1, 0.8, 0.3)
+    a, b = ctl.step(pose, k * 0.01), ctl.step(pose, (k + 1) * 0.01)
+    exact = _core.controller_step_at(
+        robot,
+        law,
+        traj,
+        0.01,
+        np.array([pose, pose], np.float32),
+        np.array([k, k + 1], np.uint64),
+        "float32",
+    )
+    np.testing.assert_array_equal(np.float32([a.q_ref, b.q_ref]), exact["reference"][:, :3])
+    assert a.q_ref != b.q_ref  # one period later, the reference has moved

@@ -162,7 +162,18 @@ impl<T: Real, R: Reference<T>> Controller<T, R> {
     /// reference neither repeats nor drifts over days.
     #[inline]
     pub fn step_at(&self, q: &Pose<T>, k: u64) -> Result<Command<T>, Error> {
-        let t = self.clock(k);
+        self.step_clock(q, self.clock(k))
+    }
+
+    /// [`Controller::step`] at a time `t` the caller keeps in `f64` (its own
+    /// clock, e.g. k·Ts): the reference is sampled as [`Controller::step_at`]
+    /// samples it, so a `f32` controller on a host's `f64` clock neither
+    /// repeats nor drifts over days either.
+    #[inline]
+    pub fn step_clock(&self, q: &Pose<T>, t: f64) -> Result<Command<T>, Error> {
+        if !t.is_finite() {
+            return Err(Error::NonFinite { what: "time" });
+        }
         self.decide(q, T::of_f64(t), self.trajectory.sample_clock(t))
     }
 }

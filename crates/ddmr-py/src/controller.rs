@@ -190,10 +190,10 @@ fn step_rows<T: Real, R: Reference<T>>(
         saturated: Vec::with_capacity(n),
     };
     let mut last = None;
-    for (i, (q, &t)) in q.iter().zip(t).enumerate() {
-        let t = T::of_f64(t);
+    for (i, (q, &t64)) in q.iter().zip(t).enumerate() {
+        let t = T::of_f64(t64);
         let pose = Pose::new(T::of_f64(q[0]), T::of_f64(q[1]), T::of_f64(q[2]));
-        let c = ctl.step(&pose, t).map_err(|e| (i, e))?;
+        let c = ctl.step_clock(&pose, t64).map_err(|e| (i, e))?;
         let u = wheels_to_body(ctl.robot(), &c.wheels);
         r.t.push(t);
         r.q_ref.extend_from_slice(c.reference.pose.as_slice());
@@ -305,7 +305,7 @@ impl Controller {
             // Its own clock is the core's step_at: the reference at the f64
             // clock k·dt, as ddmr.simulate and a firmware sample it.
             let (t, cmd) = match t {
-                Some(t) => (T::of_f64(t), c.step(&q, T::of_f64(t)).py()?),
+                Some(t) => (T::of_f64(t), c.step_clock(&q, t).py()?),
                 None => (c.time_of(k), c.step_at(&q, k).py()?),
             };
             Ok(record(c.robot(), t, &cmd))
