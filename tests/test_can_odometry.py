@@ -91,10 +91,24 @@ def test_bad_input_is_refused_and_changes_nothing() -> None:
     odo.update(0.0, 0.0)
     odo.update(0.1, 0.1)
     before = odo.pose
-    with pytest.raises(ValueError, match="wheel position is not finite"):
+    with pytest.raises(ValueError, match="right_rev must be finite"):
         odo.update(math.nan, 0.2)
     assert odo.pose == before
     with pytest.raises(ValueError, match="positions must have shape"):
         odometry_track(ROBOT, np.zeros((3, 3)))
     with pytest.raises(ValueError, match="q0 must be a sequence of 3 finite numbers"):
         odometry_track(ROBOT, np.zeros((3, 2)), q0=(0, 0))
+
+
+def test_odometry_names_its_bad_arguments():
+    odo = Odometry(Robot.turtlebot3_burger())
+    for call, message in [
+        (lambda: odo.update(None, 0.0), r"^right_rev must be a real number"),
+        (lambda: odo.update(0.0, math.nan), r"^left_rev must be finite"),
+        (lambda: odo.reset((0.0, "x", 0.0)), r"^q must be a sequence of 3 finite numbers"),
+        (lambda: Odometry("burger"), r"^robot must be a ddmr.Robot, got str"),
+        (lambda: Odometry(Robot.turtlebot3_burger(), (0.0, 0.0)), r"^q0 must be a sequence of 3"),
+    ]:
+        with pytest.raises((TypeError, ValueError), match=message):
+            call()
+    assert odo.pose == (0.0, 0.0, 0.0)  # nothing was changed by the refusals

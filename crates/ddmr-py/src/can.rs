@@ -258,21 +258,42 @@ pub struct Odometry(ddmr_core::Odometry<f64>);
 #[pymethods]
 impl Odometry {
     #[new]
-    #[pyo3(signature = (robot, q0=(0.0, 0.0, 0.0)))]
-    fn new(robot: PyRef<'_, Robot>, q0: (f64, f64, f64)) -> PyResult<Self> {
+    #[pyo3(signature = (robot, q0=None))]
+    fn new(robot: &Bound<'_, PyAny>, q0: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
+        let robot: PyRef<'_, Robot> = robot.extract().map_err(|_| {
+            pyo3::exceptions::PyTypeError::new_err(format!(
+                "robot must be a ddmr.Robot, got {}",
+                robot
+                    .get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default()
+            ))
+        })?;
+        let [x, y, th] = match q0 {
+            Some(q) if !q.is_none() => crate::args::finite_n::<3>(q, "q0")?,
+            _ => [0.0; 3],
+        };
         Ok(Odometry(
-            ddmr_core::Odometry::new(robot.0, Pose::new(q0.0, q0.1, q0.2)).py()?,
+            ddmr_core::Odometry::new(robot.0, Pose::new(x, y, th)).py()?,
         ))
     }
 
     /// Advances with absolute wheel positions (rev; right, left); returns the pose.
-    fn update(&mut self, right_rev: f64, left_rev: f64) -> PyResult<(f64, f64, f64)> {
-        let q = self.0.update(right_rev, left_rev).py()?;
+    fn update(
+        &mut self,
+        right_rev: &Bound<'_, PyAny>,
+        left_rev: &Bound<'_, PyAny>,
+    ) -> PyResult<(f64, f64, f64)> {
+        let r = crate::args::finite(right_rev, "right_rev")?;
+        let l = crate::args::finite(left_rev, "left_rev")?;
+        let q = self.0.update(r, l).py()?;
         Ok((q[0], q[1], q[2]))
     }
 
-    fn reset(&mut self, q: (f64, f64, f64)) -> PyResult<()> {
-        self.0.reset(Pose::new(q.0, q.1, q.2)).py()
+    fn reset(&mut self, q: &Bound<'_, PyAny>) -> PyResult<()> {
+        let [x, y, th] = crate::args::finite_n::<3>(q, "q")?;
+        self.0.reset(Pose::new(x, y, th)).py()
     }
 
     #[getter]
