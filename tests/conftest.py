@@ -13,8 +13,14 @@ import os
 
 from hypothesis import HealthCheck, settings
 
+# derandomize: CI draws the same 400 examples every run, so a red run is a
+# regression, never the luck of the draw; the default profile explores anew.
 settings.register_profile(
-    "ci", max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow]
+    "ci",
+    max_examples=400,
+    deadline=None,
+    derandomize=True,
+    suppress_health_check=[HealthCheck.too_slow],
 )
 settings.register_profile("default", max_examples=60, deadline=None)
 settings.register_profile("dev", max_examples=15, deadline=None)

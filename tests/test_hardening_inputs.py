@@ -160,7 +160,8 @@ ENTRIES: dict[str, Entry] = {
         {
             "zeta": BAD_SCALAR | BAD_ZETA,
             "omega_n": BAD_SCALAR | below(0.0),
-            "v_min": BAD_SCALAR | below(0.0),
+            # None is v_min's default (1 mm/s), not a bad value.
+            "v_min": BAD_SCALAR.filter(lambda v: v is not None) | below(0.0),
         },
     ),
     "Gains.scheduled": Entry(
