@@ -289,23 +289,32 @@ fn law_command<'py>(
     dispatch!(dtype, law_command_t(py, law, e, v_r, w_r))
 }
 
+/// Rows (x_r, y_r, θ_r, v_r, ω_r) of `traj` at each of `times`, sampled by `at`.
+fn sample_rows<'py, T: Scalar, U: Copy>(
+    py: Python<'py>,
+    traj: &Trajectory,
+    times: &[U],
+    at: impl Fn(&ddmr_core::reference::Source<'_, T>, U) -> ddmr_core::trajectory::RefPoint<T>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let prepared = traj.0.prepare::<T>()?;
+    let src = prepared.source();
+    let data: Vec<T> = times
+        .iter()
+        .flat_map(|&t| {
+            let r = at(&src, t);
+            [r.pose[0], r.pose[1], r.pose[2], r.v, r.w]
+        })
+        .collect();
+    to_array2(py, data, 5)
+}
+
 fn trajectory_sample_t<'py, T: Scalar>(
     py: Python<'py>,
     traj: &Trajectory,
     t: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
     use ddmr_core::reference::Reference;
-    let prepared = traj.0.prepare::<T>()?;
-    let traj = prepared.source();
-    let t = read_vec::<T>(t, "t")?;
-    let data: Vec<T> = t
-        .iter()
-        .flat_map(|&t| {
-            let r = traj.sample(t);
-            [r.pose[0], r.pose[1], r.pose[2], r.v, r.w]
-        })
-        .collect();
-    to_array2(py, data, 5)
+    sample_rows(py, traj, &read_vec::<T>(t, "t")?, |s, t| s.sample(t))
 }
 
 /// Rows (x_r, y_r, θ_r, v_r, ω_r) at each time.
@@ -325,17 +334,9 @@ fn trajectory_sample_clock_t<'py, T: Scalar>(
     t: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
     use ddmr_core::reference::Reference;
-    let prepared = traj.0.prepare::<T>()?;
-    let traj = prepared.source();
-    let t = read_vec::<f64>(t, "t")?;
-    let data: Vec<T> = t
-        .iter()
-        .flat_map(|&t| {
-            let r = traj.sample_clock(t);
-            [r.pose[0], r.pose[1], r.pose[2], r.v, r.w]
-        })
-        .collect();
-    to_array2(py, data, 5)
+    sample_rows::<T, f64>(py, traj, &read_vec::<f64>(t, "t")?, |s, t| {
+        s.sample_clock(t)
+    })
 }
 
 /// Rows (x_r, y_r, θ_r, v_r, ω_r) at each float64 clock time, as a

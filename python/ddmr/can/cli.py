@@ -148,6 +148,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     from ddmr.can.presets import PRESETS
     from ddmr.can.supervision import EXIT_STATUS_HELP
     from ddmr.cli import output_file
+    from ddmr.laws import LAWS
 
     p = sub.add_parser(
         "run",
@@ -179,9 +180,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--law",
         default=None,
-        help="any law as NAME[:key=value,...], e.g. ltv:v_max=0.3 or ramsete:b=2,zeta=0.7 "
-        "(scheduled, pole_placement, explicit, kanayama, ramsete, ltv; default: "
-        "scheduled with --zeta and --g)",
+        help="any law as NAME[:key=value,...], e.g. ltv:v_max=0.3 or ramsete:b=2,zeta=0.7 ("
+        + "; ".join(f"{n}: {spec.summary}" for n, spec in LAWS.items() if not spec.required)
+        + "; default: scheduled with --zeta and --g)",
     )
     p.add_argument("--input-mode", choices=("passthrough", "vel-ramp"), default="passthrough")
     p.add_argument("--vel-limit", type=float, default=None, help="drives' vel_limit, rev/s")
