@@ -155,7 +155,29 @@ class AxisSim:
     # Control tick --------------------------------------------------------
 
     def step(self, t: float, dt: float) -> None:
-        """One control tick starting at sim time ``t``, of length ``dt``."""
+        """One control tick starting at sim time ``t``, of length ``dt``.
+
+        :meth:`command`, the motion, then :meth:`moved`; the emulator runs
+        the motion of both axes at once in the core
+        (:class:`ddmr.emulation.DriveTrain`), in the same arithmetic.
+        """
+        self.command(t, dt)
+        if self.loop is None:
+            vel = self.vel_setpoint
+            turns = vel * dt
+        elif self.armed:
+            before = self.loop.pos
+            vel = self.loop.step(self.vel_setpoint, dt, current_limit=self.current_limit)
+            turns = self.loop.pos - before
+        else:
+            # Disarmed, the emulated motor is braked to a stop (a real one
+            # would coast): the loop starts from rest when armed again.
+            self.loop.reset()
+            self.loop.vel = vel = turns = 0.0
+        self.moved(vel, turns, t)
+
+    def command(self, t: float, dt: float) -> None:
+        """The tick's state machine: the watchdog, then the velocity setpoint."""
         cfg = self.config
         if self.armed and cfg.watchdog_timeout > 0 and t - self.last_feed > cfg.watchdog_timeout:
             self.disarm(AxisError.WATCHDOG_TIMER_EXPIRED, t)
@@ -170,18 +192,11 @@ class AxisSim:
         else:
             # IDLE, or closed loop holding a position: the wheel stands still.
             self.vel_setpoint = 0.0
-        if self.loop is None:
-            self.vel = self.vel_setpoint
-            self.pos += self.vel * dt
-        elif self.armed:
-            before = self.loop.pos
-            self.vel = self.loop.step(self.vel_setpoint, dt, current_limit=self.current_limit)
-            self.pos += self.loop.pos - before
-        else:
-            # Disarmed, the emulated motor is braked to a stop (a real one
-            # would coast): the loop starts from rest when armed again.
-            self.loop.reset()
-            self.loop.vel = self.vel = 0.0
+
+    def moved(self, vel: float, turns: float, t: float) -> None:
+        """The tick's motion: the shaft at ``vel`` turn/s after ``turns``; overspeed trips."""
+        self.vel = vel
+        self.pos += turns
         if self.armed and abs(self.vel) > VEL_LIMIT_TOLERANCE * self.vel_limit:
             self.disarm(AxisError.VELOCITY_LIMIT_VIOLATION, t)
 

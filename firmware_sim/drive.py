@@ -21,12 +21,20 @@ Per substep of ``h`` seconds (ODrive: 1/8000 s), in ODrive's order:
 
 The encoder's velocity estimate is taken as the shaft's true velocity (a
 real drive's PLL lags it by well under a millisecond).
+
+The arithmetic runs in ddmr's core (:class:`ddmr.emulation.VelocityLoop`,
+in the order above, to the bit of the Python loop it replaced), so that a
+tick of both axes can run with the GIL released
+(:class:`ddmr.emulation.DriveTrain`); this module keeps the configuration
+and the Python face.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+
+from ddmr import emulation
 
 __all__ = ["DriveConfig", "VelocityLoop"]
 
@@ -83,21 +91,55 @@ class DriveConfig:
 
 
 class VelocityLoop:
-    """One axis's velocity loop and shaft; velocities in motor turn/s, torques in Nm."""
+    """One axis's velocity loop and shaft; velocities in motor turn/s, torques in Nm.
+
+    ``vel``, ``pos``, ``integrator``, ``torque`` and ``limited`` are the
+    state of :attr:`core`, the core's loop, which :class:`ddmr.emulation.DriveTrain`
+    advances in place.
+    """
 
     def __init__(self, config: DriveConfig | None = None):
-        self.config = config if config is not None else DriveConfig()
-        self.vel = 0.0  #: shaft velocity (turn/s)
-        self.pos = 0.0  #: shaft position (turns)
-        self.integrator = 0.0  #: ``vel_integrator_torque`` (Nm)
-        self.torque = 0.0  #: the last torque commanded (Nm)
-        self.limited = False  #: whether that torque was clamped
+        self.config = c = config if config is not None else DriveConfig()
+        #: The core's loop holding the state.
+        self.core = emulation.VelocityLoop(
+            vel_gain=c.vel_gain,
+            vel_integrator_gain=c.vel_integrator_gain,
+            torque_constant=c.torque_constant,
+            rotor_inertia=c.rotor_inertia,
+            wheel_inertia=c.wheel_inertia,
+            gear_ratio=c.gear_ratio,
+            substep=c.substep,
+        )
+
+    vel = property(
+        lambda self: self.core.vel,
+        lambda self, v: setattr(self.core, "vel", v),
+        doc="shaft velocity (turn/s)",
+    )
+    pos = property(
+        lambda self: self.core.pos,
+        lambda self, v: setattr(self.core, "pos", v),
+        doc="shaft position (turns)",
+    )
+    integrator = property(
+        lambda self: self.core.integrator,
+        lambda self, v: setattr(self.core, "integrator", v),
+        doc="``vel_integrator_torque`` (Nm)",
+    )
+    torque = property(
+        lambda self: self.core.torque,
+        lambda self, v: setattr(self.core, "torque", v),
+        doc="the last torque commanded (Nm)",
+    )
+    limited = property(
+        lambda self: self.core.limited,
+        lambda self, v: setattr(self.core, "limited", v),
+        doc="whether that torque was clamped",
+    )
 
     def reset(self) -> None:
         """Disarmed: the loop's state is cleared (the shaft keeps its momentum)."""
-        self.integrator = 0.0
-        self.torque = 0.0
-        self.limited = False
+        self.core.reset()
 
     def step(
         self,
@@ -112,22 +154,5 @@ class VelocityLoop:
         ``load`` is a torque against the shaft (Nm); ``current_limit`` (A)
         overrides the configured one (a drive's Set_Limits changes it).
         """
-        c = self.config
-        n = max(1, math.ceil(dt / c.substep - 1e-9))
-        h = dt / n
-        accel = 1.0 / (2.0 * math.pi * c.inertia)
-        amps = c.current_limit if current_limit is None else current_limit
-        t_max = amps * c.torque_constant
-        for _ in range(n):
-            v_err = vel_setpoint - self.vel
-            torque = c.vel_gain * v_err + self.integrator
-            self.limited = abs(torque) > t_max
-            if self.limited:
-                torque = math.copysign(t_max, torque)
-                self.integrator *= INTEGRATOR_DECAY
-            else:
-                self.integrator += (c.vel_integrator_gain * h) * v_err
-            self.torque = torque
-            self.vel += (torque - load) * accel * h
-            self.pos += self.vel * h
-        return self.vel
+        amps = self.config.current_limit if current_limit is None else current_limit
+        return self.core.step(vel_setpoint, dt, load, amps)

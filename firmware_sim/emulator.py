@@ -29,6 +29,7 @@ from ddmr.can.axis import BusCounters
 from ddmr.can.logs import LineLog
 from ddmr.can.presets import START
 from ddmr.can.protocol import CanCodecError, decode
+from ddmr.emulation import DriveTrain
 from firmware_sim.axis import AxisConfig, AxisSim
 from firmware_sim.plant import GroundTruth
 
@@ -120,6 +121,13 @@ class Emulator:
         self.right = AxisSim(cfg.right_node, cfg.axis, self.rng)
         self.axes = {cfg.left_node: self.left, cfg.right_node: self.right}
         self.truth = GroundTruth(cfg.robot, cfg.start, cfg.radius_scale)
+        self._train = DriveTrain(
+            self.right.loop and self.right.loop.core,
+            self.left.loop and self.left.loop.core,
+            self.truth.core,
+            cfg.gear_ratio,
+            cfg.directions,
+        )
         self.counters = BusCounters()
         self.dropped = 0  #: frames lost on purpose (cfg.drop)
         self._stop = threading.Event()
@@ -138,36 +146,28 @@ class Emulator:
     def advance(self, now: float) -> None:
         """Runs the control ticks up to ``now``, integrating the robot over them.
 
-        Spans over which both wheel speeds stay the same go to the RK4 as one
-        step (the speeds are held, so this is the same motion).
+        Each tick: both axes' state machines in Python, then their motion
+        and the plant in the core with the GIL released
+        (:class:`ddmr.emulation.DriveTrain`). Spans over which both wheel
+        speeds stay the same go to the RK4 as one step (the speeds are held,
+        so this is the same motion). A motor's turns reach its wheel divided
+        by the gear ratio, and reversed where the motor is mounted mirrored.
         """
         tick = self.config.tick
-        held: tuple[float, float] | None = None
-        span = 0.0
+        r, lft, train = self.right, self.left, self._train
         while self._t0 + (self._ticks + 1) * tick <= now:
             t = self._t0 + self._ticks * tick
-            self.right.step(t, tick)
-            self.left.step(t, tick)
-            speeds = (self.right.vel, self.left.vel)
-            if speeds != held:
-                self._integrate(held, span)
-                held, span = speeds, 0.0
-            span += tick
+            r.command(t, tick)
+            lft.command(t, tick)
+            vr, tr, vl, tl = train.tick(
+                r.vel_setpoint, r.armed, r.current_limit,
+                lft.vel_setpoint, lft.armed, lft.current_limit, tick,
+            )  # fmt: skip
+            r.moved(vr, tr, t)
+            lft.moved(vl, tl, t)
             self._ticks += 1
-        self._integrate(held, span)
+        train.flush()
         self.sim_t = self._t0 + self._ticks * tick
-
-    def _integrate(self, speeds: tuple[float, float] | None, span: float) -> None:
-        """Moves the robot ``span`` s with the motors at ``speeds`` (turn/s), held.
-
-        A motor's turns reach its wheel divided by the gear ratio, and
-        reversed where the motor is mounted mirrored.
-        """
-        if speeds is not None and span > 0:
-            c = self.config
-            k = math.tau / c.gear_ratio
-            dr, dl = c.directions
-            self.truth.advance(speeds[0] * (dr * k), speeds[1] * (dl * k), span)
 
     @property
     def pose(self) -> tuple[float, float, float]:

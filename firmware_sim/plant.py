@@ -1,9 +1,10 @@
 """The robot the two emulated axes move: its ground-truth pose.
 
-The pose is integrated by the core's RK4 (:func:`ddmr.unicycle_rk4`) from
-the wheels' actual speeds, converted by the core's kinematics. A
-wheel-radius mismatch (the real wheels differ from what the controller
-assumes) scales each wheel's speed at the ground.
+The pose is integrated by the core's RK4 from the wheels' actual speeds,
+converted by the core's kinematics (:class:`ddmr.emulation.GroundTruth`: the
+same steps as :func:`ddmr.wheels_to_body` then :func:`ddmr.unicycle_rk4`, to
+the bit). A wheel-radius mismatch (the real wheels differ from what the
+controller assumes) scales each wheel's speed at the ground.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from collections.abc import Sequence
 import numpy as np
 
 import ddmr
+from ddmr import emulation
 from ddmr.checks import finite_tuple
 
 __all__ = ["GroundTruth"]
@@ -29,26 +31,33 @@ class GroundTruth:
         radius_scale: Sequence[float] = (1.0, 1.0),
     ):
         self.robot = robot
-        self.q = np.array(finite_tuple("start", start, 3), dtype=np.float64)
+        q = finite_tuple("start", start, 3)
         sr, sl = finite_tuple("radius_scale", radius_scale, 2)
         if not (sr > 0 and sl > 0):
             raise ValueError(f"radius_scale must be two numbers > 0, got {radius_scale!r}")
         self.radius_scale = (sr, sl)
-        self.distance = 0.0  #: path length driven (m)
+        #: The core's plant holding the pose (advanced in place by
+        #: :class:`ddmr.emulation.DriveTrain`).
+        self.core = emulation.GroundTruth(robot, q, (sr, sl))
 
     def advance(self, w_right: float, w_left: float, dt: float) -> None:
-        """Drives ``dt`` seconds with the wheels at (θ̇_R, θ̇_L) rad/s, held."""
-        if dt <= 0 or (w_right == 0.0 and w_left == 0.0):
-            return
-        sr, sl = self.radius_scale
-        v, w = ddmr.wheels_to_body(self.robot, (w_right * sr, w_left * sl))
-        self.q = ddmr.unicycle_rk4(self.q, v, w, dt)
-        self.distance += abs(float(v)) * dt
+        """Drives ``dt`` seconds with the wheels at (θ̇_R, θ̇_L) rad/s, held
+        (nothing for ``dt <= 0`` or both wheels at rest)."""
+        self.core.advance(w_right, w_left, dt)
+
+    @property
+    def distance(self) -> float:
+        """Path length driven (m)."""
+        return self.core.distance
+
+    @property
+    def q(self) -> np.ndarray:
+        """The pose as a float64 array (a copy)."""
+        return np.array(self.core.pose, dtype=np.float64)
 
     @property
     def pose(self) -> tuple[float, float, float]:
-        x, y, th = (float(c) for c in self.q)
-        return x, y, th
+        return self.core.pose
 
     def heading_wrapped(self) -> float:
-        return math.remainder(float(self.q[2]), math.tau)
+        return math.remainder(self.core.pose[2], math.tau)

@@ -12,11 +12,14 @@ __all__ = [
     "CanCodecError",
     "ControlStep",
     "Controller",
+    "DriveTrain",
     "Gains",
+    "GroundTruth",
     "Law",
     "Odometry",
     "Robot",
     "Trajectory",
+    "VelocityLoop",
     "WheelPair",
     "__version__",
     "body_to_wheels",
@@ -232,6 +235,62 @@ _SignalRow = tuple[str, str, int, int, bool, bool, float, str]
 
 def can_layout() -> list[tuple[str, int, list[_SignalRow]]]: ...
 def can_enums() -> list[tuple[str, bool, list[tuple[str, int]]]]: ...
+
+@final
+class VelocityLoop:
+    def __new__(
+        cls,
+        *,
+        vel_gain: float,
+        vel_integrator_gain: float,
+        torque_constant: float,
+        rotor_inertia: float,
+        wheel_inertia: float,
+        gear_ratio: float,
+        substep: float,
+    ) -> VelocityLoop: ...
+    def step(self, vel_setpoint: float, dt: float, load: float, current_limit: float) -> float: ...
+    def reset(self) -> None: ...
+    @property
+    def inertia(self) -> float: ...
+    vel: float
+    pos: float
+    integrator: float
+    torque: float
+    limited: bool
+
+@final
+class GroundTruth:
+    def __new__(
+        cls, robot: Robot, start: Sequence[float], radius_scale: Sequence[float]
+    ) -> GroundTruth: ...
+    def advance(self, w_right: float, w_left: float, dt: float) -> None: ...
+    @property
+    def pose(self) -> tuple[float, float, float]: ...
+    @property
+    def distance(self) -> float: ...
+
+@final
+class DriveTrain:
+    def __new__(
+        cls,
+        right: VelocityLoop | None,
+        left: VelocityLoop | None,
+        truth: GroundTruth,
+        gear_ratio: float,
+        directions: tuple[int, int],
+    ) -> DriveTrain: ...
+    def tick(
+        self,
+        right_setpoint: float,
+        right_armed: bool,
+        right_current_limit: float,
+        left_setpoint: float,
+        left_armed: bool,
+        left_current_limit: float,
+        dt: float,
+    ) -> tuple[float, float, float, float]: ...
+    def flush(self) -> None: ...
 
 @final
 class Odometry:

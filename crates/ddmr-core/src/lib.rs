@@ -33,12 +33,14 @@
 //! - [`drivers`]: the motor-driver seam and its drivers ([`drivers::odrive`]:
 //!   ODrive CAN Simple 0.6, every message of its DBC).
 //! - [`odometry`]: the pose from the wheels' encoder positions (exact arcs).
+//! - [`drive`]: an ODrive's velocity loop and the ground-truth plant (the emulator's physics).
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
 pub mod can;
 pub mod controller;
+pub mod drive;
 pub mod drivers;
 pub mod error;
 pub mod gains;

@@ -12,6 +12,7 @@ mod can;
 mod classes;
 mod controller;
 mod conventions;
+mod emulator;
 mod errors;
 mod guard;
 mod ltv;
@@ -35,5 +36,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     simulate::register(m)?;
     batch::register(m)?;
     can::register(m)?;
+    emulator::register(m)?;
     Ok(())
 }
