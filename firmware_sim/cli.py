@@ -13,6 +13,7 @@ __all__ = ["main", "register"]
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
+    from ddmr.can.realtime import add_realtime_argument
     from ddmr.cli import nonnegative_int, output_file
 
     add_bus_arguments(p)
@@ -49,6 +50,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--log", type=output_file, default=None, help="ground-truth log (.csv or .jsonl)"
     )
     p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
+    add_realtime_argument(p)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -56,6 +58,7 @@ def run(args: argparse.Namespace) -> int:
     ``ddmr.cli.run_command`` reports either as one line, exit status 2."""
     from ddmr.can.bus import open_bus
     from ddmr.can.logs import LineLog, log_format
+    from ddmr.can.realtime import GcPause, use_realtime
     from firmware_sim.emulator import LOG_COLUMNS, Emulator, make_config
     from firmware_sim.plant import GroundTruth
 
@@ -101,7 +104,9 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
             flush=True,
         )
-        emu.run(args.duration)
+        use_realtime(args, "ddmr emulate")
+        with GcPause():
+            emu.run(args.duration)
     x, y, th = emu.pose
     c = emu.counters
     print(

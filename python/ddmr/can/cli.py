@@ -33,6 +33,7 @@ def main(args: argparse.Namespace) -> int:
     from ddmr.can.logs import LogSpec
     from ddmr.can.presets import preset
     from ddmr.can.protocol import InputMode
+    from ddmr.can.realtime import use_realtime
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
     from ddmr.can.signals import stop_signals
     from ddmr.can.supervision import Fault
@@ -79,6 +80,8 @@ def main(args: argparse.Namespace) -> int:
     if args.emulate and args.interface != "virtual":
         raise ValueError("--emulate needs --interface virtual")
 
+    # Before the emulator's thread starts, which inherits the priority.
+    use_realtime(args, "ddmr run")
     # Signals are caught from before the bus opens until the report is out.
     with stop_signals() as stop:
         with ExitStack() as stack:
@@ -146,6 +149,7 @@ def _trajectory_name(text: str) -> str:
 def register(sub: argparse._SubParsersAction) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
     from ddmr.can.presets import PRESETS
+    from ddmr.can.realtime import add_realtime_argument
     from ddmr.can.supervision import EXIT_STATUS_HELP
     from ddmr.cli import output_file
     from ddmr.laws import LAWS
@@ -232,4 +236,5 @@ def register(sub: argparse._SubParsersAction) -> None:
         action="store_true",
         help="also run the emulator in this process (with --interface virtual)",
     )
+    add_realtime_argument(p)
     p.set_defaults(func=main)

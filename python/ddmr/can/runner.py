@@ -35,6 +35,7 @@ from ddmr.can.axis import AxisBus, BusCounters
 from ddmr.can.bus import START
 from ddmr.can.logs import LineLog, LogSpec, LogWriteError
 from ddmr.can.protocol import InputMode
+from ddmr.can.realtime import GcPause
 from ddmr.can.supervision import Fault, Supervisor, SupervisorLimits, Trip
 from ddmr.can.timing import FixedRateLoop, TimingStats
 
@@ -289,6 +290,8 @@ def run(
     Raises :class:`RunError` if start-up fails and :class:`LogPathError` if
     the log cannot be created; once running, every abort is reported in the
     summary (``fault``, ``reason``). The axes are stopped either way.
+    From start-up's end to the stop, the garbage collector is held still
+    (:class:`~ddmr.can.realtime.GcPause`), and restored however the run ends.
     """
     ab = AxisBus(bus)
     left = ab.axis(cfg.left_node, "left")
@@ -312,6 +315,7 @@ def run(
     fault_tick = None
     stopped = False
     pr = pl = math.nan
+    gc_pause = GcPause()
 
     def interrupted() -> Trip:
         name = getattr(stop, "name", None)
@@ -338,6 +342,7 @@ def run(
             pr, pl = right.encoder.pos, left.encoder.pos  # type: ignore[union-attr]
             odo.update(pr, pl)
             sup = Supervisor(axes, cfg.limits(), ab.counters.tx_errors)
+            gc_pause.start()
             loop.start()
         while sup is not None and loop.k < cfg.steps:
             ab.pump_until(loop.deadline)
@@ -385,6 +390,7 @@ def run(
     except KeyboardInterrupt:
         trip, fault_tick = Trip(Fault.INTERRUPTED, "interrupted"), loop.k
     finally:
+        gc_pause.stop()
         try:
             stopped = disarm(ab, axes, cfg.startup_retries)
         except Exception as exc:  # the bus itself failed: nothing else to try
