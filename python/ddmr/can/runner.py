@@ -290,7 +290,7 @@ def run(
     Raises :class:`RunError` if start-up fails and :class:`LogPathError` if
     the log cannot be created; once running, every abort is reported in the
     summary (``fault``, ``reason``). The axes are stopped either way.
-    From start-up's end to the stop, the garbage collector is held still
+    From arming to the stop, the garbage collector is held still
     (:class:`~ddmr.can.realtime.GcPause`), and restored however the run ends.
     """
     ab = AxisBus(bus)
@@ -322,6 +322,8 @@ def run(
         return Trip(Fault.INTERRUPTED, f"interrupted by {name}" if name else "interrupted")
 
     try:
+        # Before arming: its one collection must not starve the drives' watchdog.
+        gc_pause.start()
         try:
             arm(
                 ab,
@@ -342,7 +344,6 @@ def run(
             pr, pl = right.encoder.pos, left.encoder.pos  # type: ignore[union-attr]
             odo.update(pr, pl)
             sup = Supervisor(axes, cfg.limits(), ab.counters.tx_errors)
-            gc_pause.start()
             loop.start()
         while sup is not None and loop.k < cfg.steps:
             ab.pump_until(loop.deadline)
