@@ -8,7 +8,7 @@
 use ddmr_core::drive::{
     move_axis, AxisTick, DriveParams, GroundTruth, HeldSpan, VelocityLoop, INTEGRATOR_DECAY,
 };
-use ddmr_core::{Pose, Robot};
+use ddmr_core::{math, Pose, Robot};
 mod common;
 use common::counting::{allocations_during, Counting};
 
@@ -66,7 +66,7 @@ fn constant_wheel_speeds_drive_an_exact_arc() {
         truth.advance(wr, wl, 0.001);
     }
     let th = w * 1.0;
-    let (x, y) = (v / w * th.sin(), v / w * (1.0 - th.cos()));
+    let (x, y) = (v / w * math::sin(th), v / w * (1.0 - math::cos(th)));
     assert!((truth.pose[0] - x).abs() < 1e-12 && (truth.pose[1] - y).abs() < 1e-12);
     assert!((truth.pose[2] - th).abs() < 1e-12);
     assert!((truth.distance - v).abs() < 1e-12);
