@@ -14,6 +14,13 @@ figures carry the load average seen during the run.
 ``--separate`` runs ``ddmr emulate`` in a child process on python-can's
 ``udp_multicast`` bus (the host's loopback), the only bus two processes
 share without SocketCAN; it needs ``msgpack``.
+
+``--emulator-cost`` measures instead what the emulator's catch-up of one
+encoder period (ten 1 ms ticks of both axes and the plant) costs the thread
+that runs it, with and without drive dynamics: the time it keeps the GIL
+from the controller, apart from the core's stretches where it releases it.
+
+    python benches/loop_timing.py --emulator-cost
 """
 
 from __future__ import annotations
@@ -58,6 +65,38 @@ def separate_emulator(duration: float, realtime: bool) -> subprocess.Popen:
     return subprocess.Popen(argv + (["--realtime"] if realtime else []))
 
 
+def emulator_cost(periods: int = 3000) -> dict[str, float]:
+    """Median µs of wall time per ``Emulator.advance`` over 10 ms, both axes
+    armed in PASSTHROUGH, the command changing every 20 ms."""
+    import statistics
+
+    from ddmr.can.protocol import AxisState, ControlMode, InputMode
+    from firmware_sim.drive import DriveConfig
+
+    out = {}
+    for name, kw in (("ideal shafts", {}), ("drive dynamics", {"drive": DriveConfig()})):
+        bus = can.Bus(interface="virtual", channel="bench-cost")
+        try:
+            emu = Emulator(bus, make_config(watchdog_timeout=0.0, vel_limit=5.0, **kw))
+        finally:
+            bus.shutdown()
+        for ax, v in ((emu.right, 1.0), (emu.left, 0.8)):
+            ax.axis_state = AxisState.CLOSED_LOOP_CONTROL
+            ax.control_mode = ControlMode.VELOCITY_CONTROL
+            ax.input_mode = InputMode.PASSTHROUGH
+            ax.input_vel = v
+        emu.start_clock(0.0)
+        times = []
+        for k in range(1, periods + 1):
+            if k % 2 == 0:
+                emu.right.input_vel = 1.0 + 0.01 * (k % 7)
+            t = time.perf_counter()
+            emu.advance(k * 0.01)
+            times.append(time.perf_counter() - t)
+        out[f"{name}: µs per 10 ms (median)"] = statistics.median(times) * 1e6
+    return out
+
+
 def main() -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--duration", type=float, default=60.0, help="s (60)")
@@ -66,7 +105,13 @@ def main() -> int:
     p.add_argument("--load", action="store_true", help="keep one core busy meanwhile")
     p.add_argument("--separate", action="store_true", help="the emulator in its own process")
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
+    p.add_argument(
+        "--emulator-cost", action="store_true", help="the emulator's cost per 10 ms, then exit"
+    )
     args = p.parse_args()
+    if args.emulator_cost:
+        print(json.dumps(emulator_cost()))
+        return 0
 
     realtime = None
     if args.realtime:

@@ -90,6 +90,15 @@ class DriveConfig:
         return self.rotor_inertia + self.wheel_inertia / (self.gear_ratio * self.gear_ratio)
 
 
+def _state(name: str, doc: str) -> property:
+    """An attribute of the core's loop, read and written through."""
+    return property(
+        lambda self: getattr(self.core, name),
+        lambda self, v: setattr(self.core, name, v),
+        doc=doc,
+    )
+
+
 class VelocityLoop:
     """One axis's velocity loop and shaft; velocities in motor turn/s, torques in Nm.
 
@@ -111,31 +120,11 @@ class VelocityLoop:
             substep=c.substep,
         )
 
-    vel = property(
-        lambda self: self.core.vel,
-        lambda self, v: setattr(self.core, "vel", v),
-        doc="shaft velocity (turn/s)",
-    )
-    pos = property(
-        lambda self: self.core.pos,
-        lambda self, v: setattr(self.core, "pos", v),
-        doc="shaft position (turns)",
-    )
-    integrator = property(
-        lambda self: self.core.integrator,
-        lambda self, v: setattr(self.core, "integrator", v),
-        doc="``vel_integrator_torque`` (Nm)",
-    )
-    torque = property(
-        lambda self: self.core.torque,
-        lambda self, v: setattr(self.core, "torque", v),
-        doc="the last torque commanded (Nm)",
-    )
-    limited = property(
-        lambda self: self.core.limited,
-        lambda self, v: setattr(self.core, "limited", v),
-        doc="whether that torque was clamped",
-    )
+    vel = _state("vel", "shaft velocity (turn/s)")
+    pos = _state("pos", "shaft position (turns)")
+    integrator = _state("integrator", "``vel_integrator_torque`` (Nm)")
+    torque = _state("torque", "the last torque commanded (Nm)")
+    limited = _state("limited", "whether that torque was clamped")
 
     def reset(self) -> None:
         """Disarmed: the loop's state is cleared (the shaft keeps its momentum)."""
