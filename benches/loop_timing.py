@@ -10,6 +10,7 @@ figures carry the load average seen during the run.
     python benches/loop_timing.py --duration 60 --realtime       # SCHED_FIFO
     python benches/loop_timing.py --duration 60 --load           # one core kept busy
     python benches/loop_timing.py --duration 60 --separate       # emulator in its own process
+    python benches/loop_timing.py --duration 60 --drive-dynamics # ODrive's velocity loop emulated
 
 ``--separate`` runs ``ddmr emulate`` in a child process on python-can's
 ``udp_multicast`` bus (the host's loopback), the only bus two processes
@@ -40,6 +41,7 @@ from ddmr.can.presets import preset
 from ddmr.can.realtime import PRIORITY, request_realtime
 from ddmr.can.runner import RunConfig, run
 from firmware_sim import Emulator, make_config
+from firmware_sim.drive import DriveConfig
 
 #: python-can's default multicast group (IPv6 link-local) and port.
 MULTICAST = "ff15:7079:7468:6f6e:6d61:6e64:6d61:6e64"
@@ -71,7 +73,6 @@ def emulator_cost(periods: int = 3000) -> dict[str, float]:
     import statistics
 
     from ddmr.can.protocol import AxisState, ControlMode, InputMode
-    from firmware_sim.drive import DriveConfig
 
     out = {}
     for name, kw in (("ideal shafts", {}), ("drive dynamics", {"drive": DriveConfig()})):
@@ -104,6 +105,11 @@ def main() -> int:
     p.add_argument("--realtime", action="store_true", help=f"SCHED_FIFO {PRIORITY}")
     p.add_argument("--load", action="store_true", help="keep one core busy meanwhile")
     p.add_argument("--separate", action="store_true", help="the emulator in its own process")
+    p.add_argument(
+        "--drive-dynamics",
+        action="store_true",
+        help="the emulated axes run ODrive's velocity loop (same process only)",
+    )
     p.add_argument("--json", action="store_true", help="print the figures as JSON")
     p.add_argument(
         "--emulator-cost", action="store_true", help="the emulator's cost per 10 ms, then exit"
@@ -128,7 +134,8 @@ def main() -> int:
             emu = th = emu_bus = None
         else:
             emu_bus = can.Bus(interface="virtual", channel="bench")
-            emu = Emulator(emu_bus, make_config())
+            drive = {"drive": DriveConfig()} if args.drive_dynamics else {}
+            emu = Emulator(emu_bus, make_config(**drive))
             th = emu.run_in_thread()
             bus = can.Bus(interface="virtual", channel="bench")
         # The figure-eight, repeated: its period is 60 s.
@@ -161,6 +168,7 @@ def main() -> int:
         "emulator": "separate process" if args.separate else "same process",
         "realtime": realtime,
         "busy_core": args.load,
+        "drive_dynamics": args.drive_dynamics,
         "ticks": t.ticks,
         "overruns": t.overruns,
         "skipped": t.skipped,
