@@ -35,6 +35,7 @@ from ddmr.can.axis import AxisBus, BusCounters
 from ddmr.can.bus import START
 from ddmr.can.logs import LineLog, LogSpec, LogWriteError
 from ddmr.can.protocol import InputMode
+from ddmr.can.realtime import GcPause
 from ddmr.can.supervision import Fault, Supervisor, SupervisorLimits, Trip
 from ddmr.can.timing import FixedRateLoop, TimingStats
 
@@ -289,6 +290,8 @@ def run(
     Raises :class:`RunError` if start-up fails and :class:`LogPathError` if
     the log cannot be created; once running, every abort is reported in the
     summary (``fault``, ``reason``). The axes are stopped either way.
+    From arming to the stop, the garbage collector is held still
+    (:class:`~ddmr.can.realtime.GcPause`), and restored however the run ends.
     """
     ab = AxisBus(bus)
     left = ab.axis(cfg.left_node, "left")
@@ -312,12 +315,15 @@ def run(
     fault_tick = None
     stopped = False
     pr = pl = math.nan
+    gc_pause = GcPause()
 
     def interrupted() -> Trip:
         name = getattr(stop, "name", None)
         return Trip(Fault.INTERRUPTED, f"interrupted by {name}" if name else "interrupted")
 
     try:
+        # Before arming: its one collection must not starve the drives' watchdog.
+        gc_pause.start()
         try:
             arm(
                 ab,
@@ -385,6 +391,7 @@ def run(
     except KeyboardInterrupt:
         trip, fault_tick = Trip(Fault.INTERRUPTED, "interrupted"), loop.k
     finally:
+        gc_pause.stop()
         try:
             stopped = disarm(ab, axes, cfg.startup_retries)
         except Exception as exc:  # the bus itself failed: nothing else to try
