@@ -88,3 +88,25 @@ def test_loop_statistics_do_not_grow_with_the_ticks():
     # first and last ticks' lateness.
     mean = period + (late[-1] - late[0]) / (2 * N - 1)
     assert s.mean_period == pytest.approx(mean, abs=1e-12)
+
+
+def test_folding_bins_every_kept_value_as_adding_it_later_would(long_series):
+    """The switch to the histogram bins the kept values at once; each must
+    land in the bin :meth:`Series._bin` gives it, or (NumPy's log against
+    the math module's, within an ulp of an edge) in a neighbour."""
+    x, _ = long_series
+    folded = Series()
+    for v in x[: Series.EXACT + 1].tolist():
+        folded.add(v)
+    one_by_one = Series()
+    one_by_one._exact = None
+    one_by_one._pos = np.zeros(Series.BINS, dtype=np.int64)
+    one_by_one._neg = np.zeros(Series.BINS, dtype=np.int64)
+    for v in x[: Series.EXACT + 1].tolist():
+        one_by_one._bin(v)
+    assert folded._zero == one_by_one._zero
+    for got, want in ((folded._pos, one_by_one._pos), (folded._neg, one_by_one._neg)):
+        assert got.sum() == want.sum()
+        moved = np.abs(np.cumsum(got - want))
+        # a value moved by one bin shifts the running count by one at that bin only
+        assert moved.max() <= max(1, int(0.001 * want.sum()))

@@ -63,12 +63,27 @@ class Series:
             self._exact.append(x)
             if len(self._exact) > self.EXACT:
                 values, self._exact = self._exact, None
-                self._neg = np.zeros(self.BINS, dtype=np.int64)
-                self._pos = np.zeros(self.BINS, dtype=np.int64)
-                for v in values:
-                    self._bin(v)
+                self._fold(np.frombuffer(values, dtype=np.float64))
             return
         self._bin(x)
+
+    def _fold(self, values: np.ndarray) -> None:
+        """Bins the kept values at once, as :meth:`_bin` would one by one.
+
+        Vectorised because this runs inside the control loop: binning 2¹⁶
+        values in a Python loop stalled one tick by about 60 ms. NumPy's log
+        may put a value within an ulp of a bin edge in the neighbouring bin,
+        which keeps it inside the :attr:`RATIO` bound.
+        """
+        a = np.abs(values)
+        small = a < self.SMALLEST
+        self._zero += int(np.count_nonzero(small))
+        kept = values[~small]
+        index = (np.log(np.abs(kept) / self.SMALLEST) / math.log(self.RATIO)).astype(np.int64)
+        index = np.minimum(index, self.BINS - 1)
+        positive = kept > 0
+        self._pos = np.bincount(index[positive], minlength=self.BINS).astype(np.int64)
+        self._neg = np.bincount(index[~positive], minlength=self.BINS).astype(np.int64)
 
     def _bin(self, x: float) -> None:
         a = abs(x)
