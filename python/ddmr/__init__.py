@@ -16,10 +16,11 @@ A few lines do what the paper did::
     res.e[-1]          # final tracking error (e1, e2, e3)
 """
 
-from ddmr import controllers, trajectories
+from ddmr import controllers, errors, trajectories
 from ddmr._core import Controller, ControlStep, Gains, Law, Robot, Trajectory, WheelPair
 from ddmr._core import __version__ as __version__
 from ddmr.analysis import closed_loop_matrix, closed_loop_poles, desired_poles
+from ddmr.errors import ParameterError, SimulationError
 from ddmr.metrics import Metrics
 from ddmr.primitives import (
     body_to_wheels,
@@ -28,7 +29,7 @@ from ddmr.primitives import (
     wheels_to_body,
     wrap_angle,
 )
-from ddmr.simulation import SimResult, SimulationError, simulate
+from ddmr.simulation import SimResult, simulate
 
 __all__ = [
     "ControlStep",
@@ -36,6 +37,7 @@ __all__ = [
     "Gains",
     "Law",
     "Metrics",
+    "ParameterError",
     "Robot",
     "SimResult",
     "SimulationError",
@@ -46,6 +48,7 @@ __all__ = [
     "closed_loop_poles",
     "controllers",
     "desired_poles",
+    "errors",
     "simulate",
     "tracking_error",
     "trajectories",

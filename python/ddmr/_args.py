@@ -2,11 +2,12 @@
 
 Every public function checks its arguments here before anything reaches the
 core, so that a bad value fails the same way wherever it is passed: a
-``TypeError`` (wrong kind of object) or ``ValueError`` (right kind, out of
-range) whose message starts with the argument's name and says what is
-allowed. ``None`` never becomes NaN, strings are never parsed as numbers,
-and a number too large for a float is a ``ValueError``, not an
-``OverflowError``.
+``TypeError`` (wrong kind of object) or a :class:`~ddmr.errors.ParameterError`
+(a ``ValueError``: right kind, out of range) whose message starts with the
+argument's name and says what is allowed, and whose fields carry the name,
+the range and the value. ``None`` never becomes NaN, strings are never
+parsed as numbers, and a number too large for a float is a ``ValueError``,
+not an ``OverflowError``.
 """
 
 from __future__ import annotations
@@ -18,6 +19,8 @@ from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
+
+from ddmr.errors import ParameterError
 
 DTYPES = {"float64": np.float64, "float32": np.float32}
 
@@ -38,7 +41,9 @@ def dtype_name(dtype: object) -> str:
     except (TypeError, ValueError):
         name = repr(dtype)
     if dtype is None or name not in DTYPES:
-        raise ValueError(f"dtype must be float64 or float32, got {dtype!r}")
+        raise ParameterError(
+            f"dtype must be float64 or float32, got {dtype!r}", "dtype", "float64 or float32", dtype
+        )
     return name
 
 
@@ -50,14 +55,19 @@ def real(name: str, value: object) -> float:
     try:
         return float(value)
     except OverflowError:
-        raise ValueError(f"{name} must be finite (fit in a float), got {value!r}") from None
+        raise ParameterError(
+            f"{name} must be finite (fit in a float), got {value!r}",
+            name,
+            "finite (fit in a float)",
+            value,
+        ) from None
 
 
 def finite(name: str, value: object) -> float:
     """A finite float."""
     v = real(name, value)
     if not math.isfinite(v):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+        raise ParameterError(f"{name} must be finite, got {value!r}", name, "finite", value)
     return v
 
 
@@ -65,7 +75,9 @@ def positive(name: str, value: object) -> float:
     """A finite float > 0."""
     v = real(name, value)
     if not (math.isfinite(v) and v > 0):
-        raise ValueError(f"{name} must be finite and > 0, got {value!r}")
+        raise ParameterError(
+            f"{name} must be finite and > 0, got {value!r}", name, "finite and > 0", value
+        )
     return v
 
 
@@ -78,16 +90,20 @@ def flag(name: str, value: object) -> bool:
 
 def finite_tuple(name: str, value: Sequence[float], n: int) -> tuple[float, ...]:
     """A tuple of ``n`` finite floats (each a real number, as :func:`real`)."""
-    message = f"{name} must be a sequence of {n} finite numbers, got {value!r}"
+
+    def refused() -> ParameterError:
+        allowed = f"a sequence of {n} finite numbers"
+        return ParameterError(f"{name} must be {allowed}, got {value!r}", name, allowed, value)
+
     if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
-        raise ValueError(message)
+        raise refused()
     items = list(value)
     try:
         floats = tuple(real(name, v) for v in items)
     except (TypeError, ValueError):
-        raise ValueError(message) from None
+        raise refused() from None
     if len(floats) != n or not all(math.isfinite(v) for v in floats):
-        raise ValueError(message)
+        raise refused()
     return floats
 
 
@@ -100,13 +116,22 @@ def finite_array(name: str, value: object, dtype: str) -> NDArray:
     try:
         raw = np.asarray(value)
     except (TypeError, ValueError) as e:
-        raise ValueError(f"{name} must be an array of real numbers: {e}") from None
+        raise ParameterError(
+            f"{name} must be an array of real numbers: {e}", name, "an array of real numbers", value
+        ) from None
     if raw.dtype.kind not in "iuf":
         raise TypeError(f"{name} must be an array of real numbers, got dtype {raw.dtype}")
     with np.errstate(over="ignore", invalid="ignore"):
         a = np.ascontiguousarray(raw, dtype=DTYPES[dtype])
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} must be finite (in {dtype}), got a NaN or infinite element")
+    finite = np.isfinite(a)
+    if not finite.all():
+        bad = float(a[~finite].flat[0])
+        raise ParameterError(
+            f"{name} must be finite (in {dtype}), got a NaN or infinite element",
+            name,
+            f"finite (in {dtype})",
+            bad,
+        )
     return a
 
 
@@ -114,7 +139,11 @@ def finite_result(names: str, a: NDArray) -> NDArray:
     """``a`` if every element is finite; else the inputs were finite but too
     large for the arithmetic, and the error names them."""
     if not np.all(np.isfinite(a)):
-        raise ValueError(f"{names} are too large: the result overflows to a non-finite value")
+        raise ParameterError(
+            f"{names} are too large: the result overflows to a non-finite value",
+            names,
+            "small enough for a finite result",
+        )
     return a
 
 
@@ -125,9 +154,12 @@ def step_count(
     duration, dt = positive("duration", duration), positive("dt", dt)
     ratio = duration / dt
     if not (math.isfinite(ratio) and 1 <= round(ratio) <= max_steps):
-        raise ValueError(
-            f"duration/dt must give between 1 and {max_steps} steps (MAX_STEPS), "
-            f"got {duration:g}/{dt:g} = {ratio:.6g}"
+        allowed = f"between 1 and {max_steps} steps (MAX_STEPS)"
+        raise ParameterError(
+            f"duration/dt must give {allowed}, got {duration:g}/{dt:g} = {ratio:.6g}",
+            "duration/dt",
+            allowed,
+            ratio,
         )
     return duration, dt, round(ratio)
 

@@ -6,6 +6,8 @@ from typing import Any, Literal, final, overload
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ddmr.simulation import SimResult
+
 __all__ = [
     "DEFAULT_TS",
     "DEFAULT_V_MIN",
@@ -163,7 +165,8 @@ def simulate(
     dt: float,
     dtype: _DType,
     plant: Robot | None = None,
-) -> dict[str, Any]: ...
+) -> SimResult:
+    """Raises ``ddmr.errors.SimulationError`` (with the samples before it) for a refused step."""
 
 @final
 class Law:

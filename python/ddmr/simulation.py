@@ -1,7 +1,8 @@
 """Closed-loop simulation: the Rust core's controller driving an RK4 unicycle.
 
-The whole loop runs in Rust with the GIL released; Python only checks the
-arguments and wraps the arrays.
+The whole loop runs in Rust with the GIL released; Python checks the
+arguments, the binding fills a :class:`SimResult` (or raises
+:class:`~ddmr.errors.SimulationError` with the part that was run).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from ddmr import _core
 from ddmr._args import MAX_STEPS, dtype_name, finite_tuple, radians, real, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
 from ddmr._deprecated import resolve_law
+from ddmr.errors import SimulationError
 
 __all__ = ["MAX_SAMPLES", "MAX_STEPS", "SimResult", "SimulationError", "WheelArrays", "simulate"]
 
@@ -90,18 +92,6 @@ class SimResult:
         from ddmr.metrics import metrics
 
         return metrics(self, settle_frac=settle_frac)
-
-
-class SimulationError(ValueError):
-    """The core refused a step (a non-finite state or command).
-
-    ``result`` holds every sample recorded before the failing ``step``.
-    """
-
-    def __init__(self, message: str, step: int, result: SimResult):
-        super().__init__(message)
-        self.step = step
-        self.result = result
 
 
 def check_kinds(
@@ -206,14 +196,6 @@ def simulate(
     q0 = finite_tuple("q0", q0, 3)
     radians("q0[2] (heading)", q0[2])
     d = dtype_name(dtype)
-    out = _core.simulate(trajectory, law, robot, q0, steps + 1, dt, d, plant)
-    error = out.pop("error")
-    interrupt = out.pop("interrupt")
-    result = SimResult(**out, dt=dt)
-    if interrupt is not None:
-        interrupt.result = result
-        raise interrupt
-    if error is not None:
-        step, message = error
-        raise SimulationError(f"step {step}: {message}", step, result)
-    return result
+    # The binding raises SimulationError (and sets a KeyboardInterrupt's
+    # .result) itself, with the samples recorded before the stop.
+    return _core.simulate(trajectory, law, robot, q0, steps + 1, dt, d, plant)

@@ -36,6 +36,35 @@ impl Error {
             value,
         }
     }
+
+    /// What was refused: the parameter's name as the Python API spells it,
+    /// or the runtime quantity that was not finite. Callers (the Python
+    /// binding) read these fields rather than parse [`fmt::Display`]'s words.
+    pub const fn name(&self) -> &'static str {
+        match self {
+            Error::InvalidParameter { name, .. } => name,
+            Error::NonFinite { what } => what,
+        }
+    }
+
+    /// The allowed range, in words; a non-finite runtime value had to be
+    /// `"finite"`.
+    pub const fn allowed(&self) -> &'static str {
+        match self {
+            Error::InvalidParameter { allowed, .. } => allowed,
+            Error::NonFinite { .. } => "finite",
+        }
+    }
+
+    /// The value that was given, if the error kept it. A non-finite runtime
+    /// value is not kept: the check looks at a pose or a wheel pair at once,
+    /// and which of its components was NaN says nothing more to the caller.
+    pub const fn value(&self) -> Option<f64> {
+        match self {
+            Error::InvalidParameter { value, .. } => Some(*value),
+            Error::NonFinite { .. } => None,
+        }
+    }
 }
 
 impl fmt::Display for Error {

@@ -4,10 +4,12 @@
 //! real number, not str", "argument 'x': ..."), raise OverflowError for a
 //! huge int, and a bare `f64` parameter turns nothing into NaN only because
 //! Python refuses; these helpers give every class method the API's rule
-//! instead: a TypeError or ValueError whose message starts with the
-//! argument's name and says what is allowed.
+//! instead: a TypeError, or a `ddmr.errors.ParameterError` (a ValueError)
+//! whose message starts with the argument's name and says what is allowed,
+//! with the name, the range and the value as its fields.
 
-use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
+use crate::errors::{parameter, parameter_obj};
+use pyo3::exceptions::{PyOverflowError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyByteArray, PyBytes, PyString};
 
@@ -33,7 +35,13 @@ pub fn real(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     }
     obj.extract::<f64>().map_err(|e| {
         if e.is_instance_of::<PyOverflowError>(obj.py()) {
-            PyValueError::new_err(format!("{name} must be finite (fit in a float), got {obj}"))
+            let allowed = "finite (fit in a float)";
+            parameter_obj(
+                format!("{name} must be {allowed}, got {obj}"),
+                name,
+                allowed,
+                obj,
+            )
         } else {
             PyTypeError::new_err(format!("{name} must be a real number, got {}", kind(obj)))
         }
@@ -46,26 +54,38 @@ pub fn finite(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
     if v.is_finite() {
         Ok(v)
     } else {
-        Err(PyValueError::new_err(format!(
-            "{name} must be finite, got {v}"
-        )))
+        Err(parameter(
+            format!("{name} must be finite, got {v}"),
+            name,
+            "finite",
+            Some(v),
+            None,
+        ))
     }
 }
 
 /// `N` finite real numbers from a sequence (a tuple, list or array; not a
 /// string).
 pub fn finite_n<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
-    let msg = || format!("{name} must be a sequence of {N} finite numbers, got {obj}");
+    let refused = || {
+        let allowed = format!("a sequence of {N} finite numbers");
+        parameter_obj(
+            format!("{name} must be {allowed}, got {obj}"),
+            name,
+            &allowed,
+            obj,
+        )
+    };
     if obj.is_instance_of::<PyString>() || obj.is_instance_of::<PyBytes>() {
-        return Err(PyValueError::new_err(msg()));
+        return Err(refused());
     }
-    let items: Vec<Bound<'_, PyAny>> = obj.extract().map_err(|_| PyValueError::new_err(msg()))?;
+    let items: Vec<Bound<'_, PyAny>> = obj.extract().map_err(|_| refused())?;
     if items.len() != N {
-        return Err(PyValueError::new_err(msg()));
+        return Err(refused());
     }
     let mut out = [0.0; N];
     for (o, item) in out.iter_mut().zip(&items) {
-        *o = finite(item, name).map_err(|_| PyValueError::new_err(msg()))?;
+        *o = finite(item, name).map_err(|_| refused())?;
     }
     Ok(out)
 }
@@ -95,8 +115,12 @@ pub fn finite_out<const N: usize>(values: [f64; N], names: &str) -> PyResult<[f6
     if values.iter().all(|v| v.is_finite()) {
         Ok(values)
     } else {
-        Err(PyValueError::new_err(format!(
-            "{names} are too large: the result overflows to a non-finite value"
-        )))
+        Err(parameter(
+            format!("{names} are too large: the result overflows to a non-finite value"),
+            names,
+            "small enough for a finite result",
+            None,
+            None,
+        ))
     }
 }

@@ -325,7 +325,7 @@ fn odometry_track_t<'py, T: Real + Element>(
     for (i, p) in rows.iter().enumerate() {
         let q = odo
             .update(p[0], p[1])
-            .map_err(|e| PyValueError::new_err(format!("row {i}: {e}")))?;
+            .map_err(|e| crate::errors::to_py_at(i, e))?;
         out.push(q);
     }
     rows_to_array(py, &out)

@@ -269,10 +269,12 @@ fn dtype_of(py: Python<'_>, dtype: Option<&Bound<'_, PyAny>>) -> PyResult<&'stat
     match name.as_str() {
         "float64" => Ok("float64"),
         "float32" => Ok("float32"),
-        _ => Err(PyValueError::new_err(format!(
-            "dtype must be float64 or float32, got {}",
-            dtype.repr()?
-        ))),
+        _ => Err(crate::errors::parameter_obj(
+            format!("dtype must be float64 or float32, got {}", dtype.repr()?),
+            "dtype",
+            "float64 or float32",
+            dtype,
+        )),
     }
 }
 
@@ -447,7 +449,7 @@ impl Controller {
             let c = &parts.controller()?;
             let (r, last) = py
                 .detach(|| step_rows(c, rows, times))
-                .map_err(|(i, e)| PyValueError::new_err(format!("row {i}: {e}")))?;
+                .map_err(|(i, e)| crate::errors::to_py_at(i, e))?;
             let t_last = times.last().map_or(T::ZERO, |&t| T::of_f64(t));
             let last = last.map(|l| record(c.robot(), t_last, &l));
             Ok((rows_dict(py, r)?, last))

@@ -2,7 +2,7 @@
 //! full wheel separation 2b that ROS (`wheel_separation`) and WPILib
 //! (`trackwidth`) take. Exactly one, so that neither is silently ignored.
 
-use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::exceptions::PyTypeError;
 use pyo3::PyResult;
 
 /// The half-track b (m) from exactly one of `half_track`, `wheel_separation`.
@@ -16,9 +16,13 @@ pub fn half_track_of(half_track: Option<f64>, wheel_separation: Option<f64>) -> 
             if s.is_finite() && s > 0.0 {
                 Ok(s * 0.5)
             } else {
-                Err(PyValueError::new_err(format!(
-                    "wheel_separation must be finite and > 0, got {s}"
-                )))
+                Err(crate::errors::parameter(
+                    format!("wheel_separation must be finite and > 0, got {s}"),
+                    "wheel_separation",
+                    "finite and > 0",
+                    Some(s),
+                    None,
+                ))
             }
         }
         (Some(_), Some(_)) => Err(PyTypeError::new_err(

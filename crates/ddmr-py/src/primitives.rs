@@ -375,8 +375,7 @@ fn commands<'py, T: Scalar>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut cmds = Vec::with_capacity(n);
     for i in 0..n {
-        let c = step(i)
-            .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("row {i}: {e}")))?;
+        let c = step(i).map_err(|e| crate::errors::to_py_at(i, e))?;
         cmds.push(c);
     }
     let d = PyDict::new(py);

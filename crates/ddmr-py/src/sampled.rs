@@ -356,9 +356,13 @@ pub fn sample_any(py: Python<'_>, kind: &Kind, t: &Bound<'_, PyAny>) -> PyResult
     let times = read(t, "t")
         .map_err(|_| PyValueError::new_err("t must be a number or a 1-D array of numbers (s)"))?;
     if let Some(bad) = times.iter().find(|x| !x.is_finite()) {
-        return Err(PyValueError::new_err(format!(
-            "t must be finite (s), got {bad}"
-        )));
+        return Err(crate::errors::parameter(
+            format!("t must be finite (s), got {bad}"),
+            "t",
+            "finite (s)",
+            Some(*bad),
+            None,
+        ));
     }
     let mut data = Vec::with_capacity(5 * times.len());
     for &x in &times {

@@ -6,7 +6,7 @@
 
 use crate::arrays::{dispatch, to_array2};
 use crate::classes::{extract_law, Robot, Trajectory};
-use crate::errors::IntoPy;
+use crate::errors::{to_py_value, IntoPy, SimulationError};
 use crate::guard::{count, pending_signal, try_vec, SIGNAL_CHECK_STEPS};
 use ddmr_core::{Controller, Law, Pose, Real, Simulation};
 use numpy::{Element, PyArray1};
@@ -95,7 +95,7 @@ fn simulate_t<'py, T: crate::sampled::Pick + Element>(
     q0: (f64, f64, f64),
     samples: usize,
     dt: f64,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyAny>> {
     let robot_t = robot.0.cast::<T>().py()?;
     let plant_t = match plant {
         Some(p) => p.0.cast::<T>().py()?,
@@ -117,20 +117,33 @@ fn simulate_t<'py, T: crate::sampled::Pick + Element>(
     d.set_item("wheel", to_array2(py, b.wheel, 2)?)?;
     d.set_item("u", to_array2(py, b.u, 2)?)?;
     d.set_item("saturated", PyArray1::from_vec(py, b.saturated))?;
-    d.set_item("error", py.None())?;
-    d.set_item("interrupt", py.None())?;
+    d.set_item("dt", dt)?;
+    // The result type is Python's (a frozen dataclass with derived
+    // properties); the binding only fills it.
+    let result = py
+        .import("ddmr.simulation")?
+        .getattr("SimResult")?
+        .call((), Some(&d))?;
     match stop {
-        Some(Stop::Core(k, e)) => d.set_item("error", (k, e.to_string()))?,
-        Some(Stop::Signal(e)) => d.set_item("interrupt", e.into_value(py))?,
-        None => {}
+        None => Ok(result),
+        Some(Stop::Core(k, e)) => Err(SimulationError::new_err((
+            format!("step {k}: {e}"),
+            k,
+            result.unbind(),
+            to_py_value(py, e),
+        ))),
+        Some(Stop::Signal(e)) => {
+            e.value(py).setattr("result", result)?;
+            Err(e)
+        }
     }
-    Ok(d)
 }
 
-/// Runs `samples` control steps (t = 0, dt, …) of the closed loop; returns a
-/// dict of arrays, `error` = (step, message) if the core refused a step, and
-/// `interrupt` = the exception a signal handler raised (the arrays then hold
-/// the samples recorded before it), for the caller to raise.
+/// Runs `samples` control steps (t = 0, dt, …) of the closed loop and
+/// returns a `ddmr.SimResult`. A step the core refuses raises
+/// `ddmr.SimulationError` with the samples before it; a signal handler's
+/// exception (KeyboardInterrupt for Ctrl-C) is raised with them as its
+/// `.result`.
 #[pyfunction]
 #[pyo3(signature = (trajectory, law, robot, q0, samples, dt, dtype, plant=None))]
 #[allow(clippy::too_many_arguments)]
@@ -144,7 +157,7 @@ fn simulate<'py>(
     dt: f64,
     dtype: &str,
     plant: Option<PyRef<'py, Robot>>,
-) -> PyResult<Bound<'py, PyDict>> {
+) -> PyResult<Bound<'py, PyAny>> {
     let law = extract_law(law)?;
     let plant = plant.as_deref();
     dispatch!(

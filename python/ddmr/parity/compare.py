@@ -7,6 +7,7 @@ operation's NaN sign and payload to the hardware), so only NaN-ness counts.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -14,7 +15,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ddmr.simulation import SimResult, SimulationError
+from ddmr.errors import ParameterError, SimulationError
+from ddmr.simulation import SimResult
 
 #: The arrays of a ``SimResult`` in the order one step computes them, so that
 #: of two fields differing at the same step the cause is reported first.
@@ -123,6 +125,27 @@ def compare_arrays(
     return first, count, nrows
 
 
+def error_fields(e: BaseException | None) -> tuple[object, ...] | None:
+    """What two refusals must agree on: a ``ParameterError``'s ``(name,
+    allowed, value, row)``, a ``SimulationError``'s step and the fields of its
+    cause; never the message, whose numbers Rust and Python format differently.
+
+    A NaN value is compared as NaN-ness (NaN != NaN). Another ``ValueError``
+    (a shape the binding refused before the core saw it) keeps its type and
+    message, so a mismatch still shows.
+    """
+    if e is None:
+        return None
+    if isinstance(e, SimulationError):
+        return ("step", e.step, error_fields(e.error))
+    if isinstance(e, ParameterError):
+        v = e.value
+        if isinstance(v, float) and math.isnan(v):
+            v = "nan"
+        return (e.name, e.allowed, v, e.row)
+    return (type(e).__name__, str(e))
+
+
 def _result_dict(res: SimResult) -> dict:
     return {name: getattr(res, name) for name in RESULT_FIELDS}
 
@@ -136,8 +159,7 @@ def compare_results(
     """Compares two runs: every array of the result, then the refused step, if any."""
     (cr, ce), (rr, re) = core, reference
     d, count, n = compare_arrays(_result_dict(cr), _result_dict(rr), RESULT_FIELDS)
-    c_err = None if ce is None else (ce.step, str(ce))
-    r_err = None if re is None else (re.step, str(re))
+    c_err, r_err = error_fields(ce), error_fields(re)
     if d is None and c_err != r_err:
         d = Difference(len(cr), "<error>", None, c_err, r_err)
     return Comparison(name, dtype, n, count + 1, d)

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ddmr import _core
-from ddmr.parity.compare import Comparison, Difference, compare_arrays
+from ddmr.parity.compare import Comparison, Difference, compare_arrays, error_fields
 from ddmr.reference import can as r_can
 from ddmr.reference import controller as r_controller
 from ddmr.reference import gains as r_gains
@@ -31,6 +31,8 @@ from ddmr.reference.params import (
     TrajectoryParams,
     cast,
     finite,
+    non_finite,
+    positive,
 )
 from ddmr.reference.vectors import BodySpeed, Pose, TrackingError, WheelSpeeds, columns, rows
 
@@ -84,7 +86,7 @@ def _core_step(robot, law, trajectory, dt, q, t, dtype) -> dict:
     try:
         d = _core.controller_step(robot, law, trajectory, dt, q, t, dtype)
     except ValueError as e:
-        return {"error": str(e)}
+        return {"error": e}
     d["saturated"] = _flags(d["saturated"])
     return d
 
@@ -95,15 +97,15 @@ def _ref_step(robot, law, trajectory, dt, q, t, dtype) -> dict:
         r = RobotParams.of(robot, ft)
         g = LawParams.of(law, ft)
         tr = TrajectoryParams.of(trajectory, ft)
-        if not (np.isfinite(ft(dt)) and ft(dt) > 0):
-            raise ValueError(f"dt must be finite and > 0, got {dt!r}")
+        # Controller::with_period checks dt in f64, then rounded to the dtype.
+        positive("dt", cast(positive("dt", np.float64(dt)), ft))
     except ValueError as e:
-        return {"error": str(e)}
+        return {"error": e}
     cmd, codes = r_controller.step(r, g, tr, columns(q, Pose), t)
     bad = np.flatnonzero(codes)
     if bad.size:
         i = int(bad[0])
-        return {"error": f"row {i}: {r_controller.fault_message(int(codes[i]))}"}
+        return {"error": r_controller.fault_error(int(codes[i]), i)}
     ref = cmd.reference
     return {
         "reference": rows((*ref.pose, ref.v, ref.w)),
@@ -118,7 +120,7 @@ def _core_odometry(robot: Any, q0: tuple, positions: NDArray, dtype: str) -> dic
     try:
         return {"q": _core.odometry_track(robot, q0, positions, dtype)}
     except ValueError as e:
-        return {"error": str(e)}
+        return {"error": e}
 
 
 def _ref_odometry(robot: Any, q0: tuple, positions: NDArray, dtype: str) -> dict:
@@ -127,10 +129,10 @@ def _ref_odometry(robot: Any, q0: tuple, positions: NDArray, dtype: str) -> dict
         r = RobotParams.of(robot, ft)
         start = Pose(*(finite(n, cast(v, ft)) for n, v in zip(("q0.x", "q0.y", "q0.theta"), q0)))
     except ValueError as e:
-        return {"error": str(e)}
+        return {"error": e}
     poses, fault = r_odometry.track(r, start, positions)
     if fault is not None:
-        return {"error": f"row {fault[0]}: {fault[1]} is not finite (NaN or infinite)"}
+        return {"error": non_finite(fault[1], fault[0])}
     return {"q": np.array([[p.x, p.y, p.theta] for p in poses], dtype=ft).reshape(-1, 3)}
 
 
@@ -142,7 +144,7 @@ def _core_derive(t, x, y, theta, dtype) -> dict:
     try:
         return dict(_core.sampled_derive(t, x, y, theta, True, True, dtype))
     except ValueError as e:
-        return {"error": str(e)}
+        return {"error": e}
 
 
 def _ref_derive(t, x, y, theta, dtype) -> dict:
@@ -152,7 +154,7 @@ def _ref_derive(t, x, y, theta, dtype) -> dict:
         th = None if theta is None else c(theta)
         return r_sampled.derive(c(t), c(x), c(y), th, True, True)
     except ValueError as e:
-        return {"error": str(e)}
+        return {"error": e}
 
 
 def _core_plan(x, y, robot, max_speed, max_accel, wheel_fraction, samples, dtype) -> dict:
@@ -161,7 +163,7 @@ def _core_plan(x, y, robot, max_speed, max_accel, wheel_fraction, samples, dtype
             _core.plan_waypoints(x, y, robot, max_speed, max_accel, wheel_fraction, samples, dtype)
         )
     except ValueError as e:
-        return {"error": str(e)}
+        return {"error": e}
 
 
 def _ref_plan(x, y, robot, max_speed, max_accel, wheel_fraction, samples, dtype) -> dict:
@@ -174,7 +176,7 @@ def _ref_plan(x, y, robot, max_speed, max_accel, wheel_fraction, samples, dtype)
             px, py, r, cast(max_speed, ft), cast(max_accel, ft), cast(wheel_fraction, ft), samples
         )
     except ValueError as e:
-        return {"error": str(e)}
+        return {"error": e}
 
 
 def _wires(rows: list) -> dict:
@@ -277,13 +279,7 @@ def _call(f: Callable, kwargs: dict) -> dict:
     try:
         return f(**kwargs)
     except ValueError as e:
-        return {"error": _param_name(str(e))}
-
-
-def _param_name(msg: str) -> str:
-    # Core and reference word range errors alike but format numbers differently
-    # (Rust's Display vs Python's repr): compare up to the value.
-    return msg.split(", got ")[0]
+        return {"error": e}
 
 
 def check_primitive(
@@ -297,9 +293,7 @@ def check_primitive(
     with r_math.backend(math), np.errstate(all="ignore"):
         ref = _call(p.reference, kwargs)
     if "error" in core or "error" in ref:
-        ce, re = core.get("error"), ref.get("error")
-        ce = None if ce is None else _param_name(ce)
-        re = None if re is None else _param_name(re)
+        ce, re = error_fields(core.get("error")), error_fields(ref.get("error"))
         d = None if ce == re else Difference(0, "<error>", None, ce, re)
         return Comparison(label, dtype, 0, 1, d)
     if set(core) != set(ref):

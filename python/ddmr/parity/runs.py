@@ -8,9 +8,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 import ddmr
+from ddmr.errors import SimulationError
 from ddmr.parity.compare import Comparison, bits, compare_results
 from ddmr.reference.sim import Run, simulate_many
-from ddmr.simulation import SimResult, SimulationError
+from ddmr.simulation import SimResult
 
 
 def run_core(run: Run, dtype: str) -> tuple[SimResult, SimulationError | None]:

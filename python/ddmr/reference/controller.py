@@ -11,11 +11,12 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import NDArray
 
+from ddmr.errors import ParameterError
 from ddmr.reference import kinematics, law, saturation, tracking, trajectory
-from ddmr.reference.params import LawParams, RobotParams, TrajectoryParams
+from ddmr.reference.params import LawParams, RobotParams, TrajectoryParams, non_finite
 from ddmr.reference.vectors import BodySpeed, GainSet, Pose, RefPoint, TrackingError, WheelSpeeds
 
-__all__ = ["FAULTS", "Command", "decide", "fault_codes", "fault_message", "step"]
+__all__ = ["FAULTS", "Command", "decide", "fault_codes", "fault_error", "fault_message", "step"]
 
 #: What ``Error::NonFinite`` names, in the order ``Controller::step`` checks;
 #: fault code i + 1 stands for ``FAULTS[i]``.
@@ -60,6 +61,11 @@ def fault_codes(q: Pose, t: NDArray, wheels: WheelSpeeds) -> NDArray:
 def fault_message(code: int) -> str:
     """The core's ``Display`` of ``Error::NonFinite`` for a fault code."""
     return f"{FAULTS[code - 1]} is not finite (NaN or infinite)"
+
+
+def fault_error(code: int, row: int | None = None) -> ParameterError:
+    """The ``ParameterError`` the binding raises for a fault code (at ``row`` of a batch)."""
+    return non_finite(FAULTS[code - 1], row)
 
 
 def step(

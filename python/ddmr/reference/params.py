@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from ddmr.errors import ParameterError
+
 __all__ = [
     "BURGER",
     "GainParams",
@@ -28,7 +30,9 @@ __all__ = [
     "TrajectoryParams",
     "cast",
     "finite",
+    "non_finite",
     "positive",
+    "refuse",
     "stack_laws",
     "stack_robots",
 ]
@@ -44,24 +48,43 @@ def cast(value: float, t: type) -> np.floating:
         return t(float(value))
 
 
+def refuse(name: str, allowed: str, value: object) -> ParameterError:
+    """The core's ``Error::invalid(name, allowed, value)``, as the binding raises it.
+
+    The value is widened to a Python float, as the core widens it to f64, so
+    that the fields of both sides' errors compare equal.
+    """
+    v = float(value)  # type: ignore[arg-type]  # a NumPy scalar or an int
+    return ParameterError(f"{name} must be {allowed}, got {v!r}", name, allowed, v)
+
+
+def non_finite(what: str, row: int | None = None) -> ParameterError:
+    """The core's ``Error::NonFinite { what }`` as the binding raises it (for
+    row ``row`` of a batch call, if given): no value is kept."""
+    message = f"{what} is not finite (NaN or infinite)"
+    if row is not None:
+        message = f"row {row}: {message}"
+    return ParameterError(message, what, "finite", None, row)
+
+
 def positive(name: str, x: np.floating) -> np.floating:
-    """The core's ``positive``: finite and > 0 in the run's dtype, or ValueError."""
+    """The core's ``positive``: finite and > 0 in the run's dtype, or ParameterError."""
     if not (np.isfinite(x) and x > 0):
-        raise ValueError(f"{name} must be finite and > 0, got {float(x)!r}")
+        raise refuse(name, "finite and > 0", x)
     return x
 
 
 def finite(name: str, x: np.floating) -> np.floating:
-    """The core's ``finite``: not NaN nor infinite in the run's dtype, or ValueError."""
+    """The core's ``finite``: not NaN nor infinite in the run's dtype, or ParameterError."""
     if not np.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {float(x)!r}")
+        raise refuse(name, "finite", x)
     return x
 
 
 def damping(x: np.floating) -> np.floating:
     """The core's ``damping``: ζ in (0, 1]."""
     if not (np.isfinite(x) and 0 < x <= 1):
-        raise ValueError(f"zeta must be in (0, 1], got {float(x)!r}")
+        raise refuse("zeta", "in (0, 1]", x)
     return x
 
 
@@ -176,7 +199,7 @@ def _ltv_table(p: dict, dtype: type) -> dict:
 
     k = np.array([[[cast(x, dtype) for x in row] for row in m] for m in p["K"]], dtype=dtype)
     if not np.all(np.isfinite(k)):
-        raise ValueError(f"K must be finite, got {float(k[~np.isfinite(k)][0])!r}")
+        raise refuse("K", "finite", k[~np.isfinite(k)][0])
     return {"v": axis("v"), "w": axis("w"), "K": k.reshape(-1, 2, 3)}
 
 
@@ -261,18 +284,15 @@ def _sampled_columns(p: dict, dtype: type) -> dict:
         cols = {k: np.asarray(p[k], dtype=np.float64).astype(dtype) for k in SAMPLED_COLUMNS}
     t = cols["t"]
     if len(t) < 2:
-        raise ValueError(f"t must be at least 2 samples, got {float(len(t))!r}")
+        raise refuse("t", "at least 2 samples", len(t))
     for k in SAMPLED_COLUMNS:
         bad = ~np.isfinite(cols[k])
         if bad.any():
-            raise ValueError(f"{k} must be finite at every sample, got {float(cols[k][bad][0])!r}")
+            raise refuse(k, "finite at every sample", cols[k][bad][0])
         if k == "t":
             up = ~(t[1:] > t[:-1])
             if up.any():
-                first = float(t[1:][up][0])
-                raise ValueError(
-                    f"t must be strictly increasing (no repeated times), got {first!r}"
-                )
+                raise refuse("t", "strictly increasing (no repeated times)", t[1:][up][0])
     return cols
 
 

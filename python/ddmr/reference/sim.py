@@ -23,6 +23,7 @@ import numpy as np
 
 from ddmr import _args
 from ddmr._deprecated import gains_alias, resolve_law
+from ddmr.errors import SimulationError
 from ddmr.reference import controller, integrate, kinematics, ltv, trajectory
 from ddmr.reference import gains as gains_mod
 from ddmr.reference import math as rmath
@@ -38,7 +39,7 @@ from ddmr.reference.params import (
     stack_robots,
 )
 from ddmr.reference.vectors import GainSet, Pose, RefPoint, WheelSpeeds
-from ddmr.simulation import SimResult, SimulationError
+from ddmr.simulation import SimResult
 
 __all__ = ["Run", "simulate", "simulate_many"]
 
@@ -179,8 +180,8 @@ def _run(prep: list[_Prepared], n: int, t: type) -> list:
         res = SimResult(**fields, dt=p.dt)
         err = None
         if bad.size:
-            msg = controller.fault_message(int(codes[b, stop]))
-            err = SimulationError(f"step {stop}: {msg}", stop, res)
+            cause = controller.fault_error(int(codes[b, stop]))
+            err = SimulationError(f"step {stop}: {cause}", stop, res, cause)
         out.append((res, err))
     return out
 
@@ -213,7 +214,7 @@ def simulate(
     ``"libm"`` is bit-identical to the core, ``"platform"`` uses NumPy's.
 
     Raises:
-        ValueError: an argument is out of range.
+        ParameterError: an argument is out of range.
         SimulationError: a step was refused; ``.result`` keeps the samples before it.
     """
     [(res, err)] = simulate_many(

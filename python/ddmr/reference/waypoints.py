@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ddmr.reference import math
-from ddmr.reference.params import RobotParams
+from ddmr.reference.params import RobotParams, refuse
 from ddmr.reference.tracking import wrap_angle
 
 __all__ = ["plan", "second_derivatives"]
@@ -69,25 +69,26 @@ def plan(
     c = math.consts(px)
     m = len(px)
     if m < 2:
-        raise ValueError(f"points must be at least 2 waypoints, got {m}")
+        raise refuse("points", "at least 2 waypoints", m)
     if not (np.isfinite(max_speed) and max_speed > 0):
-        raise ValueError(f"max_speed must be finite and > 0, got {float(max_speed)!r}")
+        raise refuse("max_speed", "finite and > 0", max_speed)
     if not (np.isfinite(max_accel) and max_accel > 0):
-        raise ValueError(f"max_accel must be finite and > 0, got {float(max_accel)!r}")
+        raise refuse("max_accel", "finite and > 0", max_accel)
     if not (np.isfinite(wheel_fraction) and 0 < wheel_fraction <= 1):
-        raise ValueError(f"wheel_fraction must be in (0, 1], got {float(wheel_fraction)!r}")
+        raise refuse("wheel_fraction", "in (0, 1]", wheel_fraction)
     n = samples
     if n < 3:
-        raise ValueError(f"samples must be at least 3, got {n}")
+        raise refuse("samples", "at least 3", n)
     if not (np.all(np.isfinite(px)) and np.all(np.isfinite(py))):
-        raise ValueError("points must be finite")
+        both = np.concatenate([px, py])
+        raise refuse("points", "finite", both[~np.isfinite(both)][0])
     s = np.zeros(m, dtype=dt)
     for i in range(1, m):
         ddx = px[i] - px[i - 1]
         ddy = py[i] - py[i - 1]
         d = np.sqrt(ddx * ddx + ddy * ddy)
         if not d > 0:
-            raise ValueError(f"points must be distinct consecutive waypoints, got {i}")
+            raise refuse("points", "distinct consecutive waypoints", i)
         s[i] = s[i - 1] + d
     mx = second_derivatives(s, px)
     my = second_derivatives(s, py)
