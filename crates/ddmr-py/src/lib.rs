@@ -1,7 +1,8 @@
 //! `ddmr._core`: the thin pyo3 layer over `ddmr-core`.
 //!
 //! Nothing here computes: every number comes from the core. The layer
-//! converts arguments, maps core errors to `ValueError`, releases the GIL for
+//! converts arguments, maps core errors to `ddmr.errors.ParameterError`
+//! (a `ValueError` whose fields are the core error's), releases the GIL for
 //! loops and hands results back as NumPy arrays. Friendly signatures,
 //! defaults and docs live in the Python package (`python/ddmr`).
 
