@@ -34,8 +34,22 @@ DTYPES = {"float64": np.float64, "float32": np.float32}
 MAX_STEPS = 50_000_000
 
 
+#: The spellings callers use most, looked up before asking NumPy (whose
+#: ``np.dtype(...).name`` costs microseconds, much of a single-row call).
+_DTYPE_NAMES: dict[object, str] = {
+    np.float64: "float64",
+    np.float32: "float32",
+    "float64": "float64",
+    "float32": "float32",
+}
+
+
 def dtype_name(dtype: object) -> str:
     """Normalises ``dtype`` (``np.float32``, ``"float32"``, ...) to its name."""
+    try:
+        return _DTYPE_NAMES[dtype]
+    except (KeyError, TypeError):  # another spelling, or unhashable
+        pass
     try:
         name = np.dtype(dtype).name  # type: ignore[call-overload]
     except (TypeError, ValueError):

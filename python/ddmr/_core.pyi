@@ -22,6 +22,7 @@ __all__ = [
     "WheelPair",
     "__version__",
     "body_to_wheels",
+    "body_to_wheels_one",
     "can_decode",
     "can_encode",
     "can_enums",
@@ -45,10 +46,13 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "tracking_error",
+    "tracking_error_one",
     "trajectory_sample",
     "trajectory_sample_clock",
     "unicycle_rk4",
+    "unicycle_rk4_one",
     "wheels_to_body",
+    "wheels_to_body_one",
     "wrap_angle",
 ]
 
@@ -129,6 +133,14 @@ def tracking_error(q_ref: _Array, q: _Array, dtype: _DType) -> _Array: ...
 def unicycle_rk4(q: _Array, u: _Array, dt: _Array, dtype: _DType) -> _Array: ...
 def body_to_wheels(robot: Robot, u: _Array, dtype: _DType) -> _Array: ...
 def wheels_to_body(robot: Robot, wheels: _Array, dtype: _DType) -> _Array: ...
+
+# One row of plain numbers, checked in the binding (see ddmr.primitives).
+def unicycle_rk4_one(
+    q: Sequence[float], v: float, w: float, dt: float, dtype: _DType
+) -> _Array: ...
+def tracking_error_one(q_ref: Sequence[float], q: Sequence[float], dtype: _DType) -> _Array: ...
+def body_to_wheels_one(robot: Robot, u: Sequence[float], dtype: _DType) -> _Array: ...
+def wheels_to_body_one(robot: Robot, wheels: Sequence[float], dtype: _DType) -> _Array: ...
 def saturate(robot: Robot, wheels: _Array, dtype: _DType) -> tuple[_Array, list[bool]]: ...
 def gains_at(gains: Gains, v_r: _Array, w_r: _Array, dtype: _DType) -> _Array: ...
 def law_command(law: Gains | Law, e: _Array, v_r: _Array, w_r: _Array, dtype: _DType) -> _Array: ...

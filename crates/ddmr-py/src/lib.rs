@@ -19,6 +19,7 @@ mod ltv;
 mod primitives;
 mod sampled;
 mod simulate;
+mod single;
 
 use pyo3::prelude::*;
 
@@ -33,6 +34,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     ltv::register(m)?;
     sampled::register(m)?;
     primitives::register(m)?;
+    single::register(m)?;
     simulate::register(m)?;
     batch::register(m)?;
     can::register(m)?;

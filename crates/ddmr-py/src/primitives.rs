@@ -16,7 +16,7 @@ use pyo3::types::PyDict;
 trait Scalar: Real + Element + crate::sampled::Pick {}
 impl<T: Real + Element + crate::sampled::Pick> Scalar for T {}
 
-fn robot_t<T: Real>(r: &Robot) -> PyResult<ddmr_core::Robot<T>> {
+pub(crate) fn robot_t<T: Real>(r: &Robot) -> PyResult<ddmr_core::Robot<T>> {
     r.0.cast::<T>().py()
 }
 
