@@ -16,13 +16,14 @@ import math
 import numbers
 import warnings
 from collections.abc import Sequence
+from typing import Any, Literal, TypeVar, overload
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ddmr._typing import DTypeName, FloatArray
 from ddmr.errors import ParameterError
 
-DTYPES = {"float64": np.float64, "float32": np.float32}
+DTYPES: dict[str, type[np.floating[Any]]] = {"float64": np.float64, "float32": np.float32}
 
 #: The most control steps one run may take (``simulate``, ``run_batch`` and
 #: the ``ddmr sweep`` / ``ddmr compare`` commands built on them). A run's
@@ -36,7 +37,7 @@ MAX_STEPS = 50_000_000
 
 #: The spellings callers use most, looked up before asking NumPy (whose
 #: ``np.dtype(...).name`` costs microseconds, much of a single-row call).
-_DTYPE_NAMES: dict[object, str] = {
+_DTYPE_NAMES: dict[object, DTypeName] = {
     np.float64: "float64",
     np.float32: "float32",
     "float64": "float64",
@@ -44,21 +45,21 @@ _DTYPE_NAMES: dict[object, str] = {
 }
 
 
-def dtype_name(dtype: object) -> str:
+def dtype_name(dtype: object) -> DTypeName:
     """Normalises ``dtype`` (``np.float32``, ``"float32"``, ...) to its name."""
     try:
         return _DTYPE_NAMES[dtype]
     except (KeyError, TypeError):  # another spelling, or unhashable
         pass
     try:
-        name = np.dtype(dtype).name  # type: ignore[call-overload]
+        name: str = np.dtype(dtype).name  # type: ignore[call-overload]
     except (TypeError, ValueError):
         name = repr(dtype)
     if dtype is None or name not in DTYPES:
         raise ParameterError(
             f"dtype must be float64 or float32, got {dtype!r}", "dtype", "float64 or float32", dtype
         )
-    return name
+    return "float64" if name == "float64" else "float32"
 
 
 def real(name: str, value: object) -> float:
@@ -102,8 +103,18 @@ def flag(name: str, value: object) -> bool:
     return bool(value)
 
 
-def finite_tuple(name: str, value: Sequence[float], n: int) -> tuple[float, ...]:
-    """A tuple of ``n`` finite floats (each a real number, as :func:`real`)."""
+@overload
+def finite_tuple(name: str, value: object, n: Literal[2]) -> tuple[float, float]: ...
+@overload
+def finite_tuple(name: str, value: object, n: Literal[3]) -> tuple[float, float, float]: ...
+@overload
+def finite_tuple(name: str, value: object, n: int) -> tuple[float, ...]: ...
+def finite_tuple(name: str, value: object, n: int) -> tuple[float, ...]:
+    """A tuple of ``n`` finite floats (each a real number, as :func:`real`).
+
+    Typed by ``n`` (a pair, a triple) so that the core's fixed-size
+    parameters see the length the check guarantees.
+    """
 
     def refused() -> ParameterError:
         allowed = f"a sequence of {n} finite numbers"
@@ -121,7 +132,7 @@ def finite_tuple(name: str, value: Sequence[float], n: int) -> tuple[float, ...]
     return floats
 
 
-def finite_array(name: str, value: object, dtype: str) -> NDArray:
+def finite_array(name: str, value: object, dtype: str) -> FloatArray:
     """``value`` as a contiguous array of ``dtype`` whose elements are all
     finite in that dtype (a float64 value beyond float32's range is refused
     in a float32 call rather than becoming inf)."""
@@ -149,7 +160,11 @@ def finite_array(name: str, value: object, dtype: str) -> NDArray:
     return a
 
 
-def finite_result(names: str, a: NDArray) -> NDArray:
+#: An array of any numeric element type, returned as it came in.
+_A = TypeVar("_A", bound="np.ndarray[Any, Any]")
+
+
+def finite_result(names: str, a: _A) -> _A:
     """``a`` if every element is finite; else the inputs were finite but too
     large for the arithmetic, and the error names them."""
     if not np.all(np.isfinite(a)):
@@ -178,19 +193,19 @@ def step_count(
     return duration, dt, round(ratio)
 
 
-def radians(name: str, value: float, stacklevel: int = 3) -> float:
-    """``value`` unchanged, with a UserWarning when it looks like degrees.
+def radians(name: str, value: object, stacklevel: int = 3) -> None:
+    """A UserWarning when ``value``, an angle, looks like degrees.
 
     Every angle of the API is in radians; one beyond ±2π as a start heading
     or a phase is legal (it is the same direction) but far more often 45
     meant as degrees. Warn, don't fail: a wound-up heading is valid input.
     """
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        return value  # type: ignore[return-value]  # the entry point's own check names it
+        return  # the entry point's own check names it
     try:
         v = float(value)
     except OverflowError:  # an int beyond float: the entry point's check names it
-        return value  # type: ignore[return-value]
+        return
     if math.isfinite(v) and abs(v) > 2 * math.pi:
         warnings.warn(
             f"{name} = {value!r} rad is beyond ±2π: angles are in radians "
@@ -198,4 +213,3 @@ def radians(name: str, value: float, stacklevel: int = 3) -> float:
             UserWarning,
             stacklevel=stacklevel,
         )
-    return v

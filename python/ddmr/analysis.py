@@ -34,7 +34,8 @@ def closed_loop_matrix(gains: Gains, v_r: float, w_r: float) -> NDArray[np.float
 
 def closed_loop_poles(gains: Gains, v_r: float, w_r: float) -> NDArray[np.complex128]:
     """Eigenvalues of the linearised closed loop at ``(v_r, ω_r)``, sorted."""
-    poles = np.linalg.eigvals(closed_loop_matrix(gains, v_r, w_r))
+    # A real matrix's eigenvalues, complex in general: as complex128.
+    poles = np.linalg.eigvals(closed_loop_matrix(gains, v_r, w_r)).astype(np.complex128)
     return np.sort_complex(finite_result("gains, v_r, w_r", poles))
 
 

@@ -23,7 +23,7 @@ import sys
 import warnings
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import NoReturn
+from typing import NoReturn, TextIO
 
 __all__ = [
     "ArgumentParser",
@@ -156,12 +156,19 @@ def _describe(e: Exception) -> str:
     return str(e) or type(e).__name__
 
 
-def _warning_line(prog: str):
+def _warning_line(prog: str) -> Callable[..., None]:
     """A ``warnings.showwarning`` that prints each distinct message once, on one line
     (Python's own adds the file, the line number and the source line)."""
     shown: set[str] = set()
 
-    def show(message, category, filename, lineno, file=None, line=None) -> None:
+    def show(
+        message: Warning | str,
+        category: type[Warning],
+        filename: str,
+        lineno: int,
+        file: TextIO | None = None,
+        line: str | None = None,
+    ) -> None:
         text = _one_line(str(message))
         if text not in shown:
             shown.add(text)

@@ -10,11 +10,12 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from ddmr import _core
 from ddmr._args import finite, finite_array, positive
 from ddmr._core import Gains, Law
+from ddmr._typing import FloatArray
 
 __all__ = [
     "LTV_TABLE_CAPACITY",
@@ -104,7 +105,7 @@ def ltv_gain(
     qelems: Sequence[float] = WPILIB_QELEMS,
     relems: Sequence[float] = WPILIB_RELEMS,
     dt: float = _core.DEFAULT_TS,
-) -> NDArray:
+) -> FloatArray:
     """The LQR gain K (2×3) of the error model eq. (15) linearised at (v_r, ω_r).
 
     A = [[0, ω_r, 0], [−ω_r, 0, v_r], [0, 0, 0]], B = [[1, 0], [0, 0], [0, 1]],
@@ -131,7 +132,7 @@ def ltv_gain(
     return np.linalg.solve(bd.T @ s @ bd + rm, bd.T @ s @ ad)
 
 
-def _positive_elems(name: str, x: Sequence[float], n: int) -> NDArray:
+def _positive_elems(name: str, x: Sequence[float], n: int) -> FloatArray:
     a = np.asarray(x, dtype=np.float64)
     if a.shape != (n,) or not np.all(np.isfinite(a) & (a > 0)):
         raise ValueError(f"{name} must be {n} finite numbers > 0, got {x!r}")

@@ -78,6 +78,6 @@ def main(_args: argparse.Namespace | None = None) -> int:
     return 0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("demo", help="show the controller converging on three references")
     p.set_defaults(func=main)

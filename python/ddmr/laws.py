@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ddmr import _core, controllers
-from ddmr._core import Gains
+from ddmr._core import Gains, Law
 
 __all__ = ["LAWS", "LawSpec", "build_law", "law_name"]
 
@@ -26,12 +26,12 @@ class LawSpec:
     """How a law is built from named parameters and the loop period."""
 
     parameters: tuple[str, ...]
-    build: Callable[[dict[str, Any], float], Any]
+    build: Callable[[dict[str, Any], float], Gains | Law]
     summary: str
     required: tuple[str, ...] = ()
 
 
-def _ltv(p: dict[str, Any], dt: float) -> Any:
+def _ltv(p: dict[str, Any], dt: float) -> Law:
     q = (p.pop("q_x", 0.0625), p.pop("q_y", 0.125), p.pop("q_theta", 2.0))
     r = (p.pop("r_v", 1.0), p.pop("r_w", 2.0))
     return controllers.ltv(q, r, dt=dt, **p)
@@ -79,7 +79,9 @@ def law_name(name: str) -> str:
     return key
 
 
-def build_law(name: str, params: Mapping[str, Any] | None = None, dt: float = _core.DEFAULT_TS):
+def build_law(
+    name: str, params: Mapping[str, Any] | None = None, dt: float = _core.DEFAULT_TS
+) -> Gains | Law:
     """The law called ``name`` with ``params``, for a loop of period ``dt`` s.
 
     A ValueError names the law or the parameter and what is allowed.

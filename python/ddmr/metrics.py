@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ddmr import _core
-from ddmr._args import real
+from ddmr._args import dtype_name, real
 
 if TYPE_CHECKING:  # only for annotations: simulation.py imports this module
     from ddmr.simulation import SimResult
@@ -49,7 +49,8 @@ class Metrics:
     @classmethod
     def from_row(cls, table: dict[str, Any], i: int) -> Metrics:
         """Row ``i`` of a dict of metric arrays (as ``simulate_batch`` returns)."""
-        kw = {}
+        # Per field: a float, or a tuple of floats for the vector ones.
+        kw: dict[str, Any] = {}
         for f in fields(cls):
             v = table[f.name][i]
             kw[f.name] = tuple(float(x) for x in v) if np.ndim(v) else float(v)
@@ -81,7 +82,7 @@ def metrics(result: SimResult, settle_frac: float = 0.02, settle_floor: float = 
     if not all(hasattr(result, f) for f in ("t", "e", "q_ref", "q", "wheel", "saturated", "dt")):
         raise TypeError(f"result must be a ddmr.SimResult, got {type(result).__name__}")
     settle_frac, settle_floor = settle_band(settle_frac, settle_floor)
-    dtype = result.q.dtype.name
+    dtype = dtype_name(result.q.dtype)
     table = _core.run_metrics(
         result.t,
         result.e,

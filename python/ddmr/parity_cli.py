@@ -13,6 +13,11 @@ Runs are named TRAJECTORY/LAW, spelt as on the rest of the command line
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ddmr.reference.sim import Run
+
 import argparse
 import math
 import time
@@ -25,7 +30,7 @@ def _dtypes(choice: str) -> list[str]:
     return ["float64", "float32"] if choice == "both" else [choice]
 
 
-def _runs(args: argparse.Namespace, duration: float) -> list:
+def _runs(args: argparse.Namespace, duration: float) -> list[tuple[str, Run]]:
     """The standard runs whose name contains ``--only``; none is an error, not a pass."""
     from ddmr import parity
     from ddmr._args import step_count
@@ -119,7 +124,7 @@ def main(args: argparse.Namespace) -> int:
     return _platform(args) if args.math == "platform" else _bitwise(args)
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from ddmr.cli import name, nonnegative_int
 
     p = sub.add_parser(

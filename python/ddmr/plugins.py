@@ -47,7 +47,8 @@ def emulator(name: str = "odrive") -> Callable[..., Any]:
     """
     for ep in _entry_points(EMULATORS):
         if ep.name == name:
-            return ep.load()
+            start: Callable[..., Any] = ep.load()
+            return start
     found = ", ".join(ep.name for ep in _entry_points(EMULATORS)) or "none"
     raise LookupError(
         f"no emulator {name!r} is installed (entry point group {EMULATORS!r}; found: {found})"

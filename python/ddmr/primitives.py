@@ -13,13 +13,20 @@ function, without the dozen small NumPy operations the array checks cost.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import TYPE_CHECKING
+
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from ddmr import _core
 from ddmr._args import dtype_name, finite_array, finite_result
 from ddmr._core import Robot
+from ddmr._typing import FloatArray
 from ddmr.errors import ParameterError
+
+if TYPE_CHECKING:  # typing.TypeGuard is 3.10+; annotations are never evaluated
+    from typing import TypeGuard
 
 __all__ = ["body_to_wheels", "tracking_error", "unicycle_rk4", "wheels_to_body", "wrap_angle"]
 
@@ -29,13 +36,13 @@ __all__ = ["body_to_wheels", "tracking_error", "unicycle_rk4", "wheels_to_body",
 _EXACT_INT = 2**53
 
 
-def _number(x: object) -> bool:
+def _number(x: object) -> TypeGuard[float]:
     """A plain Python number the fast path converts to float64 exactly."""
     t = type(x)
     return t is float or (t is int and -_EXACT_INT <= x <= _EXACT_INT)  # type: ignore[operator]
 
 
-def _row(x: object, n: int) -> bool:
+def _row(x: object, n: int) -> TypeGuard[Sequence[float]]:
     """A single row of ``n`` values the fast path converts to float64 exactly:
     a tuple or list of plain numbers, or a ``(n,)`` float array."""
     if type(x) is tuple or type(x) is list:
@@ -44,13 +51,13 @@ def _row(x: object, n: int) -> bool:
     return type(x) is np.ndarray and x.shape == (n,) and x.dtype.char in "fd"
 
 
-def _rows(name: str, x: ArrayLike, cols: int, dtype: str) -> tuple[NDArray, bool]:
+def _rows(name: str, x: ArrayLike, cols: int, dtype: str) -> tuple[FloatArray, bool]:
     a = finite_array(name, x, dtype)
     single = a.ndim == 1
     a = np.ascontiguousarray(np.atleast_2d(a))
     if a.ndim != 2 or a.shape[1] != cols:
         allowed = f"shape ({cols},) or (n, {cols})"
-        shape = np.shape(x)  # type: ignore[arg-type]
+        shape = np.shape(x)
         raise ParameterError(f"{name} must have {allowed}, got {shape}", name, allowed, shape)
     return a, single
 
@@ -61,17 +68,17 @@ def _robot(robot: object) -> Robot:
     return robot
 
 
-def _out(a: NDArray, single: bool) -> NDArray:
+def _out(a: FloatArray, single: bool) -> FloatArray:
     return a[0] if single else a
 
 
-def wrap_angle(a: ArrayLike, dtype: object = np.float64) -> NDArray:
+def wrap_angle(a: ArrayLike, dtype: object = np.float64) -> FloatArray:
     """Wraps angles to (−π, π] with exact IEEE operations (no atan2)."""
     d = dtype_name(dtype)
     return _core.wrap_angle(finite_array("a", a, d), d)
 
 
-def tracking_error(q_ref: ArrayLike, q: ArrayLike, dtype: object = np.float64) -> NDArray:
+def tracking_error(q_ref: ArrayLike, q: ArrayLike, dtype: object = np.float64) -> FloatArray:
     """Eq. (10): ``e = R(θ)·(q_ref − q)`` with ``e3`` wrapped to (−π, π]."""
     d = dtype_name(dtype)
     if _row(q_ref, 3) and _row(q, 3):
@@ -88,7 +95,7 @@ def tracking_error(q_ref: ArrayLike, q: ArrayLike, dtype: object = np.float64) -
 
 def unicycle_rk4(
     q: ArrayLike, v: ArrayLike, w: ArrayLike, dt: ArrayLike, dtype: object = np.float64
-) -> NDArray:
+) -> FloatArray:
     """One RK4 step of eq. (9) with ``(v, ω)`` held over ``dt``."""
     d = dtype_name(dtype)
     if _row(q, 3) and _number(v) and _number(w) and _number(dt):
@@ -96,7 +103,7 @@ def unicycle_rk4(
     qa, single = _rows("q", q, 3, d)
     n = qa.shape[0]
 
-    def column(name: str, x: ArrayLike) -> NDArray:
+    def column(name: str, x: ArrayLike) -> FloatArray:
         a = finite_array(name, x, d)
         try:
             return np.broadcast_to(a, n)
@@ -113,7 +120,7 @@ def unicycle_rk4(
     return _out(finite_result("q, v, w, dt", _core.unicycle_rk4(qa, u, dts, d)), single)
 
 
-def body_to_wheels(robot: Robot, u: ArrayLike, dtype: object = np.float64) -> NDArray:
+def body_to_wheels(robot: Robot, u: ArrayLike, dtype: object = np.float64) -> FloatArray:
     """Eqs. (3), (7): wheel speeds ``(θ̇_R, θ̇_L)`` in rad/s for ``u = (v, ω)``."""
     d = dtype_name(dtype)
     if _row(u, 2) and isinstance(robot, Robot):
@@ -122,7 +129,7 @@ def body_to_wheels(robot: Robot, u: ArrayLike, dtype: object = np.float64) -> ND
     return _out(finite_result("u", _core.body_to_wheels(_robot(robot), ua, d)), single)
 
 
-def wheels_to_body(robot: Robot, wheels: ArrayLike, dtype: object = np.float64) -> NDArray:
+def wheels_to_body(robot: Robot, wheels: ArrayLike, dtype: object = np.float64) -> FloatArray:
     """Eqs. (4), (7): ``(v, ω)`` for wheel speeds ``(θ̇_R, θ̇_L)`` in rad/s."""
     d = dtype_name(dtype)
     if _row(wheels, 2) and isinstance(robot, Robot):

@@ -10,16 +10,19 @@ from __future__ import annotations
 import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
 
 from ddmr import _core
 from ddmr._args import MAX_STEPS, dtype_name, finite_tuple, radians, real, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
 from ddmr._deprecated import resolve_law
+from ddmr._typing import FloatArray
 from ddmr.errors import SimulationError
+
+if TYPE_CHECKING:  # only for annotations: metrics.py imports this module
+    from ddmr.metrics import Metrics
 
 __all__ = ["MAX_SAMPLES", "MAX_STEPS", "SimResult", "SimulationError", "WheelArrays", "simulate"]
 
@@ -31,8 +34,8 @@ MAX_SAMPLES = MAX_STEPS + 1
 class WheelArrays(NamedTuple):
     """A wheel pair of arrays, right wheel first (the column order of ``wheel``)."""
 
-    right: NDArray
-    left: NDArray
+    right: FloatArray
+    left: FloatArray
 
 
 @dataclass(frozen=True)
@@ -44,19 +47,19 @@ class SimResult:
     ``[t[k], t[k+1])``.
     """
 
-    t: NDArray  #: (n+1,) time, s
-    q: NDArray  #: (n+1, 3) pose (x, y, θ); θ not wrapped
-    q_ref: NDArray  #: (n+1, 3) reference pose
-    u_ref: NDArray  #: (n+1, 2) reference speeds (v_r, ω_r)
-    e: NDArray  #: (n+1, 3) tracking error (e1, e2, e3), eq. (10)
-    u_cmd: NDArray  #: (n+1, 2) the law's (v, ω) demand, before saturation
-    wheel: NDArray  #: (n+1, 2) wheel commands, right first (θ̇_R, θ̇_L), rad/s, after saturation
-    u: NDArray  #: (n+1, 2) body speeds (v, ω) the plant's wheels produce
-    saturated: NDArray  #: (n+1,) whether the wheel limit scaled the command
+    t: FloatArray  #: (n+1,) time, s
+    q: FloatArray  #: (n+1, 3) pose (x, y, θ); θ not wrapped
+    q_ref: FloatArray  #: (n+1, 3) reference pose
+    u_ref: FloatArray  #: (n+1, 2) reference speeds (v_r, ω_r)
+    e: FloatArray  #: (n+1, 3) tracking error (e1, e2, e3), eq. (10)
+    u_cmd: FloatArray  #: (n+1, 2) the law's (v, ω) demand, before saturation
+    wheel: FloatArray  #: (n+1, 2) wheel commands, right first (θ̇_R, θ̇_L), rad/s, after saturation
+    u: FloatArray  #: (n+1, 2) body speeds (v, ω) the plant's wheels produce
+    saturated: FloatArray  #: (n+1,) whether the wheel limit scaled the command
     dt: float = field(default=0.01)
 
     @property
-    def position_error(self) -> NDArray:
+    def position_error(self) -> FloatArray:
         """Distance to the reference, ``sqrt(e1² + e2²)`` (m), in float64.
 
         Written as the core's metrics write it (not ``hypot``), so that
@@ -80,14 +83,14 @@ class SimResult:
         return float(np.count_nonzero(self.saturated[:-1])) * self.dt
 
     @property
-    def final_error(self) -> NDArray:
+    def final_error(self) -> FloatArray:
         """The tracking error at the last sample."""
-        return self.e[-1]
+        return self.e[-1, :]
 
     def __len__(self) -> int:
         return len(self.t)
 
-    def metrics(self, settle_frac: float = 0.02):
+    def metrics(self, settle_frac: float = 0.02) -> Metrics:
         """Figures of merit of this run (:func:`ddmr.metrics.metrics`)."""
         from ddmr.metrics import metrics
 

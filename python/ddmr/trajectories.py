@@ -12,13 +12,15 @@ import math
 import numbers
 import os
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from ddmr import _core
 from ddmr._args import finite_tuple, flag, positive, radians
 from ddmr._core import Robot, Trajectory
+from ddmr._typing import FloatArray
 
 __all__ = [
     "circle",
@@ -72,8 +74,9 @@ def figure_eight(
     The defaults are Klančar et al.'s benchmark, whose peak speed is
     0.33 m/s; a TurtleBot3 Burger (0.22 m/s) needs ``period >= 45``.
     """
-    single = isinstance(amplitude, numbers.Real) and not isinstance(amplitude, bool)
-    amp = (amplitude, amplitude) if single else amplitude
+    amp: object = amplitude
+    if isinstance(amplitude, numbers.Real) and not isinstance(amplitude, bool):
+        amp = (amplitude, amplitude)
     return Trajectory.figure_eight(
         finite_tuple("center", center, 2), finite_tuple("amplitude", amp, 2), period
     )
@@ -91,7 +94,7 @@ def lemniscate(
     return Trajectory.lemniscate(a, period, finite_tuple("center", center, 2))
 
 
-def _column(name: str, value: ArrayLike, n: int | None = None) -> NDArray:
+def _column(name: str, value: ArrayLike, n: int | None = None) -> FloatArray:
     try:
         a = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):
@@ -199,7 +202,10 @@ def from_csv(path: str | os.PathLike[str]) -> Trajectory:
     """A :func:`sampled` reference from a CSV file with a header row:
     columns ``t, x, y`` and optionally ``theta, v, w`` (s, m, m, rad, m/s, rad/s)."""
     try:
-        data = np.genfromtxt(path, delimiter=",", names=True, dtype=np.float64)
+        # names=True: a structured array, one field per header column.
+        data: np.ndarray[Any, np.dtype[np.void]] = np.genfromtxt(
+            path, delimiter=",", names=True, dtype=np.float64
+        )
     except (OSError, ValueError) as e:
         raise ValueError(f"trajectory file {os.fspath(path)!r}: {e}") from None
     names = data.dtype.names or ()

@@ -48,7 +48,16 @@ class Run:
     plant: Robot | None = None
     encoders: Encoders | None = None
 
-    def as_tuple(self) -> tuple:
+    def as_tuple(
+        self,
+    ) -> tuple[
+        Trajectory,
+        Gains | Law,
+        Robot,
+        Robot | None,
+        tuple[float, float, float],
+        tuple[float, float, int] | None,
+    ]:
         enc = None if self.encoders is None else self.encoders.as_tuple()
         return (self.trajectory, self.law, self.robot, self.plant, self.q0, enc)
 

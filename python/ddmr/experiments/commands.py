@@ -8,7 +8,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -35,7 +35,8 @@ def _range(text: str) -> list[float]:
             a, b, n = text.split(":")
             if not 1 <= int(n) <= MAX_RANGE:
                 raise ValueError
-            return np.linspace(float(a), float(b), int(n)).tolist()
+            values: list[float] = np.linspace(float(a), float(b), int(n)).tolist()
+            return values
         return [float(x) for x in text.split(",")]
     except ValueError:
         raise argparse.ArgumentTypeError(
@@ -218,7 +219,7 @@ def _cmdline() -> str:
 # --- ddmr sweep (grid) ------------------------------------------------------------------
 
 
-def _reference(name: str):
+def _reference(name: str) -> tuple[Trajectory, tuple[float, float, float]]:
     return {
         "paper": (trajectories.constant(paper.V_R, paper.W_R), paper.START),
         "circle": (trajectories.circle(1.0, 0.2), (1.1, -0.1, 1.7)),
@@ -242,6 +243,7 @@ def _sweep_grid(args: argparse.Namespace) -> int:
     ref, q0 = path if path else _reference(args.reference)
     robot = Robot.turtlebot3_burger() if args.limits == "burger" else Robot(0.033, 0.080)
     _check(args)
+    make: Callable[[float, float], Gains]
     if args.gains == "pole-placement":
         axes, make, names = (args.zeta, args.omega_n), Gains.pole_placement, ("zeta", "omega_n")
     else:
@@ -428,7 +430,7 @@ COMPARE_SETUP = f"""## Setup
   1 … n; the number is the mean rank over all of them (lower is better)."""
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("sweep", help="reproduce the paper's tables, or sweep a gain grid")
     p.add_argument("--paper", action="store_true", help="reproduce Tables 1 and 2")
     p.add_argument(

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ddmr import controllers, trajectories
 from ddmr._core import Gains, Law, Robot, Trajectory
@@ -167,7 +168,7 @@ def ranking(records: Sequence[dict[str, Any]], metric: str) -> list[tuple[str, f
     ranked 1 (best) to n, ties sharing the mean rank. Returns (law, mean
     rank, median of the metric).
     """
-    by_scenario: dict[tuple, list[tuple[str, float]]] = {}
+    by_scenario: dict[tuple[str, str, float], list[tuple[str, float]]] = {}
     for r in records:
         key = (r["reference"], r["condition"], r["offset"])
         by_scenario.setdefault(key, []).append((r["law"], float(r[metric])))
@@ -183,10 +184,10 @@ def ranking(records: Sequence[dict[str, Any]], metric: str) -> list[tuple[str, f
     return sorted(out, key=lambda t: t[1])
 
 
-def _mean_ranks(vals: np.ndarray) -> list[float]:
+def _mean_ranks(vals: NDArray[np.float64]) -> list[float]:
     ranks = []
     for v in vals:
         below = np.count_nonzero(vals < v)
         equal = np.count_nonzero(vals == v)
-        ranks.append(below + (equal + 1) / 2)
+        ranks.append(float(below + (equal + 1) / 2))
     return ranks

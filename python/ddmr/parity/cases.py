@@ -5,12 +5,15 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 import ddmr
+from ddmr._typing import FloatArray
+
+#: The keyword arguments of one primitive call (arrays and ddmr objects).
+Kwargs = dict[str, Any]
 
 
-def _edge_values(dtype: str) -> NDArray:
+def _edge_values(dtype: str) -> FloatArray:
     t = np.dtype(dtype).type
     pi = t(np.pi)
     near = [np.nextafter(x, y) for x in (pi, -pi) for y in (t(0), t(10))]
@@ -20,7 +23,9 @@ def _edge_values(dtype: str) -> NDArray:
     return np.array(vals, dtype=t)
 
 
-def _mixed(rng: np.random.Generator, shape: tuple, scale: float, dtype: str) -> NDArray:
+def _mixed(
+    rng: np.random.Generator, shape: tuple[int, ...], scale: float, dtype: str
+) -> FloatArray:
     """Uniform in ±scale with about one value in ten replaced by an edge case."""
     t = np.dtype(dtype).type
     a = rng.uniform(-scale, scale, shape).astype(t)
@@ -68,7 +73,7 @@ def random_ltv(rng: np.random.Generator) -> Any:
 
 def random_law(rng: np.random.Generator, kind: int | None = None) -> Any:
     """The paper's law with random gains, or another law (``LAW_KINDS[kind]``)."""
-    kind = rng.integers(len(LAW_KINDS)) if kind is None else kind
+    kind = int(rng.integers(len(LAW_KINDS))) if kind is None else kind
     c = ddmr.controllers
     if kind == 0:
         return random_gains(rng)
@@ -84,7 +89,10 @@ def random_law(rng: np.random.Generator, kind: int | None = None) -> Any:
 def random_trajectory(rng: np.random.Generator) -> Any:
     """A random trajectory of a random kind."""
     t = ddmr.trajectories
-    u = lambda lo, hi: float(rng.uniform(lo, hi))  # noqa: E731
+
+    def u(lo: float, hi: float) -> float:
+        return float(rng.uniform(lo, hi))
+
     kind = rng.integers(5)
     # Headings beyond ±2π on purpose: the binding's constructors, which do
     # not warn about degrees as ddmr.trajectories does.
@@ -102,7 +110,7 @@ def random_trajectory(rng: np.random.Generator) -> Any:
     return t.lemniscate(u(0.1, 3), u(5, 100), (u(-5, 5), u(-5, 5)))
 
 
-def _random_walk(rng: np.random.Generator, m: int) -> tuple:
+def _random_walk(rng: np.random.Generator, m: int) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Times and positions of a wandering robot (some repeated positions: standing still)."""
     t = np.cumsum(rng.uniform(0.01, 0.5, m)) + rng.uniform(-10, 10)
     steps = rng.normal(0.0, 0.2, (m, 2))
@@ -119,14 +127,14 @@ def random_sampled(rng: np.random.Generator) -> Any:
     return ddmr._core.sampled_path(t, x, y, th, rng.uniform(-1, 1, m), rng.uniform(-2, 2, m))
 
 
-def random_derive(rng: np.random.Generator, m: int) -> dict:
+def random_derive(rng: np.random.Generator, m: int) -> Kwargs:
     """``m`` positions over time, with or without headings."""
     t, x, y = _random_walk(rng, m)
     theta = None if rng.random() < 0.5 else np.cumsum(rng.uniform(-3, 3, m))
     return {"t": t, "x": x, "y": y, "theta": theta}
 
 
-def random_plan(rng: np.random.Generator, samples: int) -> dict:
+def random_plan(rng: np.random.Generator, samples: int) -> Kwargs:
     """Waypoints, limits and a robot for a plan of ``samples`` samples."""
     m = int(rng.integers(2, 12))
     pts = np.cumsum(rng.uniform(-1.0, 1.0, (m, 2)) + 0.05, axis=0)
@@ -141,14 +149,17 @@ def random_plan(rng: np.random.Generator, samples: int) -> dict:
     }
 
 
-def random_cases(rng: np.random.Generator, n: int, dtype: str) -> list[tuple[str, dict]]:
+def random_cases(rng: np.random.Generator, n: int, dtype: str) -> list[tuple[str, Kwargs]]:
     """Batches of ``n`` random rows for every primitive in :data:`PRIMITIVES`
     (``law_command`` and ``controller_step`` once per kind of law)."""
-    m = lambda shape, scale: _mixed(rng, shape, scale, dtype)  # noqa: E731
+
+    def m(shape: tuple[int, ...], scale: float) -> FloatArray:
+        return _mixed(rng, shape, scale, dtype)
+
     t = np.dtype(dtype).type
     dt = rng.uniform(1e-4, 0.1, n).astype(t)
     steps = rng.integers(0, 100_000, n).astype(t) * t(0.01)
-    cases = [
+    cases: list[tuple[str, Kwargs]] = [
         ("wrap_angle", {"a": m((n,), 20.0)}),
         ("tracking_error", {"q_ref": m((n, 3), 10.0), "q": m((n, 3), 10.0)}),
         ("unicycle_rk4", {"q": m((n, 3), 10.0), "u": m((n, 2), 2.0), "dt": dt}),

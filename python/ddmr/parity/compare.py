@@ -13,8 +13,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
+from ddmr._typing import FloatArray
 from ddmr.errors import ParameterError, SimulationError
 from ddmr.simulation import SimResult
 
@@ -26,13 +27,13 @@ _UINT = {np.dtype(np.float64): np.uint64, np.dtype(np.float32): np.uint32}
 _QNAN = {np.dtype(np.float64): np.float64(np.nan), np.dtype(np.float32): np.float32(np.nan)}
 
 
-def bits(a: NDArray) -> NDArray:
+def bits(x: ArrayLike) -> NDArray[np.generic]:
     """The bit patterns of a float array (NaNs canonicalised); other dtypes as they are."""
-    a = np.asarray(a)
+    a: NDArray[np.generic] = np.asarray(x)
     if a.dtype not in _UINT:
         return a
-    a = np.where(np.isnan(a), _QNAN[a.dtype], a)
-    return np.ascontiguousarray(a).view(_UINT[a.dtype])
+    canonical = np.where(np.isnan(a), _QNAN[a.dtype], a)  # type: ignore[call-overload]
+    return np.ascontiguousarray(canonical).view(_UINT[a.dtype])
 
 
 def _hex(x: object, dtype: np.dtype) -> str:
@@ -76,7 +77,7 @@ class Comparison:
     steps: int = 0  #: rows (steps) compared
     comparisons: int = 0  #: element-wise bit comparisons made
     difference: Difference | None = None
-    notes: dict = field(default_factory=dict)
+    notes: dict[str, object] = field(default_factory=dict)
 
     @property
     def identical(self) -> bool:
@@ -91,7 +92,7 @@ class Comparison:
 
 
 def compare_arrays(
-    core: Mapping[str, NDArray], reference: Mapping[str, NDArray], fields: Sequence[str]
+    core: Mapping[str, FloatArray], reference: Mapping[str, FloatArray], fields: Sequence[str]
 ) -> tuple[Difference | None, int, int]:
     """Compares ``fields`` of two dicts of arrays (rows first) bit for bit.
 
@@ -146,7 +147,7 @@ def error_fields(e: BaseException | None) -> tuple[object, ...] | None:
     return (type(e).__name__, str(e))
 
 
-def _result_dict(res: SimResult) -> dict:
+def _result_dict(res: SimResult) -> dict[str, FloatArray]:
     return {name: getattr(res, name) for name in RESULT_FIELDS}
 
 

@@ -7,9 +7,10 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
-from numpy.typing import NDArray
 
 from ddmr import _core
+from ddmr._core import Gains, Law, Robot, Trajectory
+from ddmr._typing import BoolArray, DTypeName, FloatArray
 from ddmr.parity.compare import Comparison, Difference, compare_arrays, error_fields
 from ddmr.reference import can as r_can
 from ddmr.reference import controller as r_controller
@@ -36,6 +37,9 @@ from ddmr.reference.params import (
 )
 from ddmr.reference.vectors import BodySpeed, Pose, TrackingError, WheelSpeeds, columns, rows
 
+#: What one side of a primitive gives: arrays by name, or ``{"error": the refusal}``.
+Out = dict[str, Any]
+
 
 @dataclass(frozen=True)
 class Primitive:
@@ -43,46 +47,54 @@ class Primitive:
     (arrays of the dtype plus ``ddmr`` objects) and return a dict of arrays."""
 
     name: str
-    core: Callable[..., dict]
-    reference: Callable[..., dict]
+    core: Callable[..., Out]
+    reference: Callable[..., Out]
 
 
-def _flags(x: Sequence[bool]) -> NDArray:
+def _flags(x: Sequence[bool] | BoolArray) -> BoolArray:
     return np.asarray(x, dtype=bool)
 
 
-def _core_saturate(robot: Any, wheels: NDArray, dtype: str) -> dict:
+def _core_saturate(robot: Any, wheels: FloatArray, dtype: DTypeName) -> Out:
     w, s = _core.saturate(robot, wheels, dtype)
     return {"wheels": w, "saturated": _flags(s)}
 
 
-def _ref_saturate(robot: Any, wheels: NDArray, dtype: str) -> dict:
+def _ref_saturate(robot: Any, wheels: FloatArray, dtype: DTypeName) -> Out:
     r = RobotParams.of(robot, np.dtype(dtype).type)
     w, s = r_saturation.saturate(columns(wheels, WheelSpeeds), r.max_wheel_speed)
     return {"wheels": rows(w), "saturated": _flags(np.broadcast_to(s, len(wheels)))}
 
 
-def _ref_rk4(q: NDArray, u: NDArray, dt: NDArray, dtype: str) -> dict:
+def _ref_rk4(q: FloatArray, u: FloatArray, dt: FloatArray, dtype: DTypeName) -> Out:
     out = r_integrate.rk4_step(r_kinematics.unicycle, columns(q, Pose), columns(u, BodySpeed), dt)
     return {"q": rows(out)}
 
 
-def _ref_sample(trajectory: Any, t: NDArray, dtype: str) -> dict:
+def _ref_sample(trajectory: Any, t: FloatArray, dtype: DTypeName) -> Out:
     p = r_trajectory.sample(TrajectoryParams.of(trajectory, np.dtype(dtype).type), t)
     return {"reference": rows((*p.pose, p.v, p.w))}
 
 
-def _ref_gains(gains: Any, v_r: NDArray, w_r: NDArray, dtype: str) -> dict:
+def _ref_gains(gains: Any, v_r: FloatArray, w_r: FloatArray, dtype: DTypeName) -> Out:
     k = r_gains.gains_at(GainParams.of(gains, np.dtype(dtype).type), v_r, w_r)
     return {"k": rows(k)}
 
 
-def _ref_law(law: Any, e: NDArray, v_r: NDArray, w_r: NDArray, dtype: str) -> dict:
+def _ref_law(law: Any, e: FloatArray, v_r: FloatArray, w_r: FloatArray, dtype: DTypeName) -> Out:
     g = LawParams.of(law, np.dtype(dtype).type)
     return {"u": rows(r_law.command(g, columns(e, TrackingError), v_r, w_r))}
 
 
-def _core_step(robot, law, trajectory, dt, q, t, dtype) -> dict:
+def _core_step(
+    robot: Robot,
+    law: Gains | Law,
+    trajectory: Trajectory,
+    dt: float,
+    q: FloatArray,
+    t: FloatArray,
+    dtype: DTypeName,
+) -> Out:
     try:
         d = _core.controller_step(robot, law, trajectory, dt, q, t, dtype)
     except ValueError as e:
@@ -91,14 +103,22 @@ def _core_step(robot, law, trajectory, dt, q, t, dtype) -> dict:
     return d
 
 
-def _ref_step(robot, law, trajectory, dt, q, t, dtype) -> dict:
+def _ref_step(
+    robot: Robot,
+    law: Gains | Law,
+    trajectory: Trajectory,
+    dt: float,
+    q: FloatArray,
+    t: FloatArray,
+    dtype: DTypeName,
+) -> Out:
     ft = np.dtype(dtype).type
     try:
         r = RobotParams.of(robot, ft)
         g = LawParams.of(law, ft)
         tr = TrajectoryParams.of(trajectory, ft)
         # Controller::with_period checks dt in f64, then rounded to the dtype.
-        positive("dt", cast(positive("dt", np.float64(dt)), ft))
+        positive("dt", cast(float(positive("dt", np.float64(dt))), ft))
     except ValueError as e:
         return {"error": e}
     cmd, codes = r_controller.step(r, g, tr, columns(q, Pose), t)
@@ -116,14 +136,18 @@ def _ref_step(robot, law, trajectory, dt, q, t, dtype) -> dict:
     }
 
 
-def _core_odometry(robot: Any, q0: tuple, positions: NDArray, dtype: str) -> dict:
+def _core_odometry(
+    robot: Any, q0: tuple[float, float, float], positions: FloatArray, dtype: DTypeName
+) -> Out:
     try:
         return {"q": _core.odometry_track(robot, q0, positions, dtype)}
     except ValueError as e:
         return {"error": e}
 
 
-def _ref_odometry(robot: Any, q0: tuple, positions: NDArray, dtype: str) -> dict:
+def _ref_odometry(
+    robot: Any, q0: tuple[float, float, float], positions: FloatArray, dtype: DTypeName
+) -> Out:
     ft = np.dtype(dtype).type
     try:
         r = RobotParams.of(robot, ft)
@@ -136,20 +160,30 @@ def _ref_odometry(robot: Any, q0: tuple, positions: NDArray, dtype: str) -> dict
     return {"q": np.array([[p.x, p.y, p.theta] for p in poses], dtype=ft).reshape(-1, 3)}
 
 
+#: One encoded frame: (arbitration id, 8 data bytes, RTR, DLC).
+Wire = tuple[int, bytes, bool, int]
+
 #: A row the codec refused (a speed that is NaN or infinite once in f32).
-_REFUSED = (0, b"\0" * 8, False, 0)
+_REFUSED: Wire = (0, b"\0" * 8, False, 0)
 
 
-def _core_derive(t, x, y, theta, dtype) -> dict:
+def _core_derive(
+    t: FloatArray, x: FloatArray, y: FloatArray, theta: FloatArray | None, dtype: DTypeName
+) -> Out:
     try:
         return dict(_core.sampled_derive(t, x, y, theta, True, True, dtype))
     except ValueError as e:
         return {"error": e}
 
 
-def _ref_derive(t, x, y, theta, dtype) -> dict:
+def _ref_derive(
+    t: FloatArray, x: FloatArray, y: FloatArray, theta: FloatArray | None, dtype: DTypeName
+) -> Out:
     ft = np.dtype(dtype).type
-    c = lambda a: np.asarray(a, dtype=np.float64).astype(ft)  # noqa: E731
+
+    def c(a: FloatArray) -> FloatArray:
+        return np.asarray(a, dtype=np.float64).astype(ft)
+
     try:
         th = None if theta is None else c(theta)
         return r_sampled.derive(c(t), c(x), c(y), th, True, True)
@@ -157,7 +191,16 @@ def _ref_derive(t, x, y, theta, dtype) -> dict:
         return {"error": e}
 
 
-def _core_plan(x, y, robot, max_speed, max_accel, wheel_fraction, samples, dtype) -> dict:
+def _core_plan(
+    x: FloatArray,
+    y: FloatArray,
+    robot: Robot,
+    max_speed: float,
+    max_accel: float,
+    wheel_fraction: float,
+    samples: int,
+    dtype: DTypeName,
+) -> Out:
     try:
         return dict(
             _core.plan_waypoints(x, y, robot, max_speed, max_accel, wheel_fraction, samples, dtype)
@@ -166,7 +209,16 @@ def _core_plan(x, y, robot, max_speed, max_accel, wheel_fraction, samples, dtype
         return {"error": e}
 
 
-def _ref_plan(x, y, robot, max_speed, max_accel, wheel_fraction, samples, dtype) -> dict:
+def _ref_plan(
+    x: FloatArray,
+    y: FloatArray,
+    robot: Robot,
+    max_speed: float,
+    max_accel: float,
+    wheel_fraction: float,
+    samples: int,
+    dtype: DTypeName,
+) -> Out:
     ft = np.dtype(dtype).type
     try:
         r = RobotParams.of(robot, ft)
@@ -179,7 +231,7 @@ def _ref_plan(x, y, robot, max_speed, max_accel, wheel_fraction, samples, dtype)
         return {"error": e}
 
 
-def _wires(rows: list) -> dict:
+def _wires(rows: list[Wire]) -> Out:
     return {
         "id": np.array([w[0] for w in rows], dtype=np.uint16),
         "data": np.frombuffer(b"".join(w[1] for w in rows), dtype=np.uint8).reshape(-1, 8),
@@ -188,8 +240,10 @@ def _wires(rows: list) -> dict:
     }
 
 
-def _core_set_input_vel(node: int, wheel_rad_s: NDArray, torque_ff: NDArray, dtype: str) -> dict:
-    rows = []
+def _core_set_input_vel(
+    node: int, wheel_rad_s: FloatArray, torque_ff: FloatArray, dtype: DTypeName
+) -> Out:
+    rows: list[Wire] = []
     for w, f in zip(wheel_rad_s, torque_ff):
         try:
             rows.append(_core.can_set_input_vel(node, float(w), float(f), dtype))
@@ -198,9 +252,11 @@ def _core_set_input_vel(node: int, wheel_rad_s: NDArray, torque_ff: NDArray, dty
     return _wires(rows)
 
 
-def _ref_set_input_vel(node: int, wheel_rad_s: NDArray, torque_ff: NDArray, dtype: str) -> dict:
+def _ref_set_input_vel(
+    node: int, wheel_rad_s: FloatArray, torque_ff: FloatArray, dtype: DTypeName
+) -> Out:
     ft = np.dtype(dtype).type
-    rows = []
+    rows: list[Wire] = []
     for w, f in zip(wheel_rad_s, torque_ff):
         try:
             ident, data = r_can.set_input_vel(node, cast(w, ft), float(f))
@@ -210,11 +266,13 @@ def _ref_set_input_vel(node: int, wheel_rad_s: NDArray, torque_ff: NDArray, dtyp
     return _wires(rows)
 
 
-def _with_robot(core_fn: str, ref_fn: Callable, out: str) -> tuple[Callable, Callable]:
-    def core(robot: Any, x: NDArray, dtype: str) -> dict:
+def _with_robot(
+    core_fn: str, ref_fn: Callable[[RobotParams, Any], tuple[FloatArray, FloatArray]], out: str
+) -> tuple[Callable[..., Out], Callable[..., Out]]:
+    def core(robot: Any, x: FloatArray, dtype: DTypeName) -> Out:
         return {out: getattr(_core, core_fn)(robot, x, dtype)}
 
-    def ref(robot: Any, x: NDArray, dtype: str) -> dict:
+    def ref(robot: Any, x: FloatArray, dtype: DTypeName) -> Out:
         r = RobotParams.of(robot, np.dtype(dtype).type)
         kind = WheelSpeeds if core_fn == "wheels_to_body" else BodySpeed
         return {out: rows(ref_fn(r, columns(x, kind)))}
@@ -275,7 +333,7 @@ PRIMITIVES: dict[str, Primitive] = {
 }
 
 
-def _call(f: Callable, kwargs: dict) -> dict:
+def _call(f: Callable[..., Out], kwargs: dict[str, Any]) -> Out:
     try:
         return f(**kwargs)
     except ValueError as e:

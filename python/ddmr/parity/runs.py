@@ -49,7 +49,7 @@ def check_runs(runs: Sequence[tuple[str, Run]], dtype: str = "float64") -> list[
 DIGEST_FIELDS = ("t", "q", "q_ref", "u_ref", "e", "u_cmd", "wheel", "u", "saturated")
 
 
-def step_digests(res: SimResult) -> NDArray:
+def step_digests(res: SimResult) -> NDArray[np.uint64]:
     """One 64-bit digest per step: h = Σ wᵢ·(2i+1) mod 2⁶⁴ over the step's 20 words.
 
     wᵢ is the bit pattern of the i-th value (float32 zero-extended, the
@@ -66,4 +66,5 @@ def step_digests(res: SimResult) -> NDArray:
     w = np.concatenate(cols, axis=1)
     odd = (2 * np.arange(w.shape[1], dtype=np.uint64) + 1)[None, :]
     # Integer arithmetic wraps modulo 2**64, in any order.
-    return (w * odd).sum(axis=1, dtype=np.uint64)
+    digests: NDArray[np.uint64] = (w * odd).sum(axis=1, dtype=np.uint64)
+    return digests

@@ -8,8 +8,8 @@ checked against the ODrive DBC file by the CAN suites.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ddmr._typing import FloatArray, Values
 from ddmr.reference import kinematics
 
 __all__ = ["SET_INPUT_VEL", "arbitration_id", "set_input_vel", "to_bus_f32"]
@@ -18,7 +18,7 @@ __all__ = ["SET_INPUT_VEL", "arbitration_id", "set_input_vel", "to_bus_f32"]
 SET_INPUT_VEL = 0x0D
 
 
-def to_bus_f32(x: NDArray) -> NDArray:
+def to_bus_f32(x: Values) -> FloatArray:
     """``to_bus_f32``: a core scalar rounded once to the bus's f32 (nearest-even)."""
     return np.asarray(x).astype(np.float32)
 
@@ -28,7 +28,7 @@ def arbitration_id(node: int, cmd: int) -> int:
     return (node << 5) | cmd
 
 
-def set_input_vel(node: int, wheel_rad_s: NDArray, torque_ff: float) -> tuple[int, bytes]:
+def set_input_vel(node: int, wheel_rad_s: Values, torque_ff: float) -> tuple[int, bytes]:
     """``Message::set_input_vel_rad(...).encode(node)``: the id and 8 data bytes.
 
     vel = f32(rad_to_rev(ω)) with rad_to_rev computed in ω's dtype (the

@@ -9,12 +9,20 @@ from __future__ import annotations
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ddmr._typing import BoolArray, FloatArray
 from ddmr.errors import ParameterError
 from ddmr.reference import kinematics, law, saturation, tracking, trajectory
 from ddmr.reference.params import LawParams, RobotParams, TrajectoryParams, non_finite
-from ddmr.reference.vectors import BodySpeed, GainSet, Pose, RefPoint, TrackingError, WheelSpeeds
+from ddmr.reference.vectors import (
+    BodySpeed,
+    GainSet,
+    KMatrix,
+    Pose,
+    RefPoint,
+    TrackingError,
+    WheelSpeeds,
+)
 
 __all__ = ["FAULTS", "Command", "decide", "fault_codes", "fault_error", "fault_message", "step"]
 
@@ -30,7 +38,7 @@ class Command(NamedTuple):
     error: TrackingError
     demand: BodySpeed
     wheels: WheelSpeeds
-    saturated: NDArray
+    saturated: BoolArray
 
 
 def decide(
@@ -38,7 +46,7 @@ def decide(
     reference: RefPoint,
     law_: LawParams,
     q: Pose,
-    k: GainSet | tuple | None = None,
+    k: GainSet | KMatrix | None = None,
 ) -> Command:
     """The arithmetic of one step, given the reference at t (and, for the
     linear and LTV laws, optionally their gains at t)."""
@@ -50,7 +58,7 @@ def decide(
     return Command(reference, error, demand, wheels, saturated)
 
 
-def fault_codes(q: Pose, t: NDArray, wheels: WheelSpeeds) -> NDArray:
+def fault_codes(q: Pose, t: FloatArray, wheels: WheelSpeeds) -> FloatArray:
     """0 where a step is accepted, else 1 + the index in :data:`FAULTS` of its first fault."""
     pose_ok = np.isfinite(q.x) & np.isfinite(q.y) & np.isfinite(q.theta)
     time_ok = np.isfinite(t)
@@ -69,8 +77,8 @@ def fault_error(code: int, row: int | None = None) -> ParameterError:
 
 
 def step(
-    robot: RobotParams, law_: LawParams, traj: TrajectoryParams, q: Pose, t: NDArray
-) -> tuple[Command, NDArray]:
+    robot: RobotParams, law_: LawParams, traj: TrajectoryParams, q: Pose, t: FloatArray
+) -> tuple[Command, FloatArray]:
     """One control step per element of (q, t); returns the command and fault codes."""
     reference = trajectory.sample(traj, t)
     cmd = decide(robot, reference, law_, q)

@@ -10,8 +10,8 @@ Klančar's schedule sets ω_n = sqrt(ω_r² + g·v_r²) and k2 = g·|v_r|.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ddmr._typing import FloatArray
 from ddmr.reference import math
 from ddmr.reference.params import GainParams
 from ddmr.reference.vectors import GainSet
@@ -19,24 +19,24 @@ from ddmr.reference.vectors import GainSet
 __all__ = ["explicit", "gains_at", "pole_placement", "scheduled"]
 
 
-def explicit(k1: np.floating, k2: np.floating, k3: np.floating, v_r: NDArray) -> GainSet:
+def explicit(k1: np.floating, k2: np.floating, k3: np.floating, v_r: FloatArray) -> GainSet:
     """Fixed gains, as in the paper's tables (broadcast to v_r's shape)."""
     shape = np.shape(v_r)
     return GainSet(*(np.full(shape, k, dtype=np.result_type(k)) for k in (k1, k2, k3)))
 
 
 def pole_placement(
-    zeta: np.floating, omega_n: np.floating, v_min: np.floating, v_r: NDArray, w_r: NDArray
+    zeta: np.floating, omega_n: np.floating, v_min: np.floating, v_r: FloatArray, w_r: FloatArray
 ) -> GainSet:
     """Eq. (17): k1 = k3 = (2·ζ)·ω_n, k2 = (ω_n·ω_n − ω_r·ω_r)/max(|v_r|, v_min)."""
     c = math.consts(v_r)
     k13 = c.TWO * zeta * omega_n
     k2 = (omega_n * omega_n - w_r * w_r) / math.maximum(math.abs(v_r), v_min)
-    k13 = np.full(np.shape(k2), k13, dtype=k2.dtype)
-    return GainSet(k13, k2, k13)
+    k13s = np.full(np.shape(k2), k13, dtype=k2.dtype)
+    return GainSet(k13s, k2, k13s)
 
 
-def scheduled(zeta: np.floating, g: np.floating, v_r: NDArray, w_r: NDArray) -> GainSet:
+def scheduled(zeta: np.floating, g: np.floating, v_r: FloatArray, w_r: FloatArray) -> GainSet:
     """Klančar: ω_n = sqrt(ω_r·ω_r + g·(v_r·v_r)), k1 = k3 = (2·ζ)·ω_n, k2 = g·|v_r|."""
     c = math.consts(v_r)
     omega_n = math.sqrt(w_r * w_r + g * (v_r * v_r))
@@ -44,7 +44,7 @@ def scheduled(zeta: np.floating, g: np.floating, v_r: NDArray, w_r: NDArray) -> 
     return GainSet(k13, g * math.abs(v_r), k13)
 
 
-def gains_at(gains: GainParams, v_r: NDArray, w_r: NDArray) -> GainSet:
+def gains_at(gains: GainParams, v_r: FloatArray, w_r: FloatArray) -> GainSet:
     """The gains of form ``gains`` at reference speeds (v_r, ω_r)."""
     p = gains.values
     v_r, w_r = np.asarray(v_r), np.asarray(w_r)

@@ -6,22 +6,28 @@ applies it.
 
 from __future__ import annotations
 
-from typing import Callable
+from typing import Callable, TypeVar
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ddmr._typing import FloatArray, Values
 from ddmr.reference import math
 
 __all__ = ["rk4_step"]
 
 
-def _plus_scaled(x: tuple, k: tuple, h: NDArray) -> tuple:
+#: A state: a named tuple of arrays (``Pose`` for the unicycle).
+S = TypeVar("S", bound="tuple[Values, ...]")
+#: The input held over the step (``BodySpeed``).
+U = TypeVar("U")
+
+
+def _plus_scaled(x: S, k: S, h: FloatArray) -> S:
     """x + k·h, elementwise (nalgebra's ``x + k * h`` for a vector k and scalar h)."""
     return type(x)(*(xi + ki * h for xi, ki in zip(x, k)))
 
 
-def rk4_step(f: Callable[[tuple, object], tuple], x: tuple, u: object, h: NDArray) -> tuple:
+def rk4_step(f: Callable[[S, U], S], x: S, u: U, h: FloatArray) -> S:
     """One RK4 step of ẋ = f(x, u) of length h with u held.
 
     k1 = f(x), k2 = f(x + k1·(h·½)), k3 = f(x + k2·(h·½)), k4 = f(x + k3·h),

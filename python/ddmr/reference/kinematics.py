@@ -6,8 +6,7 @@ operation order (see the Rust doc comments).
 
 from __future__ import annotations
 
-from numpy.typing import NDArray
-
+from ddmr._typing import FloatArray, Values
 from ddmr.reference import math
 from ddmr.reference.params import RobotParams
 from ddmr.reference.vectors import BodySpeed, Pose, WheelSpeeds
@@ -34,12 +33,12 @@ def wheels_to_body(robot: RobotParams, wheels: WheelSpeeds) -> BodySpeed:
     return BodySpeed((v_r + v_l) * c.HALF, (v_r - v_l) / (b * c.TWO))
 
 
-def rad_to_rev(x: NDArray) -> NDArray:
+def rad_to_rev(x: Values) -> Values:
     """Radians (or rad/s) to revolutions (or rev/s): eq. (2)'s 1/(2π), as x/2π."""
     return x / math.consts(x).TAU
 
 
-def rev_to_rad(x: NDArray) -> NDArray:
+def rev_to_rad(x: FloatArray) -> FloatArray:
     """Revolutions to radians: x·2π."""
     return x * math.consts(x).TAU
 

@@ -10,17 +10,16 @@ WPILib's RAMSETE form, and the linear law with any 2×3 gain matrix.
 
 from __future__ import annotations
 
-from numpy.typing import NDArray
-
+from ddmr._typing import FloatArray
 from ddmr.reference import gains as gains_mod
 from ddmr.reference import ltv, math
 from ddmr.reference.params import LawParams
-from ddmr.reference.vectors import BodySpeed, GainSet, TrackingError
+from ddmr.reference.vectors import BodySpeed, GainSet, KMatrix, TrackingError
 
 __all__ = ["command", "kanayama", "linear_feedback", "matrix_gain", "ramsete"]
 
 
-def linear_feedback(e: TrackingError, v_r: NDArray, w_r: NDArray, k: GainSet) -> BodySpeed:
+def linear_feedback(e: TrackingError, v_r: FloatArray, w_r: FloatArray, k: GainSet) -> BodySpeed:
     """v = v_r·cos(e3) + k1·e1;  ω = (ω_r + (sign(v_r)·k2)·e2) + k3·e3."""
     v = v_r * math.cos(e.e3) + k.k1 * e.e1
     w = w_r + math.sign(v_r) * k.k2 * e.e2 + k.k3 * e.e3
@@ -28,7 +27,12 @@ def linear_feedback(e: TrackingError, v_r: NDArray, w_r: NDArray, k: GainSet) ->
 
 
 def kanayama(
-    e: TrackingError, v_r: NDArray, w_r: NDArray, kx: NDArray, ky: NDArray, kth: NDArray
+    e: TrackingError,
+    v_r: FloatArray,
+    w_r: FloatArray,
+    kx: FloatArray,
+    ky: FloatArray,
+    kth: FloatArray,
 ) -> BodySpeed:
     """Kanayama et al. (1990): v = v_r·cos(e3) + Kx·e1;  ω = ω_r + v_r·((Ky·e2) + (Kθ·sin e3))."""
     v = v_r * math.cos(e.e3) + kx * e.e1
@@ -36,7 +40,9 @@ def kanayama(
     return BodySpeed(v, w)
 
 
-def ramsete(e: TrackingError, v_r: NDArray, w_r: NDArray, b: NDArray, zeta: NDArray) -> BodySpeed:
+def ramsete(
+    e: TrackingError, v_r: FloatArray, w_r: FloatArray, b: FloatArray, zeta: FloatArray
+) -> BodySpeed:
     """RAMSETE: k = (2·ζ)·sqrt(ω_r·ω_r + b·(v_r·v_r)), v = v_r·cos(e3) + k·e1,
     ω = (ω_r + k·e3) + ((b·v_r)·sinc(e3))·e2."""
     c = math.consts(e.e1)
@@ -46,7 +52,7 @@ def ramsete(e: TrackingError, v_r: NDArray, w_r: NDArray, b: NDArray, zeta: NDAr
     return BodySpeed(v, w)
 
 
-def matrix_gain(e: TrackingError, v_r: NDArray, w_r: NDArray, k: tuple) -> BodySpeed:
+def matrix_gain(e: TrackingError, v_r: FloatArray, w_r: FloatArray, k: KMatrix) -> BodySpeed:
     """v = v_r·cos(e3) + (K·e)₀, ω = ω_r + (K·e)₁, with K = ((K00, K01, K02), (K10, K11, K12)).
 
     Row i of K·e is ((K_i0·e1 + K_i1·e2) + K_i2·e3), as nalgebra's
@@ -59,7 +65,11 @@ def matrix_gain(e: TrackingError, v_r: NDArray, w_r: NDArray, k: tuple) -> BodyS
 
 
 def command(
-    law: LawParams, e: TrackingError, v_r: NDArray, w_r: NDArray, k: GainSet | tuple | None = None
+    law: LawParams,
+    e: TrackingError,
+    v_r: FloatArray,
+    w_r: FloatArray,
+    k: GainSet | KMatrix | None = None,
 ) -> BodySpeed:
     """``Law::command``: the body-speed demand of ``law``.
 
@@ -70,7 +80,9 @@ def command(
     p = law.values
     if law.kind == "linear":
         if k is None:
+            assert law.gains is not None  # LawParams.of sets it for the linear law
             k = gains_mod.gains_at(law.gains, v_r, w_r)
+        assert isinstance(k, GainSet)
         return linear_feedback(e, v_r, w_r, k)
     if law.kind == "kanayama":
         return kanayama(e, v_r, w_r, p["kx"], p["ky"], p["kth"])
@@ -79,5 +91,7 @@ def command(
     if law.kind == "matrix_gain":
         return matrix_gain(e, v_r, w_r, p["K"])
     if law.kind == "ltv":  # matrix_gain with K interpolated at (v_r, ω_r)
-        return matrix_gain(e, v_r, w_r, ltv.gain_at(p, v_r, w_r) if k is None else k)
+        km = ltv.gain_at(p, v_r, w_r) if k is None else k
+        assert not isinstance(km, GainSet)
+        return matrix_gain(e, v_r, w_r, km)
     raise ValueError(f"unknown law {law.kind!r}")

@@ -8,14 +8,17 @@ node's K with no arithmetic, in the core's branch order.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ddmr._typing import FloatArray, Params
 from ddmr.reference import math
+from ddmr.reference.vectors import KMatrix
 
 __all__ = ["gain_at", "locate"]
 
 
-def locate(start: np.floating, step: np.floating, n: int, x: NDArray) -> tuple[NDArray, NDArray]:
+def locate(
+    start: np.floating, step: np.floating, n: int, x: FloatArray
+) -> tuple[FloatArray, FloatArray]:
     """``Axis::locate``: node index at or below x and the fraction towards the next.
 
     p = (x − start)/step; i = floor(p); f = p − i; below the grid (or NaN)
@@ -36,12 +39,12 @@ def locate(start: np.floating, step: np.floating, n: int, x: NDArray) -> tuple[N
     return idx, f
 
 
-def _lerp(a: NDArray, b: NDArray, f: NDArray) -> NDArray:
+def _lerp(a: FloatArray, b: FloatArray, f: FloatArray) -> FloatArray:
     """a + (b − a)·f, entry by entry; ``a`` itself where f = 0."""
     return np.where(f[..., None, None] == 0, a, a + (b - a) * f[..., None, None])
 
 
-def gain_at(values: dict, v_r: NDArray, w_r: NDArray) -> tuple:
+def gain_at(values: Params, v_r: FloatArray, w_r: FloatArray) -> KMatrix:
     """K at (v_r, ω_r) as ((K00, K01, K02), (K10, K11, K12)), each an array like v_r.
 
     Along v_r first (at ω nodes j and j + 1), then along ω_r, as the core.
@@ -53,8 +56,12 @@ def gain_at(values: dict, v_r: NDArray, w_r: NDArray) -> tuple:
     iv1 = np.minimum(iv + 1, nv - 1)
     iw1 = np.minimum(iw + 1, nw - 1)
 
-    def along_v(j: NDArray) -> NDArray:
+    def along_v(j: FloatArray) -> FloatArray:
         return _lerp(k[iv * nw + j], k[iv1 * nw + j], fv)
 
     out = _lerp(along_v(iw), along_v(iw1), fw)
-    return tuple(tuple(out[..., r, c] for c in range(3)) for r in range(2))
+
+    def row(r: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+        return (out[..., r, 0], out[..., r, 1], out[..., r, 2])
+
+    return (row(0), row(1))

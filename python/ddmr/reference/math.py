@@ -33,12 +33,13 @@ import contextlib
 import contextvars
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from ddmr import _core
+from ddmr._typing import DTypeName, FloatArray, Values
 
 __all__ = [
     "BACKENDS",
@@ -58,10 +59,13 @@ __all__ = [
     "sqrt",
 ]
 
-_NAMES = {np.dtype(np.float64): "float64", np.dtype(np.float32): "float32"}
+_NAMES: dict[np.dtype[Any], DTypeName] = {
+    np.dtype(np.float64): "float64",
+    np.dtype(np.float32): "float32",
+}
 
 
-def dtype_name(dtype: object) -> str:
+def dtype_name(dtype: object) -> DTypeName:
     """``'float64'`` or ``'float32'`` for an array's dtype; anything else is refused."""
     try:
         return _NAMES[np.dtype(dtype)]  # type: ignore[call-overload]
@@ -74,26 +78,27 @@ class Backend:
     """One implementation of the three transcendentals."""
 
     name: str
-    sin: Callable[[NDArray], NDArray]
-    cos: Callable[[NDArray], NDArray]
-    atan2: Callable[[NDArray, NDArray], NDArray]
+    sin: Callable[[ArrayLike], FloatArray]
+    cos: Callable[[ArrayLike], FloatArray]
+    atan2: Callable[[ArrayLike, ArrayLike], FloatArray]
 
 
-def _libm_unary(fname: str) -> Callable[[NDArray], NDArray]:
-    def f(x: NDArray) -> NDArray:
+def _libm_unary(fname: str) -> Callable[[ArrayLike], FloatArray]:
+    def f(x: ArrayLike) -> FloatArray:
         a = np.asarray(x)
         try:
             name = _NAMES[a.dtype]
         except KeyError:
             name = dtype_name(a.dtype)  # raises the TypeError
-        return getattr(_core, fname)(a, name)
+        core: Callable[[FloatArray, DTypeName], FloatArray] = getattr(_core, fname)
+        return core(a, name)
 
     f.__name__ = fname
     return f
 
 
-def _libm_atan2(y: NDArray, x: NDArray) -> NDArray:
-    y, x = np.broadcast_arrays(np.asarray(y), np.asarray(x))
+def _libm_atan2(y_: ArrayLike, x_: ArrayLike) -> FloatArray:
+    y, x = np.broadcast_arrays(np.asarray(y_), np.asarray(x_))
     if y.dtype != x.dtype:
         raise TypeError(f"atan2 arguments differ in dtype: {y.dtype} and {x.dtype}")
     d = dtype_name(y.dtype)
@@ -127,55 +132,55 @@ def backend(name: str) -> Iterator[None]:
         _current.reset(token)
 
 
-def sin(x: ArrayLike) -> NDArray:
+def sin(x: ArrayLike) -> FloatArray:
     """Sine from the backend in force (``math::sin``)."""
     return _current.get().sin(x)
 
 
-def cos(x: ArrayLike) -> NDArray:
+def cos(x: ArrayLike) -> FloatArray:
     """Cosine from the backend in force (``math::cos``)."""
     return _current.get().cos(x)
 
 
-def atan2(y: ArrayLike, x: ArrayLike) -> NDArray:
+def atan2(y: ArrayLike, x: ArrayLike) -> FloatArray:
     """Four-quadrant arctangent of y/x from the backend in force (``math::atan2``)."""
     return _current.get().atan2(y, x)
 
 
-def sinc(a: NDArray) -> NDArray:
+def sinc(a: FloatArray) -> FloatArray:
     """``math::sinc``: sin(a)/a with sinc(0) = 1 (the arc's chord factor, RAMSETE's e2 weight)."""
     c = consts(a)
     a = np.asarray(a)
     return np.where(a == c.ZERO, c.ONE, sin(a) / a)
 
 
-def sqrt(x: ArrayLike) -> NDArray:
+def sqrt(x: ArrayLike) -> FloatArray:
     """Square root: correctly rounded in IEEE 754, so NumPy's equals libm's."""
     return np.sqrt(x)
 
 
-def floor(x: ArrayLike) -> NDArray:
+def floor(x: ArrayLike) -> FloatArray:
     """Largest integer not above x (exact)."""
     return np.floor(x)
 
 
-def ceil(x: ArrayLike) -> NDArray:
+def ceil(x: ArrayLike) -> FloatArray:
     """Smallest integer not below x (exact)."""
     return np.ceil(x)
 
 
-def abs(x: ArrayLike) -> NDArray:
+def abs(x: ArrayLike) -> FloatArray:
     """|x| by clearing the sign bit, like libm ``fabs`` (``abs(-0) = +0``)."""
     return np.abs(x)
 
 
-def sign(x: NDArray) -> NDArray:
+def sign(x: FloatArray) -> FloatArray:
     """``math::sign``: 1, −1, or 0 for ±0 *and NaN* (``np.sign`` returns NaN for NaN)."""
     c = consts(x)
     return np.where(x > c.ZERO, c.ONE, np.where(x < c.ZERO, -c.ONE, c.ZERO))
 
 
-def maximum(a: NDArray, b: NDArray) -> NDArray:
+def maximum(a: Values, b: Values) -> FloatArray:
     """``math::max``: ``b`` if ``b > a``, else ``a`` (so NaN in ``b`` is ignored)."""
     return np.where(b > a, b, a)
 

@@ -9,8 +9,8 @@ the constant-speed reference trajectory.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ddmr._typing import FloatArray
 from ddmr.reference import kinematics, math
 from ddmr.reference.params import RobotParams
 from ddmr.reference.vectors import Pose
@@ -18,7 +18,7 @@ from ddmr.reference.vectors import Pose
 __all__ = ["arc_step", "track"]
 
 
-def arc_step(robot: RobotParams, q: Pose, d_right: NDArray, d_left: NDArray) -> Pose:
+def arc_step(robot: RobotParams, q: Pose, d_right: FloatArray, d_left: FloatArray) -> Pose:
     """The pose after the wheels turned by (Δφ_R, Δφ_L) rad from q.
 
     Δs_R = r·Δφ_R, Δs_L = r·Δφ_L, Δs = (Δs_R + Δs_L)·½, Δθ = (Δs_R − Δs_L)/(b·2),
@@ -37,7 +37,9 @@ def arc_step(robot: RobotParams, q: Pose, d_right: NDArray, d_left: NDArray) -> 
     return Pose(q.x + chord * math.cos(mid), q.y + chord * math.sin(mid), q.theta + dtheta)
 
 
-def track(robot: RobotParams, q0: Pose, positions: NDArray) -> tuple[list[Pose], tuple | None]:
+def track(
+    robot: RobotParams, q0: Pose, positions: FloatArray
+) -> tuple[list[Pose], tuple[int, str] | None]:
     """``Odometry::update`` for each row of absolute positions (rev; right, left).
 
     The first row only sets the origin; each later one advances by the arc
@@ -47,7 +49,7 @@ def track(robot: RobotParams, q0: Pose, positions: NDArray) -> tuple[list[Pose],
     """
     q = q0
     last = None
-    out = []
+    out: list[Pose] = []
     for i, (right, left) in enumerate(positions):
         if not (np.isfinite(right) and np.isfinite(left)):
             return out, (i, "wheel position")

@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from ddmr._typing import FloatArray, Params, Values
 from ddmr.errors import ParameterError
 
 __all__ = [
@@ -38,14 +39,15 @@ __all__ = [
 ]
 
 
-def cast(value: float, t: type) -> np.floating:
+def cast(value: float, t: type[np.floating[Any]]) -> np.floating[Any]:
     """A stored f64 rounded to the run's type ``t``, as Rust's ``as`` (nearest even).
 
     A value beyond f32's range becomes inf, as in Rust, and is then refused
     by validation rather than warned about.
     """
     with np.errstate(over="ignore"):
-        return t(float(value))
+        rounded: np.floating[Any] = t(float(value))
+    return rounded
 
 
 def refuse(name: str, allowed: str, value: object) -> ParameterError:
@@ -92,12 +94,12 @@ def damping(x: np.floating) -> np.floating:
 class RobotParams:
     """Wheel radius r, half-track b and the optional wheel-speed limit (rad/s)."""
 
-    wheel_radius: np.floating
-    half_track: np.floating
-    max_wheel_speed: np.floating | None
+    wheel_radius: Values
+    half_track: Values
+    max_wheel_speed: Values | None
 
     @classmethod
-    def of(cls, robot: Any, dtype: type) -> RobotParams:
+    def of(cls, robot: Any, dtype: type[np.floating[Any]]) -> RobotParams:
         """Reads a ``ddmr.Robot`` (or look-alike), cast and validated as ``Robot::cast``."""
         w = robot.max_wheel_speed
         return cls(
@@ -128,10 +130,10 @@ class GainParams:
     """A gain form (``'explicit'``, ``'pole_placement'``, ``'scheduled'``) and its values."""
 
     kind: str
-    values: dict
+    values: Params
 
     @classmethod
-    def of(cls, gains: Any, dtype: type) -> GainParams:
+    def of(cls, gains: Any, dtype: type[np.floating[Any]]) -> GainParams:
         """Reads a ``ddmr.Gains``, cast and validated as ``Gains::cast``."""
         kind, p = gains.kind, gains.params
         c = {k: cast(v, dtype) for k, v in p.items()}
@@ -159,11 +161,11 @@ class LawParams:
     """
 
     kind: str
-    values: dict
+    values: Params
     gains: GainParams | None = None
 
     @classmethod
-    def of(cls, law: Any, dtype: type) -> LawParams:
+    def of(cls, law: Any, dtype: type[np.floating[Any]]) -> LawParams:
         """Reads a ``ddmr.Gains`` (the linear law) or a ``ddmr.Law``, as ``Law::cast``."""
         kind = law.kind
         if kind in ("explicit", "pole_placement", "scheduled"):  # a Gains object
@@ -171,6 +173,7 @@ class LawParams:
         p = law.params
         if kind == "linear":
             return cls("linear", {}, GainParams.of(p["gains"], dtype))
+        v: Params
         if kind == "kanayama":
             v = {k: positive(k, cast(p[k], dtype)) for k in ("kx", "ky", "kth")}
         elif kind == "ramsete":
@@ -186,10 +189,10 @@ class LawParams:
         return cls(kind, v)
 
 
-def _ltv_table(p: dict, dtype: type) -> dict:
+def _ltv_table(p: Params, dtype: type[np.floating[Any]]) -> Params:
     """``GainTable::cast``: each stored value rounded and validated again."""
 
-    def axis(prefix: str) -> tuple:
+    def axis(prefix: str) -> tuple[np.floating[Any], np.floating[Any], int]:
         start = finite(f"{prefix}_start", cast(p[f"{prefix}_start"], dtype))
         step = cast(p[f"{prefix}_step"], dtype)
         n = int(p[f"{prefix}_nodes"])
@@ -197,7 +200,9 @@ def _ltv_table(p: dict, dtype: type) -> dict:
             positive(f"{prefix}_step", step)
         return (start, step, n)
 
-    k = np.array([[[cast(x, dtype) for x in row] for row in m] for m in p["K"]], dtype=dtype)
+    k: FloatArray = np.array(
+        [[[cast(x, dtype) for x in row] for row in m] for m in p["K"]], dtype=dtype
+    )
     if not np.all(np.isfinite(k)):
         raise refuse("K", "finite", k[~np.isfinite(k)][0])
     return {"v": axis("v"), "w": axis("w"), "K": k.reshape(-1, 2, 3)}
@@ -229,14 +234,18 @@ class TrajectoryParams:
     """A trajectory kind and its stored values, in the order ``Trajectory`` holds them."""
 
     kind: str
-    values: dict
+    values: Params
 
     @classmethod
-    def of(cls, traj: Any, dtype: type) -> TrajectoryParams:
+    def of(cls, traj: Any, dtype: type[np.floating[Any]]) -> TrajectoryParams:
         """Reads a ``ddmr.Trajectory``, cast and validated as ``Trajectory::cast``."""
         kind, p = traj.kind, traj.params
-        c = lambda x: cast(x, dtype)  # noqa: E731
+
+        def c(x: float) -> np.floating[Any]:
+            return cast(x, dtype)
+
         one = dtype(1.0)
+        v: Params
         if kind == "constant":
             x0, y0, th0 = (c(v) for v in p["start"])
             v = {
@@ -277,11 +286,13 @@ class TrajectoryParams:
         return cls(kind, v)
 
 
-def _sampled_columns(p: dict, dtype: type) -> dict:
+def _sampled_columns(p: Params, dtype: type[np.floating[Any]]) -> dict[str, FloatArray]:
     """``Sampled::new`` on the stored columns rounded to ``dtype``: at least 2
     samples, every value finite, t strictly increasing."""
     with np.errstate(over="ignore"):
-        cols = {k: np.asarray(p[k], dtype=np.float64).astype(dtype) for k in SAMPLED_COLUMNS}
+        cols: dict[str, FloatArray] = {
+            k: np.asarray(p[k], dtype=np.float64).astype(dtype) for k in SAMPLED_COLUMNS
+        }
     t = cols["t"]
     if len(t) < 2:
         raise refuse("t", "at least 2 samples", len(t))
@@ -307,8 +318,8 @@ def stack_robots(robots: list[RobotParams]) -> RobotParams:
     m, so :func:`~ddmr.reference.saturation.saturate` then never scales, as
     the core's ``None`` branch.
     """
-    t = type(robots[0].wheel_radius)
-    inf = t(np.inf)
+    t = robots[0].wheel_radius.dtype
+    inf = t.type(np.inf)
     limits = [inf if r.max_wheel_speed is None else r.max_wheel_speed for r in robots]
     return RobotParams(
         np.array([r.wheel_radius for r in robots], dtype=t),

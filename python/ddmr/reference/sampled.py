@@ -10,8 +10,8 @@ positions by central differences, in the core's order.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ddmr._typing import FloatArray
 from ddmr.reference import math
 from ddmr.reference.tracking import wrap_angle
 from ddmr.reference.vectors import Pose, RefPoint
@@ -19,7 +19,7 @@ from ddmr.reference.vectors import Pose, RefPoint
 __all__ = ["derive", "sample", "slope"]
 
 
-def sample(cols: dict, t: NDArray) -> RefPoint:
+def sample(cols: dict[str, FloatArray], t: FloatArray) -> RefPoint:
     """``Sampled::sample`` at times ``t`` (any shape); ``cols`` has t, x, y, theta, v, w."""
     ts = cols["t"]
     t = np.asarray(t)
@@ -32,7 +32,7 @@ def sample(cols: dict, t: NDArray) -> RefPoint:
     inside = ~(before | after | at_end)
     f = np.where(inside, (t - ts[i]) / (ts[i + 1] - ts[i]), c.ZERO)
 
-    def channel(name: str, still: bool) -> NDArray:
+    def channel(name: str, still: bool) -> FloatArray:
         a = cols[name]
         lerp = a[i] + (a[i + 1] - a[i]) * f
         first = c.ZERO if still else a[0]
@@ -45,7 +45,7 @@ def sample(cols: dict, t: NDArray) -> RefPoint:
     return RefPoint(pose, channel("v", True), channel("w", True))
 
 
-def slope(t: NDArray, c: NDArray) -> NDArray:
+def slope(t: FloatArray, c: FloatArray) -> FloatArray:
     """(c_b − c_a)/(t_b − t_a): (a, b) = (i−1, i+1) inside, (0, 1) and (n−2, n−1) at the ends."""
     n = len(t)
     i = np.arange(n)
@@ -55,8 +55,13 @@ def slope(t: NDArray, c: NDArray) -> NDArray:
 
 
 def derive(
-    t: NDArray, x: NDArray, y: NDArray, theta: NDArray | None, need_v: bool, need_w: bool
-) -> dict:
+    t: FloatArray,
+    x: FloatArray,
+    y: FloatArray,
+    theta: FloatArray | None,
+    need_v: bool,
+    need_w: bool,
+) -> dict[str, FloatArray]:
     """``sampled::derive``: θ (unwrapped; the velocity's direction when None), v, ω."""
     c = math.consts(t)
     dx, dy = slope(t, x), slope(t, y)

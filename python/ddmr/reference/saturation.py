@@ -7,15 +7,15 @@ ratio θ̇_R/θ̇_L, hence the curvature of the arc, is kept.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ddmr._typing import BoolArray, Values
 from ddmr.reference import math
 from ddmr.reference.vectors import WheelSpeeds
 
 __all__ = ["saturate"]
 
 
-def saturate(wheels: WheelSpeeds, limit: NDArray | None) -> tuple[WheelSpeeds, NDArray]:
+def saturate(wheels: WheelSpeeds, limit: Values | None) -> tuple[WheelSpeeds, BoolArray]:
     """m = max(|θ̇_R|, |θ̇_L|); if m > limit: s = limit/m, (θ̇_R·s, θ̇_L·s).
 
     Returns the wheel speeds and whether each was scaled. ``limit=None``

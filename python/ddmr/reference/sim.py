@@ -23,12 +23,14 @@ import numpy as np
 
 from ddmr import _args
 from ddmr._deprecated import gains_alias, resolve_law
+from ddmr._typing import BoolArray, FloatArray, Values
 from ddmr.errors import SimulationError
 from ddmr.reference import controller, integrate, kinematics, ltv, trajectory
 from ddmr.reference import gains as gains_mod
 from ddmr.reference import math as rmath
 from ddmr.reference.params import (
     BURGER,
+    GainParams,
     LawParams,
     RobotParams,
     TrajectoryParams,
@@ -78,10 +80,14 @@ class _Prepared:
     plant: RobotParams
     law: LawParams
     trajectory: TrajectoryParams
-    q0: tuple
+    q0: tuple[np.floating[Any], ...]
 
 
-def _prepare(run: Run, t: type) -> _Prepared:
+#: One run's outcome: its result and the refusal ``ddmr.simulate`` would raise.
+Outcome = tuple[SimResult, SimulationError | None]
+
+
+def _prepare(run: Run, t: type[np.floating[Any]]) -> _Prepared:
     # ddmr.simulate's own argument checks, then the core's casts and checks.
     _, dt, steps = _args.step_count(run.duration, run.dt)
     q0 = _args.finite_tuple("q0", run.q0, 3)
@@ -109,7 +115,7 @@ def simulate_many(
         return []
     n = max(p.samples for p in prep)
     # One batch per kind of law, so that each step evaluates one formula.
-    out: list = [None] * len(prep)
+    out: dict[int, Outcome] = {}
     kinds: dict[str, list[int]] = {}
     for i, p in enumerate(prep):
         kinds.setdefault(p.law.kind, []).append(i)
@@ -117,11 +123,11 @@ def simulate_many(
         for idx in kinds.values():
             for i, res in zip(idx, _run([prep[i] for i in idx], n, t)):
                 out[i] = res
-    return out
+    return [out[i] for i in range(len(prep))]
 
 
-def _run(prep: list[_Prepared], n: int, t: type) -> list:
-    ts = np.array([p.ts for p in prep], dtype=t)
+def _run(prep: list[_Prepared], n: int, t: type[np.floating[Any]]) -> list[Outcome]:
+    ts: FloatArray = np.array([p.ts for p in prep], dtype=t)
     # Controller::clock: t_k = (k as f64)·Ts, Ts the float64 dt; time_of
     # rounds it once to T.
     clock = np.arange(n, dtype=np.float64)[None, :] * np.array([p.dt for p in prep])[:, None]
@@ -131,7 +137,7 @@ def _run(prep: list[_Prepared], n: int, t: type) -> list:
     law = stack_laws([p.law for p in prep])
     k_cols = None
     if law.kind == "linear":  # Gains::at depends on (v_r, ω_r) alone: sampled up front
-        ks = [gains_mod.gains_at(p.law.gains, r.v, r.w) for p, r in zip(prep, refs)]
+        ks = [gains_mod.gains_at(_gains(p.law), r.v, r.w) for p, r in zip(prep, refs)]
         k_cols = [np.stack(c) for c in zip(*ks)]
     elif law.kind == "ltv":  # so does the LTV table's K(v_r, ω_r)
         mats = [ltv.gain_at(p.law.values, r.v, r.w) for p, r in zip(prep, refs)]
@@ -141,8 +147,8 @@ def _run(prep: list[_Prepared], n: int, t: type) -> list:
     q = Pose(*(np.array([p.q0[i] for p in prep], dtype=t) for i in range(3)))
 
     names = ("q", "e", "u_cmd", "wheel", "u")
-    log: dict[str, list] = {name: [] for name in names}
-    saturated = []
+    log: dict[str, list[tuple[Values, ...]]] = {name: [] for name in names}
+    saturated: list[BoolArray] = []
     for k in range(n):
         x_r, y_r, th_r, v_r, w_r = (c[:, k] for c in ref_cols)
         ref = RefPoint(Pose(x_r, y_r, th_r), v_r, w_r)
@@ -186,12 +192,19 @@ def _run(prep: list[_Prepared], n: int, t: type) -> list:
     return out
 
 
-def _stack_log(steps: list) -> np.ndarray:
+def _gains(law: LawParams) -> GainParams:
+    """The linear law's gain form (``LawParams.of`` always sets it for that law)."""
+    if law.gains is None:
+        raise ValueError(f"a {law.kind!r} law has no gain form")
+    return law.gains
+
+
+def _stack_log(steps: list[tuple[Values, ...]]) -> FloatArray:
     """Per-step tuples of ``(B,)`` components as one ``(B, n, cols)`` array."""
     return np.stack([np.stack(comp, axis=1) for comp in zip(*steps)], axis=-1)
 
 
-def _flat_ref(r: RefPoint) -> tuple:
+def _flat_ref(r: RefPoint) -> tuple[Values, ...]:
     return (r.pose.x, r.pose.y, r.pose.theta, r.v, r.w)
 
 

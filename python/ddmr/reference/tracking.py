@@ -6,15 +6,15 @@ Mirrors ``ddmr_core::tracking``.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ddmr._typing import FloatArray, Values
 from ddmr.reference import math
 from ddmr.reference.vectors import Pose, TrackingError
 
 __all__ = ["tracking_error", "wrap_angle"]
 
 
-def wrap_angle(a: NDArray) -> NDArray:
+def wrap_angle(a: Values) -> FloatArray:
     """Wraps angles to (−π, π] with exact IEEE operations only (no atan2).
 
     An angle already in (−π, π] comes back bit for bit (the core's fast

@@ -9,8 +9,8 @@ at once on an array of times. Parameters are the stored ones
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ddmr._typing import FloatArray
 from ddmr.reference import math, sampled
 from ddmr.reference.params import TrajectoryParams
 from ddmr.reference.vectors import Pose, RefPoint
@@ -28,13 +28,13 @@ __all__ = [
 ]
 
 
-def sinc(a: NDArray) -> NDArray:
+def sinc(a: FloatArray) -> FloatArray:
     """sin(a)/a with sinc(0) = 1: the chord factor of an arc (``math::sinc``)."""
     return math.sinc(a)
 
 
 def from_derivatives(
-    x: NDArray, y: NDArray, dx: NDArray, dy: NDArray, ddx: NDArray, ddy: NDArray
+    x: FloatArray, y: FloatArray, dx: FloatArray, dy: FloatArray, ddx: FloatArray, ddy: FloatArray
 ) -> RefPoint:
     """Heading and speeds of a planar curve: θ = atan2(ẏ, ẋ), v = sqrt(ẋ·ẋ + ẏ·ẏ),
     ω = (ẋ·ÿ − ẏ·ẍ)/(ẋ·ẋ + ẏ·ẏ)."""
@@ -42,7 +42,7 @@ def from_derivatives(
     return RefPoint(Pose(x, y, math.atan2(dy, dx)), math.sqrt(v2), (dx * ddy - dy * ddx) / v2)
 
 
-def _full(value: np.floating, t: NDArray) -> NDArray:
+def _full(value: np.floating, t: FloatArray) -> FloatArray:
     return np.full(np.shape(t), value, dtype=np.result_type(value))
 
 
@@ -52,7 +52,7 @@ def constant(
     theta0: np.floating,
     v: np.floating,
     w: np.floating,
-    t: NDArray,
+    t: FloatArray,
 ) -> RefPoint:
     """Constant (v_r, ω_r) from (x0, y0, θ0): the exact arc.
 
@@ -75,7 +75,7 @@ def circle(
     speed: np.floating,
     phase: np.floating,
     dir: np.floating,
-    t: NDArray,
+    t: FloatArray,
 ) -> RefPoint:
     """A circle at constant speed: rate = (dir·speed)/radius, φ = phase + rate·t,
     pose (cx + radius·cos φ, cy + radius·sin φ, φ + dir·(π·½))."""
@@ -94,7 +94,7 @@ def figure_eight(
     ax: np.floating,
     ay: np.floating,
     period: np.floating,
-    t: NDArray,
+    t: FloatArray,
 ) -> RefPoint:
     """Klančar's figure-eight, x = cx + ax·sin(Ωt), y = cy + ay·sin(2Ωt), Ω = 2π/period.
 
@@ -119,7 +119,7 @@ def figure_eight(
 
 
 def lemniscate(
-    cx: np.floating, cy: np.floating, a: np.floating, period: np.floating, t: NDArray
+    cx: np.floating, cy: np.floating, a: np.floating, period: np.floating, t: FloatArray
 ) -> RefPoint:
     """Lemniscate of Gerono, x = cx + a·cos(Ωt), y = cy + a·sin(Ωt)·cos(Ωt).
 
@@ -142,7 +142,7 @@ def lemniscate(
     )
 
 
-def sample(traj: TrajectoryParams, t: NDArray) -> RefPoint:
+def sample(traj: TrajectoryParams, t: FloatArray) -> RefPoint:
     """The reference of ``traj`` at times ``t`` (any shape), by the arm of its kind."""
     t = np.asarray(t)
     if any(np.result_type(v) != t.dtype for v in traj.values.values()):
@@ -181,7 +181,7 @@ def cycle(traj: TrajectoryParams) -> np.float64 | None:
     return p if np.isfinite(p) else None
 
 
-def sample_clock(traj: TrajectoryParams, t: NDArray) -> RefPoint:
+def sample_clock(traj: TrajectoryParams, t: FloatArray) -> RefPoint:
     """``Trajectory::sample_clock``: the reference at float64 clock times
     ``t`` (k·Ts), each first reduced modulo :func:`cycle` (``fmod``, exact in
     both implementations), then rounded once to the parameters' dtype."""

@@ -10,8 +10,8 @@ in the core; the rest is elementwise.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ddmr._typing import FloatArray
 from ddmr.reference import math
 from ddmr.reference.params import RobotParams, refuse
 from ddmr.reference.tracking import wrap_angle
@@ -19,7 +19,7 @@ from ddmr.reference.tracking import wrap_angle
 __all__ = ["plan", "second_derivatives"]
 
 
-def second_derivatives(s: NDArray, p: NDArray) -> NDArray:
+def second_derivatives(s: FloatArray, p: FloatArray) -> FloatArray:
     """Natural-spline M (M_0 = M_{m−1} = 0), forward sweep then back substitution."""
     n = len(s)
     t = s.dtype.type
@@ -40,7 +40,9 @@ def second_derivatives(s: NDArray, p: NDArray) -> NDArray:
     return m
 
 
-def _eval(s: NDArray, p: NDArray, m: NDArray, i: NDArray, sigma: NDArray) -> tuple:
+def _eval(
+    s: FloatArray, p: FloatArray, m: FloatArray, i: FloatArray, sigma: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     t = s.dtype.type
     six, two = t(6.0), t(2.0)
     h = s[i + 1] - s[i]
@@ -55,14 +57,14 @@ def _eval(s: NDArray, p: NDArray, m: NDArray, i: NDArray, sigma: NDArray) -> tup
 
 
 def plan(
-    px: NDArray,
-    py: NDArray,
+    px: FloatArray,
+    py: FloatArray,
     robot: RobotParams,
     max_speed: np.floating,
     max_accel: np.floating,
     wheel_fraction: np.floating,
     samples: int,
-) -> dict:
+) -> dict[str, FloatArray]:
     """``waypoints::plan`` on waypoints (px, py): columns t, x, y, theta, v, w."""
     dt = px.dtype
     t = dt.type
