@@ -8,7 +8,7 @@
 //! whose message starts with the argument's name and says what is allowed,
 //! with the name, the range and the value as its fields.
 
-use crate::errors::{parameter, parameter_obj};
+use crate::errors::{overflow, parameter, parameter_obj};
 use pyo3::exceptions::{PyOverflowError, PyTypeError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyByteArray, PyBytes, PyString};
@@ -115,12 +115,6 @@ pub fn finite_out<const N: usize>(values: [f64; N], names: &str) -> PyResult<[f6
     if values.iter().all(|v| v.is_finite()) {
         Ok(values)
     } else {
-        Err(parameter(
-            format!("{names} are too large: the result overflows to a non-finite value"),
-            names,
-            "small enough for a finite result",
-            None,
-            None,
-        ))
+        Err(overflow(names))
     }
 }

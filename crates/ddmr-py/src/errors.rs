@@ -35,6 +35,18 @@ pub fn parameter_obj(
     ParameterError::new_err((message, name.to_owned(), allowed.to_owned(), value))
 }
 
+/// Results computed from accepted arguments that still overflowed: the
+/// arguments `names` are too large together (as `ddmr._args.finite_result`).
+pub fn overflow(names: &str) -> PyErr {
+    parameter(
+        format!("{names} are too large: the result overflows to a non-finite value"),
+        names,
+        "small enough for a finite result",
+        None,
+        None,
+    )
+}
+
 /// Every core error is a bad argument or a non-finite runtime value: a
 /// `ParameterError` (a `ValueError`) naming it, its allowed range and the
 /// value, with the core's own wording as the message.

@@ -12,7 +12,7 @@
 
 use crate::arrays::dispatch;
 use crate::classes::Robot;
-use crate::errors::{parameter, parameter_obj};
+use crate::errors::{overflow, parameter, parameter_obj};
 use crate::primitives::robot_t;
 use ddmr_core::{integrate, kinematics, tracking, Real};
 use nalgebra::SVector;
@@ -56,13 +56,7 @@ fn result<'py, T: Real + Element, const N: usize>(
     if x.iter().all(|v| v.finite()) {
         Ok(PyArray1::from_slice(py, x.as_slice()))
     } else {
-        Err(parameter(
-            format!("{names} are too large: the result overflows to a non-finite value"),
-            names,
-            "small enough for a finite result",
-            None,
-            None,
-        ))
+        Err(overflow(names))
     }
 }
 

@@ -16,7 +16,7 @@ plain Python parameter records.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, SupportsFloat
 
 import numpy as np
 
@@ -50,13 +50,13 @@ def cast(value: float, t: type[np.floating[Any]]) -> np.floating[Any]:
     return rounded
 
 
-def refuse(name: str, allowed: str, value: object) -> ParameterError:
+def refuse(name: str, allowed: str, value: SupportsFloat) -> ParameterError:
     """The core's ``Error::invalid(name, allowed, value)``, as the binding raises it.
 
     The value is widened to a Python float, as the core widens it to f64, so
     that the fields of both sides' errors compare equal.
     """
-    v = float(value)  # type: ignore[arg-type]  # a NumPy scalar or an int
+    v = float(value)
     return ParameterError(f"{name} must be {allowed}, got {v!r}", name, allowed, v)
 
 
