@@ -232,3 +232,17 @@ def test_simulation_error_is_importable_from_where_it_was():
     from ddmr.simulation import SimulationError as old
 
     assert old is SimulationError is ddmr.errors.SimulationError
+
+
+def test_parity_tells_refusals_apart_by_their_fields_not_their_words():
+    def e(value: object, message: str = "m", row: int | None = None) -> ParameterError:
+        return ParameterError(message, "dt", "finite and > 0", value, row)
+
+    # Rust prints -1 where Python prints -1.0: the words may differ.
+    assert error_fields(e(-1.0, "dt must be finite and > 0, got -1")) == error_fields(
+        e(-1.0, "dt must be finite and > 0, got -1.0")
+    )
+    assert error_fields(e(math.nan)) == error_fields(e(math.nan))
+    assert error_fields(e(-1.0)) != error_fields(e(-2.0))
+    assert error_fields(e(-1.0)) != error_fields(e(-1.0, row=3))
+    assert error_fields(e(-1.0)) != error_fields(ValueError("dt must be finite and > 0, got -1"))
