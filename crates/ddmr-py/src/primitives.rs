@@ -16,7 +16,7 @@ use pyo3::types::PyDict;
 trait Scalar: Real + Element + crate::sampled::Pick {}
 impl<T: Real + Element + crate::sampled::Pick> Scalar for T {}
 
-fn robot_t<T: Real>(r: &Robot) -> PyResult<ddmr_core::Robot<T>> {
+pub(crate) fn robot_t<T: Real>(r: &Robot) -> PyResult<ddmr_core::Robot<T>> {
     r.0.cast::<T>().py()
 }
 
@@ -375,8 +375,7 @@ fn commands<'py, T: Scalar>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut cmds = Vec::with_capacity(n);
     for i in 0..n {
-        let c = step(i)
-            .map_err(|e| pyo3::exceptions::PyValueError::new_err(format!("row {i}: {e}")))?;
+        let c = step(i).map_err(|e| crate::errors::to_py_at(i, e))?;
         cmds.push(c);
     }
     let d = PyDict::new(py);
