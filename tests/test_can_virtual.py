@@ -167,7 +167,15 @@ def test_an_axis_error_aborts_the_run_and_both_axes_stop(channel: str) -> None:
 def test_a_stop_request_ends_the_run_like_ctrl_c(channel: str) -> None:
     stop = threading.Event()
     with emulator(channel) as emu, host(channel) as bus:
-        threading.Timer(0.5, stop.set).start()
+
+        def stop_once_moving() -> None:
+            # The request comes once the wheels turn, however long arming took.
+            deadline = time.monotonic() + 10.0
+            while emu.left.pos <= 0.0 and time.monotonic() < deadline:
+                time.sleep(0.01)
+            stop.set()
+
+        threading.Thread(target=stop_once_moving, daemon=True).start()
         s = run(bus, config(10.0, "line"), stop=stop)
         time.sleep(0.05)
         assert emu.left.axis_state == emu.right.axis_state == AxisState.IDLE
