@@ -6,6 +6,7 @@
 //! to (s + 2ζω_n)(s² + 2ζω_n s + ω_n²). It depends on the reference speeds,
 //! so the gains are recomputed at every step.
 
+use crate::descriptor::{param, Allowed, Args, Describe, KindName, Params, Value};
 use crate::error::{positive, Error};
 use crate::math;
 use crate::real::Real;
@@ -146,6 +147,90 @@ impl<T: Real> Gains<T> {
                 v_min,
             } => Gains::pole_placement_with_guard(c(zeta), c(omega_n), c(v_min)),
             Gains::Scheduled { zeta, g } => Gains::scheduled(c(zeta), c(g)),
+        }
+    }
+}
+
+/// The three gain forms, by the name of the constructor that builds each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum GainsKind {
+    /// [`Gains::Explicit`].
+    Explicit,
+    /// [`Gains::PolePlacement`].
+    PolePlacement,
+    /// [`Gains::Scheduled`].
+    Scheduled,
+}
+
+impl KindName for GainsKind {
+    const ALL: &'static [Self] = &[
+        GainsKind::Explicit,
+        GainsKind::PolePlacement,
+        GainsKind::Scheduled,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            GainsKind::Explicit => "explicit",
+            GainsKind::PolePlacement => "pole_placement",
+            GainsKind::Scheduled => "scheduled",
+        }
+    }
+}
+
+impl<T: Real> Describe<T> for Gains<T> {
+    type Kind = GainsKind;
+
+    fn kind(&self) -> GainsKind {
+        match self {
+            Gains::Explicit(_) => GainsKind::Explicit,
+            Gains::PolePlacement { .. } => GainsKind::PolePlacement,
+            Gains::Scheduled { .. } => GainsKind::Scheduled,
+        }
+    }
+
+    fn params(&self) -> Params<'_, T> {
+        use Allowed::{Damping, Positive};
+        let s = Value::Scalar;
+        match *self {
+            Gains::Explicit(k) => Params::of([
+                param("k1", s(k.k1), Positive),
+                param("k2", s(k.k2), Positive),
+                param("k3", s(k.k3), Positive),
+            ]),
+            Gains::PolePlacement {
+                zeta,
+                omega_n,
+                v_min,
+            } => Params::of([
+                param("zeta", s(zeta), Damping),
+                param("omega_n", s(omega_n), Positive),
+                param("v_min", s(v_min), Positive),
+            ]),
+            Gains::Scheduled { zeta, g } => {
+                Params::of([param("zeta", s(zeta), Damping), param("g", s(g), Positive)])
+            }
+        }
+    }
+
+    fn from_params(kind: GainsKind, values: &[Option<Value<'_, T>>]) -> Result<Self, Error> {
+        match kind {
+            GainsKind::Explicit => {
+                let a = Args::new(values, 3)?;
+                Gains::explicit(a.scalar(0, "k1")?, a.scalar(1, "k2")?, a.scalar(2, "k3")?)
+            }
+            GainsKind::PolePlacement => {
+                let a = Args::new(values, 3)?;
+                Gains::pole_placement_with_guard(
+                    a.scalar(0, "zeta")?,
+                    a.scalar(1, "omega_n")?,
+                    a.scalar(2, "v_min")?,
+                )
+            }
+            GainsKind::Scheduled => {
+                let a = Args::new(values, 2)?;
+                Gains::scheduled(a.scalar(0, "zeta")?, a.scalar(1, "g")?)
+            }
         }
     }
 }

@@ -6,6 +6,7 @@
 //! its RAMSETE form, and the linear law with any 2×3 gain matrix (for gains
 //! from a generic pole placer).
 
+use crate::descriptor::{param, Allowed, Args, Describe, KindName, Params, Value};
 use crate::error::{finite, positive, Error};
 use crate::gains::{GainSet, Gains};
 use crate::ltv::GainTable;
@@ -164,6 +165,90 @@ impl<T: Real> Law<T> {
             Law::Ramsete { b, zeta } => Law::ramsete(c(*b), c(*zeta)),
             Law::MatrixGain(k) => Law::matrix_gain(k.map(c)),
             Law::Ltv(table) => Ok(Law::Ltv(table.cast()?)),
+        }
+    }
+}
+
+/// The kinds of [`Law`], by the name of the constructor that builds each.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LawKind {
+    /// [`Law::Linear`].
+    Linear,
+    /// [`Law::Kanayama`].
+    Kanayama,
+    /// [`Law::Ramsete`].
+    Ramsete,
+    /// [`Law::MatrixGain`].
+    MatrixGain,
+    /// [`Law::Ltv`].
+    Ltv,
+}
+
+impl KindName for LawKind {
+    const ALL: &'static [Self] = &[
+        LawKind::Linear,
+        LawKind::Kanayama,
+        LawKind::Ramsete,
+        LawKind::MatrixGain,
+        LawKind::Ltv,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            LawKind::Linear => "linear",
+            LawKind::Kanayama => "kanayama",
+            LawKind::Ramsete => "ramsete",
+            LawKind::MatrixGain => "matrix_gain",
+            LawKind::Ltv => "ltv",
+        }
+    }
+}
+
+impl<T: Real> Describe<T> for Law<T> {
+    type Kind = LawKind;
+
+    fn kind(&self) -> LawKind {
+        match self {
+            Law::Linear(_) => LawKind::Linear,
+            Law::Kanayama { .. } => LawKind::Kanayama,
+            Law::Ramsete { .. } => LawKind::Ramsete,
+            Law::MatrixGain(_) => LawKind::MatrixGain,
+            Law::Ltv(_) => LawKind::Ltv,
+        }
+    }
+
+    fn params(&self) -> Params<'_, T> {
+        use Allowed::{Damping, Positive};
+        let s = Value::Scalar;
+        match self {
+            Law::Linear(g) => Params::of([param("gains", Value::Gains(g), Allowed::Gains)]),
+            Law::Kanayama { kx, ky, kth } => Params::of([
+                param("kx", s(*kx), Positive),
+                param("ky", s(*ky), Positive),
+                param("kth", s(*kth), Positive),
+            ]),
+            Law::Ramsete { b, zeta } => Params::of([
+                param("b", s(*b), Positive),
+                param("zeta", s(*zeta), Damping),
+            ]),
+            Law::MatrixGain(k) => Params::of([param("K", Value::Matrix(k), Allowed::Finite)]),
+            Law::Ltv(t) => Params::of([param("table", Value::GainTable(t), Allowed::GainTable)]),
+        }
+    }
+
+    fn from_params(kind: LawKind, values: &[Option<Value<'_, T>>]) -> Result<Self, Error> {
+        match kind {
+            LawKind::Linear => Ok(Law::Linear(Args::new(values, 1)?.gains(0, "gains")?)),
+            LawKind::Kanayama => {
+                let a = Args::new(values, 3)?;
+                Law::kanayama(a.scalar(0, "kx")?, a.scalar(1, "ky")?, a.scalar(2, "kth")?)
+            }
+            LawKind::Ramsete => {
+                let a = Args::new(values, 2)?;
+                Law::ramsete(a.scalar(0, "b")?, a.scalar(1, "zeta")?)
+            }
+            LawKind::MatrixGain => Law::matrix_gain(Args::new(values, 1)?.matrix(0, "K")?),
+            LawKind::Ltv => Ok(Law::Ltv(Args::new(values, 1)?.table(0, "table")?)),
         }
     }
 }

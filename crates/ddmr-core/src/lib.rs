@@ -19,6 +19,8 @@
 //! - [`kinematics`]: eq. (9) and the wheel/body conversions, eqs. (2)–(7).
 //! - [`integrate`]: a fixed-step RK4 over a [`integrate::Dynamics`] trait.
 //! - [`tracking`]: the error model, eq. (10), with heading wrapping.
+//! - [`descriptor`]: every law's, gain form's and trajectory's kind and
+//!   parameters as data (names, values, allowed ranges).
 //! - [`gains`]: explicit, pole-placement (eq. 17) and scheduled gains.
 //! - [`law`]: the feed-forward plus linear feedback law, eqs. (12)+(16).
 //! - [`ltv`]: the LTV unicycle law's interpolated LQR gain table.
@@ -39,6 +41,7 @@
 
 pub mod can;
 pub mod controller;
+pub mod descriptor;
 pub mod drivers;
 pub mod error;
 pub mod gains;
@@ -60,14 +63,15 @@ pub mod trajectory;
 pub mod waypoints;
 
 pub use controller::{Command, Controller};
+pub use descriptor::{Describe, KindName};
 pub use error::Error;
-pub use gains::{GainSet, Gains};
-pub use law::Law;
+pub use gains::{GainSet, Gains, GainsKind};
+pub use law::{Law, LawKind};
 pub use odometry::Odometry;
 pub use real::Real;
 pub use robot::Robot;
 pub use sim::{Simulation, StepRecord};
-pub use trajectory::{RefPoint, Trajectory};
+pub use trajectory::{RefPoint, Trajectory, TrajectoryKind};
 
 /// Pose `(x, y, θ)` in m, m, rad: the state `q` of eq. (1).
 pub type Pose<T> = nalgebra::Vector3<T>;

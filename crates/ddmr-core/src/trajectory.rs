@@ -4,6 +4,7 @@
 //! Every trajectory is analytic (no integration, so no drift over hours) and
 //! a plain `Copy` value (no allocation, no dynamic dispatch).
 
+use crate::descriptor::{param, Allowed, Args, Describe, KindName, Params, Value};
 use crate::error::{finite, positive, Error};
 use crate::real::Real;
 use crate::{math, Pose};
@@ -306,6 +307,127 @@ impl<T: Real> Trajectory<T> {
             } => Trajectory::figure_eight(c(cx), c(cy), c(ax), c(ay), c(period)),
             Trajectory::Lemniscate { cx, cy, a, period } => {
                 Trajectory::lemniscate(c(a), c(period), c(cx), c(cy))
+            }
+        }
+    }
+}
+
+/// The kinds of [`Trajectory`], by the name of the constructor that builds
+/// each (a line is a [`TrajectoryKind::Constant`] with ω = 0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrajectoryKind {
+    /// [`Trajectory::Constant`].
+    Constant,
+    /// [`Trajectory::Circle`].
+    Circle,
+    /// [`Trajectory::FigureEight`].
+    FigureEight,
+    /// [`Trajectory::Lemniscate`].
+    Lemniscate,
+}
+
+impl KindName for TrajectoryKind {
+    const ALL: &'static [Self] = &[
+        TrajectoryKind::Constant,
+        TrajectoryKind::Circle,
+        TrajectoryKind::FigureEight,
+        TrajectoryKind::Lemniscate,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            TrajectoryKind::Constant => "constant",
+            TrajectoryKind::Circle => "circle",
+            TrajectoryKind::FigureEight => "figure_eight",
+            TrajectoryKind::Lemniscate => "lemniscate",
+        }
+    }
+}
+
+impl<T: Real> Describe<T> for Trajectory<T> {
+    type Kind = TrajectoryKind;
+
+    fn kind(&self) -> TrajectoryKind {
+        match self {
+            Trajectory::Constant { .. } => TrajectoryKind::Constant,
+            Trajectory::Circle { .. } => TrajectoryKind::Circle,
+            Trajectory::FigureEight { .. } => TrajectoryKind::FigureEight,
+            Trajectory::Lemniscate { .. } => TrajectoryKind::Lemniscate,
+        }
+    }
+
+    /// In the order of the Python constructors' arguments, which is also
+    /// the Rust constructors' order with pairs and triples spread out.
+    fn params(&self) -> Params<'_, T> {
+        use Allowed::{Finite, Positive};
+        let s = Value::Scalar;
+        match *self {
+            Trajectory::Constant { start, v, w } => Params::of([
+                param("v", s(v), Finite),
+                param("w", s(w), Finite),
+                param(
+                    "start",
+                    Value::Triple([start[0], start[1], start[2]]),
+                    Finite,
+                ),
+            ]),
+            Trajectory::Circle {
+                cx,
+                cy,
+                radius,
+                speed,
+                phase,
+                dir,
+            } => Params::of([
+                param("radius", s(radius), Positive),
+                param("speed", s(speed), Finite),
+                param("center", Value::Pair([cx, cy]), Finite),
+                param("phase", s(phase), Finite),
+                param("clockwise", Value::Flag(dir < T::ZERO), Allowed::Flag),
+            ]),
+            Trajectory::FigureEight {
+                cx,
+                cy,
+                ax,
+                ay,
+                period,
+            } => Params::of([
+                param("center", Value::Pair([cx, cy]), Finite),
+                param("amplitude", Value::Pair([ax, ay]), Positive),
+                param("period", s(period), Positive),
+            ]),
+            Trajectory::Lemniscate { cx, cy, a, period } => Params::of([
+                param("a", s(a), Positive),
+                param("period", s(period), Positive),
+                param("center", Value::Pair([cx, cy]), Finite),
+            ]),
+        }
+    }
+
+    fn from_params(kind: TrajectoryKind, values: &[Option<Value<'_, T>>]) -> Result<Self, Error> {
+        match kind {
+            TrajectoryKind::Constant => {
+                let a = Args::new(values, 3)?;
+                let [x, y, th] = a.triple(2, "start")?;
+                Trajectory::constant(a.scalar(0, "v")?, a.scalar(1, "w")?, Pose::new(x, y, th))
+            }
+            TrajectoryKind::Circle => {
+                let a = Args::new(values, 5)?;
+                let [cx, cy] = a.pair(2, "center")?;
+                let (radius, speed) = (a.scalar(0, "radius")?, a.scalar(1, "speed")?);
+                let (phase, cw) = (a.scalar(3, "phase")?, a.flag(4, "clockwise")?);
+                Trajectory::circle(radius, speed, cx, cy, phase, cw)
+            }
+            TrajectoryKind::FigureEight => {
+                let a = Args::new(values, 3)?;
+                let [cx, cy] = a.pair(0, "center")?;
+                let [ax, ay] = a.pair(1, "amplitude")?;
+                Trajectory::figure_eight(cx, cy, ax, ay, a.scalar(2, "period")?)
+            }
+            TrajectoryKind::Lemniscate => {
+                let a = Args::new(values, 3)?;
+                let [cx, cy] = a.pair(2, "center")?;
+                Trajectory::lemniscate(a.scalar(0, "a")?, a.scalar(1, "period")?, cx, cy)
             }
         }
     }

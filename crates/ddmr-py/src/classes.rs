@@ -6,8 +6,10 @@
 use crate::args::{finite, finite_n, finite_out, flag, real};
 use crate::errors::IntoPy;
 use crate::sampled::Kind;
+use ddmr_core::descriptor::{Describe, KindName, Params, Value};
 use ddmr_core::{
-    gains, Gains as CoreGains, Pose, Robot as CoreRobot, Trajectory as CoreTrajectory,
+    gains, Gains as CoreGains, GainsKind, LawKind, Pose, Robot as CoreRobot,
+    Trajectory as CoreTrajectory, TrajectoryKind,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -20,6 +22,67 @@ fn call_repr(class: &str, kind: &str, params: &Bound<'_, PyDict>) -> PyResult<St
     }
     Ok(format!("{class}.{kind}({})", args.join(", ")))
 }
+
+/// A descriptor's parameters as a dict, by the constructor's argument
+/// names: pairs and triples as tuples, K as its two rows, a gain form as a
+/// `Gains`, an LTV table spread into its grid and gains.
+fn params_dict<'py>(py: Python<'py>, params: &Params<'_, f64>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    for p in params.iter() {
+        match p.value {
+            Value::Scalar(x) => d.set_item(p.name, x)?,
+            Value::Pair([x, y]) => d.set_item(p.name, (x, y))?,
+            Value::Triple([x, y, z]) => d.set_item(p.name, (x, y, z))?,
+            Value::Flag(b) => d.set_item(p.name, b)?,
+            Value::Matrix(k) => {
+                let rows = [
+                    [k[(0, 0)], k[(0, 1)], k[(0, 2)]],
+                    [k[(1, 0)], k[(1, 1)], k[(1, 2)]],
+                ];
+                d.set_item(p.name, rows)?;
+            }
+            Value::Gains(g) => d.set_item(p.name, Gains(*g))?,
+            Value::GainTable(t) => crate::ltv::table_params(&d, t)?,
+        }
+    }
+    Ok(d)
+}
+
+/// The names of a family's kinds, as the core lists them.
+fn kind_names<K: KindName>() -> Vec<&'static str> {
+    K::ALL.iter().map(|k| k.name()).collect()
+}
+
+/// law_kinds() -> list[str]
+///
+/// Every kind of Law the core has (Law.kind's values), in its order.
+#[pyfunction]
+fn law_kinds() -> Vec<&'static str> {
+    kind_names::<LawKind>()
+}
+
+/// gain_kinds() -> list[str]
+///
+/// Every form of Gains the core has (Gains.kind's values), in its order.
+#[pyfunction]
+fn gain_kinds() -> Vec<&'static str> {
+    kind_names::<GainsKind>()
+}
+
+/// trajectory_kinds() -> list[str]
+///
+/// Every kind of Trajectory (Trajectory.kind's values): the core's analytic
+/// kinds, in its order, then "sampled" (a path from data).
+#[pyfunction]
+fn trajectory_kinds() -> Vec<&'static str> {
+    let mut k = kind_names::<TrajectoryKind>();
+    k.push(SAMPLED);
+    k
+}
+
+/// The kind of a trajectory from data, which is the core's `sampled::Path`
+/// rather than a variant of its analytic `Trajectory`.
+const SAMPLED: &str = "sampled";
 
 /// A differential-drive robot: two driven wheels on one axle.
 ///
@@ -198,38 +261,13 @@ impl Gains {
     /// The form's name, as the constructor that built it.
     #[getter]
     fn kind(&self) -> &'static str {
-        match self.0 {
-            CoreGains::Explicit(_) => "explicit",
-            CoreGains::PolePlacement { .. } => "pole_placement",
-            CoreGains::Scheduled { .. } => "scheduled",
-        }
+        self.0.kind().name()
     }
 
     /// The stored parameters, by the constructor's argument names.
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        match self.0 {
-            CoreGains::Explicit(k) => {
-                d.set_item("k1", k.k1)?;
-                d.set_item("k2", k.k2)?;
-                d.set_item("k3", k.k3)?;
-            }
-            CoreGains::PolePlacement {
-                zeta,
-                omega_n,
-                v_min,
-            } => {
-                d.set_item("zeta", zeta)?;
-                d.set_item("omega_n", omega_n)?;
-                d.set_item("v_min", v_min)?;
-            }
-            CoreGains::Scheduled { zeta, g } => {
-                d.set_item("zeta", zeta)?;
-                d.set_item("g", g)?;
-            }
-        }
-        Ok(d)
+        params_dict(py, &self.0.params())
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
@@ -354,66 +392,23 @@ impl Trajectory {
     /// The form's name, as the constructor that built it.
     #[getter]
     fn kind(&self) -> &'static str {
-        let Kind::Analytic(a) = &self.0 else {
-            return "sampled";
-        };
-        match a {
-            CoreTrajectory::Constant { .. } => "constant",
-            CoreTrajectory::Circle { .. } => "circle",
-            CoreTrajectory::FigureEight { .. } => "figure_eight",
-            CoreTrajectory::Lemniscate { .. } => "lemniscate",
+        match &self.0 {
+            Kind::Analytic(a) => a.kind().name(),
+            Kind::Sampled(_) => SAMPLED,
         }
     }
 
     /// The stored parameters, by the constructor's argument names.
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        let a = match &self.0 {
-            Kind::Analytic(a) => *a,
+        match &self.0 {
+            Kind::Analytic(a) => params_dict(py, &a.params()),
             Kind::Sampled(s) => {
+                let d = PyDict::new(py);
                 crate::sampled::sampled_params(&d, s)?;
-                return Ok(d);
-            }
-        };
-        match a {
-            CoreTrajectory::Constant { start, v, w } => {
-                d.set_item("v", v)?;
-                d.set_item("w", w)?;
-                d.set_item("start", (start[0], start[1], start[2]))?;
-            }
-            CoreTrajectory::Circle {
-                cx,
-                cy,
-                radius,
-                speed,
-                phase,
-                dir,
-            } => {
-                d.set_item("radius", radius)?;
-                d.set_item("speed", speed)?;
-                d.set_item("center", (cx, cy))?;
-                d.set_item("phase", phase)?;
-                d.set_item("clockwise", dir < 0.0)?;
-            }
-            CoreTrajectory::FigureEight {
-                cx,
-                cy,
-                ax,
-                ay,
-                period,
-            } => {
-                d.set_item("center", (cx, cy))?;
-                d.set_item("amplitude", (ax, ay))?;
-                d.set_item("period", period)?;
-            }
-            CoreTrajectory::Lemniscate { cx, cy, a, period } => {
-                d.set_item("a", a)?;
-                d.set_item("period", period)?;
-                d.set_item("center", (cx, cy))?;
+                Ok(d)
             }
         }
-        Ok(d)
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
@@ -511,40 +506,13 @@ impl Law {
     /// The form's name, as the constructor that built it.
     #[getter]
     fn kind(&self) -> &'static str {
-        match self.0 {
-            ddmr_core::Law::Linear(_) => "linear",
-            ddmr_core::Law::Kanayama { .. } => "kanayama",
-            ddmr_core::Law::Ramsete { .. } => "ramsete",
-            ddmr_core::Law::MatrixGain(_) => "matrix_gain",
-            ddmr_core::Law::Ltv(_) => "ltv",
-        }
+        self.0.kind().name()
     }
 
     /// The stored parameters, by the constructor's argument names.
     #[getter]
     fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let d = PyDict::new(py);
-        match self.0 {
-            ddmr_core::Law::Linear(g) => d.set_item("gains", Gains(g))?,
-            ddmr_core::Law::Kanayama { kx, ky, kth } => {
-                d.set_item("kx", kx)?;
-                d.set_item("ky", ky)?;
-                d.set_item("kth", kth)?;
-            }
-            ddmr_core::Law::Ramsete { b, zeta } => {
-                d.set_item("b", b)?;
-                d.set_item("zeta", zeta)?;
-            }
-            ddmr_core::Law::MatrixGain(k) => {
-                let rows = [
-                    [k[(0, 0)], k[(0, 1)], k[(0, 2)]],
-                    [k[(1, 0)], k[(1, 1)], k[(1, 2)]],
-                ];
-                d.set_item("K", rows)?;
-            }
-            ddmr_core::Law::Ltv(table) => crate::ltv::table_params(&d, &table)?,
-        }
-        Ok(d)
+        params_dict(py, &self.0.params())
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
@@ -576,5 +544,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Gains>()?;
     m.add_class::<Trajectory>()?;
     m.add_class::<Law>()?;
+    m.add_function(wrap_pyfunction!(law_kinds, m)?)?;
+    m.add_function(wrap_pyfunction!(gain_kinds, m)?)?;
+    m.add_function(wrap_pyfunction!(trajectory_kinds, m)?)?;
     Ok(())
 }

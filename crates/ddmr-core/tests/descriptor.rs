@@ -1,0 +1,143 @@
+//! The descriptors tell the truth: every kind has one, the parameters give
+//! the value back through its constructor, and each stated range is the
+//! range that constructor enforces.
+
+use ddmr_core::descriptor::{Allowed, Describe, KindName, Value, MAX_PARAMS};
+use ddmr_core::ltv::{Axis, GainTable};
+use ddmr_core::{Error, Gains, Law, Pose, Trajectory};
+use nalgebra::Matrix2x3;
+
+fn gains() -> [Gains<f64>; 3] {
+    [
+        Gains::explicit(2.4, 0.8, 2.4).unwrap(),
+        Gains::pole_placement_with_guard(0.6, 2.0, 1e-3).unwrap(),
+        Gains::scheduled(0.9, 85.0).unwrap(),
+    ]
+}
+
+fn table() -> GainTable<f64> {
+    let k = [Matrix2x3::new(1.0, 0.0, 0.0, 0.0, 2.0, 3.0); 4];
+    let axis = |start, n| Axis {
+        start,
+        step: 0.1,
+        n,
+    };
+    GainTable::new(axis(-0.2, 2), axis(-1.0, 2), &k).unwrap()
+}
+
+fn laws() -> [Law<f64>; 5] {
+    [
+        Law::Linear(gains()[1]),
+        Law::kanayama(10.0, 64.0, 16.0).unwrap(),
+        Law::ramsete(2.0, 0.7).unwrap(),
+        Law::matrix_gain(Matrix2x3::new(1.5, 0.3, -0.2, 0.1, 4.0, 2.5)).unwrap(),
+        Law::Ltv(table()),
+    ]
+}
+
+fn trajectories() -> [Trajectory<f64>; 4] {
+    [
+        Trajectory::constant(0.1, -0.2, Pose::new(1.0, 2.0, 0.5)).unwrap(),
+        Trajectory::circle(1.5, -0.2, 0.3, -0.4, 0.7, true).unwrap(),
+        Trajectory::figure_eight(1.1, 0.9, 0.7, 0.5, 30.0).unwrap(),
+        Trajectory::lemniscate(1.0, 40.0, 0.2, -0.1).unwrap(),
+    ]
+}
+
+/// Every kind of the family occurs among `samples` (a new kind without a
+/// sample here fails), and each sample comes back from its own parameters.
+fn complete_and_round_trips<D: Describe<f64> + PartialEq + core::fmt::Debug>(samples: &[D]) {
+    let kinds: Vec<_> = samples.iter().map(Describe::kind).collect();
+    for k in <D::Kind as KindName>::ALL {
+        assert!(kinds.contains(k), "no sample of kind {}", k.name());
+        assert_eq!(<D::Kind as KindName>::from_name(k.name()), Some(*k));
+    }
+    for s in samples {
+        let p = s.params();
+        assert!(p.len() <= MAX_PARAMS);
+        let names: Vec<_> = p.iter().map(|p| p.name).collect();
+        let mut unique = names.clone();
+        unique.dedup();
+        assert_eq!(names, unique, "repeated parameter name");
+        assert_eq!(D::from_params(s.kind(), &p.values()).as_ref(), Ok(s));
+    }
+}
+
+#[test]
+fn every_kind_is_described_and_rebuilt_from_its_params() {
+    complete_and_round_trips(&gains());
+    complete_and_round_trips(&laws());
+    complete_and_round_trips(&trajectories());
+}
+
+/// A value just outside `allowed` (for each component of a pair or triple).
+fn outside(allowed: Allowed) -> Option<f64> {
+    match allowed {
+        Allowed::Finite => Some(f64::NAN),
+        Allowed::Positive => Some(0.0),
+        Allowed::Damping => Some(1.0 + f64::EPSILON),
+        Allowed::Flag | Allowed::Gains | Allowed::GainTable => None,
+    }
+}
+
+/// Each number parameter, set just outside its stated range, is refused by
+/// the constructor with that range's words and the parameter's name (a
+/// pair's or triple's component as `name.x`, `name.y`, `name.theta`).
+fn ranges_are_enforced<D: Describe<f64>>(samples: &[D]) {
+    for s in samples {
+        let p = s.params();
+        for (i, param) in p.iter().enumerate() {
+            let Some(bad) = outside(param.allowed) else {
+                continue;
+            };
+            let variants: Vec<Value<'_, f64>> = match param.value {
+                Value::Scalar(_) => vec![Value::Scalar(bad)],
+                Value::Pair([x, y]) => vec![Value::Pair([bad, y]), Value::Pair([x, bad])],
+                Value::Triple([x, y, t]) => vec![
+                    Value::Triple([bad, y, t]),
+                    Value::Triple([x, bad, t]),
+                    Value::Triple([x, y, bad]),
+                ],
+                Value::Matrix(_) => continue, // checked in laws.rs (every entry finite)
+                _ => unreachable!("a number parameter"),
+            };
+            for v in variants {
+                let mut values = p.values();
+                values[i] = Some(v);
+                match D::from_params(s.kind(), &values) {
+                    Err(Error::InvalidParameter { name, allowed, .. }) => {
+                        assert!(name.starts_with(param.name), "{name} for {}", param.name);
+                        assert_eq!(allowed, param.allowed.words(), "{name}");
+                    }
+                    other => panic!("{} = {bad}: {:?}", param.name, other.is_ok()),
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn stated_ranges_are_the_constructors_ranges() {
+    ranges_are_enforced(&gains());
+    ranges_are_enforced(&laws());
+    ranges_are_enforced(&trajectories());
+}
+
+#[test]
+fn a_list_for_another_kind_is_refused_by_name() {
+    let circle = trajectories()[1];
+    let err = Trajectory::from_params(
+        ddmr_core::TrajectoryKind::Constant,
+        &circle.params().values(),
+    );
+    assert!(matches!(
+        err,
+        Err(Error::InvalidParameter { name: "params", .. })
+    ));
+    let lemniscate = trajectories()[3];
+    let err = Trajectory::from_params(
+        ddmr_core::TrajectoryKind::FigureEight,
+        &lemniscate.params().values(),
+    );
+    assert!(matches!(err, Err(Error::InvalidParameter { .. })));
+}
