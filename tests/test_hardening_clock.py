@@ -94,22 +94,15 @@ def test_a_line_is_limited_only_by_float32_resolution_of_its_position():
     assert abs(float(got[0, 0]) - truth) <= truth * 2.0**-24
 
 
-def random_trajectory(draw) -> object:
-    kind = draw(st.sampled_from(["constant", "circle", "figure_eight", "lemniscate"]))
-    num = st.floats(-3, 3, allow_nan=False, width=32)
-    pos = st.floats(0.0625, 5, allow_nan=False, width=32)
-    if kind == "constant":
-        return trajectories.constant(draw(num), draw(num), start=(draw(num), draw(num), draw(num)))
-    if kind == "circle":
-        return trajectories.circle(draw(pos), draw(num), (draw(num), draw(num)), draw(num))
-    if kind == "figure_eight":
-        return trajectories.figure_eight(draw(pos) * 20, (draw(num), draw(num)), draw(pos))
-    return trajectories.lemniscate(draw(pos), draw(pos) * 20, (draw(num), draw(num)))
+#: Every analytic kind the core has, from its registry entry's strategy.
+ANALYTIC = st.one_of(
+    *(f.strategy() for k, f in trajectories.FAMILIES.items() if k in parity.ANALYTIC_KINDS)
+)
 
 
 @st.composite
 def clock_case(draw):
-    traj = random_trajectory(draw)
+    traj = draw(ANALYTIC)
     k = draw(st.lists(st.integers(0, 2 * K30), min_size=1, max_size=20))
     return traj, clock(np.array(k, dtype=np.uint64))
 

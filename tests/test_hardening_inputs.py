@@ -23,7 +23,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import ddmr
-from ddmr import controllers, trajectories
+from ddmr import controllers, parity, trajectories
 from ddmr.can.odometry import odometry_track
 from ddmr.experiments.batch import Encoders, Run, run_batch
 
@@ -116,18 +116,8 @@ ROBOTS = st.builds(ddmr.Robot, floats(0.01, 0.5), floats(0.02, 1.0), st.none() |
 GAIN_FORMS = st.sampled_from(
     [GAINS, ddmr.Gains.explicit(1.0, 2.0, 3.0), ddmr.Gains.scheduled(0.7, 1.0)]
 )
-LAWS = GAIN_FORMS | st.sampled_from(
-    [controllers.kanayama(), controllers.ramsete(), controllers.matrix_gain([[1, 0, 0], [0, 2, 3]])]
-)
-TRAJECTORIES = st.sampled_from(
-    [
-        REF,
-        trajectories.circle(1.0, 0.2),
-        trajectories.lemniscate(1.0, 40.0),
-        trajectories.constant(0.1, 0.05),
-        trajectories.line(0.2, 1.0, (1.0, 2.0)),
-    ]
-)
+LAWS = GAIN_FORMS | st.sampled_from(list(parity.standard_laws().values()))
+TRAJECTORIES = st.sampled_from([REF, *(t for t, _ in parity.standard_trajectories().values())])
 ENCODERS = st.builds(Encoders, floats(1, 1e5), floats(0, 3), st.integers(0, 2**64 - 1))
 NOT_A_CLASS = st.sampled_from([None, "x", 1.0, (1, 2, 3), object()])
 BAD_ROBOT_NUMBER = BAD_SCALAR | below(0.0)

@@ -111,7 +111,7 @@ def test_whole_runs_are_bit_identical_to_the_reference(dtype: str) -> None:
 def test_random_steps_are_bit_identical_to_the_reference(dtype: str) -> None:
     rng = np.random.default_rng(11)
     for _ in range(30):
-        law = parity.cases.random_ltv(rng)
+        law = ddmr.laws.FAMILIES["ltv"].random(rng)
         t = np.dtype(dtype).type
         e = rng.uniform(-1, 1, (400, 3)).astype(t)
         v_r = rng.uniform(-1.5, 1.5, 400).astype(t)

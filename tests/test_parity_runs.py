@@ -24,21 +24,12 @@ STEPS = 60_000
 @pytest.mark.parametrize("dtype", ["float64", "float32"])
 def test_every_trajectory_and_law_is_bit_identical_for_60000_steps(dtype):
     runs = parity.standard_runs(duration=STEPS * 0.01, dt=0.01)
-    assert {n.split("/")[0] for n, _ in runs} == {
-        "arc",
-        "line",
-        "circle",
-        "figure_eight",
-        "lemniscate",
+    # Every kind with standard instances is in the matrix (tests/test_registries.py).
+    kinds = {(r.trajectory.kind, ddmr.laws.kind_of(r.law)) for _, r in runs}
+    assert {t for t, _ in kinds} == {
+        k for k, f in ddmr.trajectories.FAMILIES.items() if f.standard()
     }
-    assert {n.split("/")[1] for n, _ in runs} == {
-        "explicit",
-        "pole_placement",
-        "scheduled",
-        "kanayama",
-        "ramsete",
-        "matrix_gain",
-    }
+    assert {law for _, law in kinds} == {k for k, f in ddmr.laws.FAMILIES.items() if f.standard()}
     results = parity.check_runs(runs, dtype)
     for c in results:
         assert c.steps == STEPS + 1, c

@@ -86,37 +86,13 @@ zetas = st.floats(1e-3, 1.0)
 robots = st.builds(
     ddmr.Robot, pos | any_pos, pos | any_pos, st.none() | st.floats(1e-2, 100.0) | any_pos
 )
-gains = st.one_of(
-    st.builds(ddmr.Gains.explicit, pos, pos, pos),
-    st.builds(ddmr.Gains.pole_placement, zetas, pos, st.floats(1e-9, 1.0)),
-    st.builds(ddmr.Gains.scheduled, zetas, pos | any_pos),
-)
-matrices = st.lists(st.floats(-1e3, 1e3), min_size=6, max_size=6).map(lambda k: [k[:3], k[3:]])
-laws = st.one_of(
-    gains,
-    st.builds(ddmr.controllers.kanayama, pos, pos, pos | any_pos),
-    st.builds(ddmr.controllers.ramsete, pos | any_pos, zetas),
-    st.builds(ddmr.controllers.matrix_gain, matrices),
-)
 coords = st.floats(-100, 100)
-xy = st.tuples(coords, coords)
-t_ = ddmr.trajectories
-# Headings and phases beyond ±2π on purpose (the core must wrap them): the
-# binding's constructors, which do not warn about degrees as ddmr.trajectories does.
-T_ = ddmr.Trajectory
+# Every kind of the core, from the registries (a new kind is drawn here as
+# soon as it has an entry, which tests/test_registries.py demands).
+gains = st.one_of(*(f.strategy() for f in ddmr.laws.GAIN_FORMS.values()))
+laws = st.one_of(*(f.strategy() for f in ddmr.laws.FAMILIES.values()))
 trajectories = st.one_of(
-    st.builds(T_.constant, st.floats(-5, 5), st.floats(-5, 5), st.tuples(coords, coords, coords)),
-    st.builds(T_.line, st.floats(-5, 5), st.floats(-10, 10), xy),
-    st.builds(
-        T_.circle, st.floats(1e-2, 100), st.floats(-5, 5), xy, st.floats(-10, 10), st.booleans()
-    ),
-    st.builds(
-        t_.figure_eight,
-        st.floats(0.5, 1e3),
-        xy,
-        st.tuples(st.floats(1e-2, 10), st.floats(1e-2, 10)),
-    ),
-    st.builds(t_.lemniscate, st.floats(1e-2, 10), st.floats(0.5, 1e3), xy),
+    *(f.strategy() for k, f in ddmr.trajectories.FAMILIES.items() if k in parity.ANALYTIC_KINDS)
 )
 
 
@@ -300,8 +276,8 @@ def test_random_rows_of_every_primitive(dtype, seed):
     rng = np.random.default_rng(seed)
     cases = parity.random_cases(rng, 2000, dtype)
     assert {name for name, _ in cases} == set(parity.PRIMITIVES)
-    kinds = [kw["law"].kind for name, kw in cases if name == "law_command"]
-    assert kinds[1:] == ["kanayama", "ramsete", "matrix_gain", "ltv"]  # kinds[0]: a gain form
+    kinds = [ddmr.laws.kind_of(kw["law"]) for name, kw in cases if name == "law_command"]
+    assert kinds == ddmr._core.law_kinds()
     for name, kwargs in cases:
         c = parity.check_primitive(name, dtype, **kwargs)
         assert c.steps == 2000, c

@@ -12,13 +12,27 @@ is discretised for the loop's own period.
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 from ddmr import _core, controllers
 from ddmr._core import Gains
+from ddmr._prose import phrase
 
-__all__ = ["LAWS", "LawSpec", "build_law", "law_name"]
+__all__ = [
+    "FAMILIES",
+    "GAIN_FORMS",
+    "LAWS",
+    "STANDARD_K",
+    "Family",
+    "LawSpec",
+    "build_law",
+    "describe",
+    "kind_of",
+    "law_name",
+]
 
 
 @dataclass(frozen=True)
@@ -98,3 +112,198 @@ def build_law(name: str, params: Mapping[str, Any] | None = None, dt: float = _c
         if n != "K" and (isinstance(v, bool) or not isinstance(v, (int, float))):
             raise ValueError(f"{n} must be a number, got {v!r}")
     return spec.build(params, dt)
+
+
+# --- one entry per kind of the core: instances for parity, tests and prose --------------
+#
+# The core lists its kinds (``_core.law_kinds()``, ``_core.gain_kinds()``);
+# ``tests/test_registries.py`` fails when one of them has no entry here. Each
+# entry gives the parity matrix its standard instances, ``ddmr parity`` its
+# random ones, the tests a hypothesis strategy, and ``ddmr compare`` the
+# words for an instance (from its own ``params``, so prose cannot drift).
+
+
+@dataclass(frozen=True)
+class Family:
+    """How to get instances of one kind, and how to say what an instance is.
+
+    ``standard`` names the instances of the parity matrix (empty: the kind
+    is checked by random cases only); ``random`` draws one from a NumPy
+    generator; ``strategy`` builds a hypothesis strategy (hypothesis, a test
+    dependency, is imported only when it is called); ``title`` and
+    ``symbols`` (parameter → symbol, unit) give :func:`describe` its words.
+    """
+
+    kind: str
+    title: str
+    standard: Callable[[], dict[str, Any]]
+    random: Callable[[np.random.Generator], Any]
+    strategy: Callable[[], Any]
+    symbols: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+
+
+def _uniform(rng: np.random.Generator, lo: float, hi: float, n: int | None = None) -> Any:
+    return rng.uniform(lo, hi) if n is None else [float(x) for x in rng.uniform(lo, hi, n)]
+
+
+def _st() -> Any:
+    from hypothesis import strategies as st  # a test dependency (ddmr[dev])
+
+    return st
+
+
+def _positive() -> Any:
+    # Ordinary gains, and huge or tiny ones that may fail validation in f32.
+    st = _st()
+    return st.floats(1e-3, 1e3) | st.floats(min_value=1e-300, max_value=1e300)
+
+
+def _damping() -> Any:
+    return _st().floats(1e-3, 1.0)
+
+
+#: The matrix gain of the standard runs: every entry non-zero, so that each
+#: product and both sums of a row of K·e show in the bits.
+STANDARD_K = ((1.5, 0.3, -0.2), (0.1, 4.0, 2.5))
+
+_Z = ("ζ", "")
+
+#: The paper's gain forms, by ``Gains.kind``.
+GAIN_FORMS: dict[str, Family] = {
+    "explicit": Family(
+        "explicit",
+        "the paper's law with fixed gains",
+        lambda: {"explicit": Gains.explicit(2.4, 0.8, 2.4)},
+        lambda rng: Gains.explicit(*_uniform(rng, 0.01, 50.0, 3)),
+        lambda: _st().builds(Gains.explicit, *[_st().floats(1e-3, 1e3)] * 3),
+        {"k1": ("k1", ""), "k2": ("k2", ""), "k3": ("k3", "")},
+    ),
+    "pole_placement": Family(
+        "pole_placement",
+        "the paper's law with eq. (17) gains",
+        lambda: {"pole_placement": Gains.pole_placement(0.6, 2.0)},
+        lambda rng: Gains.pole_placement(
+            float(rng.uniform(0.05, 1.0)),
+            float(rng.uniform(0.1, 10.0)),
+            float(rng.uniform(1e-6, 0.1)),
+        ),
+        lambda: _st().builds(
+            Gains.pole_placement, _damping(), _st().floats(1e-3, 1e3), _st().floats(1e-9, 1.0)
+        ),
+        {"zeta": _Z, "omega_n": ("ω_n", "")},
+    ),
+    "scheduled": Family(
+        "scheduled",
+        "the paper's law with Klančar's scheduled gains",
+        lambda: {"scheduled": Gains.scheduled(0.9, 85.0)},
+        lambda rng: Gains.scheduled(float(rng.uniform(0.05, 1.0)), float(rng.uniform(0.1, 200.0))),
+        lambda: _st().builds(Gains.scheduled, _damping(), _positive()),
+        {"zeta": _Z, "g": ("g", "")},
+    ),
+}
+
+
+def _random_gains(rng: np.random.Generator) -> Any:
+    form = list(GAIN_FORMS.values())[int(rng.integers(len(GAIN_FORMS)))]
+    return form.random(rng)
+
+
+def _random_ltv(rng: np.random.Generator) -> Any:
+    """An LTV law over a random grid with random finite gains.
+
+    Parity checks the interpolation's arithmetic, which does not care
+    whether K solves a Riccati equation, so no SciPy is needed here.
+    """
+    nv = int(rng.integers(1, 17))
+    nw = int(rng.integers(1, 64 // nv + 1))
+    k = rng.uniform(-20.0, 20.0, (nv * nw, 2, 3)).tolist()
+    v0, w0 = float(rng.uniform(-1.0, 0.0)), float(rng.uniform(-2.0, 0.0))
+    dv, dw = float(rng.uniform(0.005, 0.2)), float(rng.uniform(0.05, 1.0))
+    return _core.law_ltv(v0, dv, nv, w0, dw, nw, k)
+
+
+def _ltv_strategy() -> Any:
+    st = _st()
+
+    @st.composite
+    def table(draw: Any) -> Any:
+        nv = draw(st.integers(1, 16))
+        nw = draw(st.integers(1, 64 // nv))
+        entry = st.floats(-1e3, 1e3)
+        k = draw(st.lists(entry, min_size=6 * nv * nw, max_size=6 * nv * nw))
+        mats = [[k[6 * i : 6 * i + 3], k[6 * i + 3 : 6 * i + 6]] for i in range(nv * nw)]
+        v0, w0 = draw(st.floats(-2, 0)), draw(st.floats(-4, 0))
+        dv, dw = draw(st.floats(1e-3, 1.0)), draw(st.floats(1e-2, 2.0))
+        return _core.law_ltv(v0, dv, nv, w0, dw, nw, mats)
+
+    return table()
+
+
+def _matrices() -> Any:
+    st = _st()
+    return st.lists(st.floats(-1e3, 1e3), min_size=6, max_size=6).map(lambda k: [k[:3], k[3:]])
+
+
+#: Every kind of ``ddmr.Law``, by ``Law.kind``; a ``Gains`` is the linear law.
+FAMILIES: dict[str, Family] = {
+    "linear": Family(
+        "linear",
+        "the paper's law",
+        lambda: {k: v for f in GAIN_FORMS.values() for k, v in f.standard().items()},
+        _random_gains,
+        lambda: _st().one_of(*(f.strategy() for f in GAIN_FORMS.values())),
+    ),
+    "kanayama": Family(
+        "kanayama",
+        "Kanayama et al.",
+        lambda: {"kanayama": controllers.kanayama(10.0, 64.0, 16.0)},
+        lambda rng: controllers.kanayama(*_uniform(rng, 0.1, 100.0, 3)),
+        lambda: _st().builds(
+            controllers.kanayama, _st().floats(1e-3, 1e3), _st().floats(1e-3, 1e3), _positive()
+        ),
+        {"kx": ("Kx", ""), "ky": ("Ky", ""), "kth": ("Kθ", "")},
+    ),
+    "ramsete": Family(
+        "ramsete",
+        "RAMSETE",
+        lambda: {"ramsete": controllers.ramsete(2.0, 0.7)},
+        lambda rng: controllers.ramsete(
+            float(rng.uniform(0.1, 50.0)), float(rng.uniform(0.05, 1.0))
+        ),
+        lambda: _st().builds(controllers.ramsete, _positive(), _damping()),
+        {"b": ("b", ""), "zeta": _Z},
+    ),
+    "matrix_gain": Family(
+        "matrix_gain",
+        "the paper's law with a fixed 2×3 K",
+        lambda: {"matrix_gain": controllers.matrix_gain(STANDARD_K)},
+        lambda rng: controllers.matrix_gain(rng.uniform(-10.0, 10.0, (2, 3))),
+        lambda: _st().builds(controllers.matrix_gain, _matrices()),
+    ),
+    # Not in the parity matrix: a standard LTV table would be SciPy's
+    # Riccati solution, whose last bits are SciPy's and the CPU's, not ours.
+    # Random tables check the interpolation's arithmetic instead.
+    "ltv": Family(
+        "ltv",
+        "the LTV unicycle law",
+        dict,
+        _random_ltv,
+        _ltv_strategy,
+    ),
+}
+
+
+def kind_of(law: Any) -> str:
+    """The core's kind of ``law``: a ``Gains`` is the paper's (linear) law."""
+    return "linear" if isinstance(law, Gains) else str(law.kind)
+
+
+def describe(law: Any) -> str:
+    """What ``law`` is, in words, from its own parameters (``Gains`` by its form)."""
+    if isinstance(law, Gains):
+        family = GAIN_FORMS[law.kind]
+    elif law.kind == "linear":
+        return describe(law.params["gains"])
+    else:
+        family = FAMILIES[law.kind]
+    return phrase(family.title, family.symbols, law.params)

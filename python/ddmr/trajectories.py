@@ -11,7 +11,9 @@ from __future__ import annotations
 import math
 import numbers
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -19,15 +21,20 @@ from numpy.typing import ArrayLike, NDArray
 from ddmr import _core
 from ddmr._args import finite_tuple, flag, positive, radians
 from ddmr._core import Robot, Trajectory
+from ddmr._prose import phrase
 
 __all__ = [
+    "FAMILIES",
+    "Family",
     "circle",
     "constant",
+    "describe",
     "figure_eight",
     "from_csv",
     "klancar_figure_eight",
     "lemniscate",
     "line",
+    "random_walk",
     "sampled",
     "through_waypoints",
 ]
@@ -212,3 +219,171 @@ def from_csv(path: str | os.PathLike[str]) -> Trajectory:
     data = np.atleast_1d(data)
     opt = {c: data[c] for c in ("theta", "v", "w") if c in names}
     return sampled(data["t"], data["x"], data["y"], **opt)
+
+
+# --- one entry per kind of the core: instances for parity, tests and prose --------------
+#
+# The binding lists the kinds (``_core.trajectory_kinds()``);
+# ``tests/test_registries.py`` fails when one of them has no entry here.
+
+Pose = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Family:
+    """How to get trajectories of one kind, and how to say what one is.
+
+    ``standard`` names the parity matrix's instances, each with a start pose
+    that leaves something to correct (empty: random cases only); ``random``
+    draws one from a NumPy generator; ``strategy`` builds a hypothesis
+    strategy (hypothesis, a test dependency, is imported when it is called);
+    ``title`` and ``symbols`` (parameter → symbol, unit) give
+    :func:`describe` its words.
+    """
+
+    kind: str
+    title: str
+    standard: Callable[[], dict[str, tuple[Trajectory, Pose]]]
+    random: Callable[[np.random.Generator], Trajectory]
+    strategy: Callable[[], Any]
+    symbols: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+
+
+def _st() -> Any:
+    from hypothesis import strategies as st  # a test dependency (ddmr[dev])
+
+    return st
+
+
+def _u(rng: np.random.Generator, lo: float, hi: float) -> float:
+    return float(rng.uniform(lo, hi))
+
+
+def _xy(rng: np.random.Generator) -> tuple[float, float]:
+    return (_u(rng, -5, 5), _u(rng, -5, 5))
+
+
+def _coords() -> Any:
+    st = _st()
+    return st.tuples(st.floats(-100, 100), st.floats(-100, 100))
+
+
+# Headings and phases beyond ±2π on purpose (the core must wrap them): the
+# random instances use the binding's constructors, which do not warn about
+# degrees as the functions above do.
+
+
+def _random_constant(rng: np.random.Generator) -> Trajectory:
+    if rng.random() < 0.5:  # a line: ω = 0 exactly
+        return Trajectory.line(_u(rng, -1, 1), _u(rng, -4, 4), _xy(rng))
+    return Trajectory.constant(_u(rng, -1, 1), _u(rng, -2, 2), (*_xy(rng), _u(rng, -10, 10)))
+
+
+def _constant_strategy() -> Any:
+    st = _st()
+    c = st.floats(-100, 100)
+    return st.builds(
+        Trajectory.constant, st.floats(-5, 5), st.floats(-5, 5), st.tuples(c, c, c)
+    ) | (st.builds(Trajectory.line, st.floats(-5, 5), st.floats(-10, 10), _coords()))
+
+
+def random_walk(rng: np.random.Generator, m: int) -> tuple[NDArray, NDArray, NDArray]:
+    """Times and positions of a wandering robot (some repeated positions: standing still)."""
+    t = np.cumsum(rng.uniform(0.01, 0.5, m)) + rng.uniform(-10, 10)
+    steps = rng.normal(0.0, 0.2, (m, 2))
+    steps[rng.random(m) < 0.1] = 0.0
+    xy = np.cumsum(steps, axis=0) + rng.uniform(-5, 5, 2)
+    return t, xy[:, 0], xy[:, 1]
+
+
+def _random_sampled(rng: np.random.Generator) -> Trajectory:
+    """A sampled path with random columns (θ wandering beyond ±π)."""
+    m = int(rng.integers(2, 60))
+    t, x, y = random_walk(rng, m)
+    th = np.cumsum(rng.uniform(-1.0, 1.0, m)) + rng.uniform(-10, 10)
+    return _core.sampled_path(t, x, y, th, rng.uniform(-1, 1, m), rng.uniform(-2, 2, m))
+
+
+def _sampled_strategy() -> Any:
+    st = _st()
+
+    @st.composite
+    def path(draw: Any) -> Trajectory:
+        m = draw(st.integers(2, 40))
+        dt = draw(st.lists(st.floats(1e-3, 1.0), min_size=m, max_size=m))
+        col = lambda lo, hi: np.array(  # noqa: E731
+            draw(st.lists(st.floats(lo, hi), min_size=m, max_size=m))
+        )
+        t = np.cumsum(dt) + draw(st.floats(-10, 10))
+        return _core.sampled_path(
+            t, col(-10, 10), col(-10, 10), col(-20, 20), col(-1, 1), col(-2, 2)
+        )
+
+    return path()
+
+
+#: Every kind of ``ddmr.Trajectory``, by ``Trajectory.kind``.
+FAMILIES: dict[str, Family] = {
+    # The arc is the paper's scenario (v_r = 0.01 m/s: large pole-placement
+    # k2, saturation); the line is driven in reverse (sign(v_r) = −1).
+    "constant": Family(
+        "constant",
+        "a constant-(v_r, ω_r) arc",
+        lambda: {
+            "arc": (constant(0.01, 0.02, start=(0.0, 0.0, 0.0)), (0.0, 0.0, 0.78)),
+            "line": (line(-0.15, heading=0.3, start=(0.5, -0.2)), (0.0, 0.0, 0.0)),
+        },
+        _random_constant,
+        _constant_strategy,
+        {"v": ("v_r", "m/s"), "w": ("ω_r", "rad/s")},
+    ),
+    # Clockwise, starting almost backwards (|e3| near π).
+    "circle": Family(
+        "circle",
+        "a circle",
+        lambda: {"circle": (circle(1.0, 0.2, center=(0.0, 0.0), clockwise=True), (1.2, 0.1, 1.7))},
+        lambda rng: Trajectory.circle(
+            _u(rng, 0.1, 5), _u(rng, -1, 1), _xy(rng), _u(rng, -4, 4), bool(rng.random() < 0.5)
+        ),
+        lambda: _st().builds(
+            Trajectory.circle,
+            _st().floats(1e-2, 100),
+            _st().floats(-5, 5),
+            _coords(),
+            _st().floats(-10, 10),
+            _st().booleans(),
+        ),
+        {"radius": ("r", "m"), "speed": ("v", "m/s")},
+    ),
+    # Klančar's, faster than a Burger's wheels (saturation).
+    "figure_eight": Family(
+        "figure_eight",
+        "Klančar's figure-eight",
+        lambda: {"figure_eight": (figure_eight(period=30.0), (1.1, 0.8, 0.0))},
+        lambda rng: figure_eight(_u(rng, 5, 100), _xy(rng), (_u(rng, 0.1, 3), _u(rng, 0.1, 3))),
+        lambda: _st().builds(
+            figure_eight,
+            _st().floats(0.5, 1e3),
+            _coords(),
+            _st().tuples(_st().floats(1e-2, 10), _st().floats(1e-2, 10)),
+        ),
+        {"amplitude": ("half-extents", "m"), "period": ("period", "s")},
+    ),
+    "lemniscate": Family(
+        "lemniscate",
+        "a lemniscate of Gerono",
+        lambda: {"lemniscate": (lemniscate(1.0, period=40.0), (0.9, 0.1, 2.0))},
+        lambda rng: lemniscate(_u(rng, 0.1, 3), _u(rng, 5, 100), _xy(rng)),
+        lambda: _st().builds(lemniscate, _st().floats(1e-2, 10), _st().floats(0.5, 1e3), _coords()),
+        {"a": ("a", "m"), "period": ("period", "s")},
+    ),
+    # Not in the parity matrix (whose runs the QEMU firmware repeats from
+    # generated code, which holds no sample buffers); random paths instead.
+    "sampled": Family("sampled", "a path from samples", dict, _random_sampled, _sampled_strategy),
+}
+
+
+def describe(traj: Trajectory) -> str:
+    """``title (sym = value unit, ...)``: what ``traj`` is, from its own parameters."""
+    family = FAMILIES[traj.kind]
+    return phrase(family.title, family.symbols, traj.params)

@@ -18,7 +18,10 @@ Two kinds of checks, both used by ``ddmr parity`` and the test suites:
   :func:`ddmr.reference.simulate_many`, every array of the result.
 
 A new core function joins by adding a :class:`Primitive` (and a reference
-twin); a new controller joins by adding runs to :func:`standard_runs`.
+twin); a new law or trajectory joins through its registry entry
+(:data:`ddmr.laws.FAMILIES`, :data:`ddmr.trajectories.FAMILIES`), whose
+standard instances :func:`standard_runs` and the firmware's generated
+matrix take up.
 
 Modules: :mod:`~.compare` (the bitwise engine), :mod:`~.runs` (whole runs
 and digests), :mod:`~.standard` (the standard matrix), :mod:`~.primitives`
@@ -28,6 +31,7 @@ and digests), :mod:`~.standard` (the standard matrix), :mod:`~.primitives`
 from __future__ import annotations
 
 from ddmr.parity.cases import (
+    ANALYTIC_KINDS,
     LAW_KINDS,
     random_cases,
     random_gains,
@@ -55,6 +59,7 @@ from ddmr.parity.standard import (
 )
 
 __all__ = [
+    "ANALYTIC_KINDS",
     "DIGEST_FIELDS",
     "LAW_KINDS",
     "PRIMITIVES",

@@ -8,6 +8,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import ddmr
+from ddmr import laws, trajectories
 
 
 def _edge_values(dtype: str) -> NDArray:
@@ -38,90 +39,38 @@ def random_robot(rng: np.random.Generator) -> Any:
 
 def random_gains(rng: np.random.Generator) -> Any:
     """A random gain set of a random form."""
-    form = rng.integers(3)
-    if form == 0:
-        return ddmr.Gains.explicit(*(float(x) for x in rng.uniform(0.01, 50.0, 3)))
-    zeta = float(rng.uniform(0.05, 1.0))
-    if form == 1:
-        return ddmr.Gains.pole_placement(
-            zeta, float(rng.uniform(0.1, 10.0)), float(rng.uniform(1e-6, 0.1))
-        )
-    return ddmr.Gains.scheduled(zeta, float(rng.uniform(0.1, 200.0)))
+    forms = list(laws.GAIN_FORMS.values())
+    return forms[int(rng.integers(len(forms)))].random(rng)
 
 
-LAW_KINDS = ("linear", "kanayama", "ramsete", "matrix_gain", "ltv")
-
-
-def random_ltv(rng: np.random.Generator) -> Any:
-    """An LTV law over a random grid with random finite gains.
-
-    Parity checks the interpolation's arithmetic, which does not care
-    whether K solves a Riccati equation, so no SciPy is needed here.
-    """
-    nv = int(rng.integers(1, 17))
-    nw = int(rng.integers(1, 64 // nv + 1))
-    k = rng.uniform(-20.0, 20.0, (nv * nw, 2, 3)).tolist()
-    v0, w0 = float(rng.uniform(-1.0, 0.0)), float(rng.uniform(-2.0, 0.0))
-    dv, dw = float(rng.uniform(0.005, 0.2)), float(rng.uniform(0.05, 1.0))
-    return ddmr._core.law_ltv(v0, dv, nv, w0, dw, nw, k)
+#: Every kind of law the core has, in its order.
+LAW_KINDS = tuple(laws.FAMILIES)
 
 
 def random_law(rng: np.random.Generator, kind: int | None = None) -> Any:
-    """The paper's law with random gains, or another law (``LAW_KINDS[kind]``)."""
-    kind = rng.integers(len(LAW_KINDS)) if kind is None else kind
-    c = ddmr.controllers
-    if kind == 0:
-        return random_gains(rng)
-    if kind == 1:
-        return c.kanayama(*(float(x) for x in rng.uniform(0.1, 100.0, 3)))
-    if kind == 2:
-        return c.ramsete(float(rng.uniform(0.1, 50.0)), float(rng.uniform(0.05, 1.0)))
-    if kind == 4:
-        return random_ltv(rng)
-    return c.matrix_gain(rng.uniform(-10.0, 10.0, (2, 3)))
+    """A random law of a random kind, or of kind ``LAW_KINDS[kind]``."""
+    kind = int(rng.integers(len(LAW_KINDS))) if kind is None else kind
+    return laws.FAMILIES[LAW_KINDS[kind]].random(rng)
+
+
+#: Every analytic kind of trajectory (a sampled path has its own cases).
+ANALYTIC_KINDS = tuple(k for k in trajectories.FAMILIES if k != "sampled")
 
 
 def random_trajectory(rng: np.random.Generator) -> Any:
-    """A random trajectory of a random kind."""
-    t = ddmr.trajectories
-    u = lambda lo, hi: float(rng.uniform(lo, hi))  # noqa: E731
-    kind = rng.integers(5)
-    # Headings beyond ±2π on purpose: the binding's constructors, which do
-    # not warn about degrees as ddmr.trajectories does.
-    T = ddmr.Trajectory
-    if kind == 0:
-        return T.constant(u(-1, 1), u(-2, 2), (u(-5, 5), u(-5, 5), u(-10, 10)))
-    if kind == 1:
-        return T.line(u(-1, 1), u(-4, 4), (u(-5, 5), u(-5, 5)))
-    if kind == 2:
-        return T.circle(
-            u(0.1, 5), u(-1, 1), (u(-5, 5), u(-5, 5)), u(-4, 4), bool(rng.random() < 0.5)
-        )
-    if kind == 3:
-        return t.figure_eight(u(5, 100), (u(-5, 5), u(-5, 5)), (u(0.1, 3), u(0.1, 3)))
-    return t.lemniscate(u(0.1, 3), u(5, 100), (u(-5, 5), u(-5, 5)))
-
-
-def _random_walk(rng: np.random.Generator, m: int) -> tuple:
-    """Times and positions of a wandering robot (some repeated positions: standing still)."""
-    t = np.cumsum(rng.uniform(0.01, 0.5, m)) + rng.uniform(-10, 10)
-    steps = rng.normal(0.0, 0.2, (m, 2))
-    steps[rng.random(m) < 0.1] = 0.0
-    xy = np.cumsum(steps, axis=0) + rng.uniform(-5, 5, 2)
-    return t, xy[:, 0], xy[:, 1]
+    """A random analytic trajectory of a random kind."""
+    kind = ANALYTIC_KINDS[int(rng.integers(len(ANALYTIC_KINDS)))]
+    return trajectories.FAMILIES[kind].random(rng)
 
 
 def random_sampled(rng: np.random.Generator) -> Any:
     """A sampled path with random columns (θ wandering beyond ±π)."""
-    m = int(rng.integers(2, 60))
-    t, x, y = _random_walk(rng, m)
-    th = np.cumsum(rng.uniform(-1.0, 1.0, m)) + rng.uniform(-10, 10)
-    return ddmr._core.sampled_path(t, x, y, th, rng.uniform(-1, 1, m), rng.uniform(-2, 2, m))
+    return trajectories.FAMILIES["sampled"].random(rng)
 
 
 def random_derive(rng: np.random.Generator, m: int) -> dict:
     """``m`` positions over time, with or without headings."""
-    t, x, y = _random_walk(rng, m)
+    t, x, y = trajectories.random_walk(rng, m)
     theta = None if rng.random() < 0.5 else np.cumsum(rng.uniform(-3, 3, m))
     return {"t": t, "x": x, "y": y, "theta": theta}
 
