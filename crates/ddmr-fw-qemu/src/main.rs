@@ -1,6 +1,8 @@
 //! The parity matrix on a Cortex-M4F: every run of `ddmr.parity.standard_runs`
 //! (5 trajectories × 6 laws on a TurtleBot3 Burger), in f32 on the FPU and
-//! in f64 in software, on QEMU's `mps2-an386` board.
+//! in f64 in software, on QEMU's `mps2-an386` board. The matrix is
+//! `src/matrix.rs`, generated from the Python registries
+//! (`python -m ddmr.parity.firmware`).
 //!
 //! Each step's record (the 20 words of a `SimResult` row: t, q, q_ref,
 //! u_ref, e, u_cmd, wheel, u, saturated) is folded into a digest
@@ -17,6 +19,7 @@
 
 use core::arch::asm;
 use core::fmt::Write;
+use ddmr_core::descriptor::{Describe, KindName, Value, MAX_PARAMS};
 use ddmr_core::{
     Controller, Error, Gains, Law, Pose, Real, Robot, Simulation, StepRecord, Trajectory,
 };
@@ -26,59 +29,81 @@ use nalgebra::Matrix2x3;
 const STEPS: usize = 6000;
 const DT: f64 = 0.01;
 
-// --- the matrix, as `ddmr.parity.standard_trajectories/standard_gains` ----------
+// --- the matrix, generated from `ddmr.parity.standard_runs`'s registries ------
 
-fn trajectories() -> [(&'static str, Trajectory<f64>, [f64; 3]); 5] {
-    let ok = |t: Result<Trajectory<f64>, Error>| t.unwrap_or_else(|_| fail());
-    [
-        (
-            "arc",
-            ok(Trajectory::constant(0.01, 0.02, Pose::new(0.0, 0.0, 0.0))),
-            [0.0, 0.0, 0.78],
-        ),
-        (
-            "line",
-            ok(Trajectory::line(-0.15, 0.3, 0.5, -0.2)),
-            [0.0, 0.0, 0.0],
-        ),
-        (
-            "circle",
-            ok(Trajectory::circle(1.0, 0.2, 0.0, 0.0, 0.0, true)),
-            [1.2, 0.1, 1.7],
-        ),
-        (
-            "figure_eight",
-            ok(Trajectory::figure_eight(1.1, 0.9, 0.7, 0.7, 30.0)),
-            [1.1, 0.8, 0.0],
-        ),
-        (
-            "lemniscate",
-            ok(Trajectory::lemniscate(1.0, 40.0, 0.0, 0.0)),
-            [0.9, 0.1, 2.0],
-        ),
-    ]
+/// The standard instances, as their kinds and parameter values.
+#[rustfmt::skip]
+mod matrix;
+
+/// One parameter value of a [`Spec`], in the shape of a descriptor's `Value`.
+pub enum Arg {
+    /// A number.
+    S(f64),
+    /// A pair.
+    P([f64; 2]),
+    /// A triple.
+    T([f64; 3]),
+    /// A flag.
+    F(bool),
+    /// A 2×3 matrix, by rows.
+    M([[f64; 3]; 2]),
+    /// A nested descriptor (the linear law's gain form).
+    G(&'static Spec),
 }
 
-fn laws() -> [(&'static str, Law<f64>); 6] {
-    let ok = |g: Result<Gains<f64>, Error>| Law::Linear(g.unwrap_or_else(|_| fail()));
-    let law = |l: Result<Law<f64>, Error>| l.unwrap_or_else(|_| fail());
-    // ddmr.parity.STANDARD_K, row-major.
-    let k = Matrix2x3::new(1.5, 0.3, -0.2, 0.1, 4.0, 2.5);
-    [
-        ("explicit", ok(Gains::explicit(2.4, 0.8, 2.4))),
-        (
-            "pole_placement",
-            ok(Gains::pole_placement_with_guard(
-                0.6,
-                2.0,
-                ddmr_core::gains::DEFAULT_V_MIN,
-            )),
-        ),
-        ("scheduled", ok(Gains::scheduled(0.9, 85.0))),
-        ("kanayama", law(Law::kanayama(10.0, 64.0, 16.0))),
-        ("ramsete", law(Law::ramsete(2.0, 0.7))),
-        ("matrix_gain", law(Law::matrix_gain(k))),
-    ]
+/// A law's, gain form's or trajectory's kind and parameter values.
+pub struct Spec {
+    kind: &'static str,
+    args: &'static [Arg],
+}
+
+/// The value `spec` describes, rebuilt (and validated) by its constructor.
+fn build<D: Describe<f64>>(spec: &Spec) -> Result<D, Error> {
+    let Some(kind) = D::Kind::from_name(spec.kind) else {
+        fail()
+    };
+    if spec.args.len() > MAX_PARAMS {
+        fail()
+    }
+    // Matrices and gain forms are passed by reference: built here first.
+    let mut mats = [Matrix2x3::zeros(); MAX_PARAMS];
+    let mut gains: [Option<Gains<f64>>; MAX_PARAMS] = [None; MAX_PARAMS];
+    for (i, a) in spec.args.iter().enumerate() {
+        match a {
+            Arg::M(k) => {
+                mats[i] = Matrix2x3::new(k[0][0], k[0][1], k[0][2], k[1][0], k[1][1], k[1][2]);
+            }
+            Arg::G(g) => gains[i] = Some(build::<Gains<f64>>(g)?),
+            _ => {}
+        }
+    }
+    let mut values: [Option<Value<'_, f64>>; MAX_PARAMS] = [None; MAX_PARAMS];
+    for (i, a) in spec.args.iter().enumerate() {
+        values[i] = Some(match a {
+            Arg::S(x) => Value::Scalar(*x),
+            Arg::P(p) => Value::Pair(*p),
+            Arg::T(t) => Value::Triple(*t),
+            Arg::F(f) => Value::Flag(*f),
+            Arg::M(_) => Value::Matrix(&mats[i]),
+            Arg::G(_) => match &gains[i] {
+                Some(g) => Value::Gains(g),
+                None => fail(),
+            },
+        });
+    }
+    D::from_params(kind, &values)
+}
+
+fn trajectories() -> impl Iterator<Item = (&'static str, Trajectory<f64>, [f64; 3])> {
+    matrix::TRAJECTORIES
+        .iter()
+        .map(|(name, spec, q0)| (*name, build(spec).unwrap_or_else(|_| fail()), *q0))
+}
+
+fn laws() -> impl Iterator<Item = (&'static str, Law<f64>)> {
+    matrix::LAWS
+        .iter()
+        .map(|(name, spec)| (*name, build(spec).unwrap_or_else(|_| fail())))
 }
 
 // --- one run ------------------------------------------------------------------
@@ -169,7 +194,7 @@ fn run<T: Word>(out: &mut Out, name: (&str, &str), sim: Result<Simulation<T>, Er
 fn main() -> u32 {
     let mut out = Out::new();
     let burger = Robot::<f64>::turtlebot3_burger();
-    let Ok(mismatch) = burger.with_wheel_radius(burger.wheel_radius() * 1.015) else {
+    let Ok(mismatch) = burger.with_wheel_radius(burger.wheel_radius() * matrix::MISMATCH) else {
         fail()
     };
     for dtype in 0..2 {
