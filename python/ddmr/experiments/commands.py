@@ -17,7 +17,7 @@ from ddmr._args import step_count
 from ddmr._core import Gains, Robot, Trajectory
 from ddmr.cli import name, output_file, positive_int
 from ddmr.experiments import compare as cmp
-from ddmr.experiments import extras, paper, report
+from ddmr.experiments import compare_text, extras, paper, report
 from ddmr.experiments.batch import Run, run_batch
 
 #: Most values in one a:b:n range, and most runs in one sweep grid: beyond
@@ -390,7 +390,7 @@ def _compare(args: argparse.Namespace) -> int:
     _write(args, records, meta)
     figs = _compare_plots(args, refs) if args.plots else []
     if args.markdown:
-        md = [COMPARE_SETUP, "", "## Rankings", ""]
+        md = [compare_text.setup_markdown(), "", "## Rankings", ""]
         for m, ranked in rankings.items():
             places = (f"{i}. {law} ({rank:.2f})" for i, (law, rank, _) in enumerate(ranked, 1))
             md += [f"**{m}**: " + ", ".join(places), ""]
@@ -400,32 +400,6 @@ def _compare(args: argparse.Namespace) -> int:
         title = "The paper's law beside the classic tracking laws"
         _write_markdown(args.markdown, title, md, figs)
     return 0
-
-
-COMPARE_SETUP = f"""## Setup
-
-- References: a circle (r = 1 m at 0.2 m/s, 98 % of a TurtleBot3 Burger's
-  outer-wheel limit), Klančar's figure-eight (period 30 s, peak 0.33 m/s:
-  faster than a Burger's 0.22 m/s) and a lemniscate of Gerono (a = 1 m,
-  period 40 s, peak 0.22 m/s). With the initial offsets, all three drive a
-  Burger's wheels into their limit.
-- Laws: the paper's with eq. (17) gains (ζ = 0.7, ω_n = 2) and with Klančar's
-  scheduled gains (ζ = 0.9, g = 85); Kanayama et al. (Kx = 10, Ky = 64,
-  Kθ = 16); RAMSETE (b = 2, ζ = 0.7); the paper's law with a 2×3 K from
-  python-control's `place` at the reference's initial (v_r, ω_r); and the
-  LTV unicycle law (LQR gains scheduled on v_r, WPILib's Q and R).
-- Conditions: no wheel limit; the Burger's limit (6.67 rad/s); the limit
-  with wheels 3 % larger than the controller assumes (feedback of the true
-  pose); and the limit with the loop closed through the wheel encoders
-  (8192 counts a turn, 2 counts of Gaussian noise a reading, seeded) and the
-  core's odometry instead of the true pose. Every metric compares the true
-  pose with the reference.
-- Initial offsets from the reference's start, in its frame (along, left,
-  heading): {cmp.OFFSETS}.
-- Settling time: entry for good into max(2 % of the error's peak, 1 mm)
-  (1 mrad for the heading).
-- Rankings: within each (reference, condition, offset) the laws are ranked
-  1 … n; the number is the mean rank over all of them (lower is better)."""
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,46 +39,88 @@ RANKED = (
 OFFSETS = ((-0.10, 0.10, 0.30), (0.05, -0.15, -0.50))
 
 
+#: The comparison's references: each one takes a Burger's wheels near or
+#: past their limit (the setup text says how far, from the trajectory itself).
+REFERENCES: dict[str, Callable[[], Trajectory]] = {
+    "circle": lambda: trajectories.circle(1.0, 0.2),
+    "figure-eight": trajectories.klancar_figure_eight,
+    "lemniscate": lambda: trajectories.lemniscate(a=1.0, period=40.0),
+}
+
+
 def references() -> dict[str, Trajectory]:
-    """The comparison's references: each one touches the Burger's wheel limit."""
-    return {
-        "circle": trajectories.circle(1.0, 0.2),
-        "figure-eight": trajectories.klancar_figure_eight(),
-        "lemniscate": trajectories.lemniscate(a=1.0, period=40.0),
-    }
+    """The comparison's references, by name."""
+    return {name: make() for name, make in REFERENCES.items()}
+
+
+@dataclass(frozen=True)
+class Contender:
+    """A law of the comparison: its name, how it is built for a reference,
+    the optional module it needs, and (where its parameters do not say how
+    it was made) the words for it; otherwise the words are read from the
+    law's own parameters (:func:`ddmr.laws.describe`)."""
+
+    name: str
+    build: Callable[[Trajectory], Gains | Law]
+    needs: str | None = None
+    how: str | None = None
+    #: False for a law that needs v_r != 0 at t = 0 to be built at all.
+    from_rest: bool = True
+
+
+def _placed(reference: Trajectory) -> Law:
+    _, _, _, v0, w0 = reference.sample(0.0)
+    return controllers.placed(0.7, 2.0, v0, w0)
+
+
+#: The laws compared, with gains from their authors' papers where given.
+#: "placed K" is a cross-check of eq. (17), not a law anyone runs on a
+#: robot; it and the LTV law are left out (with a warning) without their
+#: optional module. The LTV grid covers Klančar's 0.33 m/s peak.
+CONTENDERS = (
+    Contender("paper, eq. (17)", lambda ref: Gains.pole_placement(0.7, 2.0)),
+    Contender("paper, scheduled", lambda ref: Gains.scheduled(0.9, 85.0)),
+    Contender("Kanayama", lambda ref: controllers.kanayama(10.0, 64.0, 16.0)),
+    Contender("RAMSETE", lambda ref: controllers.ramsete(2.0, 0.7)),
+    Contender(
+        "placed K",
+        _placed,
+        "control",
+        "the paper's law with a 2×3 K from python-control's `place` at the "
+        "reference's initial (v_r, ω_r)",
+        from_rest=False,
+    ),
+    Contender(
+        "LTV (LQR)",
+        lambda ref: controllers.ltv(v_max=0.4),
+        "scipy",
+        "the LTV unicycle law (LQR gains scheduled on v_r, WPILib's Q and R)",
+    ),
+)
 
 
 def laws(reference: Trajectory) -> dict[str, Gains | Law]:
-    """The laws compared, with gains from their authors' papers where given.
-
-    "placed K" needs python-control (the ``experiments`` extra); without it
-    the law is left out with a warning, and the other four still compare:
-    it is a cross-check of eq. (17), not a law anyone runs on a robot.
-    """
-    _, _, _, v0, w0 = reference.sample(0.0)
-    out: dict[str, Gains | Law] = {
-        "paper, eq. (17)": Gains.pole_placement(0.7, 2.0),
-        "paper, scheduled": Gains.scheduled(0.9, 85.0),
-        "Kanayama": controllers.kanayama(10.0, 64.0, 16.0),
-        "RAMSETE": controllers.ramsete(2.0, 0.7),
-    }
-    if v0 == 0:
-        # A path that starts at rest: the error model at v_r = 0 is not
-        # controllable, so no fixed K places eq. (17)'s poles there.
-        warnings.warn("the 'placed K' law needs v_r != 0 at t = 0; left out", stacklevel=2)
-    elif extras.installed("control"):
-        out["placed K"] = controllers.placed(0.7, 2.0, v0, w0)
-    else:
-        warnings.warn(extras.missing("control", "the 'placed K' law") + "; left out", stacklevel=2)
-    if extras.installed("scipy"):  # WPILib's defaults; the grid covers Klančar's 0.33 m/s peak
-        out["LTV (LQR)"] = controllers.ltv(v_max=0.4)
-    else:
-        warnings.warn(extras.missing("scipy", "the 'LTV (LQR)' law") + "; left out", stacklevel=2)
+    """The laws of :data:`CONTENDERS` built for ``reference``, by name."""
+    _, _, _, v0, _ = reference.sample(0.0)
+    out: dict[str, Gains | Law] = {}
+    for c in CONTENDERS:
+        if not c.from_rest and v0 == 0:
+            # A path that starts at rest: the error model at v_r = 0 is not
+            # controllable, so no fixed K places eq. (17)'s poles there.
+            warnings.warn(f"the {c.name!r} law needs v_r != 0 at t = 0; left out", stacklevel=2)
+        elif c.needs is None or extras.installed(c.needs):
+            out[c.name] = c.build(reference)
+        else:
+            warnings.warn(
+                extras.missing(c.needs, f"the {c.name!r} law") + "; left out", stacklevel=2
+            )
     return out
 
 
 @dataclass(frozen=True)
 class Condition:
+    """One set of limits and disturbances the laws all run under."""
+
     name: str
     limits: bool
     radius_scale: float = 1.0  #: plant wheel radius / the controller's assumed radius
@@ -137,6 +179,8 @@ def cases(refs: dict[str, Trajectory] | None = None) -> list[dict[str, Any]]:
 #: the encoder-feedback runs wander with the encoder noise, which is not a
 #: failure to settle.
 SETTLE_FLOOR = 1e-3
+#: Settling band: this share of the error's peak (or the floor, if larger).
+SETTLE_FRAC = 0.02
 
 
 def run(
@@ -148,7 +192,12 @@ def run(
     """Runs the comparison; one record a case."""
     cs = cases(refs)
     table = run_batch(
-        [c["run"] for c in cs], duration, dt, progress=progress, settle_floor=SETTLE_FLOOR
+        [c["run"] for c in cs],
+        duration,
+        dt,
+        progress=progress,
+        settle_frac=SETTLE_FRAC,
+        settle_floor=SETTLE_FLOOR,
     )
     records = []
     for i, c in enumerate(cs):
