@@ -80,3 +80,11 @@ def test_prose_is_read_from_the_instance():
         trajectories.describe(trajectories.circle(1.5, 0.25))
         == "a circle (r = 1.5 m, v = 0.25 m/s)"
     )
+
+
+def test_every_kind_of_law_can_be_named_on_the_command_line():
+    def build(name, spec):
+        return laws.build_law(name, {"K": laws.STANDARD_K} if "K" in spec.required else {})
+
+    reachable = {laws.kind_of(build(n, spec)) for n, spec in laws.LAWS.items()}
+    assert reachable == set(laws.FAMILIES)

@@ -53,6 +53,8 @@ fn complete_and_round_trips<D: Describe<f64> + PartialEq + core::fmt::Debug>(sam
         assert_eq!(<D::Kind as KindName>::from_name(k.name()), Some(*k));
     }
     for s in samples {
+        let all = <D::Kind as KindName>::ALL;
+        assert!(all.contains(&s.kind()), "{:?} is missing from ALL", s.kind());
         let p = s.params();
         assert!(p.len() <= MAX_PARAMS);
         let names: Vec<_> = p.iter().map(|p| p.name).collect();
