@@ -7,6 +7,12 @@ and is then available to both. Names are spelled with hyphens
 (``pole-placement``); underscores are accepted too. Omitted parameters take
 the defaults of :mod:`ddmr.controllers` and :class:`ddmr.Gains`; the LTV law
 is discretised for the loop's own period.
+
+Below the name table, :data:`FAMILIES` (and :data:`GAIN_FORMS` for the
+paper's law) has one entry per kind of law the core has: its standard
+instances for the parity matrix, a random generator, a hypothesis strategy
+and the words for an instance. ``tests/test_registries.py`` asks the core
+for its kinds and fails on one without an entry.
 """
 
 from __future__ import annotations
