@@ -20,22 +20,23 @@ pub trait Dynamics<T: Real, const N: usize> {
 /// The operation order is fixed (the NumPy reference repeats it):
 /// k2 at x + k1·(h/2), k3 at x + k2·(h/2), k4 at x + k3·h, then
 /// x + (((k1 + k2·2) + k3·2) + k4)·(h/6), all elementwise.
+///
+/// The state comes back in the type it came in (a plain vector, or a named
+/// wrapper of one such as [`crate::Pose`]).
 #[inline]
-pub fn rk4_step<T, D, const N: usize>(
-    sys: &D,
-    x: &SVector<T, N>,
-    u: &D::Input,
-    h: T,
-) -> SVector<T, N>
+pub fn rk4_step<T, D, X, const N: usize>(sys: &D, x: &X, u: &D::Input, h: T) -> X
 where
     T: Real,
     D: Dynamics<T, N>,
+    X: Copy + Into<SVector<T, N>> + From<SVector<T, N>>,
 {
+    let x: SVector<T, N> = (*x).into();
+    let x = &x;
     let half = h * T::HALF;
     let sixth = h / T::of_f64(6.0);
     let k1 = sys.derivative(x, u);
     let k2 = sys.derivative(&(x + k1 * half), u);
     let k3 = sys.derivative(&(x + k2 * half), u);
     let k4 = sys.derivative(&(x + k3 * h), u);
-    x + (k1 + k2 * T::TWO + k3 * T::TWO + k4) * sixth
+    X::from(x + (k1 + k2 * T::TWO + k3 * T::TWO + k4) * sixth)
 }

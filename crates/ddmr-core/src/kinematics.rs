@@ -8,7 +8,7 @@
 use crate::integrate::Dynamics;
 use crate::real::Real;
 use crate::robot::Robot;
-use crate::{math, BodySpeed, Pose, WheelSpeeds};
+use crate::{math, BodySpeed, WheelSpeeds};
 use nalgebra::Vector3;
 
 /// Wheel speeds (rad/s) for body speeds `(v, ω)`: eqs. (3) and (7),
@@ -53,7 +53,8 @@ impl<T: Real> Dynamics<T, 3> for Unicycle {
     type Input = BodySpeed<T>;
 
     #[inline]
-    fn derivative(&self, q: &Pose<T>, u: &BodySpeed<T>) -> Pose<T> {
+    /// q̇ = (v·cos θ, v·sin θ, ω): a rate of the pose, not a pose.
+    fn derivative(&self, q: &Vector3<T>, u: &BodySpeed<T>) -> Vector3<T> {
         let (v, w) = (u[0], u[1]);
         let theta = q[2];
         Vector3::new(v * math::cos(theta), v * math::sin(theta), w)

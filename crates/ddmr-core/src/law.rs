@@ -76,7 +76,7 @@ pub fn matrix_gain<T: Real>(
     w_r: T,
     k: &Matrix2x3<T>,
 ) -> BodySpeed<T> {
-    let ke = k * e;
+    let ke = k * e.as_vector();
     BodySpeed::new(v_r * math::cos(e[2]) + ke[0], w_r + ke[1])
 }
 

@@ -15,6 +15,8 @@
 //!
 //! Layout, one concern a module:
 //! - [`real`], [`math`]: the scalar trait (f32 and f64) and libm routing.
+//! - [`quantities`]: pose, tracking error, body and wheel speeds as distinct
+//!   types, so that a swapped argument does not compile.
 //! - [`robot`]: validated robot parameters.
 //! - [`kinematics`]: eq. (9) and the wheel/body conversions, eqs. (2)–(7).
 //! - [`integrate`]: a fixed-step RK4 over a [`integrate::Dynamics`] trait.
@@ -52,6 +54,7 @@ pub mod ltv;
 pub mod math;
 pub mod metrics;
 pub mod odometry;
+pub mod quantities;
 pub mod real;
 pub mod reference;
 pub mod robot;
@@ -73,11 +76,4 @@ pub use robot::Robot;
 pub use sim::{Simulation, StepRecord};
 pub use trajectory::{RefPoint, Trajectory, TrajectoryKind};
 
-/// Pose `(x, y, θ)` in m, m, rad: the state `q` of eq. (1).
-pub type Pose<T> = nalgebra::Vector3<T>;
-/// Body speeds `(v, ω)` in m/s and rad/s: the input `u` of eq. (9).
-pub type BodySpeed<T> = nalgebra::Vector2<T>;
-/// Wheel angular speeds `(θ̇_R, θ̇_L)` in rad/s: right first, as eq. (1).
-pub type WheelSpeeds<T> = nalgebra::Vector2<T>;
-/// Tracking error `(e1, e2, e3)` in the robot frame, eq. (10).
-pub type TrackingError<T> = nalgebra::Vector3<T>;
+pub use quantities::{BodySpeed, Pose, TrackingError, WheelSpeeds};

@@ -54,7 +54,11 @@ fn complete_and_round_trips<D: Describe<f64> + PartialEq + core::fmt::Debug>(sam
     }
     for s in samples {
         let all = <D::Kind as KindName>::ALL;
-        assert!(all.contains(&s.kind()), "{:?} is missing from ALL", s.kind());
+        assert!(
+            all.contains(&s.kind()),
+            "{:?} is missing from ALL",
+            s.kind()
+        );
         let p = s.params();
         assert!(p.len() <= MAX_PARAMS);
         let names: Vec<_> = p.iter().map(|p| p.name).collect();

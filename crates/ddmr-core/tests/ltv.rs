@@ -54,7 +54,7 @@ fn the_law_is_feed_forward_plus_interpolated_k_times_e() {
     let law = Law::Ltv(table());
     let e = TrackingError::new(0.1, -0.2, 0.3);
     let u = law.command(&e, 0.0, 1.0);
-    let ke = m(11.0) * e;
+    let ke = m(11.0) * e.as_vector();
     assert_eq!(u[0], 0.0 * libm::cos(0.3) + ke[0]);
     assert_eq!(u[1], 1.0 + ke[1]);
 }

@@ -75,11 +75,42 @@ pub fn to_array2<'py, T: Element>(
     Ok(PyArray1::from_vec(py, data).reshape([n, cols])?.into_any())
 }
 
-/// Vectors as an (n, N) array.
-pub fn rows_to_array<'py, T: Element + nalgebra::Scalar + Copy, const N: usize>(
+/// A fixed-length row of numbers: a nalgebra vector or one of the core's
+/// named wrappers of one (a pose, an error, body or wheel speeds).
+pub trait Row<T> {
+    /// The row's length.
+    const COLS: usize;
+    /// The row's values, in order.
+    fn values(&self) -> &[T];
+}
+
+impl<T: nalgebra::Scalar, const N: usize> Row<T> for SVector<T, N> {
+    const COLS: usize = N;
+    fn values(&self) -> &[T] {
+        self.as_slice()
+    }
+}
+
+macro_rules! wrapped_row {
+    ($($name:ident: $n:literal),+) => {$(
+        impl<T: nalgebra::Scalar> Row<T> for ddmr_core::$name<T> {
+            const COLS: usize = $n;
+            fn values(&self) -> &[T] {
+                self.as_slice()
+            }
+        }
+    )+};
+}
+wrapped_row!(Pose: 3, TrackingError: 3, BodySpeed: 2, WheelSpeeds: 2);
+
+/// Rows as an (n, COLS) array.
+pub fn rows_to_array<'py, T: Element + Copy, R: Row<T>>(
     py: Python<'py>,
-    rows: &[SVector<T, N>],
+    rows: &[R],
 ) -> PyResult<Bound<'py, PyAny>> {
-    let data: Vec<T> = rows.iter().flat_map(|r| r.iter().copied()).collect();
-    to_array2(py, data, N)
+    let data: Vec<T> = rows
+        .iter()
+        .flat_map(|r| r.values().iter().copied())
+        .collect();
+    to_array2(py, data, R::COLS)
 }

@@ -422,7 +422,14 @@ fn run_metrics_t<'py, T: Real + numpy::Element>(
     let mut scorer = Scorer::try_new(t.len())?;
     scorer.start(dt);
     for k in 0..t.len() {
-        scorer.push(t[k], &e[k], &q_ref[k], &q[k], &wheel[k], sat[k]);
+        scorer.push(
+            t[k],
+            &e[k].into(),
+            &q_ref[k].into(),
+            &q[k].into(),
+            &wheel[k].into(),
+            sat[k],
+        );
     }
     scores_dict(py, &[Ok(scorer.finish(dt, band))])
 }

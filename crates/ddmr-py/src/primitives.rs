@@ -112,7 +112,7 @@ fn tracking_error_t<'py, T: Scalar>(
     let e: Vec<_> = r
         .iter()
         .zip(&q)
-        .map(|(r, q)| tracking::tracking_error(r, q))
+        .map(|(r, q)| tracking::tracking_error(&(*r).into(), &(*q).into()))
         .collect();
     rows_to_array(py, &e)
 }
@@ -138,7 +138,7 @@ fn unicycle_rk4_t<'py, T: Scalar>(
     let dt = read_vec::<T>(dt, "dt")?;
     same_len(&[("q", q.len()), ("u", u.len()), ("dt", dt.len())])?;
     let out: Vec<_> = (0..q.len())
-        .map(|i| integrate::rk4_step(&kinematics::Unicycle, &q[i], &u[i], dt[i]))
+        .map(|i| integrate::rk4_step(&kinematics::Unicycle, &q[i], &u[i].into(), dt[i]))
         .collect();
     rows_to_array(py, &out)
 }
@@ -163,7 +163,7 @@ fn body_to_wheels_t<'py, T: Scalar>(
     let u = read_rows::<T, 2>(u, "u")?;
     let w: Vec<_> = u
         .iter()
-        .map(|u| kinematics::body_to_wheels(&robot, u))
+        .map(|u| kinematics::body_to_wheels(&robot, &(*u).into()))
         .collect();
     rows_to_array(py, &w)
 }
@@ -187,7 +187,7 @@ fn wheels_to_body_t<'py, T: Scalar>(
     let w = read_rows::<T, 2>(w, "wheels")?;
     let u: Vec<_> = w
         .iter()
-        .map(|w| kinematics::wheels_to_body(&robot, w))
+        .map(|w| kinematics::wheels_to_body(&robot, &(*w).into()))
         .collect();
     rows_to_array(py, &u)
 }
@@ -209,7 +209,10 @@ fn saturate_t<'py, T: Scalar>(
 ) -> PyResult<(Bound<'py, PyAny>, Vec<bool>)> {
     let limit = robot_t::<T>(robot)?.max_wheel_speed();
     let w = read_rows::<T, 2>(wheels, "wheels")?;
-    let (out, sat): (Vec<_>, Vec<bool>) = w.iter().map(|w| saturation::saturate(w, limit)).unzip();
+    let (out, sat): (Vec<_>, Vec<bool>) = w
+        .iter()
+        .map(|w| saturation::saturate(&(*w).into(), limit))
+        .unzip();
     Ok((rows_to_array(py, &out)?, sat))
 }
 
@@ -271,7 +274,7 @@ fn law_command_t<'py, T: Scalar>(
     let w = read_vec::<T>(w_r, "w_r")?;
     same_len(&[("e", e.len()), ("v_r", v.len()), ("w_r", w.len())])?;
     let u: Vec<_> = (0..e.len())
-        .map(|i| law.command(&e[i], v[i], w[i]))
+        .map(|i| law.command(&e[i].into(), v[i], w[i]))
         .collect();
     rows_to_array(py, &u)
 }
@@ -426,7 +429,7 @@ fn controller_step_t<'py, T: Scalar>(
     let q = read_rows::<T, 3>(q, "q")?;
     let t = read_vec::<T>(t, "t")?;
     let n = same_len(&[("q", q.len()), ("t", t.len())])?;
-    commands(py, n, |i| ctl.step(&q[i], t[i]))
+    commands(py, n, |i| ctl.step(&q[i].into(), t[i]))
 }
 
 fn controller_step_at_t<'py, T: Scalar>(
@@ -443,7 +446,7 @@ fn controller_step_at_t<'py, T: Scalar>(
     let q = read_rows::<T, 3>(q, "q")?;
     let k = read_vec::<u64>(k, "k")?;
     let n = same_len(&[("q", q.len()), ("k", k.len())])?;
-    commands(py, n, |i| ctl.step_at(&q[i], k[i]))
+    commands(py, n, |i| ctl.step_at(&q[i].into(), k[i]))
 }
 
 /// One controller step per row of (q, k) at step k of a loop of period dt:
