@@ -14,7 +14,7 @@ use crate::arrays::dispatch;
 use crate::classes::Robot;
 use crate::errors::{overflow, parameter, parameter_obj};
 use crate::primitives::robot_t;
-use ddmr_core::{integrate, kinematics, tracking, Real};
+use ddmr_core::{integrate, kinematics, tracking, BodySpeed, Pose, Real, WheelSpeeds};
 use nalgebra::SVector;
 use numpy::{Element, PyArray1};
 use pyo3::prelude::*;
@@ -68,8 +68,8 @@ fn unicycle_rk4_t<'py, T: Real + Element>(
     dt: &Bound<'py, PyAny>,
     d: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let q = vector::<T, 3>("q", q, d)?;
-    let u = SVector::<T, 2>::new(finite_in("v", v, d)?, finite_in("w", w, d)?);
+    let q = Pose::from(vector::<T, 3>("q", q, d)?);
+    let u = BodySpeed::new(finite_in("v", v, d)?, finite_in("w", w, d)?);
     let h = finite_in::<T>("dt", dt.extract()?, d)?;
     if h <= T::ZERO {
         // The array path words this with the argument's repr.
@@ -81,7 +81,7 @@ fn unicycle_rk4_t<'py, T: Real + Element>(
         ));
     }
     let out = integrate::rk4_step(&kinematics::Unicycle, &q, &u, h);
-    Ok(result(py, "q, v, w, dt", out)?.into_any())
+    Ok(result(py, "q, v, w, dt", SVector::from(out))?.into_any())
 }
 
 /// `unicycle_rk4` for one pose and scalar v, ω, dt: a (3,) array.
@@ -103,9 +103,10 @@ fn tracking_error_t<'py, T: Real + Element>(
     q: [f64; 3],
     d: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let r = vector::<T, 3>("q_ref", q_ref, d)?;
-    let q = vector::<T, 3>("q", q, d)?;
-    Ok(result(py, "q_ref, q", tracking::tracking_error(&r, &q))?.into_any())
+    let r = Pose::from(vector::<T, 3>("q_ref", q_ref, d)?);
+    let q = Pose::from(vector::<T, 3>("q", q, d)?);
+    let e = tracking::tracking_error(&r, &q);
+    Ok(result(py, "q_ref, q", SVector::from(e))?.into_any())
 }
 
 /// `tracking_error` for one pair of poses: a (3,) array.
@@ -125,9 +126,10 @@ fn body_to_wheels_t<'py, T: Real + Element>(
     u: [f64; 2],
     d: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let u = vector::<T, 2>("u", u, d)?;
+    let u = BodySpeed::from(vector::<T, 2>("u", u, d)?);
     let robot = robot_t::<T>(robot)?;
-    Ok(result(py, "u", kinematics::body_to_wheels(&robot, &u))?.into_any())
+    let wheels = kinematics::body_to_wheels(&robot, &u);
+    Ok(result(py, "u", SVector::from(wheels))?.into_any())
 }
 
 /// `body_to_wheels` for one (v, ω): a (2,) array.
@@ -147,9 +149,10 @@ fn wheels_to_body_t<'py, T: Real + Element>(
     w: [f64; 2],
     d: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let w = vector::<T, 2>("wheels", w, d)?;
+    let w = WheelSpeeds::from(vector::<T, 2>("wheels", w, d)?);
     let robot = robot_t::<T>(robot)?;
-    Ok(result(py, "wheels", kinematics::wheels_to_body(&robot, &w))?.into_any())
+    let u = kinematics::wheels_to_body(&robot, &w);
+    Ok(result(py, "wheels", SVector::from(u))?.into_any())
 }
 
 /// `wheels_to_body` for one (θ̇_R, θ̇_L): a (2,) array.
