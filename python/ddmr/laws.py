@@ -231,7 +231,7 @@ def _random_ltv(rng: np.random.Generator) -> Any:
 
 
 def _ltv_strategy() -> Any:
-    st = _st()
+    from hypothesis import strategies as st  # typed here: st.composite decorates
 
     @st.composite
     def table(draw: Any) -> Any:

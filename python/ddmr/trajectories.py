@@ -310,15 +310,16 @@ def _random_sampled(rng: np.random.Generator) -> Trajectory:
 
 
 def _sampled_strategy() -> Any:
-    st = _st()
+    from hypothesis import strategies as st  # typed here: st.composite decorates
 
     @st.composite
     def path(draw: Any) -> Trajectory:
         m = draw(st.integers(2, 40))
         dt = draw(st.lists(st.floats(1e-3, 1.0), min_size=m, max_size=m))
-        col = lambda lo, hi: np.array(  # noqa: E731
-            draw(st.lists(st.floats(lo, hi), min_size=m, max_size=m))
-        )
+
+        def col(lo: float, hi: float) -> FloatArray:
+            return np.array(draw(st.lists(st.floats(lo, hi), min_size=m, max_size=m)))
+
         t = np.cumsum(dt) + draw(st.floats(-10, 10))
         return _core.sampled_path(
             t, col(-10, 10), col(-10, 10), col(-20, 20), col(-1, 1), col(-2, 2)

@@ -40,10 +40,18 @@ def _peaks(ref: Trajectory) -> tuple[float, float]:
     return float(np.max(np.abs(rows[:, 3]))), float(np.max(np.abs(wheels)))
 
 
+def _burger_limit() -> float:
+    """The Burger's wheel-speed limit (rad/s); the comparison's robot has one."""
+    limit = cmp.BURGER.max_wheel_speed
+    if limit is None:
+        raise ValueError("the comparison's robot must have a wheel-speed limit")
+    return limit
+
+
 def reference_text(ref: Trajectory) -> str:
     """What ``ref`` is, its peak speed and how close it takes a Burger's wheels to their limit."""
     v, wheel = _peaks(ref)
-    share = wheel / cmp.BURGER.max_wheel_speed
+    share = wheel / _burger_limit()
     return (
         f"{trajectories.describe(ref)}: peak {v:.2g} m/s, wheels at {share * 100:.0f} % of "
         "a TurtleBot3 Burger's limit"
@@ -59,7 +67,7 @@ def condition_text(cond: cmp.Condition) -> str:
     """What a condition changes, from its fields."""
     if not cond.limits:
         return "no wheel limit"
-    parts = [f"the Burger's wheel limit ({number(round(cmp.BURGER.max_wheel_speed, 2))} rad/s)"]
+    parts = [f"the Burger's wheel limit ({number(round(_burger_limit(), 2))} rad/s)"]
     if cond.radius_scale != 1.0:
         parts.append(
             f"with wheels {number(round((cond.radius_scale - 1) * 100, 6))} % larger than the "
