@@ -17,7 +17,7 @@ from ddmr._args import step_count
 from ddmr._core import Gains, Robot, Trajectory
 from ddmr.cli import name, output_file, positive_int
 from ddmr.experiments import compare as cmp
-from ddmr.experiments import extras, paper, report
+from ddmr.experiments import extras, montecarlo_cli, paper, report
 from ddmr.experiments.batch import Run, run_batch
 
 #: Most values in one a:b:n range, and most runs in one sweep grid: beyond
@@ -240,7 +240,7 @@ def _path_file(args: argparse.Namespace) -> tuple[Trajectory, tuple[float, float
 def _sweep_grid(args: argparse.Namespace) -> int:
     path = _path_file(args)
     ref, q0 = path if path else _reference(args.reference)
-    robot = Robot.turtlebot3_burger() if args.limits == "burger" else Robot(0.033, 0.080)
+    robot = _robot(args)
     _check(args)
     if args.gains == "pole-placement":
         axes, make, names = (args.zeta, args.omega_n), Gains.pole_placement, ("zeta", "omega_n")
@@ -287,7 +287,18 @@ def _key(v: Any) -> float:
     return float("inf") if v is None or (isinstance(v, float) and np.isnan(v)) else float(v)
 
 
+def _robot(args: argparse.Namespace) -> Robot:
+    return Robot.turtlebot3_burger() if args.limits == "burger" else Robot(0.033, 0.080)
+
+
 def _sweep(args: argparse.Namespace) -> int:
+    montecarlo_cli.check(args)
+    if args.monte_carlo is not None:
+        step_count(args.duration, args.dt)
+        ref, q0 = _path_file(args) or _reference(args.reference)
+        return montecarlo_cli.command(
+            args, ref, q0, _robot(args), *montecarlo_cli.gain_points(args)
+        )
     return _sweep_paper(args) if args.paper else _sweep_grid(args)
 
 
@@ -456,6 +467,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--top", type=positive_int, default=5, help="rows in each best-of table")
     p.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
     _outputs(p)
+    montecarlo_cli.add_arguments(p)
     p.set_defaults(func=_sweep)
 
     c = sub.add_parser("compare", help="every tracking law on circle, figure-eight, lemniscate")
