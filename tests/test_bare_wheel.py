@@ -1,7 +1,8 @@
 """A plain ``pip install`` of the wheel, without the ``experiments`` extra.
 
 A user who installs ddmr alone has numpy and the CAN stack, but no
-matplotlib, python-control or tqdm. Every ``ddmr`` subcommand must still
+matplotlib, python-control or tqdm (``experiments``) and no Dask
+(``cluster``). Every ``ddmr`` subcommand must still
 either work or say in one line which extra it needs (exit status 2); none
 may end in a traceback. This builds that user's venv from the wheel that
 ``scripts/test`` leaves in ``dist/`` and runs each command as they would.
@@ -18,7 +19,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 LOCK = ROOT / "requirements" / "test.lock"
-OPTIONAL = ("matplotlib", "control", "tqdm")
+OPTIONAL = ("matplotlib", "control", "tqdm", "dask", "distributed")
 INSTALL = "pip install 'ddmr[experiments]'"
 
 #: Both CAN commands run on python-can's in-process bus, and once on a
@@ -35,6 +36,13 @@ COMMANDS = [
     (["sweep", "--paper"], {0}, ""),
     (["sweep", "--plots", "img"], {2}, "--plots needs matplotlib, which is not installed: "),
     (["sweep", "--paper", "--plots", "img", "--markdown", "paper.md"], {2}, INSTALL),
+    (["sweep", "--monte-carlo", "20", "--duration", "1"], {0}, ""),
+    (["sweep", "--monte-carlo", "5", "--cluster", "local"], {2}, "pip install 'ddmr[cluster]'"),
+    (
+        ["sweep", "--monte-carlo", "5", "--scheduler", "tcp://127.0.0.1:8786"],
+        {2},
+        "--scheduler needs dask.distributed, which is not installed: pip install 'ddmr[cluster]'",
+    ),
     (["compare"], {0}, "the 'placed K' law needs python-control"),
     (["compare"], {0}, "the 'LTV (LQR)' law needs SciPy"),
     (["compare", "--plots", "img"], {2}, INSTALL),

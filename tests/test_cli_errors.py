@@ -17,11 +17,13 @@ import pytest
 from ddmr import cli
 from ddmr.experiments import compare, extras
 from ddmr.experiments.commands import MAX_GRID, MAX_RANGE
+from ddmr.experiments.montecarlo import MAX_RUNS
 
 #: Both CAN commands on python-can's in-process bus: what is tested is the
 #: arguments, which are checked before any bus would be opened.
 VIRTUAL = ("--interface", "virtual", "--channel", "cli-errors")
 MISSING = "/nonexistent-folder/out"
+MC = ("--monte-carlo",)
 
 CASES = [
     # ddmr (no subcommand)
@@ -62,6 +64,49 @@ CASES = [
     (["sweep", "--paper", "--duration", "-1"], "sweep", "duration must be finite and > 0"),
     (["sweep", "--paper", "--dt", "0"], "sweep", "dt must be finite and > 0, got 0.0"),
     (["sweep", "--paper", "--csv", f"{MISSING}/p.csv"], "sweep", "argument --csv: no folder"),
+    # ddmr sweep --monte-carlo
+    (["sweep", *MC, "0"], "sweep", "argument --monte-carlo: must be an integer >= 1, got '0'"),
+    (["sweep", *MC, "ten"], "sweep", "argument --monte-carlo: must be an integer >= 1"),
+    (["sweep", *MC, "9", "--seed", "-1"], "sweep", "argument --seed: must be an integer >= 0"),
+    (["sweep", *MC, "9", "--radius-error", "-0.1"], "sweep", "radius_error must be in [0, 0.5]"),
+    (["sweep", *MC, "9", "--radius-error", "nan"], "sweep", "radius_error must be in [0, 0.5]"),
+    (["sweep", *MC, "9", "--separation-error", "0.6"], "sweep", "separation_error must be in"),
+    (["sweep", *MC, "9", "--offset-position", "-1"], "sweep", "offset_position must be finite"),
+    (["sweep", *MC, "9", "--offset-heading", "inf"], "sweep", "offset_heading must be finite"),
+    (["sweep", *MC, "9", "--encoder-cpr", "0"], "sweep", "encoder_cpr must be finite and >= 1"),
+    (["sweep", *MC, "9", "--encoder-noise", "2"], "sweep", "encoder_noise needs encoder_cpr"),
+    (
+        ["sweep", *MC, "9", "--encoder-cpr", "8192", "--encoder-noise", "-2"],
+        "sweep",
+        "encoder_noise must be finite and >= 0 counts, got -2.0",
+    ),
+    (["sweep", *MC, "9", "--fail-above", "0"], "sweep", "fail_above must be finite and > 0 m"),
+    (["sweep", *MC, "9", "--chunk", "0"], "sweep", "argument --chunk: must be an integer >= 1"),
+    (["sweep", *MC, "9", "--zeta", "2"], "sweep", "zeta must be in (0, 1], got 2"),
+    (["sweep", *MC, "9", "--duration", "-1"], "sweep", "duration must be finite and > 0"),
+    (["sweep", *MC, "9", "--dt", "50"], "sweep", "duration/dt must give between 1 and"),
+    (["sweep", *MC, "9", "--paper"], "sweep", "--monte-carlo sweeps a gain grid, not --paper"),
+    (["sweep", *MC, "9", "--csv", "a.csv"], "sweep", "--csv does not apply to --monte-carlo"),
+    (["sweep", *MC, "9", "--plots", "img"], "sweep", "--plots does not apply to --monte-carlo"),
+    (["sweep", *MC, "9", "--output", "runs.txt"], "sweep", "output must end in .csv or .npz"),
+    (["sweep", *MC, "9", "--output", f"{MISSING}/r.npz"], "sweep", "argument --output: no folder"),
+    (["sweep", *MC, "9", "--cluster", "ssh"], "sweep", "argument --cluster: invalid choice"),
+    (["sweep", *MC, "9", "--workers", "2"], "sweep", "--workers applies to --cluster local"),
+    (["sweep", *MC, "9", "--workers", "0"], "sweep", "argument --workers: must be an integer"),
+    (
+        ["sweep", *MC, "9", "--cluster", "local", "--scheduler", "tcp://127.0.0.1:8786"],
+        "sweep",
+        "--cluster local and --scheduler exclude each other",
+    ),
+    (["sweep", *MC, "9", "--scheduler", "no:::where"], "sweep", "invalid address 'no:::where'"),
+    (
+        ["sweep", *MC, str(MAX_RUNS), "--zeta", "0.5,0.6"],
+        "sweep",
+        f"must hold at most {MAX_RUNS} runs (draws × gain points), got {MAX_RUNS} × 2",
+    ),
+    (["sweep", "--seed", "3"], "sweep", "--seed applies to --monte-carlo"),
+    (["sweep", "--cluster", "local"], "sweep", "--cluster applies to --monte-carlo"),
+    (["sweep", "--output", "r.csv"], "sweep", "--output applies to --monte-carlo"),
     # ddmr compare
     (["compare", "--dt", "0"], "compare", "dt must be finite and > 0, got 0.0"),
     (["compare", "--dt", "inf"], "compare", "dt must be finite and > 0, got inf"),
@@ -325,3 +370,26 @@ def test_sweep_output_is_still_written_with_the_extra_present(tmp_path, capsys):
     csv = tmp_path / "s.csv"
     assert cli.main(["sweep", "--zeta", "0.5", "--duration", "1", "--csv", str(csv)]) == 0
     assert csv.read_text().count("\n") == 2
+
+
+@pytest.mark.parametrize("option", [["--cluster", "local"], ["--scheduler", "tcp://h:8786"]])
+def test_a_cluster_without_dask_names_the_extra_before_running(option, monkeypatch, capsys):
+    _absent(monkeypatch, "distributed")
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["sweep", "--monte-carlo", "5", "--duration", "1", *option])
+    assert exc.value.code == 2
+    out = capsys.readouterr()
+    assert out.out == "", "the runs went ahead before the missing extra was reported"
+    assert out.err == (
+        f"ddmr sweep: error: {option[0]} needs dask.distributed, which is not installed: "
+        "pip install 'ddmr[cluster]'\n"
+    )
+
+
+def test_monte_carlo_without_dask_runs_here(monkeypatch, capsys):
+    _absent(monkeypatch, "distributed")
+    argv = ["sweep", "--monte-carlo", "4", "--zeta", "0.7", "--duration", "1", "--no-progress"]
+    assert cli.main([*argv, "--radius-error", "0.01"]) == 0
+    out = capsys.readouterr()
+    assert out.err == ""
+    assert out.out.startswith("4 draws × 1 gain points = 4 runs × 101 samples")
