@@ -41,6 +41,7 @@ __all__ = [
     "MAX_RUNS",
     "Spreads",
     "Sweep",
+    "build_runs",
     "draw",
     "score",
     "summary",
@@ -192,7 +193,10 @@ def draw(seed: int, start: int, stop: int, spreads: Spreads) -> dict[str, np.nda
     }
 
 
-def _runs(sw: Sweep, d: dict[str, np.ndarray], first_draw: int, start: int, stop: int) -> list:
+def build_runs(
+    sw: Sweep, d: dict[str, np.ndarray], first_draw: int, start: int, stop: int
+) -> list[Run]:
+    """Runs ``start .. stop-1`` from the draws ``d`` (whose first row is draw ``first_draw``)."""
     g_count = len(sw.gains)
     r = sw.robot
     enc = sw.spreads.encoder_cpr
@@ -223,7 +227,7 @@ def score(sw: Sweep, start: int, stop: int) -> dict[str, Any]:
     g_count = len(sw.gains)
     first, last = start // g_count, (stop - 1) // g_count + 1
     d = draw(sw.seed, first, last, sw.spreads)
-    runs = _runs(sw, d, first, start, stop)
+    runs = build_runs(sw, d, first, start, stop)
     table = run_batch(runs, sw.duration, sw.dt, chunk=len(runs))
     j = np.arange(start, stop)
     out: dict[str, Any] = {"run": j, "gain": j % g_count}
