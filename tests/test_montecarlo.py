@@ -81,8 +81,8 @@ def test_the_draws_have_the_distributions_asked_for():
     d = mc.draw(2026, 0, n, SPREADS)
     s = SPREADS
     z = {
-        "radius": np.log(d["radius_scale"]) / s.radius_error,
-        "separation": np.log(d["separation_scale"]) / s.separation_error,
+        "radius": (d["radius_scale"] - 1) / s.radius_error,
+        "separation": (d["separation_scale"] - 1) / s.separation_error,
         "x": d["dx0"] / s.offset_position,
         "y": d["dy0"] / s.offset_position,
         "theta": d["dtheta0"] / s.offset_heading,
@@ -113,7 +113,7 @@ def test_zero_spreads_are_the_nominal_run():
 
 def test_each_row_is_the_run_its_draws_describe():
     """Rebuilt from its own columns and run by ddmr.simulate, a row scores the same."""
-    table = mc.sweep(_sweep(4, spreads=mc.Spreads(0.05, 0.05, 0.1, 0.2)))
+    table = mc.sweep(_sweep(4, spreads=mc.Spreads(0.05, 0.1, 0.1, 0.2)))
     assert np.all(table["radius_scale"] != 1.0)
     for j in (0, 3, 6):
         plant = Robot(
@@ -204,8 +204,9 @@ def test_output_files_hold_every_row_in_order(tmp_path):
 @pytest.mark.parametrize(
     ("kw", "message"),
     [
-        ({"radius_error": -0.1}, r"^radius_error must be in \[0, 0.5\], got -0.1"),
-        ({"separation_error": math.nan}, r"^separation_error must be in \[0, 0.5\]"),
+        ({"radius_error": -0.1}, r"^radius_error must be in \[0, 0.1\], got -0.1"),
+        ({"radius_error": 0.11}, r"^radius_error must be in \[0, 0.1\], got 0.11"),
+        ({"separation_error": math.nan}, r"^separation_error must be in \[0, 0.1\]"),
         ({"offset_position": math.inf}, r"^offset_position must be finite and >= 0 m"),
         ({"offset_heading": -1}, r"^offset_heading must be finite and >= 0 rad"),
         ({"encoder_noise": 1.0}, r"^encoder_noise needs encoder_cpr"),

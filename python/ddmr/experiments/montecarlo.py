@@ -12,7 +12,7 @@ the worker it ran on or how many runs the sweep holds, so the first ``k``
 runs of a sweep of ``N`` are a sweep of ``k``.
 
 What is drawn is what the batch scorer can simulate: the plant's wheel
-radius and separation (log-normal around the controller's model), the
+radius and separation (Gaussian relative errors of the controller's model), the
 start pose (Gaussian offsets), and encoder noise (a seed per run for the
 scorer's own Gaussian counts). Drive dynamics (current and velocity loops,
 ramps) are not in the batch scorer, so they are not drawn here.
@@ -53,9 +53,10 @@ __all__ = [
 #: 200 bytes a run, must fit in the memory of the machine that gathers it.
 MAX_RUNS = 10_000_000
 
-#: The largest log-normal σ of the wheel radius and separation: e^{±3σ}
-#: keeps the plant within a factor 4.5 of the model.
-MAX_SCALE_SIGMA = 0.5
+#: The largest relative σ of the wheel radius and separation. The plant's
+#: radius is ``r·(1 + σ·z)``: at σ = 0.1 it would take a draw of z < −10
+#: (probability 8e-24) to make it non-positive.
+MAX_SCALE_SIGMA = 0.1
 
 #: Columns of the draws, in the order each stream yields them.
 DRAW_NAMES = ("radius_scale", "separation_scale", "dx0", "dy0", "dtheta0", "encoder_seed")
@@ -65,10 +66,12 @@ DRAW_NAMES = ("radius_scale", "separation_scale", "dx0", "dy0", "dtheta0", "enco
 class Spreads:
     """The uncertainty of each run; zero (or None) leaves a quantity nominal.
 
-    ``radius_error`` and ``separation_error`` are the σ of
-    ``ln(plant/model)``: the plant's wheel radius is ``r·exp(σ·z)`` with
-    ``z ~ N(0, 1)`` (always positive; for small σ, σ is the relative
-    standard deviation). ``offset_position`` (m) and ``offset_heading``
+    ``radius_error`` and ``separation_error`` are relative standard
+    deviations: the plant's wheel radius is ``r·(1 + σ·z)`` with
+    ``z ~ N(0, 1)``, its separation likewise with its own ``z``. (Not
+    log-normal: ``exp`` is NumPy's SIMD kernel on some CPUs and glibc's on
+    others, whose last bits differ; ``1 + σ·z`` is IEEE arithmetic, the
+    same bits on every worker of a mixed cluster.) ``offset_position`` (m) and ``offset_heading``
     (rad) are the σ of Gaussian offsets of the start pose's x, y and θ.
     ``encoder_cpr`` closes the loop through encoders of that many counts a
     turn (None: the true pose), with Gaussian noise of σ ``encoder_noise``
@@ -184,8 +187,8 @@ def draw(seed: int, start: int, stop: int, spreads: Spreads) -> dict[str, np.nda
         seeds[k] = g.integers(0, 2**64, dtype=np.uint64)
     s = spreads
     return {
-        "radius_scale": np.exp(s.radius_error * z[:, 0]),
-        "separation_scale": np.exp(s.separation_error * z[:, 1]),
+        "radius_scale": 1.0 + s.radius_error * z[:, 0],
+        "separation_scale": 1.0 + s.separation_error * z[:, 1],
         "dx0": s.offset_position * z[:, 2],
         "dy0": s.offset_position * z[:, 3],
         "dtheta0": s.offset_heading * z[:, 4],

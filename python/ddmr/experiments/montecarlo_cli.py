@@ -53,12 +53,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument("--monte-carlo", type=positive_int, metavar="N", help="draws per gain point")
     g.add_argument("--seed", type=nonnegative_int, help="seed of every draw (default 0)")
-    g.add_argument(
-        "--radius-error", type=float, metavar="σ", help="σ of ln(plant/model wheel radius)"
-    )
-    g.add_argument(
-        "--separation-error", type=float, metavar="σ", help="σ of ln(plant/model separation)"
-    )
+    g.add_argument("--radius-error", type=float, metavar="σ", help="relative σ of wheel radius")
+    g.add_argument("--separation-error", type=float, metavar="σ", help="the same, of separation")
     g.add_argument("--offset-position", type=float, metavar="M", help="σ of start x and y, m")
     g.add_argument("--offset-heading", type=float, metavar="RAD", help="σ of start θ, rad")
     g.add_argument("--encoder-cpr", type=float, help="feedback through encoders: counts a turn")
