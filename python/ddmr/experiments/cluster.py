@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import importlib.util
+import os
 from collections.abc import Iterator, Sequence
 from typing import Any
 
@@ -32,7 +33,8 @@ def require(feature: str) -> None:
 @contextlib.contextmanager
 def client(scheduler: str | None = None, workers: int | None = None) -> Iterator[Any]:
     """A ``distributed.Client``: of a new ``LocalCluster`` of ``workers`` processes
-    (``scheduler=None``), or of the scheduler at ``scheduler`` (``tcp://host:8786``).
+    (``scheduler=None``), or of the scheduler at ``scheduler`` (``tcp://host:8786``,
+    or a scheduler file).
 
     Each local worker gets one thread: the batch scorer already spreads a
     batch over every core the process may use.
@@ -48,8 +50,11 @@ def client(scheduler: str | None = None, workers: int | None = None) -> Iterator
         with local, Client(local) as c:
             yield c
         return
+    # A scheduler file (``dask scheduler --scheduler-file``, as batch jobs
+    # write it on a shared disk) holds the address: either is accepted.
+    where = {"scheduler_file": scheduler} if os.path.isfile(scheduler) else {"address": scheduler}
     try:
-        c = Client(scheduler, timeout="10s")
+        c = Client(**where, timeout="10s")
     except (OSError, TimeoutError) as e:
         raise ValueError(f"scheduler {scheduler!r}: cannot connect ({e})") from None
     with c:

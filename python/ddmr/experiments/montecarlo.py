@@ -50,7 +50,7 @@ __all__ = [
 ]
 
 #: Most runs (draws × gain points) in one sweep: its result table, about
-#: 200 bytes a run, must fit in the memory of the machine that gathers it.
+#: 250 bytes a run, must fit in the memory of the machine that gathers it.
 MAX_RUNS = 10_000_000
 
 #: The largest relative σ of the wheel radius and separation. The plant's

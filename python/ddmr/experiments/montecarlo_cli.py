@@ -65,7 +65,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--chunk", type=positive_int, help="runs per batch (a Dask task; 10000)")
     g.add_argument("--cluster", choices=("local",), help="run the batches on a Dask LocalCluster")
     g.add_argument("--workers", type=positive_int, help="LocalCluster worker processes (cores)")
-    g.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler")
+    g.add_argument(
+        "--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (or its scheduler file)"
+    )
     g.add_argument("--output", type=output_file, help="every run's row as .csv or .npz")
 
 
