@@ -18,6 +18,7 @@ from scipy import stats
 
 import ddmr
 from ddmr import Gains, Robot, trajectories
+from ddmr.cli import main
 from ddmr.experiments import montecarlo as mc
 from ddmr.experiments.batch import Encoders, Run, row, run_batch
 
@@ -245,3 +246,73 @@ def test_a_sweep_on_a_local_dask_cluster_is_the_sweep_run_here():
         assert len(c.scheduler_info()["workers"]) == 2
         there = mc.sweep(sw, chunk=23, mapper=cluster.dask_mapper(c))
     _assert_same(here, there)
+
+
+# --- the command ---------------------------------------------------------------------
+
+MC_ARGS = [
+    "sweep",
+    "--monte-carlo",
+    "30",
+    "--zeta",
+    "0.6,0.8",
+    "--reference",
+    "circle",
+    "--duration",
+    "1",
+    "--radius-error",
+    "0.03",
+    "--offset-heading",
+    "0.2",
+    "--no-progress",
+]
+
+
+def test_the_command_prints_a_row_per_gain_point_and_writes_every_run(tmp_path, capsys):
+    out = tmp_path / "runs.npz"
+    assert main([*MC_ARGS, "--seed", "4", "--output", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("30 draws × 2 gain points = 60 runs × 101 samples (seed 4,")
+    table = np.load(out)
+    lines = text.splitlines()
+    head = next(i for i, line in enumerate(lines) if line.startswith("zeta"))
+    rows = [line.split() for line in lines[head + 2 : head + 4]]
+    assert [r[:2] for r in rows] == [["0.6", "2"], ["0.8", "2"]]
+    for g, r in enumerate(rows):
+        final = table["final_position"][table["gain"] == g]
+        assert float(r[2]) == pytest.approx(np.mean(~(final <= 0.01)), abs=5e-4)
+        assert float(r[3]) == pytest.approx(final.mean(), rel=5e-3)  # printed to 3 digits
+    want = mc.sweep(
+        mc.Sweep(
+            trajectories.circle(1.0, 0.2),
+            (Gains.pole_placement(0.6, 2.0), Gains.pole_placement(0.8, 2.0)),
+            ROBOT,
+            (1.1, -0.1, 1.7),
+            mc.Spreads(radius_error=0.03, offset_heading=0.2),
+            4,
+            30,
+            1.0,
+        )
+    )
+    for k in ("final_position", "radius_scale", "dtheta0"):
+        assert np.array_equal(table[k], want[k]), k
+
+
+def test_the_command_takes_a_path_file(tmp_path, capsys):
+    path = tmp_path / "path.csv"
+    t = np.linspace(0, 4, 41)
+    np.savetxt(path, np.c_[t, 0.1 * t, 0.02 * t**2], delimiter=",", header="t,x,y", comments="")
+    argv = ["sweep", "--monte-carlo", "5", "--zeta", "0.7", "--duration", "2", "--no-progress"]
+    assert main([*argv, "--trajectory", str(path), "--offset-position", "0.02"]) == 0
+    assert "5 draws × 1 gain points = 5 runs × 201 samples" in capsys.readouterr().out
+
+
+def test_the_command_on_a_local_cluster_writes_the_local_table(tmp_path, capsys):
+    pytest.importorskip("distributed")
+    here, there = tmp_path / "here.csv", tmp_path / "there.csv"
+    assert main([*MC_ARGS, "--output", str(here), "--chunk", "60"]) == 0
+    assert "on this process" in capsys.readouterr().out
+    argv = [*MC_ARGS, "--output", str(there), "--chunk", "7", "--cluster", "local"]
+    assert main([*argv, "--workers", "2"]) == 0
+    assert "(2 workers)" in capsys.readouterr().out
+    assert here.read_bytes() == there.read_bytes()

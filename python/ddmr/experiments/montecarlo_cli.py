@@ -57,18 +57,26 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--separation-error", type=float, metavar="σ", help="the same, of separation")
     g.add_argument("--offset-position", type=float, metavar="M", help="σ of start x and y, m")
     g.add_argument("--offset-heading", type=float, metavar="RAD", help="σ of start θ, rad")
-    g.add_argument("--encoder-cpr", type=float, help="feedback through encoders: counts a turn")
+    g.add_argument(
+        "--encoder-cpr", type=float, metavar="C", help="feedback through encoders: counts a turn"
+    )
     g.add_argument("--encoder-noise", type=float, metavar="COUNTS", help="σ of each reading")
     g.add_argument(
         "--fail-above", type=float, metavar="M", help="a run fails beyond this final error (0.01)"
     )
-    g.add_argument("--chunk", type=positive_int, help="runs per batch (a Dask task; 10000)")
+    g.add_argument(
+        "--chunk", type=positive_int, metavar="RUNS", help="runs per batch (a Dask task; 10000)"
+    )
     g.add_argument("--cluster", choices=("local",), help="run the batches on a Dask LocalCluster")
-    g.add_argument("--workers", type=positive_int, help="LocalCluster worker processes (cores)")
+    g.add_argument(
+        "--workers", type=positive_int, metavar="N", help="LocalCluster worker processes (cores)"
+    )
     g.add_argument(
         "--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (or its scheduler file)"
     )
-    g.add_argument("--output", type=output_file, help="every run's row as .csv or .npz")
+    g.add_argument(
+        "--output", type=output_file, metavar="FILE", help="every run's row as .csv or .npz"
+    )
 
 
 def check(args: argparse.Namespace) -> None:
