@@ -7,20 +7,24 @@ the batch scorer supports drawn per run (wheel radius and separation σ =
 2 % log-normal, start offsets σ = 5 cm and 0.1 rad, 8192-count encoders
 with 1 count of noise), seed 2026, batches of 10⁴ runs.
 
-1. The whole sweep on a ``LocalCluster`` of ``--workers`` processes (one
-   thread each; each batch still uses every core the process may), timed
-   from the first task submitted to the last row gathered; the cluster's
-   start is timed apart.
-2. The same sweep in this process: each batch by ``run_batch`` on every
-   core (the local threaded batch), one after another.
-3. The first 10⁴ runs of (1) against a separate local sweep of 10⁴ runs,
-   and all of (1) against (2), column by column, bit for bit.
+1. ``--rounds`` rounds of ``--round-runs`` runs, each first on a
+   ``LocalCluster`` of ``--workers`` processes (one thread each; each batch
+   still uses every core the process may), then in this process (each batch
+   by ``run_batch`` on every core: the local threaded batch). Interleaved,
+   so that the load of other users weighs on both alike; the ratio is the
+   median over rounds.
+2. The whole sweep on the cluster, timed from the first task submitted to
+   the last row gathered (the cluster's start is timed apart), and then in
+   this process.
+3. The first 10⁴ runs of the cluster's sweep against a separate local sweep
+   of 10⁴ runs, and all of it against (2), column by column, bit for bit.
 
 It also splits a local batch's time between drawing the runs (Python:
 one ``SeedSequence`` stream a run) and scoring them (Rust), and prints the
 load average before and after (the figures depend on what else runs).
 
     python benches/montecarlo_dask.py [--runs 1000000] [--workers 2] [--chunk 10000]
+        [--rounds 3] [--round-runs 100000] [--no-local]
 """
 
 from __future__ import annotations
@@ -71,6 +75,12 @@ def same(a: dict, b: dict, n: int) -> tuple[int, int]:
     return ok, len(b)
 
 
+def timed(f):
+    t0 = time.perf_counter()
+    out = f()
+    return out, time.perf_counter() - t0
+
+
 def load() -> str:
     return "load average " + ", ".join(f"{x:.2f}" for x in os.getloadavg())
 
@@ -81,6 +91,9 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--chunk", type=int, default=10_000)
     ap.add_argument("--prefix", type=int, default=10_000)
+    ap.add_argument("--rounds", type=int, default=3, help="interleaved Dask/local rounds")
+    ap.add_argument("--round-runs", type=int, default=100_000)
+    ap.add_argument("--no-local", action="store_true", help="skip the local run of all --runs")
     a = ap.parse_args()
     sw = make(a.runs)
     print(f"{a.runs} runs × 501 samples, batches of {a.chunk}; {os.cpu_count()} cores; {load()}")
@@ -99,30 +112,42 @@ def main() -> None:
     )
     del part, runs
 
+    rounds = []
     t0 = time.perf_counter()
     with cluster.client(workers=a.workers) as c:
         up = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        dask = mc.sweep(sw, a.chunk, cluster.dask_mapper(c, progress=True))
-        t_dask = time.perf_counter() - t0
+        dask_map = cluster.dask_mapper(c, progress=True)
+        # Interleaved, so that the other users' load swings hit both alike.
+        small = make(a.round_runs)
+        for _ in range(a.rounds):
+            t_d = timed(lambda: mc.sweep(small, a.chunk, dask_map))[1]
+            t_l = timed(lambda: mc.sweep(small, a.chunk, mc.local(progress=True)))[1]
+            rounds.append((t_d, t_l))
+            print(
+                f"round of {a.round_runs}: Dask {a.round_runs / t_d:.0f} runs/s, "
+                f"this process {a.round_runs / t_l:.0f} runs/s; {load()}"
+            )
+        dask, t_dask = timed(lambda: mc.sweep(sw, a.chunk, dask_map))
+    ratios = sorted(t_l / t_d for t_d, t_l in rounds)
+    print(f"Dask / local throughput, median of {a.rounds} rounds: {ratios[len(ratios) // 2]:.2f}")
     print(
-        f"Dask LocalCluster, {a.workers} workers: {t_dask:.1f} s, {a.runs / t_dask:.0f} runs/s "
-        f"(cluster start {up:.1f} s, not counted); {load()}"
+        f"Dask LocalCluster, {a.workers} workers, {a.runs} runs: {t_dask:.1f} s, "
+        f"{a.runs / t_dask:.0f} runs/s (cluster start {up:.1f} s, not counted); {load()}"
     )
-
-    t0 = time.perf_counter()
-    here = mc.sweep(sw, a.chunk, mc.local(progress=True))
-    t_here = time.perf_counter() - t0
-    rate = a.runs / t_here
-    print(f"this process, run_batch per batch: {t_here:.1f} s, {rate:.0f} runs/s; {load()}")
-    print(f"Dask / local throughput: {t_here / t_dask:.2f}")
+    here = None
+    if not a.no_local:
+        here, t_here = timed(lambda: mc.sweep(sw, a.chunk, mc.local(progress=True)))
+        rate = a.runs / t_here
+        print(f"this process, {a.runs} runs: {t_here:.1f} s, {rate:.0f} runs/s; {load()}")
 
     k = min(a.prefix, a.runs)
     first = mc.sweep(make(k), a.chunk)
     ok, cols = same(dask, first, k)
     print(f"first {k} runs of the Dask sweep vs a local sweep of {k}: {ok}/{cols} columns equal")
-    ok_all, _ = same(dask, here, a.runs)
-    print(f"all {a.runs} runs, Dask vs this process: {ok_all}/{cols} columns equal")
+    ok_all = cols
+    if here is not None:
+        ok_all, _ = same(dask, here, a.runs)
+        print(f"all {a.runs} runs, Dask vs this process: {ok_all}/{cols} columns equal")
     s = mc.summary(dask, 1, 0.01)[0]
     f = s["final_position"]
     print(
