@@ -23,6 +23,9 @@ __all__ = ["INSTALL", "client", "dask_mapper", "require"]
 #: How to get Dask's distributed scheduler.
 INSTALL = "pip install 'ddmr[cluster]'"
 
+#: How long a sweep waits for the first worker of a scheduler it joins (s).
+WAIT_FOR_WORKERS = 60.0
+
 
 def require(feature: str) -> None:
     """A ``ValueError`` naming the extra, before anything runs, if Dask is absent."""
@@ -58,6 +61,12 @@ def client(scheduler: str | None = None, workers: int | None = None) -> Iterator
     except (OSError, TimeoutError) as e:
         raise ValueError(f"scheduler {scheduler!r}: cannot connect ({e})") from None
     with c:
+        try:  # tasks sent to a scheduler without workers would wait forever
+            c.wait_for_workers(1, timeout=WAIT_FOR_WORKERS)
+        except TimeoutError:
+            raise ValueError(
+                f"scheduler {scheduler!r}: no worker joined within {WAIT_FOR_WORKERS:g} s"
+            ) from None
         yield c
 
 

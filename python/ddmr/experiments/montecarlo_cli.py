@@ -161,6 +161,8 @@ def command(
         t0 = time.perf_counter()
         table = mc.sweep(sw, args.chunk, mc.local(progress))
         elapsed = time.perf_counter() - t0
+    if args.output is not None:  # before printing: `ddmr sweep ... | head` must not lose it
+        mc.write(args.output, table)
     steps = round(args.duration / args.dt) + 1
     print(
         f"{sw.draws} draws × {len(sw.gains)} gain points = {sw.runs} runs × {steps} samples "
@@ -187,7 +189,6 @@ def command(
     )
     print(report.text_table(headers, rows))
     if args.output is not None:
-        mc.write(args.output, table)
         print(f"wrote {args.output}")
     return 0
 
