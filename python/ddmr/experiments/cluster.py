@@ -47,17 +47,17 @@ def client(scheduler: str | None = None, workers: int | None = None) -> Iterator
     if scheduler is None:
         if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
             raise ValueError(f"workers must be an int >= 1, got {workers!r}")
-        local = LocalCluster(
+        local = LocalCluster(  # type: ignore[no-untyped-call]
             n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
         )
-        with local, Client(local) as c:
+        with local, Client(local) as c:  # type: ignore[no-untyped-call]
             yield c
         return
     # A scheduler file (``dask scheduler --scheduler-file``, as batch jobs
     # write it on a shared disk) holds the address: either is accepted.
     where = {"scheduler_file": scheduler} if os.path.isfile(scheduler) else {"address": scheduler}
     try:
-        c = Client(**where, timeout="10s")
+        c = Client(**where, timeout="10s")  # type: ignore[no-untyped-call]
     except (OSError, TimeoutError) as e:
         raise ValueError(f"scheduler {scheduler!r}: cannot connect ({e})") from None
     with c:
@@ -79,8 +79,9 @@ def dask_mapper(c: Any, progress: bool = False) -> mc.Mapper:
         futures = [c.submit(mc.score, shared, a, b, pure=False) for a, b in parts]
         size = {f.key: b - a for f, (a, b) in zip(futures, parts)}
         with mc.bar(sw.runs, progress) as bar:
-            for f in as_completed(futures):
+            for f in as_completed(futures):  # type: ignore[no-untyped-call]
                 bar.update(size[f.key])
-        return c.gather(futures)
+        rows: list[dict[str, Any]] = c.gather(futures)
+        return rows
 
     return run

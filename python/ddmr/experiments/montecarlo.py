@@ -139,7 +139,7 @@ class Sweep:
     def runs(self) -> int:
         return self.draws * len(self.gains)
 
-    def __reduce__(self):
+    def __reduce__(self) -> tuple[Callable[..., Sweep], tuple[Any, ...]]:
         t = self.trajectory
         r = self.robot
         return (
@@ -158,8 +158,19 @@ class Sweep:
         )
 
 
-def _rebuild(trajectory, gains, robot, q0, spreads, seed, draws, duration, dt) -> Sweep:
+def _rebuild(
+    trajectory: tuple[str, dict[str, Any]],
+    gains: tuple[tuple[str, dict[str, float]], ...],
+    robot: tuple[float, float, float | None],
+    q0: tuple[float, float, float],
+    spreads: Spreads,
+    seed: int,
+    draws: int,
+    duration: float,
+    dt: float,
+) -> Sweep:
     kind, params = trajectory
+    make: Callable[..., Trajectory]
     make = _core.sampled_path if kind == "sampled" else getattr(Trajectory, kind)
     traj = make(**params)
     laws = tuple(getattr(Gains, k)(**p) for k, p in gains)
@@ -346,7 +357,8 @@ def write(path: str | os.PathLike[str], table: dict[str, Any]) -> None:
     path = Path(path)
     cols = columns(table)
     if path.suffix == ".npz":
-        np.savez_compressed(path, **cols)
+        arrays: dict[str, Any] = cols
+        np.savez_compressed(path, **arrays)
         return
     if path.suffix != ".csv":
         raise ValueError(f"output must end in .csv or .npz, got {str(path)!r}")

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from collections.abc import Callable
 from typing import Any
 
 from ddmr._core import Gains, Robot, Trajectory
@@ -131,7 +132,7 @@ def command(
     q0: tuple[float, float, float],
     robot: Robot,
     gains: list[tuple[float, float]],
-    make: Any,
+    make: Callable[[float, float], Gains],
     names: tuple[str, str],
 ) -> int:
     """Runs the sweep (after :func:`check`) and prints one summary row per gain point."""
@@ -193,8 +194,11 @@ def command(
     return 0
 
 
-def gain_points(args: argparse.Namespace) -> tuple[list[tuple[float, float]], Any, tuple[str, str]]:
+def gain_points(
+    args: argparse.Namespace,
+) -> tuple[list[tuple[float, float]], Callable[[float, float], Gains], tuple[str, str]]:
     """The grid sweep's gain points, their constructor and the names of its two axes."""
+    make: Callable[[float, float], Gains]
     if args.gains == "pole-placement":
         axes, make, names = (args.zeta, args.omega_n), Gains.pole_placement, ("zeta", "omega_n")
     else:
