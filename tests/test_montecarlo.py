@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import math
 import pickle
+import subprocess
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -316,3 +319,21 @@ def test_the_command_on_a_local_cluster_writes_the_local_table(tmp_path, capsys)
     assert main([*argv, "--workers", "2"]) == 0
     assert "(2 workers)" in capsys.readouterr().out
     assert here.read_bytes() == there.read_bytes()
+
+
+@pytest.mark.slow
+def test_the_benchmark_still_runs_and_finds_dask_and_local_identical(tmp_path):
+    """benches/montecarlo_dask.py, briefly: it exits non-zero if the tables differ."""
+    pytest.importorskip("distributed")
+    bench = Path(__file__).resolve().parents[1] / "benches" / "montecarlo_dask.py"
+    small = ["--runs", "300", "--chunk", "70", "--rounds", "1", "--round-runs", "140"]
+    r = subprocess.run(
+        [sys.executable, str(bench), *small, "--prefix", "90"],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "first 90 runs of the Dask sweep vs a local sweep of 90: 27/27 columns equal" in r.stdout
+    assert "all 300 runs, Dask vs this process: 27/27 columns equal" in r.stdout
