@@ -69,10 +69,11 @@ class Spreads:
     ``radius_error`` and ``separation_error`` are relative standard
     deviations: the plant's wheel radius is ``r·(1 + σ·z)`` with
     ``z ~ N(0, 1)``, its separation likewise with its own ``z``. (Not
-    log-normal: ``exp`` is NumPy's SIMD kernel on some CPUs and glibc's on
-    others, whose last bits differ; ``1 + σ·z`` is IEEE arithmetic, the
-    same bits on every worker of a mixed cluster.) ``offset_position`` (m) and ``offset_heading``
-    (rad) are the σ of Gaussian offsets of the start pose's x, y and θ.
+    log-normal: NumPy picks an ``exp`` kernel by CPU, and nothing promises
+    the same last bits from each; ``1 + σ·z`` is IEEE arithmetic, the same
+    bits on every worker of a mixed cluster.) ``offset_position`` (m) and
+    ``offset_heading`` (rad) are the σ of Gaussian offsets of the start
+    pose's x, y and θ.
     ``encoder_cpr`` closes the loop through encoders of that many counts a
     turn (None: the true pose), with Gaussian noise of σ ``encoder_noise``
     counts a reading.
