@@ -34,6 +34,7 @@ from ddmr.can.protocol import (
     ProcedureResult,
     encode,
 )
+from ddmr.encoder import Encoder
 from firmware_sim.drive import DriveConfig, VelocityLoop
 
 __all__ = ["SUPPORTED_MODES", "VERSION", "AxisConfig", "AxisSim"]
@@ -120,6 +121,10 @@ class AxisSim:
         self.node = node
         self.config = config
         self.rng = rng if rng is not None else np.random.default_rng()
+        # ddmr's encoder model (the batch scorer's too); its noise stream is
+        # seeded from `rng`, drawn only for a noisy encoder.
+        seed = int(self.rng.integers(2**63)) if config.encoder_noise > 0 else 0
+        self.encoder = Encoder(config.cpr, config.encoder_noise, seed)
         self.loop = None if config.drive is None else VelocityLoop(config.drive)
         self.axis_state = AxisState.IDLE
         self.control_mode = ControlMode.POSITION  # a drive's power-on default
@@ -189,10 +194,7 @@ class AxisSim:
 
     def encoder_counts(self) -> int:
         """The encoder's count: the position estimate quantised to 1/cpr (with noise if set)."""
-        x = (self.pos + self.pos_offset) * self.config.cpr
-        if self.config.encoder_noise > 0:
-            x += self.rng.normal(0.0, self.config.encoder_noise)
-        return math.floor(x)
+        return int(self.encoder.count(self.pos + self.pos_offset))
 
     def heartbeat(self) -> can.Message:
         return encode(

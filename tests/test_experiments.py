@@ -298,5 +298,7 @@ def test_encoder_feedback_sees_odometry_not_the_truth():
     assert 1e-6 < t["final_position"][3] < 1e-2  # noise: a small random walk
     assert t["final_position"][3] == t["final_position"][4], "seeded: a run repeats exactly"
     assert t["final_position"][3] != t["final_position"][5]
-    with pytest.raises(ValueError, match=r"encoder noise must be finite and >= 0"):
+    with pytest.raises(
+        ValueError, match=r"runs\[0\]\.encoders\.noise_counts must be finite and >= 0"
+    ):
         run_batch([Run(line, gains, UNLIMITED, (0, 0, 0), encoders=Encoders(8192, -1.0))], 1.0)

@@ -27,9 +27,9 @@ FORBIDDEN_CALLS = {
     "hypot", "power", "float_power", "fma", "fmadd", "exp", "log", "expm1",
     "sin", "cos", "tan", "arctan2", "arcsin", "arccos", "arctan", "sinc",
 }  # fmt: skip
-LIBM = ("libm_sin", "libm_cos", "libm_atan2")
+LIBM = ("libm_sin", "libm_cos", "libm_atan2", "libm_log")
 #: Where NumPy's own transcendentals are allowed: the platform backend table.
-PLATFORM_BACKEND = {"sin", "cos", "arctan2"}
+PLATFORM_BACKEND = {"sin", "cos", "arctan2", "log"}
 
 
 def _tree(path: Path) -> ast.AST:

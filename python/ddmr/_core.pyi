@@ -12,10 +12,12 @@ __all__ = [
     "CanCodecError",
     "ControlStep",
     "Controller",
+    "Encoder",
     "Gains",
     "Law",
     "Odometry",
     "Robot",
+    "RunSpec",
     "Trajectory",
     "WheelPair",
     "__version__",
@@ -33,6 +35,7 @@ __all__ = [
     "law_ltv",
     "libm_atan2",
     "libm_cos",
+    "libm_log",
     "libm_sin",
     "odometry_track",
     "plan_waypoints",
@@ -189,8 +192,25 @@ def law_ltv(
     w_nodes: int,
     k: list[list[list[float]]],
 ) -> Law: ...
+
+# Batches of scored runs: crates/ddmr-py/src/runspec.rs, batch.rs
+
+@final
+class RunSpec:
+    def __new__(
+        cls,
+        trajectory: Trajectory,
+        law: Gains | Law,
+        robot: Robot,
+        q0: Sequence[float],
+        plant: Robot | None = None,
+        encoder_cpr: float | None = None,
+        encoder_noise_counts: float = 0.0,
+        encoder_seed: int = 0,
+    ) -> RunSpec: ...
+
 def simulate_batch(
-    runs: list[tuple[Trajectory, Gains | Law, Robot, Robot | None, tuple[float, float, float]]],
+    runs: list[RunSpec],
     samples: int,
     dt: float,
     dtype: _DType,
@@ -210,7 +230,25 @@ def run_metrics(
     settle_floor: float = 1e-9,
 ) -> dict[str, Any]: ...
 
-# CAN (ODrive CAN Simple, firmware 0.6) and odometry: crates/ddmr-py/src/can.rs
+# The incremental encoder: crates/ddmr-py/src/encoder.rs
+
+@final
+class Encoder:
+    def __new__(
+        cls, cpr: float, noise_counts: float | None = None, seed: int | None = None
+    ) -> Encoder: ...
+    def count(self, position_rev: float) -> float: ...
+    def read(self, position_rev: float) -> float: ...
+    @property
+    def cpr(self) -> float: ...
+    @property
+    def noise_counts(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+
+def libm_log(x: NDArray[np.float64]) -> NDArray[np.float64]: ...
+
+# CAN (ODrive CAN Simple, firmware 0.6): crates/ddmr-py/src/can.rs
 
 class CanCodecError(ValueError): ...
 
@@ -232,6 +270,8 @@ _SignalRow = tuple[str, str, int, int, bool, bool, float, str]
 
 def can_layout() -> list[tuple[str, int, list[_SignalRow]]]: ...
 def can_enums() -> list[tuple[str, bool, list[tuple[str, int]]]]: ...
+
+# Odometry: crates/ddmr-py/src/odometry.rs
 
 @final
 class Odometry:

@@ -133,7 +133,7 @@ def check_runs(runs: object) -> None:
         raise TypeError(f"runs must be a sequence of Run, got {type(runs).__name__}")
     if not runs:
         raise ValueError("runs must hold at least one Run")
-    fields = ("trajectory", "law", "robot", "plant", "q0", "encoders", "as_tuple")
+    fields = ("trajectory", "law", "robot", "plant", "q0", "encoders", "spec")
     for i, r in enumerate(runs):
         at = f"runs[{i}]"
         if not all(hasattr(r, f) for f in fields):

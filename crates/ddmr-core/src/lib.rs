@@ -33,6 +33,8 @@
 //! - [`drivers`]: the motor-driver seam and its drivers ([`drivers::odrive`]:
 //!   ODrive CAN Simple 0.6, every message of its DBC).
 //! - [`odometry`]: the pose from the wheels' encoder positions (exact arcs).
+//! - [`encoder`]: the incremental encoder (floor quantiser, seeded noise).
+//! - [`metrics`]: figures of merit, accumulated sample by sample.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -40,6 +42,7 @@
 pub mod can;
 pub mod controller;
 pub mod drivers;
+pub mod encoder;
 pub mod error;
 pub mod gains;
 pub mod integrate;

@@ -7,11 +7,35 @@
 //!
 //! Integrals (IAE = ∫|s|dt, ISE = ∫s²dt, ITAE = ∫t|s|dt) use the trapezoidal
 //! rule over the samples t_k = k·dt. "Position error" is
-//! s = sqrt(e1² + e2²); "heading error" is |e3|.
+//! s = sqrt(e1² + e2²) ([`position_error`], its one definition); "heading
+//! error" is |e3|. [`Accumulator::push`] returns both for the sample, so a
+//! caller that keeps the signals (for [`settling_time`]) never recomputes
+//! them.
 
 use crate::real::Real;
 use crate::tracking::wrap_angle;
 use crate::{Pose, TrackingError, WheelSpeeds};
+
+/// Distance to the reference (m) from the tracking error, in `f64`: the one
+/// definition every figure and signal of the position error uses.
+///
+/// Operation order (mirrored by the Python metrics): e1, e2 widened to
+/// `f64`, then sqrt(e1·e1 + e2·e2) (not `hypot`, whose extra care changes
+/// the last bit and which the reference would have to copy).
+#[inline]
+pub fn position_error<T: Real>(e: &TrackingError<T>) -> f64 {
+    let (e1, e2) = (e[0].widen(), e[1].widen());
+    libm::sqrt(e1 * e1 + e2 * e2)
+}
+
+/// The per-sample error values of one sample, as the metrics saw them.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Sample {
+    /// [`position_error`] (m).
+    pub position: f64,
+    /// |e3| (rad).
+    pub heading: f64,
+}
 
 /// Integrals of one non-negative signal.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
@@ -104,7 +128,7 @@ impl Accumulator {
         }
     }
 
-    /// Adds the sample at time `t`.
+    /// Adds the sample at time `t`; returns its per-sample values.
     pub fn push<T: Real>(
         &mut self,
         t: T,
@@ -113,10 +137,10 @@ impl Accumulator {
         q: &Pose<T>,
         wheels: &WheelSpeeds<T>,
         saturated: bool,
-    ) {
+    ) -> Sample {
         let t = t.widen();
         let (e1, e2, e3) = (e[0].widen(), e[1].widen(), e[2].widen());
-        let pos = libm::sqrt(e1 * e1 + e2 * e2);
+        let pos = position_error(e);
         let head = libm::fabs(e3);
         let world = [
             q_ref[0].widen() - q[0].widen(),
@@ -144,6 +168,10 @@ impl Accumulator {
         self.m.samples += 1;
         self.m.final_position = pos;
         self.m.final_heading = head;
+        Sample {
+            position: pos,
+            heading: head,
+        }
     }
 
     /// The metrics so far.

@@ -15,14 +15,15 @@ use crate::error::{finite, Error};
 use crate::kinematics::rev_to_rad;
 use crate::real::Real;
 use crate::robot::Robot;
-use crate::{math, Pose};
+use crate::trajectory::exact_arc;
+use crate::Pose;
 
 /// The pose after the wheels turned by `d_right`, `d_left` (rad) from `q`,
 /// along an exact arc.
 ///
 /// Operation order (mirrored by a reference): Δs_R = r·Δφ_R, Δs_L = r·Δφ_L,
 /// Δs = (Δs_R + Δs_L)·½, Δθ = (Δs_R − Δs_L)/(b·2), then
-/// x + (Δs·sinc(Δθ·½))·cos(θ + Δθ·½), likewise y with sin, θ + Δθ.
+/// [`exact_arc`](crate::trajectory::exact_arc)(q, Δs, Δθ).
 #[inline]
 pub fn arc_step<T: Real>(robot: &Robot<T>, q: &Pose<T>, d_right: T, d_left: T) -> Pose<T> {
     let r = robot.wheel_radius();
@@ -31,14 +32,7 @@ pub fn arc_step<T: Real>(robot: &Robot<T>, q: &Pose<T>, d_right: T, d_left: T) -
     let ds_l = r * d_left;
     let ds = (ds_r + ds_l) * T::HALF;
     let dtheta = (ds_r - ds_l) / (b * T::TWO);
-    let half = dtheta * T::HALF;
-    let chord = ds * math::sinc(half);
-    let mid = q[2] + half;
-    Pose::new(
-        q[0] + chord * math::cos(mid),
-        q[1] + chord * math::sin(mid),
-        q[2] + dtheta,
-    )
+    exact_arc(q, ds, dtheta)
 }
 
 /// Dead reckoning from absolute wheel positions.

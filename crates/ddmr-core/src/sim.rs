@@ -1,14 +1,20 @@
-//! The closed loop in simulation: the controller driving an RK4 unicycle.
+//! The closed loop in simulation: the controller driving an RK4 unicycle,
+//! and the pieces a batch of scored runs is made of ([`ScoredRun`],
+//! [`SharedReference`]).
 
 use crate::controller::{Command, Controller};
+use crate::encoder::EncoderFeedback;
 use crate::error::Error;
-use crate::integrate::rk4_step;
-use crate::kinematics::{wheels_to_body, Unicycle};
+use crate::kinematics::wheels_to_body;
+use crate::math;
+use crate::metrics::{Accumulator, Sample};
 use crate::real::Real;
 use crate::reference::Reference;
 use crate::robot::Robot;
-use crate::trajectory::Trajectory;
+use crate::tracking::tracking_error;
+use crate::trajectory::{RefPoint, Trajectory};
 use crate::{BodySpeed, Pose};
+use core::cell::Cell;
 
 /// One sample of a closed-loop run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -98,8 +104,183 @@ impl<T: Real, R: Reference<T>> Simulation<T, R> {
             command,
             u,
         };
-        self.q = rk4_step(&Unicycle, &self.q, &u, self.controller.ts());
+        self.q = unicycle_rk4(&self.q, &u, self.controller.ts());
         self.k += 1;
         Ok(record)
+    }
+}
+
+/// One RK4 step of the unicycle, eq. (9), with `u` held: bit for bit
+/// [`rk4_step`](crate::integrate::rk4_step)`(&Unicycle, q, u, h)`, in its
+/// operation order, with k3 taken equal to k2.
+///
+/// Why not the generic step: θ̇ = ω does not depend on the state, so k2
+/// and k3 are both evaluated at the heading θ + ω·(h/2), the same bits, and
+/// are equal; the generic RK4 cannot know it and spends a sine and a cosine
+/// on k3 (two of the fifteen transcendentals of a closed-loop step). The
+/// operation order: half = h·½, sixth = h/6, f(φ) = (v·cos φ, v·sin φ, ω),
+/// k1 = f(θ), k2 = k3 = f(θ + ω·half), k4 = f(θ + ω·h), then
+/// q + (((k1 + k2·2) + k3·2) + k4)·sixth elementwise.
+#[inline]
+pub fn unicycle_rk4<T: Real>(q: &Pose<T>, u: &BodySpeed<T>, h: T) -> Pose<T> {
+    let half = h * T::HALF;
+    let sixth = h / T::of_f64(6.0);
+    let (v, w) = (u[0], u[1]);
+    let f = |theta: T| Pose::new(v * math::cos(theta), v * math::sin(theta), w);
+    let k1 = f(q[2]);
+    // x + k1·half and x + k2·half have the same heading, since k1[2] = k2[2] = ω.
+    let k2 = f(q[2] + w * half);
+    let k3 = k2;
+    let k4 = f(q[2] + k3[2] * h);
+    q + (k1 + k2 * T::TWO + k3 * T::TWO + k4) * sixth
+}
+
+/// A reference sampled once per step for a group of runs that track the
+/// same trajectory with the same period, so that each step samples it once
+/// for all of them instead of once a run.
+///
+/// The group's driver sets it to `trajectory.sample_clock(k·Ts)` before
+/// stepping the runs at sample k; a controller built on `&SharedReference`
+/// then gets exactly those bits, as if it had sampled the trajectory itself.
+#[derive(Debug)]
+pub struct SharedReference<T: Copy> {
+    current: Cell<RefPoint<T>>,
+}
+
+impl<T: Real> Default for SharedReference<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T: Real> SharedReference<T> {
+    /// A shared reference, to be [`set`](Self::set) before the first step.
+    pub fn new() -> Self {
+        Self {
+            current: Cell::new(RefPoint {
+                pose: Pose::new(T::ZERO, T::ZERO, T::ZERO),
+                v: T::ZERO,
+                w: T::ZERO,
+            }),
+        }
+    }
+
+    /// The reference every run of the group sees until the next `set`.
+    #[inline]
+    pub fn set(&self, r: RefPoint<T>) {
+        self.current.set(r);
+    }
+}
+
+impl<T: Real> Reference<T> for &SharedReference<T> {
+    #[inline]
+    fn sample(&self, _t: T) -> RefPoint<T> {
+        self.current.get()
+    }
+    #[inline]
+    fn sample_clock(&self, _t: f64) -> RefPoint<T> {
+        self.current.get()
+    }
+}
+
+/// A simulated run scored as it goes: the closed loop, optionally fed back
+/// through wheel encoders and odometry, and the metrics accumulator.
+///
+/// Metrics always compare the reference with the *true* pose, whatever the
+/// controller believed. Without encoders the controller's own tracking error
+/// is that comparison and is used as is; with encoders it is computed once
+/// from the record.
+#[derive(Debug, Clone)]
+pub struct ScoredRun<T, R> {
+    sim: Simulation<T, R>,
+    feedback: Option<EncoderFeedback<T>>,
+    acc: Accumulator,
+}
+
+impl<T: Real, R: Reference<T>> ScoredRun<T, R> {
+    /// Scores `sim` from its first step; `feedback` (built for the same
+    /// start pose) closes the loop through encoders.
+    pub fn new(sim: Simulation<T, R>, feedback: Option<EncoderFeedback<T>>) -> Self {
+        let dt = sim.controller().period();
+        Self {
+            sim,
+            feedback,
+            acc: Accumulator::new(dt),
+        }
+    }
+
+    /// One control step and plant step; the sample's error values. On error
+    /// the run is over (nothing advances).
+    #[inline]
+    pub fn step(&mut self) -> Result<Sample, Error> {
+        let measured = match &self.feedback {
+            Some(f) => f.pose(),
+            None => self.sim.pose(),
+        };
+        let r = self.sim.step_measured(&measured)?;
+        let c = &r.command;
+        let e = match self.feedback {
+            Some(_) => tracking_error(&c.reference.pose, &r.q),
+            None => c.error,
+        };
+        let sample = self
+            .acc
+            .push(r.t, &e, &c.reference.pose, &r.q, &c.wheels, c.saturated);
+        if let Some(f) = self.feedback.as_mut() {
+            f.advance(&c.wheels, self.sim.controller().period())?;
+        }
+        Ok(sample)
+    }
+
+    /// The metrics so far.
+    pub fn metrics(&self) -> crate::metrics::RunMetrics {
+        self.acc.finish()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrate::rk4_step;
+    use crate::kinematics::Unicycle;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The unicycle's own RK4 is the generic one, bit for bit.
+        #[test]
+        fn unicycle_rk4_is_the_generic_rk4(
+            x in -1e3f64..1e3, y in -1e3f64..1e3, th in -1e4f64..1e4,
+            v in -5.0f64..5.0, w in -50.0f64..50.0, h in 1e-4f64..1.0,
+        ) {
+            let q = Pose::new(x, y, th);
+            let u = BodySpeed::new(v, w);
+            let a = unicycle_rk4(&q, &u, h);
+            let b = rk4_step(&Unicycle, &q, &u, h);
+            for i in 0..3 {
+                prop_assert_eq!(a[i].to_bits(), b[i].to_bits());
+            }
+            let (q, u, h) = (q.cast::<f32>(), u.cast::<f32>(), h as f32);
+            let a = unicycle_rk4(&q, &u, h);
+            let b = rk4_step(&Unicycle, &q, &u, h);
+            for i in 0..3 {
+                prop_assert_eq!(a[i].to_bits(), b[i].to_bits());
+            }
+        }
+    }
+
+    #[test]
+    fn unicycle_rk4_keeps_non_finite_inputs_as_the_generic_rk4() {
+        for (v, w) in [(f64::NAN, 1.0), (1.0, f64::INFINITY), (f64::INFINITY, 0.0)] {
+            let q = Pose::new(0.5, -0.5, 1.0);
+            let u = BodySpeed::new(v, w);
+            let a = unicycle_rk4(&q, &u, 0.01);
+            let b = rk4_step(&Unicycle, &q, &u, 0.01);
+            for i in 0..3 {
+                assert_eq!(a[i].is_nan(), b[i].is_nan());
+                if !a[i].is_nan() {
+                    assert_eq!(a[i].to_bits(), b[i].to_bits());
+                }
+            }
+        }
     }
 }

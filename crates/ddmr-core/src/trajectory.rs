@@ -76,6 +76,27 @@ pub enum Trajectory<T> {
     },
 }
 
+/// The pose after driving an exact arc of length `ds` (m) that turns by
+/// `dtheta` (rad) from `start`: what constant (v, ω) over a time t gives
+/// (ds = v·t, dtheta = ω·t), for the [`Trajectory::Constant`] reference and
+/// for odometry between two encoder readings alike.
+///
+/// Operation order (mirrored by the reference): half = Δθ·½,
+/// chord = Δs·sinc(half), mid = θ0 + half, then
+/// (x0 + chord·cos(mid), y0 + chord·sin(mid), θ0 + Δθ). The chord along the
+/// mean heading is well-conditioned as Δθ → 0, unlike (Δs/Δθ)·sin.
+#[inline]
+pub fn exact_arc<T: Real>(start: &Pose<T>, ds: T, dtheta: T) -> Pose<T> {
+    let half = dtheta * T::HALF;
+    let chord = ds * math::sinc(half);
+    let mid = start[2] + half;
+    Pose::new(
+        start[0] + chord * math::cos(mid),
+        start[1] + chord * math::sin(mid),
+        start[2] + dtheta,
+    )
+}
+
 /// Heading and speeds of a planar curve from its first and second
 /// derivatives: θ = atan2(ẏ, ẋ), v = sqrt(ẋ² + ẏ²), ω = (ẋÿ − ẏẍ)/(ẋ² + ẏ²).
 #[inline]
@@ -165,22 +186,11 @@ impl<T: Real> Trajectory<T> {
     /// change both together.
     pub fn sample(&self, t: T) -> RefPoint<T> {
         match *self {
-            Trajectory::Constant { start, v, w } => {
-                // Exact arc: chord v·t·sinc(ωt/2) along the mean heading
-                // θ0 + ωt/2; well-conditioned as ω → 0, unlike (v/ω)·sin.
-                let half = w * t * T::HALF;
-                let dist = v * t * math::sinc(half);
-                let mid = start[2] + half;
-                RefPoint {
-                    pose: Pose::new(
-                        start[0] + dist * math::cos(mid),
-                        start[1] + dist * math::sin(mid),
-                        start[2] + w * t,
-                    ),
-                    v,
-                    w,
-                }
-            }
+            Trajectory::Constant { start, v, w } => RefPoint {
+                pose: exact_arc(&start, v * t, w * t),
+                v,
+                w,
+            },
             Trajectory::Circle {
                 cx,
                 cy,

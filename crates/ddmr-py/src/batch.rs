@@ -1,19 +1,24 @@
 //! Figures of merit: for one recorded run, and for batches of runs that are
-//! simulated and scored in Rust without storing their trajectories.
+//! simulated and scored without storing their trajectories.
+//!
+//! Only conversion and scheduling here: each run is the core's
+//! [`ScoredRun`] (closed loop, encoder feedback, metrics accumulator), and a
+//! group of runs that track the same trajectory reads one
+//! [`SharedReference`] sample a step. This module spreads the groups over
+//! the cores and hands back arrays.
 
 use crate::arrays::{dispatch, read_rows, read_vec, same_len, to_array2};
-use crate::classes::{extract_law, Robot, Trajectory};
 use crate::guard::{pending_signal, try_vec, SIGNAL_CHECK_STEPS};
-use ddmr_core::metrics::{settling_time, Accumulator, RunMetrics};
-use ddmr_core::tracking::tracking_error;
-use ddmr_core::{Controller, Law, Odometry, Pose, Real, Simulation};
+use crate::runspec::{RunSpec, Spec};
+use ddmr_core::encoder::EncoderFeedback;
+use ddmr_core::metrics::{settling_time, Accumulator, RunMetrics, Sample};
+use ddmr_core::reference::Reference;
+use ddmr_core::sim::{ScoredRun, SharedReference};
+use ddmr_core::{Controller, Pose, Real, Simulation};
 use numpy::PyArray1;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList, PyTuple};
-use rand::SeedableRng;
-use rand_distr::{Distribution, Normal};
-use rand_pcg::Pcg64;
-use std::sync::atomic::{AtomicBool, Ordering};
+use pyo3::types::{PyDict, PyList};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::time::Duration;
 
 /// Settling-band parameters.
@@ -44,207 +49,199 @@ impl Score {
             settle_heading: f64::NAN,
         }
     }
-}
 
-/// Wheel encoders the controller closes its loop through, instead of the
-/// true pose: positions quantised to `cpr` counts a turn with Gaussian
-/// noise of `noise_counts` counts (seeded, so a run repeats exactly), turned
-/// into a pose by the core's odometry with the controller's robot model.
-#[derive(Clone, Copy)]
-struct Encoders {
-    cpr: f64,
-    noise_counts: f64,
-    seed: u64,
-}
-
-/// What a batch run needs, extracted while the GIL is held.
-#[derive(Clone)]
-struct Spec {
-    trajectory: crate::sampled::Kind,
-    law: Law<f64>,
-    robot: ddmr_core::Robot<f64>,
-    plant: ddmr_core::Robot<f64>,
-    q0: (f64, f64, f64),
-    encoders: Option<Encoders>,
-}
-
-/// The true wheel angles and what the encoders make of them.
-struct EncoderModel<T> {
-    enc: Encoders,
-    angle: [f64; 2],
-    rng: Pcg64,
-    noise: Normal<f64>,
-    odometry: Odometry<T>,
-}
-
-impl<T: Real> EncoderModel<T> {
-    fn new(enc: Encoders, robot: ddmr_core::Robot<T>, q0: Pose<T>) -> Result<Self, String> {
-        let noise =
-            Normal::new(0.0, enc.noise_counts).map_err(|e| format!("encoder noise: {e}"))?;
-        let odometry = Odometry::new(robot, q0).map_err(|e| e.to_string())?;
-        let mut m = Self {
-            enc,
-            angle: [0.0; 2],
-            rng: Pcg64::seed_from_u64(enc.seed),
-            noise,
-            odometry,
-        };
-        m.read()?;
-        Ok(m)
-    }
-
-    /// Feeds one reading (right, left; rev) to the odometry.
-    fn read(&mut self) -> Result<(), String> {
-        let mut counts = [0.0; 2];
-        for (c, a) in counts.iter_mut().zip(self.angle) {
-            let exact = a / core::f64::consts::TAU * self.enc.cpr;
-            *c = (exact + self.noise.sample(&mut self.rng)).round() / self.enc.cpr;
+    fn of(m: RunMetrics, signals: &Signals, dt: f64, band: Band) -> Self {
+        Score {
+            m,
+            settle_position: settling_time(&signals.pos, dt, band.frac, band.floor),
+            settle_heading: settling_time(&signals.head, dt, band.frac, band.floor),
         }
-        self.odometry
-            .update(T::of_f64(counts[0]), T::of_f64(counts[1]))
-            .map(|_| ())
-            .map_err(|e| e.to_string())
-    }
-
-    /// The wheels turn at their commanded speeds over one period.
-    fn advance(&mut self, wheels: &ddmr_core::WheelSpeeds<T>, dt: f64) -> Result<(), String> {
-        self.angle[0] += wheels[0].widen() * dt;
-        self.angle[1] += wheels[1].widen() * dt;
-        self.read()
     }
 }
 
-/// Streams samples into the metrics, keeping the two error signals the
-/// settling times need; one per thread, reused from run to run.
-struct Scorer {
-    acc: Accumulator,
+/// The two error signals of one run, which the settling times need whole;
+/// the values are the metrics accumulator's own, never recomputed.
+struct Signals {
     pos: Vec<f64>,
     head: Vec<f64>,
 }
 
-impl Scorer {
+impl Signals {
     /// Room for `capacity` samples, or `MemoryError` (the size is the
     /// user's duration/dt).
     fn try_new(capacity: usize) -> PyResult<Self> {
         Ok(Self {
-            acc: Accumulator::new(1.0),
             pos: try_vec(capacity, "settling-time signal")?,
             head: try_vec(capacity, "settling-time signal")?,
         })
     }
 
-    fn start(&mut self, dt: f64) {
-        self.acc = Accumulator::new(dt);
+    #[inline]
+    fn push(&mut self, s: Sample) {
+        self.pos.push(s.position);
+        self.head.push(s.heading);
+    }
+
+    fn clear(&mut self) {
         self.pos.clear();
         self.head.clear();
     }
+}
 
-    fn push<T: Real>(
-        &mut self,
-        t: T,
-        e: &ddmr_core::TrackingError<T>,
-        q_ref: &Pose<T>,
-        q: &Pose<T>,
-        wheels: &ddmr_core::WheelSpeeds<T>,
-        saturated: bool,
-    ) {
-        self.acc.push(t, e, q_ref, q, wheels, saturated);
-        let (e1, e2) = (e[0].widen(), e[1].widen());
-        self.pos.push((e1 * e1 + e2 * e2).sqrt());
-        self.head.push(e[2].widen().abs());
-    }
+/// At most this many runs step in lockstep as a group (they share one
+/// reference sample a step when they track the same trajectory).
+const GROUP: usize = 16;
+/// Bytes of settling-time signal a thread may keep for a group; a long run
+/// makes the group smaller rather than the memory larger.
+const GROUP_SIGNAL_BYTES: usize = 16 << 20;
 
-    fn finish(&self, dt: f64, band: Band) -> Score {
-        Score {
-            m: self.acc.finish(),
-            settle_position: settling_time(&self.pos, dt, band.frac, band.floor),
-            settle_heading: settling_time(&self.head, dt, band.frac, band.floor),
-        }
+/// How many runs a group holds for runs of `samples` samples.
+fn group_size(samples: usize) -> usize {
+    (GROUP_SIGNAL_BYTES / (16 * samples.max(1))).clamp(1, GROUP)
+}
+
+/// The two trajectories give the same reference bits at every sample
+/// (the same analytic parameters, or the very same sample buffers).
+fn same_trajectory(a: &crate::sampled::Kind, b: &crate::sampled::Kind) -> bool {
+    use crate::sampled::Kind;
+    match (a, b) {
+        (Kind::Analytic(x), Kind::Analytic(y)) => x == y,
+        (Kind::Sampled(x), Kind::Sampled(y)) => std::sync::Arc::ptr_eq(x, y),
+        _ => false,
     }
 }
 
-/// Simulates and scores one run; gives up early once `stop` is set.
-fn score_run<T: crate::sampled::Pick>(
+/// Consecutive runs that track the same trajectory, at most `size` a group:
+/// index ranges into the batch.
+fn groups(specs: &[Spec], size: usize) -> Vec<std::ops::Range<usize>> {
+    let mut out = Vec::new();
+    let mut start = 0;
+    for i in 1..=specs.len() {
+        let cut = i == specs.len()
+            || i - start == size
+            || !same_trajectory(&specs[start].trajectory, &specs[i].trajectory);
+        if cut {
+            out.push(start..i);
+            start = i;
+        }
+    }
+    out
+}
+
+/// One run of a group, as the core builds it: a controller that reads the
+/// group's shared reference.
+fn build_run<'s, T: crate::sampled::Pick>(
     s: &Spec,
+    shared: &'s SharedReference<T>,
+    dt: f64,
+) -> Result<ScoredRun<T, &'s SharedReference<T>>, ddmr_core::Error> {
+    let robot = s.robot.cast::<T>()?;
+    let ctl = Controller::with_period(robot, s.law.cast::<T>()?, shared, dt)?;
+    let q0 = Pose::new(T::of_f64(s.q0[0]), T::of_f64(s.q0[1]), T::of_f64(s.q0[2]));
+    let feedback = match s.encoders {
+        Some(e) => Some(EncoderFeedback::new(e.encoder, e.seed, robot, q0)?),
+        None => None,
+    };
+    let sim = Simulation::with_plant(ctl, s.plant.cast::<T>()?, q0)?;
+    Ok(ScoredRun::new(sim, feedback))
+}
+
+/// Simulates and scores the runs of one group in lockstep: at each sample
+/// the trajectory is sampled once (`sample_clock(k·dt)`, the bits each
+/// run's controller would compute) and every live run takes its step.
+/// Gives up early once `stop` is set.
+#[allow(clippy::too_many_arguments)]
+fn score_group<T: crate::sampled::Pick>(
+    specs: &[Spec],
     samples: usize,
     dt: f64,
     band: Band,
-    scorer: &mut Scorer,
+    signals: &mut [Signals],
     stop: &AtomicBool,
-) -> Result<Score, String> {
+) -> Vec<Result<Score, String>> {
     let err = |e: ddmr_core::Error| e.to_string();
-    let traj = s.trajectory.prepare_core::<T>().map_err(err)?;
-    let ctl = Controller::with_period(
-        s.robot.cast::<T>().map_err(err)?,
-        s.law.cast::<T>().map_err(err)?,
-        traj.source(),
-        dt,
-    )
-    .map_err(err)?;
-    let q0 = Pose::new(T::of_f64(s.q0.0), T::of_f64(s.q0.1), T::of_f64(s.q0.2));
-    let mut encoders = match s.encoders {
-        Some(enc) => Some(EncoderModel::new(enc, *ctl.robot(), q0)?),
-        None => None,
+    let shared = SharedReference::<T>::new();
+    let traj = match specs[0].trajectory.prepare_core::<T>() {
+        Ok(t) => t,
+        Err(e) => return specs.iter().map(|_| Err(err(e))).collect(),
     };
-    let mut sim =
-        Simulation::with_plant(ctl, s.plant.cast::<T>().map_err(err)?, q0).map_err(err)?;
-    scorer.start(dt);
-    for k in 0..samples {
-        if k % SIGNAL_CHECK_STEPS == 0 && stop.load(Ordering::Relaxed) {
-            return Err("interrupted".into());
-        }
-        let measured = encoders.as_ref().map_or(sim.pose(), |m| m.odometry.pose());
-        let r = sim
-            .step_measured(&measured)
-            .map_err(|e| format!("step {k}: {e}"))?;
-        let c = &r.command;
-        // Scored against the truth, whatever the controller believed.
-        let e = tracking_error(&c.reference.pose, &r.q);
-        scorer.push(r.t, &e, &c.reference.pose, &r.q, &c.wheels, c.saturated);
-        if let Some(m) = encoders.as_mut() {
-            m.advance(&c.wheels, dt)
-                .map_err(|e| format!("step {k}: {e}"))?;
+    let source = traj.source();
+    let mut out: Vec<Result<Score, String>> = Vec::with_capacity(specs.len());
+    let mut runs = Vec::with_capacity(specs.len());
+    for (s, sig) in specs.iter().zip(signals.iter_mut()) {
+        sig.clear();
+        match build_run::<T>(s, &shared, dt) {
+            Ok(r) => {
+                runs.push(Some(r));
+                out.push(Ok(Score::default()));
+            }
+            Err(e) => {
+                runs.push(None);
+                out.push(Err(err(e)));
+            }
         }
     }
-    Ok(scorer.finish(dt, band))
+    for k in 0..samples {
+        if k % SIGNAL_CHECK_STEPS == 0 && stop.load(Ordering::Relaxed) {
+            return specs.iter().map(|_| Err("interrupted".into())).collect();
+        }
+        // Controller::clock: t_k = (k as f64)·Ts.
+        shared.set(source.sample_clock(k as f64 * dt));
+        for ((run, sig), res) in runs.iter_mut().zip(signals.iter_mut()).zip(out.iter_mut()) {
+            if let Some(r) = run {
+                match r.step() {
+                    Ok(sample) => sig.push(sample),
+                    Err(e) => {
+                        *res = Err(format!("step {k}: {e}"));
+                        *run = None;
+                    }
+                }
+            }
+        }
+    }
+    for ((run, sig), res) in runs.iter().zip(signals.iter()).zip(out.iter_mut()) {
+        if let Some(r) = run {
+            *res = Ok(Score::of(r.metrics(), sig, dt, band));
+        }
+    }
+    out
 }
 
-/// How many threads score `runs` runs, and how many runs each takes.
-fn split(runs: usize) -> (usize, usize) {
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(runs.max(1));
-    let chunk = runs.div_ceil(threads).max(1);
-    (runs.div_ceil(chunk).max(1), chunk)
-}
-
-/// Scores every run on `scorers.len()` threads. The calling (main) thread
-/// only waits, and looks at pending signals while it does: Python runs
-/// signal handlers on its main thread alone, so the workers watch a flag
-/// that it sets when a handler raised, and that exception is returned.
+/// Scores every run on all cores. Groups are handed out one at a time from
+/// a shared counter, so that a thread slowed by other work on the machine
+/// takes fewer. The calling (main) thread only waits, and looks at pending
+/// signals while it does: Python runs signal handlers on its main thread
+/// alone, so the workers watch a flag that it sets when a handler raised,
+/// and that exception is returned.
 fn score_all<T: crate::sampled::Pick>(
     specs: &[Spec],
     samples: usize,
     dt: f64,
     band: Band,
-    scorers: Vec<Scorer>,
-    chunk: usize,
+    mut scratch: Vec<Vec<Signals>>,
 ) -> Result<Vec<Result<Score, String>>, PyErr> {
+    let size = scratch.first().map_or(1, Vec::len);
+    let parts = groups(specs, size);
+    let next = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
     let main = std::thread::current();
-    std::thread::scope(|scope| {
-        let handles: Vec<_> = specs
-            .chunks(chunk)
-            .zip(scorers)
-            .map(|(part, mut scorer)| {
-                let (stop, main) = (&stop, main.clone());
+    let mut scores: Vec<Result<Score, String>> = vec![Ok(Score::default()); specs.len()];
+    let signal = std::thread::scope(|scope| {
+        let handles: Vec<_> = scratch
+            .iter_mut()
+            .map(|signals| {
+                let (stop, main, next, parts) = (&stop, main.clone(), &next, &parts);
                 scope.spawn(move || {
-                    let out = part
-                        .iter()
-                        .map(|s| score_run::<T>(s, samples, dt, band, &mut scorer, stop))
-                        .collect::<Vec<_>>();
+                    let mut done = Vec::new();
+                    loop {
+                        let g = next.fetch_add(1, Ordering::Relaxed);
+                        let Some(range) = parts.get(g) else { break };
+                        let part = &specs[range.clone()];
+                        let res = score_group::<T>(part, samples, dt, band, signals, stop);
+                        done.push((range.start, res));
+                    }
                     main.unpark();
-                    out
+                    done
                 })
             })
             .collect();
@@ -260,15 +257,19 @@ fn score_all<T: crate::sampled::Pick>(
                 }
             }
         }
-        let scores = handles
-            .into_iter()
-            .flat_map(|h| h.join().expect("scoring thread panicked"))
-            .collect();
-        match signal {
-            Some(e) => Err(e),
-            None => Ok(scores),
+        for h in handles {
+            for (start, res) in h.join().expect("scoring thread panicked") {
+                for (i, r) in res.into_iter().enumerate() {
+                    scores[start + i] = r;
+                }
+            }
         }
-    })
+        signal
+    });
+    match signal {
+        Some(e) => Err(e),
+        None => Ok(scores),
+    }
 }
 
 /// Scores as a dict of arrays, one row a run; `error` lists a message per
@@ -315,10 +316,9 @@ fn scores_dict<'py>(
     Ok(d)
 }
 
-/// Simulates every run in `runs` (tuples of trajectory, law, robot, plant or
-/// None, q0, and encoders as (counts per turn, noise in counts, seed) or
-/// None) for `samples` samples and returns their metrics, scored against
-/// the true pose, without the GIL and on all cores.
+/// Simulates every run in `runs` (a list of `RunSpec`) for `samples`
+/// samples and returns their metrics, scored against the true pose, without
+/// the GIL and on all cores.
 #[pyfunction]
 #[pyo3(signature = (runs, samples, dt, dtype, settle_frac=0.02, settle_floor=1e-9))]
 #[allow(clippy::too_many_arguments)]
@@ -333,62 +333,31 @@ fn simulate_batch<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let mut specs = Vec::with_capacity(runs.len());
     for (i, item) in runs.iter().enumerate() {
-        let t = item.cast::<PyTuple>().map_err(|_| {
+        let spec = item.cast::<RunSpec>().map_err(|_| {
             pyo3::exceptions::PyTypeError::new_err(format!(
-                "runs[{i}] must be a tuple (trajectory, law, robot, plant, q0, encoders)"
+                "runs[{i}] must be a ddmr._core.RunSpec, got {}",
+                item.get_type()
+                    .name()
+                    .map(|n| n.to_string())
+                    .unwrap_or_default()
             ))
         })?;
-        let trajectory = t.get_item(0)?.cast::<Trajectory>()?.get().0.clone();
-        let law = extract_law(&t.get_item(1)?)?;
-        let robot = t.get_item(2)?.cast::<Robot>()?.get().0;
-        let plant_obj = t.get_item(3)?;
-        let plant = if plant_obj.is_none() {
-            robot
-        } else {
-            plant_obj.cast::<Robot>()?.get().0
-        };
-        let q0: (f64, f64, f64) = t.get_item(4)?.extract()?;
-        let enc_obj = t.get_item(5)?;
-        let encoders = if enc_obj.is_none() {
-            None
-        } else {
-            let (cpr, noise_counts, seed): (f64, f64, u64) = enc_obj.extract()?;
-            if !(cpr.is_finite() && cpr >= 1.0) {
-                return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                    "runs[{i}] encoder counts per turn must be finite and >= 1, got {cpr}"
-                )));
-            }
-            if !(noise_counts.is_finite() && noise_counts >= 0.0) {
-                return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                    "runs[{i}] encoder noise must be finite and >= 0 counts, got {noise_counts}"
-                )));
-            }
-            Some(Encoders {
-                cpr,
-                noise_counts,
-                seed,
-            })
-        };
-        specs.push(Spec {
-            trajectory,
-            law,
-            robot,
-            plant,
-            q0,
-            encoders,
-        });
+        specs.push(spec.get().0.clone());
     }
     let band = Band {
         frac: settle_frac,
         floor: settle_floor,
     };
-    let (threads, chunk) = split(specs.len());
-    let scorers = (0..threads)
-        .map(|_| Scorer::try_new(samples))
-        .collect::<PyResult<Vec<_>>>()?;
+    let threads = std::thread::available_parallelism()
+        .map_or(1, |n| n.get())
+        .min(specs.len().max(1));
+    let size = group_size(samples).min(specs.len().max(1));
+    let scratch = (0..threads)
+        .map(|_| (0..size).map(|_| Signals::try_new(samples)).collect())
+        .collect::<PyResult<Vec<Vec<_>>>>()?;
     let scores = match dtype {
-        "float64" => py.detach(|| score_all::<f64>(&specs, samples, dt, band, scorers, chunk))?,
-        "float32" => py.detach(|| score_all::<f32>(&specs, samples, dt, band, scorers, chunk))?,
+        "float64" => py.detach(|| score_all::<f64>(&specs, samples, dt, band, scratch))?,
+        "float32" => py.detach(|| score_all::<f32>(&specs, samples, dt, band, scratch))?,
         other => {
             return Err(pyo3::exceptions::PyValueError::new_err(format!(
                 "dtype must be 'float64' or 'float32', got {other:?}"
@@ -419,12 +388,12 @@ fn run_metrics_t<'py, T: Real + numpy::Element>(
         ("wheel", wheel.len()),
         ("saturated", sat.len()),
     ])?;
-    let mut scorer = Scorer::try_new(t.len())?;
-    scorer.start(dt);
+    let mut signals = Signals::try_new(t.len())?;
+    let mut acc = Accumulator::new(dt);
     for k in 0..t.len() {
-        scorer.push(t[k], &e[k], &q_ref[k], &q[k], &wheel[k], sat[k]);
+        signals.push(acc.push(t[k], &e[k], &q_ref[k], &q[k], &wheel[k], sat[k]));
     }
-    scores_dict(py, &[Ok(scorer.finish(dt, band))])
+    scores_dict(py, &[Ok(Score::of(acc.finish(), &signals, dt, band))])
 }
 
 /// Metrics of one recorded run (the arrays of a `SimResult`).

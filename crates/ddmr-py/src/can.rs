@@ -1,17 +1,14 @@
-//! The core's CAN Simple codec and wheel odometry, for `ddmr.can`.
+//! The core's CAN Simple codec, for `ddmr.can`.
 //!
 //! Messages cross as `(name, fields dict)` so that Python needs no class per
 //! message; every byte is produced and read by `ddmr_core::drivers::odrive`. Codec
 //! errors raise `CanCodecError` (a `ValueError`).
 
-use crate::arrays::{dispatch, read_rows, rows_to_array};
-use crate::classes::Robot;
-use crate::errors::IntoPy;
+use crate::arrays::dispatch;
 use ddmr_core::can::CodecError;
 use ddmr_core::drivers::odrive::signals::{Kind, Signal, Value, MAX_SIGNALS};
 use ddmr_core::drivers::odrive::{enums, CmdId, Message, MAX_NODE_ID};
-use ddmr_core::{Pose, Real};
-use numpy::Element;
+use ddmr_core::Real;
 use pyo3::create_exception;
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -251,98 +248,6 @@ fn can_enums() -> Vec<EnumRow> {
         .collect()
 }
 
-/// Streaming wheel odometry in float64 (the bus's f32 positions widen exactly).
-#[pyclass(module = "ddmr._core", name = "Odometry")]
-pub struct Odometry(ddmr_core::Odometry<f64>);
-
-#[pymethods]
-impl Odometry {
-    #[new]
-    #[pyo3(signature = (robot, q0=None))]
-    fn new(robot: &Bound<'_, PyAny>, q0: Option<&Bound<'_, PyAny>>) -> PyResult<Self> {
-        let robot: PyRef<'_, Robot> = robot.extract().map_err(|_| {
-            pyo3::exceptions::PyTypeError::new_err(format!(
-                "robot must be a ddmr.Robot, got {}",
-                robot
-                    .get_type()
-                    .name()
-                    .map(|n| n.to_string())
-                    .unwrap_or_default()
-            ))
-        })?;
-        let [x, y, th] = match q0 {
-            Some(q) if !q.is_none() => crate::args::finite_n::<3>(q, "q0")?,
-            _ => [0.0; 3],
-        };
-        Ok(Odometry(
-            ddmr_core::Odometry::new(robot.0, Pose::new(x, y, th)).py()?,
-        ))
-    }
-
-    /// Advances with absolute wheel positions (rev; right, left); returns the pose.
-    fn update(
-        &mut self,
-        right_rev: &Bound<'_, PyAny>,
-        left_rev: &Bound<'_, PyAny>,
-    ) -> PyResult<(f64, f64, f64)> {
-        let r = crate::args::finite(right_rev, "right_rev")?;
-        let l = crate::args::finite(left_rev, "left_rev")?;
-        let q = self.0.update(r, l).py()?;
-        Ok((q[0], q[1], q[2]))
-    }
-
-    fn reset(&mut self, q: &Bound<'_, PyAny>) -> PyResult<()> {
-        let [x, y, th] = crate::args::finite_n::<3>(q, "q")?;
-        self.0.reset(Pose::new(x, y, th)).py()
-    }
-
-    #[getter]
-    fn pose(&self) -> (f64, f64, f64) {
-        let q = self.0.pose();
-        (q[0], q[1], q[2])
-    }
-
-    #[getter]
-    fn last_positions(&self) -> Option<(f64, f64)> {
-        self.0.last_positions()
-    }
-}
-
-fn odometry_track_t<'py, T: Real + Element>(
-    py: Python<'py>,
-    robot: &Robot,
-    q0: (f64, f64, f64),
-    positions: &Bound<'py, PyAny>,
-) -> PyResult<Bound<'py, PyAny>> {
-    let c = T::of_f64;
-    let mut odo = ddmr_core::Odometry::new(
-        robot.0.cast::<T>().py()?,
-        Pose::new(c(q0.0), c(q0.1), c(q0.2)),
-    )
-    .py()?;
-    let rows = read_rows::<T, 2>(positions, "positions")?;
-    let mut out = Vec::with_capacity(rows.len());
-    for (i, p) in rows.iter().enumerate() {
-        let q = odo
-            .update(p[0], p[1])
-            .map_err(|e| PyValueError::new_err(format!("row {i}: {e}")))?;
-        out.push(q);
-    }
-    rows_to_array(py, &out)
-}
-
-/// Poses after each row of absolute wheel positions (rev; right, left).
-#[pyfunction]
-fn odometry_track<'py>(
-    py: Python<'py>,
-    robot: PyRef<'py, Robot>,
-    q0: (f64, f64, f64),
-    positions: &Bound<'py, PyAny>,
-    dtype: &str,
-) -> PyResult<Bound<'py, PyAny>> {
-    dispatch!(dtype, odometry_track_t(py, &robot, q0, positions))
-}
-
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("CanCodecError", m.py().get_type::<CanCodecError>())?;
     m.add_function(wrap_pyfunction!(can_encode, m)?)?;
@@ -351,7 +256,5 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(can_messages, m)?)?;
     m.add_function(wrap_pyfunction!(can_layout, m)?)?;
     m.add_function(wrap_pyfunction!(can_enums, m)?)?;
-    m.add_function(wrap_pyfunction!(odometry_track, m)?)?;
-    m.add_class::<Odometry>()?;
     Ok(())
 }

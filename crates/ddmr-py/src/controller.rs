@@ -9,11 +9,12 @@
 
 use crate::classes::{extract_law, Robot, Trajectory};
 use crate::errors::IntoPy;
+use crate::records::Columns;
 use crate::sampled::{Pick, Prepared};
 use ddmr_core::kinematics::wheels_to_body;
 use ddmr_core::reference::{Reference, Source};
 use ddmr_core::{Command, Controller as CoreController, Pose, Real};
-use numpy::{PyArray1, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -158,71 +159,35 @@ impl<T: Pick> Parts<T> {
     }
 }
 
-/// Flat outputs of a batch of steps, in the controller's scalar type.
-struct Rows<T> {
-    t: Vec<T>,
-    q_ref: Vec<T>,
-    u_ref: Vec<T>,
-    e: Vec<T>,
-    u_cmd: Vec<T>,
-    wheel: Vec<T>,
-    u: Vec<T>,
-    saturated: Vec<bool>,
-}
+/// A batch's columns and its last command.
+type Stepped<T> = (Columns<T>, Option<Command<T>>);
 
-/// A batch's rows and its last command.
-type Stepped<T> = (Rows<T>, Option<Command<T>>);
-
-fn step_rows<T: Real, R: Reference<T>>(
+fn step_rows<T: Real + numpy::Element, R: Reference<T>>(
     ctl: &CoreController<T, R>,
     q: &[[f64; 3]],
     t: &[f64],
-) -> Result<Stepped<T>, (usize, ddmr_core::Error)> {
-    let n = t.len();
-    let mut r = Rows {
-        t: Vec::with_capacity(n),
-        q_ref: Vec::with_capacity(3 * n),
-        u_ref: Vec::with_capacity(2 * n),
-        e: Vec::with_capacity(3 * n),
-        u_cmd: Vec::with_capacity(2 * n),
-        wheel: Vec::with_capacity(2 * n),
-        u: Vec::with_capacity(2 * n),
-        saturated: Vec::with_capacity(n),
-    };
+) -> Result<Stepped<T>, StepFail> {
+    let mut r = Columns::try_with_capacity(t.len(), false).map_err(StepFail::Memory)?;
     let mut last = None;
     for (i, (q, &t64)) in q.iter().zip(t).enumerate() {
         let t = T::of_f64(t64);
         let pose = Pose::new(T::of_f64(q[0]), T::of_f64(q[1]), T::of_f64(q[2]));
-        let c = ctl.step_clock(&pose, t64).map_err(|e| (i, e))?;
+        let c = ctl
+            .step_clock(&pose, t64)
+            .map_err(|e| StepFail::Row(i, e))?;
         let u = wheels_to_body(ctl.robot(), &c.wheels);
-        r.t.push(t);
-        r.q_ref.extend_from_slice(c.reference.pose.as_slice());
-        r.u_ref.extend_from_slice(&[c.reference.v, c.reference.w]);
-        r.e.extend_from_slice(c.error.as_slice());
-        r.u_cmd.extend_from_slice(c.demand.as_slice());
-        r.wheel.extend_from_slice(c.wheels.as_slice());
-        r.u.extend_from_slice(u.as_slice());
-        r.saturated.push(c.saturated);
+        r.push(t, &pose, &c, &u);
         last = Some(c);
     }
     Ok((r, last))
 }
 
-fn rows_dict<'py, T: Real + numpy::Element>(
-    py: Python<'py>,
-    r: Rows<T>,
-) -> PyResult<Bound<'py, PyDict>> {
-    use crate::arrays::to_array2;
-    let d = PyDict::new(py);
-    d.set_item("t", PyArray1::from_vec(py, r.t))?;
-    d.set_item("q_ref", to_array2(py, r.q_ref, 3)?)?;
-    d.set_item("u_ref", to_array2(py, r.u_ref, 2)?)?;
-    d.set_item("e", to_array2(py, r.e, 3)?)?;
-    d.set_item("u_cmd", to_array2(py, r.u_cmd, 2)?)?;
-    d.set_item("wheel", to_array2(py, r.wheel, 2)?)?;
-    d.set_item("u", to_array2(py, r.u, 2)?)?;
-    d.set_item("saturated", PyArray1::from_vec(py, r.saturated))?;
-    Ok(d)
+/// Why `step_rows` stopped.
+enum StepFail {
+    /// The columns did not fit in memory.
+    Memory(PyErr),
+    /// The core refused row `i`.
+    Row(usize, ddmr_core::Error),
 }
 
 /// A tracking controller for your own loop: call `step(pose, t)` every
@@ -447,10 +412,13 @@ impl Controller {
             let c = &parts.controller()?;
             let (r, last) = py
                 .detach(|| step_rows(c, rows, times))
-                .map_err(|(i, e)| PyValueError::new_err(format!("row {i}: {e}")))?;
+                .map_err(|f| match f {
+                    StepFail::Memory(e) => e,
+                    StepFail::Row(i, e) => PyValueError::new_err(format!("row {i}: {e}")),
+                })?;
             let t_last = times.last().map_or(T::ZERO, |&t| T::of_f64(t));
             let last = last.map(|l| record(c.robot(), t_last, &l));
-            Ok((rows_dict(py, r)?, last))
+            Ok((r.into_dict(py)?, last))
         }
         let (d, last) = match &self.inner {
             Inner::F64(c) => go(py, c, &rows, &times)?,

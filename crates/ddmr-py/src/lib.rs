@@ -1,9 +1,16 @@
 //! `ddmr._core`: the thin pyo3 layer over `ddmr-core`.
 //!
-//! Nothing here computes: every number comes from the core. The layer
-//! converts arguments, maps core errors to `ValueError`, releases the GIL for
-//! loops and hands results back as NumPy arrays. Friendly signatures,
-//! defaults and docs live in the Python package (`python/ddmr`).
+//! **The rule: the binding only converts.** Every number comes from the
+//! core; no formula, model, random generator or figure of merit is written
+//! here. A module of this crate converts Python arguments to core values
+//! (and refuses bad ones, naming the argument), maps core errors to Python
+//! exceptions, releases the GIL and spreads independent work over threads,
+//! and turns core results into NumPy arrays and dicts. When a binding needs
+//! a number the core does not yet give (a per-sample value, an encoder
+//! reading, a shared reference sample), the core grows the function and
+//! its doc comment states the operation order; the NumPy reference mirrors
+//! it. Friendly signatures, defaults and docs live in the Python package
+//! (`python/ddmr`).
 
 mod args;
 mod arrays;
@@ -12,10 +19,14 @@ mod can;
 mod classes;
 mod controller;
 mod conventions;
+mod encoder;
 mod errors;
 mod guard;
 mod ltv;
+mod odometry;
 mod primitives;
+mod records;
+mod runspec;
 mod sampled;
 mod simulate;
 
@@ -33,7 +44,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     sampled::register(m)?;
     primitives::register(m)?;
     simulate::register(m)?;
+    runspec::register(m)?;
     batch::register(m)?;
     can::register(m)?;
+    odometry::register(m)?;
+    encoder::register(m)?;
     Ok(())
 }

@@ -4,28 +4,15 @@
 //! fallibly (`MemoryError`, not an abort), and the loop looks at pending
 //! signals every [`SIGNAL_CHECK_STEPS`] steps so that Ctrl-C stops it.
 
-use crate::arrays::{dispatch, to_array2};
+use crate::arrays::dispatch;
 use crate::classes::{extract_law, Robot, Trajectory};
 use crate::errors::IntoPy;
-use crate::guard::{count, pending_signal, try_vec, SIGNAL_CHECK_STEPS};
+use crate::guard::{pending_signal, SIGNAL_CHECK_STEPS};
+use crate::records::Columns;
 use ddmr_core::{Controller, Law, Pose, Real, Simulation};
-use numpy::{Element, PyArray1};
+use numpy::Element;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-
-/// Flat, row-major buffers a run writes into; the binding owns the memory so
-/// that the core never allocates.
-struct Buffers<T> {
-    t: Vec<T>,
-    q: Vec<T>,
-    q_ref: Vec<T>,
-    u_ref: Vec<T>,
-    e: Vec<T>,
-    u_cmd: Vec<T>,
-    wheel: Vec<T>,
-    u: Vec<T>,
-    saturated: Vec<bool>,
-}
 
 /// Why a run ended before its last sample.
 enum Stop {
@@ -35,54 +22,26 @@ enum Stop {
     Signal(PyErr),
 }
 
-impl<T: Real> Buffers<T> {
-    /// Room for `n` samples, or `MemoryError`.
-    fn try_with_capacity(n: usize) -> PyResult<Self> {
-        let (n2, n3) = (count(n, 2, "samples")?, count(n, 3, "samples")?);
-        Ok(Self {
-            t: try_vec(n, "t")?,
-            q: try_vec(n3, "q")?,
-            q_ref: try_vec(n3, "q_ref")?,
-            u_ref: try_vec(n2, "u_ref")?,
-            e: try_vec(n3, "e")?,
-            u_cmd: try_vec(n2, "u_cmd")?,
-            wheel: try_vec(n2, "wheel")?,
-            u: try_vec(n2, "u")?,
-            saturated: try_vec(n, "saturated")?,
-        })
-    }
-
-    /// Runs up to `samples` steps into buffers with room for them; on a core
-    /// error or a signal keeps what was recorded and says why it stopped.
-    fn run<R: ddmr_core::reference::Reference<T>>(
-        &mut self,
-        mut sim: Simulation<T, R>,
-        samples: usize,
-    ) -> Option<Stop> {
-        let b = self;
-        for k in 0..samples {
-            if k % SIGNAL_CHECK_STEPS == SIGNAL_CHECK_STEPS - 1 {
-                if let Some(e) = pending_signal() {
-                    return Some(Stop::Signal(e));
-                }
+/// Runs up to `samples` steps into columns with room for them; on a core
+/// error or a signal keeps what was recorded and says why it stopped.
+fn run<T: Real + Element, R: ddmr_core::reference::Reference<T>>(
+    b: &mut Columns<T>,
+    mut sim: Simulation<T, R>,
+    samples: usize,
+) -> Option<Stop> {
+    for k in 0..samples {
+        if k % SIGNAL_CHECK_STEPS == SIGNAL_CHECK_STEPS - 1 {
+            if let Some(e) = pending_signal() {
+                return Some(Stop::Signal(e));
             }
-            let r = match sim.step() {
-                Ok(r) => r,
-                Err(e) => return Some(Stop::Core(k, e)),
-            };
-            let c = &r.command;
-            b.t.push(r.t);
-            b.q.extend_from_slice(r.q.as_slice());
-            b.q_ref.extend_from_slice(c.reference.pose.as_slice());
-            b.u_ref.extend_from_slice(&[c.reference.v, c.reference.w]);
-            b.e.extend_from_slice(c.error.as_slice());
-            b.u_cmd.extend_from_slice(c.demand.as_slice());
-            b.wheel.extend_from_slice(c.wheels.as_slice());
-            b.u.extend_from_slice(r.u.as_slice());
-            b.saturated.push(c.saturated);
         }
-        None
+        let r = match sim.step() {
+            Ok(r) => r,
+            Err(e) => return Some(Stop::Core(k, e)),
+        };
+        b.push(r.t, &r.q, &r.command, &r.u);
     }
+    None
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -105,18 +64,9 @@ fn simulate_t<'py, T: crate::sampled::Pick + Element>(
     let ctl = Controller::with_period(robot_t, law.cast::<T>().py()?, traj.source(), dt).py()?;
     let q0 = Pose::new(T::of_f64(q0.0), T::of_f64(q0.1), T::of_f64(q0.2));
     let sim = Simulation::with_plant(ctl, plant_t, q0).py()?;
-    let mut b = Buffers::<T>::try_with_capacity(samples)?;
-    let stop = py.detach(|| b.run(sim, samples));
-    let d = PyDict::new(py);
-    d.set_item("t", PyArray1::from_vec(py, b.t))?;
-    d.set_item("q", to_array2(py, b.q, 3)?)?;
-    d.set_item("q_ref", to_array2(py, b.q_ref, 3)?)?;
-    d.set_item("u_ref", to_array2(py, b.u_ref, 2)?)?;
-    d.set_item("e", to_array2(py, b.e, 3)?)?;
-    d.set_item("u_cmd", to_array2(py, b.u_cmd, 2)?)?;
-    d.set_item("wheel", to_array2(py, b.wheel, 2)?)?;
-    d.set_item("u", to_array2(py, b.u, 2)?)?;
-    d.set_item("saturated", PyArray1::from_vec(py, b.saturated))?;
+    let mut b = Columns::<T>::try_with_capacity(samples, true)?;
+    let stop = py.detach(|| run(&mut b, sim, samples));
+    let d = b.into_dict(py)?;
     d.set_item("error", py.None())?;
     d.set_item("interrupt", py.None())?;
     match stop {

@@ -23,18 +23,17 @@ __all__ = ["Encoders", "Run", "run_batch"]
 class Encoders:
     """Close the loop through wheel encoders and odometry, not the true pose.
 
-    Each wheel's position is read as ``round(turns·cpr + N(0, noise_counts))``
-    counts every step (seeded: a run repeats exactly) and the core's
-    odometry, with the controller's robot model, turns the readings into
-    the pose the controller sees. Metrics still compare the true pose.
+    Each wheel's position is read every step as
+    ``floor(turns·cpr + noise_counts·z)`` counts, z a seeded standard normal
+    (a run repeats exactly): :class:`ddmr.encoder.Encoder`, the encoder
+    ``ddmr emulate``'s axes count with. The core's odometry, with the
+    controller's robot model, turns the readings into the pose the
+    controller sees. Metrics still compare the true pose.
     """
 
     cpr: float = 8192.0
     noise_counts: float = 0.0
     seed: int = 0
-
-    def as_tuple(self) -> tuple[float, float, int]:
-        return (self.cpr, self.noise_counts, self.seed)
 
 
 @dataclass(frozen=True)
@@ -48,9 +47,33 @@ class Run:
     plant: Robot | None = None
     encoders: Encoders | None = None
 
-    def as_tuple(self) -> tuple:
-        enc = None if self.encoders is None else self.encoders.as_tuple()
-        return (self.trajectory, self.law, self.robot, self.plant, self.q0, enc)
+    def spec(self) -> _core.RunSpec:
+        """The run as the binding takes it (converted and checked once)."""
+        enc = self.encoders
+        if enc is None:
+            return _core.RunSpec(self.trajectory, self.law, self.robot, self.q0, self.plant)
+        return _core.RunSpec(
+            self.trajectory,
+            self.law,
+            self.robot,
+            self.q0,
+            self.plant,
+            encoder_cpr=float(enc.cpr),
+            encoder_noise_counts=float(enc.noise_counts),
+            encoder_seed=int(enc.seed),
+        )
+
+
+def _specs(runs: Sequence[Run], start: int) -> list[_core.RunSpec]:
+    out = []
+    for i, r in enumerate(runs, start):
+        try:
+            out.append(r.spec())
+        except ValueError as e:
+            # The binding names the encoder's own argument (cpr, noise_counts).
+            where = "encoders." if str(e).startswith(("cpr ", "noise_counts ")) else ": "
+            raise ValueError(f"runs[{i}].{where}{e}".replace(".: ", ": ")) from None
+    return out
 
 
 def run_batch(
@@ -88,7 +111,7 @@ def run_batch(
         bar = tqdm(total=len(runs), unit="run", leave=False)
     parts = []
     for start in range(0, len(runs), chunk):
-        part = [r.as_tuple() for r in runs[start : start + chunk]]
+        part = _specs(runs[start : start + chunk], start)
         parts.append(_core.simulate_batch(part, steps + 1, dt, d, settle_frac, settle_floor))
         if bar is not None:
             bar.update(len(part))

@@ -51,6 +51,7 @@ __all__ = [
     "cos",
     "current_backend",
     "floor",
+    "log",
     "maximum",
     "sign",
     "sin",
@@ -77,6 +78,8 @@ class Backend:
     sin: Callable[[NDArray], NDArray]
     cos: Callable[[NDArray], NDArray]
     atan2: Callable[[NDArray, NDArray], NDArray]
+    #: float64 only: the encoder noise's Box–Muller (``ddmr_core::encoder``).
+    log: Callable[[NDArray], NDArray]
 
 
 def _libm_unary(fname: str) -> Callable[[NDArray], NDArray]:
@@ -100,9 +103,18 @@ def _libm_atan2(y: NDArray, x: NDArray) -> NDArray:
     return _core.libm_atan2(np.ascontiguousarray(y), np.ascontiguousarray(x), d)
 
 
+def _libm_log(x: NDArray) -> NDArray:
+    a = np.asarray(x)
+    if a.dtype != np.float64:
+        raise TypeError(f"log is float64 only (the encoder noise), got {a.dtype}")
+    return _core.libm_log(np.ascontiguousarray(a).reshape(-1)).reshape(a.shape)
+
+
 BACKENDS = {
-    "libm": Backend("libm", _libm_unary("libm_sin"), _libm_unary("libm_cos"), _libm_atan2),
-    "platform": Backend("platform", np.sin, np.cos, np.arctan2),
+    "libm": Backend(
+        "libm", _libm_unary("libm_sin"), _libm_unary("libm_cos"), _libm_atan2, _libm_log
+    ),
+    "platform": Backend("platform", np.sin, np.cos, np.arctan2, np.log),
 }
 
 _current: contextvars.ContextVar[Backend] = contextvars.ContextVar(
@@ -140,6 +152,11 @@ def cos(x: ArrayLike) -> NDArray:
 def atan2(y: ArrayLike, x: ArrayLike) -> NDArray:
     """Four-quadrant arctangent of y/x from the backend in force (``math::atan2``)."""
     return _current.get().atan2(y, x)
+
+
+def log(x: ArrayLike) -> NDArray:
+    """Natural logarithm from the backend in force (libm's ``log``, float64)."""
+    return _current.get().log(x)
 
 
 def sinc(a: NDArray) -> NDArray:
