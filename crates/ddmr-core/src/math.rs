@@ -19,6 +19,13 @@ pub fn cos<T: Real>(x: T) -> T {
     x.libm_cos()
 }
 
+/// (sin x, cos x) from one argument reduction, from the pinned `libm`:
+/// bit for bit `(sin(x), cos(x))` at half the cost of the reduction.
+#[inline]
+pub fn sin_cos<T: Real>(x: T) -> (T, T) {
+    x.libm_sincos()
+}
+
 /// Four-quadrant arctangent of `y/x`, from the pinned `libm`.
 #[inline]
 pub fn atan2<T: Real>(y: T, x: T) -> T {

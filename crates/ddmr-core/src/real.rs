@@ -36,6 +36,10 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug {
     fn libm_sin(self) -> Self;
     /// libm `cos`/`cosf`.
     fn libm_cos(self) -> Self;
+    /// libm `sincos`/`sincosf`: (sin, cos) from one argument reduction,
+    /// each bit for bit what `libm_sin`/`libm_cos` give (musl's sincos runs
+    /// the same reduction and kernels; `sim`'s tests check it).
+    fn libm_sincos(self) -> (Self, Self);
     /// libm `atan2`/`atan2f` with `self` as y.
     fn libm_atan2(self, x: Self) -> Self;
     /// libm `sqrt`/`sqrtf` (correctly rounded, like IEEE hardware sqrt).
@@ -49,7 +53,7 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug {
 }
 
 macro_rules! impl_real {
-    ($t:ty, $consts:ident, $sin:ident, $cos:ident, $atan2:ident, $sqrt:ident, $floor:ident, $ceil:ident, $fabs:ident) => {
+    ($t:ty, $consts:ident, $sin:ident, $cos:ident, $sincos:ident, $atan2:ident, $sqrt:ident, $floor:ident, $ceil:ident, $fabs:ident) => {
         impl Real for $t {
             const PI: Self = core::$consts::consts::PI;
             const TAU: Self = core::$consts::consts::TAU;
@@ -83,6 +87,10 @@ macro_rules! impl_real {
                 libm::$cos(self)
             }
             #[inline]
+            fn libm_sincos(self) -> (Self, Self) {
+                libm::$sincos(self)
+            }
+            #[inline]
             fn libm_atan2(self, x: Self) -> Self {
                 libm::$atan2(self, x)
             }
@@ -106,5 +114,5 @@ macro_rules! impl_real {
     };
 }
 
-impl_real!(f64, f64, sin, cos, atan2, sqrt, floor, ceil, fabs);
-impl_real!(f32, f32, sinf, cosf, atan2f, sqrtf, floorf, ceilf, fabsf);
+impl_real!(f64, f64, sin, cos, sincos, atan2, sqrt, floor, ceil, fabs);
+impl_real!(f32, f32, sinf, cosf, sincosf, atan2f, sqrtf, floorf, ceilf, fabsf);

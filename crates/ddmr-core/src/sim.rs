@@ -118,6 +118,8 @@ impl<T: Real, R: Reference<T>> Simulation<T, R> {
 /// and k3 are both evaluated at the heading θ + ω·(h/2), the same bits, and
 /// are equal; the generic RK4 cannot know it and spends a sine and a cosine
 /// on k3 (two of the fifteen transcendentals of a closed-loop step). The
+/// sine and cosine of each heading come from one [`math::sin_cos`] (the
+/// same bits as `sin` and `cos`, one argument reduction instead of two). The
 /// operation order: half = h·½, sixth = h/6, f(φ) = (v·cos φ, v·sin φ, ω),
 /// k1 = f(θ), k2 = k3 = f(θ + ω·half), k4 = f(θ + ω·h), then
 /// q + (((k1 + k2·2) + k3·2) + k4)·sixth elementwise.
@@ -126,7 +128,10 @@ pub fn unicycle_rk4<T: Real>(q: &Pose<T>, u: &BodySpeed<T>, h: T) -> Pose<T> {
     let half = h * T::HALF;
     let sixth = h / T::of_f64(6.0);
     let (v, w) = (u[0], u[1]);
-    let f = |theta: T| Pose::new(v * math::cos(theta), v * math::sin(theta), w);
+    let f = |theta: T| {
+        let (s, c) = math::sin_cos(theta);
+        Pose::new(v * c, v * s, w)
+    };
     let k1 = f(q[2]);
     // x + k1·half and x + k2·half have the same heading, since k1[2] = k2[2] = ω.
     let k2 = f(q[2] + w * half);
@@ -240,6 +245,8 @@ impl<T: Real, R: Reference<T>> ScoredRun<T, R> {
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
+
     use super::*;
     use crate::integrate::rk4_step;
     use crate::kinematics::Unicycle;
@@ -265,6 +272,75 @@ mod tests {
             for i in 0..3 {
                 prop_assert_eq!(a[i].to_bits(), b[i].to_bits());
             }
+        }
+    }
+
+    /// `sin_cos` is `(sin, cos)` bit for bit: on random arguments of every
+    /// magnitude, and on the edges of libm's branches (tiny, ±0, subnormal,
+    /// around the multiples of π/4 where the reduction changes, huge,
+    /// non-finite).
+    #[test]
+    fn sin_cos_is_sin_and_cos_bit_for_bit() {
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let mut xs: std::vec::Vec<f64> = std::vec![
+            0.0,
+            -0.0,
+            1e-310,
+            -1e-310,
+            1e-9,
+            3.7e-9,
+            1.4e-8,
+            1e300,
+            -1e300,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for k in -40..=40 {
+            let m = k as f64 * core::f64::consts::FRAC_PI_4;
+            let b = m.to_bits();
+            for d in 0..4u64 {
+                xs.extend([
+                    f64::from_bits(b + d),
+                    f64::from_bits(b.saturating_sub(d)),
+                    m,
+                ]);
+            }
+        }
+        for _ in 0..200_000 {
+            // Uniform in the bits: every exponent, both signs.
+            xs.push(f64::from_bits(next()));
+            // And the headings a robot has.
+            xs.push((next() >> 11) as f64 / (1u64 << 53) as f64 * 200.0 - 100.0);
+        }
+        for &x in &xs {
+            let (s, c) = math::sin_cos(x);
+            let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+            assert!(same(s, math::sin(x)) && same(c, math::cos(x)), "{x:e}");
+            let y = x as f32;
+            let (s, c) = math::sin_cos(y);
+            let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+            assert!(same(s, math::sin(y)) && same(c, math::cos(y)), "{y:e}");
+        }
+        // f32 over the headings a robot has (|x| <= 64): one float in 7 of
+        // the range (one in 1009 in a debug build, to keep it quick).
+        let stride = if cfg!(debug_assertions) { 1009 } else { 7 };
+        let mut b = 0u32;
+        while b < 0x4280_0000 {
+            for y in [f32::from_bits(b), -f32::from_bits(b)] {
+                let (s, c) = math::sin_cos(y);
+                assert_eq!(s.to_bits(), math::sin(y).to_bits(), "{y:e}");
+                assert_eq!(c.to_bits(), math::cos(y).to_bits(), "{y:e}");
+            }
+            b += stride;
         }
     }
 
