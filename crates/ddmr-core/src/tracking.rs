@@ -35,7 +35,7 @@ pub fn tracking_error<T: Real>(q_ref: &Pose<T>, q: &Pose<T>) -> TrackingError<T>
     let dx = q_ref[0] - q[0];
     let dy = q_ref[1] - q[1];
     let dth = q_ref[2] - q[2];
-    let c = math::cos(q[2]);
-    let s = math::sin(q[2]);
+    // One argument reduction for both: the same bits as cos and sin.
+    let (s, c) = math::sin_cos(q[2]);
     TrackingError::new(c * dx + s * dy, c * dy - s * dx, wrap_angle(dth))
 }

@@ -90,9 +90,10 @@ pub fn exact_arc<T: Real>(start: &Pose<T>, ds: T, dtheta: T) -> Pose<T> {
     let half = dtheta * T::HALF;
     let chord = ds * math::sinc(half);
     let mid = start[2] + half;
+    let (s, c) = math::sin_cos(mid);
     Pose::new(
-        start[0] + chord * math::cos(mid),
-        start[1] + chord * math::sin(mid),
+        start[0] + chord * c,
+        start[1] + chord * s,
         start[2] + dtheta,
     )
 }
@@ -201,10 +202,11 @@ impl<T: Real> Trajectory<T> {
             } => {
                 let rate = dir * speed / radius;
                 let phi = phase + rate * t;
+                let (s, c) = math::sin_cos(phi);
                 RefPoint {
                     pose: Pose::new(
-                        cx + radius * math::cos(phi),
-                        cy + radius * math::sin(phi),
+                        cx + radius * c,
+                        cy + radius * s,
                         phi + dir * (T::PI * T::HALF),
                     ),
                     v: speed,
@@ -222,8 +224,8 @@ impl<T: Real> Trajectory<T> {
                 let ph = omega * t;
                 let ph2 = ph * T::TWO;
                 let w2 = omega * T::TWO;
-                let (s1, c1) = (math::sin(ph), math::cos(ph));
-                let (s2, c2) = (math::sin(ph2), math::cos(ph2));
+                let (s1, c1) = math::sin_cos(ph);
+                let (s2, c2) = math::sin_cos(ph2);
                 from_derivatives(
                     cx + ax * s1,
                     cy + ay * s2,
@@ -236,7 +238,7 @@ impl<T: Real> Trajectory<T> {
             Trajectory::Lemniscate { cx, cy, a, period } => {
                 let omega = T::TAU / period;
                 let ph = omega * t;
-                let (s, c) = (math::sin(ph), math::cos(ph));
+                let (s, c) = math::sin_cos(ph);
                 let aw = a * omega;
                 let aww = aw * omega;
                 from_derivatives(
