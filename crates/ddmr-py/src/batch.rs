@@ -113,7 +113,7 @@ fn same_trajectory(a: &crate::sampled::Kind, b: &crate::sampled::Kind) -> bool {
 
 /// Consecutive runs that track the same trajectory, at most `size` a group:
 /// index ranges into the batch.
-fn groups(specs: &[Spec], size: usize) -> Vec<std::ops::Range<usize>> {
+fn groups(specs: &[&Spec], size: usize) -> Vec<std::ops::Range<usize>> {
     let mut out = Vec::new();
     let mut start = 0;
     for i in 1..=specs.len() {
@@ -150,9 +150,8 @@ fn build_run<'s, T: crate::sampled::Pick>(
 /// the trajectory is sampled once (`sample_clock(k·dt)`, the bits each
 /// run's controller would compute) and every live run takes its step.
 /// Gives up early once `stop` is set.
-#[allow(clippy::too_many_arguments)]
 fn score_group<T: crate::sampled::Pick>(
-    specs: &[Spec],
+    specs: &[&Spec],
     samples: usize,
     dt: f64,
     band: Band,
@@ -214,7 +213,7 @@ fn score_group<T: crate::sampled::Pick>(
 /// alone, so the workers watch a flag that it sets when a handler raised,
 /// and that exception is returned.
 fn score_all<T: crate::sampled::Pick>(
-    specs: &[Spec],
+    specs: &[&Spec],
     samples: usize,
     dt: f64,
     band: Band,
@@ -331,19 +330,23 @@ fn simulate_batch<'py>(
     settle_frac: f64,
     settle_floor: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let mut specs = Vec::with_capacity(runs.len());
+    // Borrowed, not copied: a RunSpec is frozen, and the list keeps it alive
+    // for the whole call (a spec holds its law by value, some kB).
+    let mut held = Vec::with_capacity(runs.len());
     for (i, item) in runs.iter().enumerate() {
-        let spec = item.cast::<RunSpec>().map_err(|_| {
+        let kind = item
+            .get_type()
+            .name()
+            .map(|n| n.to_string())
+            .unwrap_or_default();
+        let spec = item.cast_into::<RunSpec>().map_err(|_| {
             pyo3::exceptions::PyTypeError::new_err(format!(
-                "runs[{i}] must be a ddmr._core.RunSpec, got {}",
-                item.get_type()
-                    .name()
-                    .map(|n| n.to_string())
-                    .unwrap_or_default()
+                "runs[{i}] must be a ddmr._core.RunSpec, got {kind}"
             ))
         })?;
-        specs.push(spec.get().0.clone());
+        held.push(spec);
     }
+    let specs: Vec<&Spec> = held.iter().map(|b| &b.get().0).collect();
     let band = Band {
         frac: settle_frac,
         floor: settle_floor,
