@@ -78,8 +78,9 @@ class Backend:
     sin: Callable[[NDArray], NDArray]
     cos: Callable[[NDArray], NDArray]
     atan2: Callable[[NDArray, NDArray], NDArray]
-    #: float64 only: the encoder noise's Box–Muller (``ddmr_core::encoder``).
-    log: Callable[[NDArray], NDArray]
+    #: float64 only: the encoder noise's Box–Muller (``ddmr_core::encoder``);
+    #: a backend built without one takes libm's.
+    log: Callable[[NDArray], NDArray] | None = None
 
 
 def _libm_unary(fname: str) -> Callable[[NDArray], NDArray]:
@@ -156,7 +157,8 @@ def atan2(y: ArrayLike, x: ArrayLike) -> NDArray:
 
 def log(x: ArrayLike) -> NDArray:
     """Natural logarithm from the backend in force (libm's ``log``, float64)."""
-    return _current.get().log(x)
+    f = _current.get().log
+    return (_libm_log if f is None else f)(x)
 
 
 def sinc(a: NDArray) -> NDArray:
