@@ -127,6 +127,10 @@ def check_kinds(
             raise TypeError(f"{prefix}{name} must be a ddmr.Robot or None, got {type(r).__name__}")
 
 
+def _finite_float(v: object) -> bool:
+    return type(v) is float and v - v == 0.0  # NaN and ±inf give NaN
+
+
 def check_runs(runs: object) -> None:
     """The runs of a batch, field by field; errors name ``runs[i].field``."""
     if isinstance(runs, (str, bytes)) or not isinstance(runs, Sequence):
@@ -143,7 +147,11 @@ def check_runs(runs: object) -> None:
         )
         if not isinstance(r.robot, Robot):
             raise TypeError(f"{at}.robot must be a ddmr.Robot, got {type(r.robot).__name__}")
-        finite_tuple(f"{at}.q0", r.q0, 3)
+        q0 = r.q0
+        # The common case without finite_tuple's general (and slow, some µs a
+        # run) conversion; anything else gets it, and its message.
+        if not (type(q0) is tuple and len(q0) == 3 and all(_finite_float(v) for v in q0)):
+            finite_tuple(f"{at}.q0", q0, 3)
         enc = r.encoders
         if enc is None:
             continue
