@@ -38,6 +38,8 @@
 //!   ODrive CAN Simple 0.6, every message of its DBC).
 //! - [`odometry`]: the pose from the wheels' encoder positions (exact arcs).
 //! - [`drive`]: an ODrive's velocity loop and the ground-truth plant (the emulator's physics).
+//! - [`encoder`]: the incremental encoder (floor quantiser, seeded noise).
+//! - [`metrics`]: figures of merit, accumulated sample by sample.
 #![no_std]
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -47,6 +49,7 @@ pub mod controller;
 pub mod descriptor;
 pub mod drive;
 pub mod drivers;
+pub mod encoder;
 pub mod error;
 pub mod gains;
 pub mod integrate;

@@ -1,14 +1,21 @@
-//! The closed loop in simulation: the controller driving an RK4 unicycle.
+//! The closed loop in simulation: the controller driving an RK4 unicycle,
+//! and the pieces a batch of scored runs is made of ([`ScoredRun`],
+//! [`SharedReference`]).
 
 use crate::controller::{Command, Controller};
+use crate::encoder::EncoderFeedback;
 use crate::error::Error;
-use crate::integrate::rk4_step;
-use crate::kinematics::{wheels_to_body, Unicycle};
+use crate::kinematics::wheels_to_body;
+use crate::math;
+use crate::metrics::{Accumulator, Sample};
 use crate::real::Real;
 use crate::reference::Reference;
 use crate::robot::Robot;
-use crate::trajectory::Trajectory;
+use crate::tracking::tracking_error;
+use crate::trajectory::{RefPoint, Trajectory};
 use crate::{BodySpeed, Pose};
+use core::cell::Cell;
+use nalgebra::Vector3;
 
 /// One sample of a closed-loop run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -98,8 +105,260 @@ impl<T: Real, R: Reference<T>> Simulation<T, R> {
             command,
             u,
         };
-        self.q = rk4_step(&Unicycle, &self.q, &u, self.controller.ts());
+        self.q = unicycle_rk4(&self.q, &u, self.controller.ts());
         self.k += 1;
         Ok(record)
+    }
+}
+
+/// One RK4 step of the unicycle, eq. (9), with `u` held: bit for bit
+/// [`rk4_step`](crate::integrate::rk4_step)`(&Unicycle, q, u, h)`, in its
+/// operation order, with k3 taken equal to k2.
+///
+/// Why not the generic step: θ̇ = ω does not depend on the state, so k2
+/// and k3 are both evaluated at the heading θ + ω·(h/2), the same bits, and
+/// are equal; the generic RK4 cannot know it and spends a sine and a cosine
+/// on k3 (two of the fifteen transcendentals of a closed-loop step). The
+/// sine and cosine of each heading come from one [`math::sin_cos`] (the
+/// same bits as `sin` and `cos`, one argument reduction instead of two). The
+/// operation order: half = h·½, sixth = h/6, f(φ) = (v·cos φ, v·sin φ, ω),
+/// k1 = f(θ), k2 = k3 = f(θ + ω·half), k4 = f(θ + ω·h), then
+/// q + (((k1 + k2·2) + k3·2) + k4)·sixth elementwise.
+#[inline]
+pub fn unicycle_rk4<T: Real>(q: &Pose<T>, u: &BodySpeed<T>, h: T) -> Pose<T> {
+    let half = h * T::HALF;
+    let sixth = h / T::of_f64(6.0);
+    let (v, w) = (u[0], u[1]);
+    let f = |theta: T| {
+        let (s, c) = math::sin_cos(theta);
+        Vector3::new(v * c, v * s, w)
+    };
+    let k1 = f(q[2]);
+    // x + k1·half and x + k2·half have the same heading, since k1[2] = k2[2] = ω.
+    let k2 = f(q[2] + w * half);
+    let k3 = k2;
+    let k4 = f(q[2] + k3[2] * h);
+    let q: Vector3<T> = (*q).into();
+    Pose::from(q + (k1 + k2 * T::TWO + k3 * T::TWO + k4) * sixth)
+}
+
+/// A reference sampled once per step for a group of runs that track the
+/// same trajectory with the same period, so that each step samples it once
+/// for all of them instead of once a run.
+///
+/// The group's driver sets it to `trajectory.sample_clock(k·Ts)` before
+/// stepping the runs at sample k; a controller built on `&SharedReference`
+/// then gets exactly those bits, as if it had sampled the trajectory itself.
+#[derive(Debug)]
+pub struct SharedReference<T: Copy> {
+    current: Cell<RefPoint<T>>,
+}
+
+impl<T: Real> Default for SharedReference<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T: Real> SharedReference<T> {
+    /// A shared reference, to be [`set`](Self::set) before the first step.
+    pub fn new() -> Self {
+        Self {
+            current: Cell::new(RefPoint {
+                pose: Pose::new(T::ZERO, T::ZERO, T::ZERO),
+                v: T::ZERO,
+                w: T::ZERO,
+            }),
+        }
+    }
+
+    /// The reference every run of the group sees until the next `set`.
+    #[inline]
+    pub fn set(&self, r: RefPoint<T>) {
+        self.current.set(r);
+    }
+}
+
+impl<T: Real> Reference<T> for &SharedReference<T> {
+    #[inline]
+    fn sample(&self, _t: T) -> RefPoint<T> {
+        self.current.get()
+    }
+    #[inline]
+    fn sample_clock(&self, _t: f64) -> RefPoint<T> {
+        self.current.get()
+    }
+}
+
+/// A simulated run scored as it goes: the closed loop, optionally fed back
+/// through wheel encoders and odometry, and the metrics accumulator.
+///
+/// Metrics always compare the reference with the *true* pose, whatever the
+/// controller believed. Without encoders the controller's own tracking error
+/// is that comparison and is used as is; with encoders it is computed once
+/// from the record.
+#[derive(Debug, Clone)]
+pub struct ScoredRun<T, R> {
+    sim: Simulation<T, R>,
+    feedback: Option<EncoderFeedback<T>>,
+    acc: Accumulator,
+}
+
+impl<T: Real, R: Reference<T>> ScoredRun<T, R> {
+    /// Scores `sim` from its first step; `feedback` (built for the same
+    /// start pose) closes the loop through encoders.
+    pub fn new(sim: Simulation<T, R>, feedback: Option<EncoderFeedback<T>>) -> Self {
+        let dt = sim.controller().period();
+        Self {
+            sim,
+            feedback,
+            acc: Accumulator::new(dt),
+        }
+    }
+
+    /// One control step and plant step; the sample's error values. On error
+    /// the run is over (nothing advances).
+    #[inline]
+    pub fn step(&mut self) -> Result<Sample, Error> {
+        let measured = match &self.feedback {
+            Some(f) => f.pose(),
+            None => self.sim.pose(),
+        };
+        let r = self.sim.step_measured(&measured)?;
+        let c = &r.command;
+        let e = match self.feedback {
+            Some(_) => tracking_error(&c.reference.pose, &r.q),
+            None => c.error,
+        };
+        let sample = self
+            .acc
+            .push(r.t, &e, &c.reference.pose, &r.q, &c.wheels, c.saturated);
+        if let Some(f) = self.feedback.as_mut() {
+            f.advance(&c.wheels, self.sim.controller().period())?;
+        }
+        Ok(sample)
+    }
+
+    /// The metrics so far.
+    pub fn metrics(&self) -> crate::metrics::RunMetrics {
+        self.acc.finish()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+
+    use super::*;
+    use crate::integrate::rk4_step;
+    use crate::kinematics::Unicycle;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The unicycle's own RK4 is the generic one, bit for bit.
+        #[test]
+        fn unicycle_rk4_is_the_generic_rk4(
+            x in -1e3f64..1e3, y in -1e3f64..1e3, th in -1e4f64..1e4,
+            v in -5.0f64..5.0, w in -50.0f64..50.0, h in 1e-4f64..1.0,
+        ) {
+            let q = Pose::new(x, y, th);
+            let u = BodySpeed::new(v, w);
+            let a = unicycle_rk4(&q, &u, h);
+            let b = rk4_step(&Unicycle, &q, &u, h);
+            for i in 0..3 {
+                prop_assert_eq!(a[i].to_bits(), b[i].to_bits());
+            }
+            let (q, u, h) = (Pose::from(q.cast::<f32>()), BodySpeed::from(u.cast::<f32>()), h as f32);
+            let a = unicycle_rk4(&q, &u, h);
+            let b = rk4_step(&Unicycle, &q, &u, h);
+            for i in 0..3 {
+                prop_assert_eq!(a[i].to_bits(), b[i].to_bits());
+            }
+        }
+    }
+
+    /// `sin_cos` is `(sin, cos)` bit for bit: on random arguments of every
+    /// magnitude, and on the edges of libm's branches (tiny, ±0, subnormal,
+    /// around the multiples of π/4 where the reduction changes, huge,
+    /// non-finite).
+    #[test]
+    fn sin_cos_is_sin_and_cos_bit_for_bit() {
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let mut xs: std::vec::Vec<f64> = std::vec![
+            0.0,
+            -0.0,
+            1e-310,
+            -1e-310,
+            1e-9,
+            3.7e-9,
+            1.4e-8,
+            1e300,
+            -1e300,
+            f64::MAX,
+            f64::MIN_POSITIVE,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ];
+        for k in -40..=40 {
+            let m = k as f64 * core::f64::consts::FRAC_PI_4;
+            let b = m.to_bits();
+            for d in 0..4u64 {
+                xs.extend([
+                    f64::from_bits(b + d),
+                    f64::from_bits(b.saturating_sub(d)),
+                    m,
+                ]);
+            }
+        }
+        for _ in 0..200_000 {
+            // Uniform in the bits: every exponent, both signs.
+            xs.push(f64::from_bits(next()));
+            // And the headings a robot has.
+            xs.push((next() >> 11) as f64 / (1u64 << 53) as f64 * 200.0 - 100.0);
+        }
+        for &x in &xs {
+            let (s, c) = math::sin_cos(x);
+            let same = |a: f64, b: f64| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+            assert!(same(s, math::sin(x)) && same(c, math::cos(x)), "{x:e}");
+            let y = x as f32;
+            let (s, c) = math::sin_cos(y);
+            let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+            assert!(same(s, math::sin(y)) && same(c, math::cos(y)), "{y:e}");
+        }
+        // f32 over the headings a robot has (|x| <= 64): one float in 7 of
+        // the range (one in 1009 in a debug build, to keep it quick).
+        let stride = if cfg!(debug_assertions) { 1009 } else { 7 };
+        let mut b = 0u32;
+        while b < 0x4280_0000 {
+            for y in [f32::from_bits(b), -f32::from_bits(b)] {
+                let (s, c) = math::sin_cos(y);
+                assert_eq!(s.to_bits(), math::sin(y).to_bits(), "{y:e}");
+                assert_eq!(c.to_bits(), math::cos(y).to_bits(), "{y:e}");
+            }
+            b += stride;
+        }
+    }
+
+    #[test]
+    fn unicycle_rk4_keeps_non_finite_inputs_as_the_generic_rk4() {
+        for (v, w) in [(f64::NAN, 1.0), (1.0, f64::INFINITY), (f64::INFINITY, 0.0)] {
+            let q = Pose::new(0.5, -0.5, 1.0);
+            let u = BodySpeed::new(v, w);
+            let a = unicycle_rk4(&q, &u, 0.01);
+            let b = rk4_step(&Unicycle, &q, &u, 0.01);
+            for i in 0..3 {
+                assert_eq!(a[i].is_nan(), b[i].is_nan());
+                if !a[i].is_nan() {
+                    assert_eq!(a[i].to_bits(), b[i].to_bits());
+                }
+            }
+        }
     }
 }

@@ -77,6 +77,28 @@ pub enum Trajectory<T> {
     },
 }
 
+/// The pose after driving an exact arc of length `ds` (m) that turns by
+/// `dtheta` (rad) from `start`: what constant (v, ω) over a time t gives
+/// (ds = v·t, dtheta = ω·t), for the [`Trajectory::Constant`] reference and
+/// for odometry between two encoder readings alike.
+///
+/// Operation order (mirrored by the reference): half = Δθ·½,
+/// chord = Δs·sinc(half), mid = θ0 + half, then
+/// (x0 + chord·cos(mid), y0 + chord·sin(mid), θ0 + Δθ). The chord along the
+/// mean heading is well-conditioned as Δθ → 0, unlike (Δs/Δθ)·sin.
+#[inline]
+pub fn exact_arc<T: Real>(start: &Pose<T>, ds: T, dtheta: T) -> Pose<T> {
+    let half = dtheta * T::HALF;
+    let chord = ds * math::sinc(half);
+    let mid = start[2] + half;
+    let (s, c) = math::sin_cos(mid);
+    Pose::new(
+        start[0] + chord * c,
+        start[1] + chord * s,
+        start[2] + dtheta,
+    )
+}
+
 /// Heading and speeds of a planar curve from its first and second
 /// derivatives: θ = atan2(ẏ, ẋ), v = sqrt(ẋ² + ẏ²), ω = (ẋÿ − ẏẍ)/(ẋ² + ẏ²).
 #[inline]
@@ -166,22 +188,11 @@ impl<T: Real> Trajectory<T> {
     /// change both together.
     pub fn sample(&self, t: T) -> RefPoint<T> {
         match *self {
-            Trajectory::Constant { start, v, w } => {
-                // Exact arc: chord v·t·sinc(ωt/2) along the mean heading
-                // θ0 + ωt/2; well-conditioned as ω → 0, unlike (v/ω)·sin.
-                let half = w * t * T::HALF;
-                let dist = v * t * math::sinc(half);
-                let mid = start[2] + half;
-                RefPoint {
-                    pose: Pose::new(
-                        start[0] + dist * math::cos(mid),
-                        start[1] + dist * math::sin(mid),
-                        start[2] + w * t,
-                    ),
-                    v,
-                    w,
-                }
-            }
+            Trajectory::Constant { start, v, w } => RefPoint {
+                pose: exact_arc(&start, v * t, w * t),
+                v,
+                w,
+            },
             Trajectory::Circle {
                 cx,
                 cy,
@@ -192,10 +203,11 @@ impl<T: Real> Trajectory<T> {
             } => {
                 let rate = dir * speed / radius;
                 let phi = phase + rate * t;
+                let (s, c) = math::sin_cos(phi);
                 RefPoint {
                     pose: Pose::new(
-                        cx + radius * math::cos(phi),
-                        cy + radius * math::sin(phi),
+                        cx + radius * c,
+                        cy + radius * s,
                         phi + dir * (T::PI * T::HALF),
                     ),
                     v: speed,
@@ -213,8 +225,8 @@ impl<T: Real> Trajectory<T> {
                 let ph = omega * t;
                 let ph2 = ph * T::TWO;
                 let w2 = omega * T::TWO;
-                let (s1, c1) = (math::sin(ph), math::cos(ph));
-                let (s2, c2) = (math::sin(ph2), math::cos(ph2));
+                let (s1, c1) = math::sin_cos(ph);
+                let (s2, c2) = math::sin_cos(ph2);
                 from_derivatives(
                     cx + ax * s1,
                     cy + ay * s2,
@@ -227,7 +239,7 @@ impl<T: Real> Trajectory<T> {
             Trajectory::Lemniscate { cx, cy, a, period } => {
                 let omega = T::TAU / period;
                 let ph = omega * t;
-                let (s, c) = (math::sin(ph), math::cos(ph));
+                let (s, c) = math::sin_cos(ph);
                 let aw = a * omega;
                 let aww = aw * omega;
                 from_derivatives(

@@ -52,6 +52,7 @@ __all__ = [
     "cos",
     "current_backend",
     "floor",
+    "log",
     "maximum",
     "sign",
     "sin",
@@ -81,6 +82,9 @@ class Backend:
     sin: Callable[[ArrayLike], FloatArray]
     cos: Callable[[ArrayLike], FloatArray]
     atan2: Callable[[ArrayLike, ArrayLike], FloatArray]
+    #: float64 only: the encoder noise's Box–Muller (``ddmr_core::encoder``);
+    #: a backend built without one takes libm's.
+    log: Callable[[ArrayLike], FloatArray] | None = None
 
 
 def _libm_unary(fname: str) -> Callable[[ArrayLike], FloatArray]:
@@ -105,9 +109,18 @@ def _libm_atan2(y_: ArrayLike, x_: ArrayLike) -> FloatArray:
     return _core.libm_atan2(np.ascontiguousarray(y), np.ascontiguousarray(x), d)
 
 
+def _libm_log(x: NDArray) -> NDArray:
+    a = np.asarray(x)
+    if a.dtype != np.float64:
+        raise TypeError(f"log is float64 only (the encoder noise), got {a.dtype}")
+    return _core.libm_log(np.ascontiguousarray(a).reshape(-1)).reshape(a.shape)
+
+
 BACKENDS = {
-    "libm": Backend("libm", _libm_unary("libm_sin"), _libm_unary("libm_cos"), _libm_atan2),
-    "platform": Backend("platform", np.sin, np.cos, np.arctan2),
+    "libm": Backend(
+        "libm", _libm_unary("libm_sin"), _libm_unary("libm_cos"), _libm_atan2, _libm_log
+    ),
+    "platform": Backend("platform", np.sin, np.cos, np.arctan2, np.log),
 }
 
 _current: contextvars.ContextVar[Backend] = contextvars.ContextVar(
@@ -145,6 +158,12 @@ def cos(x: ArrayLike) -> FloatArray:
 def atan2(y: ArrayLike, x: ArrayLike) -> FloatArray:
     """Four-quadrant arctangent of y/x from the backend in force (``math::atan2``)."""
     return _current.get().atan2(y, x)
+
+
+def log(x: ArrayLike) -> FloatArray:
+    """Natural logarithm from the backend in force (libm's ``log``, float64)."""
+    f = _current.get().log
+    return (_libm_log if f is None else f)(x)
 
 
 def sinc(a: FloatArray) -> FloatArray:
