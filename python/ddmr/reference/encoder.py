@@ -14,9 +14,10 @@ against the core therefore also checks the core's generator against NumPy's.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from ddmr.reference import math
+from ddmr.reference.params import refuse
 
 __all__ = ["Encoder", "Noise", "pcg64_state"]
 
@@ -84,20 +85,20 @@ class Encoder:
 
     def __init__(self, cpr: float, noise_counts: float = 0.0, seed: int = 0) -> None:
         if not (np.isfinite(cpr) and cpr >= 1.0):
-            raise ValueError(f"cpr must be finite and >= 1, got {cpr}")
+            raise refuse("cpr", "finite and >= 1", cpr)
         if not (np.isfinite(noise_counts) and noise_counts >= 0.0):
-            raise ValueError(f"noise_counts must be finite and >= 0, got {noise_counts}")
+            raise refuse("noise_counts", "finite and >= 0", noise_counts)
         self.cpr = np.float64(cpr)
         self.noise_counts = np.float64(noise_counts)
         self.noise = Noise(seed)
 
-    def counts(self, positions_rev: NDArray) -> NDArray[np.float64]:
+    def counts(self, positions_rev: ArrayLike) -> NDArray[np.float64]:
         """``Encoder::count`` of each position in order (noise drawn in that order)."""
         x = np.asarray(positions_rev, dtype=np.float64) * self.cpr
         if self.noise_counts > 0.0:
             x = x + self.noise_counts * self.noise.standard_normals(x.shape[0])
-        return math.floor(x)
+        return np.asarray(math.floor(x), dtype=np.float64)
 
-    def reads(self, positions_rev: NDArray) -> NDArray[np.float64]:
+    def reads(self, positions_rev: ArrayLike) -> NDArray[np.float64]:
         """``Encoder::read``: each count over cpr (rev)."""
         return self.counts(positions_rev) / self.cpr

@@ -109,7 +109,7 @@ def _libm_atan2(y_: ArrayLike, x_: ArrayLike) -> FloatArray:
     return _core.libm_atan2(np.ascontiguousarray(y), np.ascontiguousarray(x), d)
 
 
-def _libm_log(x: NDArray) -> NDArray:
+def _libm_log(x: ArrayLike) -> FloatArray:
     a = np.asarray(x)
     if a.dtype != np.float64:
         raise TypeError(f"log is float64 only (the encoder noise), got {a.dtype}")
