@@ -13,9 +13,13 @@ macro_rules! dispatch {
         match $dtype {
             "float64" => $f::<f64>($($arg),*),
             "float32" => $f::<f32>($($arg),*),
-            other => Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "dtype must be 'float64' or 'float32', got {other:?}"
-            ))),
+            other => Err($crate::errors::parameter(
+                format!("dtype must be 'float64' or 'float32', got {other:?}"),
+                "dtype",
+                "'float64' or 'float32'",
+                None,
+                None,
+            )),
         }
     };
 }

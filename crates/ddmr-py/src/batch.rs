@@ -362,9 +362,13 @@ fn simulate_batch<'py>(
         "float64" => py.detach(|| score_all::<f64>(&specs, samples, dt, band, scratch))?,
         "float32" => py.detach(|| score_all::<f32>(&specs, samples, dt, band, scratch))?,
         other => {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "dtype must be 'float64' or 'float32', got {other:?}"
-            )))
+            return Err(crate::errors::parameter(
+                format!("dtype must be 'float64' or 'float32', got {other:?}"),
+                "dtype",
+                "'float64' or 'float32'",
+                None,
+                None,
+            ))
         }
     };
     scores_dict(py, &scores)

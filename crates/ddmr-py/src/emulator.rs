@@ -24,9 +24,13 @@ fn value(x: f64, name: &str, ok: bool, allowed: &str) -> PyResult<f64> {
     if ok {
         Ok(x)
     } else {
-        Err(PyValueError::new_err(format!(
-            "{name} must be {allowed}, got {x}"
-        )))
+        Err(crate::errors::parameter(
+            format!("{name} must be {allowed}, got {x}"),
+            name,
+            allowed,
+            Some(x),
+            None,
+        ))
     }
 }
 

@@ -36,17 +36,21 @@ impl Encoder {
             None => 0.0,
         };
         let seed: u64 = match seed {
-            Some(s) if !s.is_instance_of::<pyo3::types::PyBool>() => s.extract().map_err(|_| {
-                pyo3::exceptions::PyValueError::new_err(format!(
-                    "seed must be an int in [0, 2**64), got {s}"
-                ))
-            })?,
-            Some(s) => {
-                return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                    "seed must be an int in [0, 2**64), got {s}"
-                )))
-            }
             None => 0,
+            Some(s) => {
+                let refused = || {
+                    crate::errors::parameter_obj(
+                        format!("seed must be an int in [0, 2**64), got {s}"),
+                        "seed",
+                        "an int in [0, 2**64)",
+                        s,
+                    )
+                };
+                if s.is_instance_of::<pyo3::types::PyBool>() {
+                    return Err(refused());
+                }
+                s.extract().map_err(|_| refused())?
+            }
         };
         Ok(Self {
             model: CoreEncoder::new(cpr, noise_counts).py()?,
