@@ -13,18 +13,34 @@ __all__ = ["main", "register"]
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
+    from ddmr.can.robot_args import add_dynamics_argument, add_robot_file_arguments
     from ddmr.cli import nonnegative_int, output_file
 
     add_bus_arguments(p)
     add_robot_arguments(p, "the robot's true start pose")
-    p.add_argument("--cpr", type=int, default=8192, help="encoder counts per turn (8192)")
+    add_robot_file_arguments(p)
+    add_dynamics_argument(p)
+    p.add_argument(
+        "--cpr",
+        "--encoder-cpr",
+        dest="cpr",
+        type=int,
+        default=None,
+        help="encoder counts per motor turn (the robot file's)",
+    )
     p.add_argument(
         "--watchdog-timeout",
         type=float,
         default=0.2,
         help="s without a frame before an armed axis disarms (0.2; 0 disables)",
     )
-    p.add_argument("--vel-limit", type=float, default=2.0, help="initial vel_limit, rev/s (2)")
+    p.add_argument(
+        "--vel-limit",
+        type=float,
+        default=None,
+        help="the drives' vel_limit until a Set_Limits, motor rev/s (the robot file's, "
+        "else 2 or 1.5 x the motors' top speed, whichever is more)",
+    )
     p.add_argument("--vel-ramp-rate", type=float, default=10.0, help="VEL_RAMP rate, rev/s² (10)")
     p.add_argument("--tick", type=float, default=0.001, help="control tick, s (0.001)")
     p.add_argument("--heartbeat-period", type=float, default=0.1, help="s (0.1; 0 disables)")
@@ -56,16 +72,19 @@ def run(args: argparse.Namespace) -> int:
     ``ddmr.cli.run_command`` reports either as one line, exit status 2."""
     from ddmr.can.bus import open_bus
     from ddmr.can.logs import LineLog, log_format
-    from firmware_sim.emulator import LOG_COLUMNS, Emulator, make_config
+    from ddmr.can.robot_args import load_robot
+    from firmware_sim.emulator import LOG_COLUMNS, Emulator
     from firmware_sim.plant import GroundTruth
+    from firmware_sim.robot import emulator_config
 
-    cfg = make_config(
-        left_node=args.left_node,
-        right_node=args.right_node,
+    rf = load_robot(args)
+    given = {k: getattr(args, k) for k in ("cpr", "vel_limit") if getattr(args, k) is not None}
+    cfg = emulator_config(
+        rf,
         start=args.start,
-        cpr=args.cpr,
+        dynamics=args.drive_dynamics,
+        **given,
         watchdog_timeout=args.watchdog_timeout,
-        vel_limit=args.vel_limit,
         vel_ramp_rate=args.vel_ramp_rate,
         encoder_noise=args.encoder_noise,
         tick=args.tick,
@@ -95,9 +114,10 @@ def run(args: argparse.Namespace) -> int:
 
         signal.signal(signal.SIGTERM, on_signal)
         signal.signal(signal.SIGINT, on_signal)
+        dyn = "with" if cfg.axis.drive is not None else "without"
         print(
-            f"emulating ODrive nodes {cfg.left_node} (left) and {cfg.right_node} (right) "
-            f"on {args.interface}:{args.channel}; Ctrl-C stops",
+            f"emulating {rf.name}: ODrive nodes {cfg.left_node} (left) and {cfg.right_node} "
+            f"(right) {dyn} drive dynamics on {args.interface}:{args.channel}; Ctrl-C stops",
             file=sys.stderr,
             flush=True,
         )

@@ -12,7 +12,9 @@ from collections.abc import Sequence
 
 import can
 
+from ddmr.robotfile import RobotFile
 from firmware_sim.emulator import Emulator, make_config
+from firmware_sim.robot import emulator_config
 
 __all__ = ["InProcessEmulator", "start"]
 
@@ -35,8 +37,32 @@ class InProcessEmulator:
 
 
 def start(
-    bus: can.BusABC, *, left_node: int, right_node: int, start: Sequence[float]
+    bus: can.BusABC,
+    *,
+    left_node: int | None = None,
+    right_node: int | None = None,
+    start: Sequence[float],
+    robot: RobotFile | None = None,
+    dynamics: bool | None = None,
 ) -> InProcessEmulator:
-    """Two emulated axes answering on ``bus`` from a background thread."""
-    emu = Emulator(bus, make_config(left_node=left_node, right_node=right_node, start=start))
+    """Two emulated axes answering on ``bus`` from a background thread.
+
+    With ``robot``, the drives and the robot are the robot file's
+    (:func:`firmware_sim.robot.emulator_config`; ``dynamics`` as there), and
+    ``left_node``/``right_node``, if given, must be the file's; without it,
+    a TurtleBot3 Burger on nodes ``left_node`` and ``right_node``.
+    """
+    if robot is None:
+        if left_node is None or right_node is None:
+            raise ValueError("left_node and right_node are needed without a robot")
+        cfg = make_config(left_node=left_node, right_node=right_node, start=start)
+    else:
+        for name, given, own in (
+            ("left_node", left_node, robot.left.node),
+            ("right_node", right_node, robot.right.node),
+        ):
+            if given is not None and given != own:
+                raise ValueError(f"{name} must be the robot's ({own}), got {given!r}")
+        cfg = emulator_config(robot, start=start, dynamics=dynamics)
+    emu = Emulator(bus, cfg)
     return InProcessEmulator(emu, emu.run_in_thread())

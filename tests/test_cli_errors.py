@@ -132,7 +132,7 @@ CASES = [
     (["emulate", *VIRTUAL, "--duration", "0"], "emulate", "duration must be > 0 s, got 0.0"),
     (["emulate", *VIRTUAL, "--duration", "nan"], "emulate", "duration must be > 0 s, got nan"),
     (["emulate", *VIRTUAL, "--left-node", "99"], "emulate", "left_node must be an integer"),
-    (["emulate", *VIRTUAL, "--right-node", "0"], "emulate", "left_node and right_node must"),
+    (["emulate", *VIRTUAL, "--right-node", "0"], "emulate", "right_node must be different"),
     (["emulate", *VIRTUAL, "--log", f"{MISSING}/t.csv"], "emulate", "argument --log: no folder"),
 ]
 

@@ -93,7 +93,7 @@ def test_a_minimal_file_takes_the_defaults(tmp_path):
         (("[drives]", "[drives]\nencoder_cpr = 0"), "[drives] encoder_cpr must be an integer"),
         (
             ("[drives]", "[drives]\nvel_limit = inf"),
-            "[drives] vel_limit must be finite and > 0 turn/s",
+            "[drives] vel_limit must be finite and > 0 rev/s, got inf",
         ),
         (('law = "ramsete"', 'law = "pid"'), "[controller] law must be one of scheduled,"),
         (("b = 2.0", "bee = 2.0"), "[controller] law 'ramsete' takes b, zeta, not bee"),

@@ -8,9 +8,10 @@ ddmr. The groups:
 
 - ``ddmr.commands``: a module with ``register(subparsers)``, as ddmr's own
   command modules have (``ddmr emulate`` comes this way);
-- ``ddmr.emulators``: a callable ``start(bus, *, left_node, right_node,
-  start)`` returning a running emulator with ``.pose`` (the robot's true pose)
-  and ``.stop()`` (``ddmr run --emulate`` uses ``odrive``).
+- ``ddmr.emulators``: a callable ``start(bus, *, start, robot, dynamics)``
+  (``robot`` a :class:`ddmr.robotfile.RobotFile`) returning a running
+  emulator with ``.pose`` (the robot's true pose) and ``.stop()`` (``ddmr
+  run --emulate`` uses ``odrive``).
 """
 
 from __future__ import annotations

@@ -12,8 +12,9 @@ and an unknown one is an error, so a typo cannot pass silently):
 - ``[drives]``: ``gear_ratio`` (motor turns per wheel turn), ``encoder_cpr``
   (counts per motor turn), ``left`` and ``right`` as ``{ node = N, direction
   = ±1 }`` (−1 for a motor mounted mirrored), and the limits to send to the
-  drives, ``vel_limit`` (motor turn/s) and ``current_limit`` (A), each only
-  if given: a drive's own configuration is left alone otherwise;
+  drives, ``vel_limit`` (motor turn/s) and ``current_limit`` (A), both or
+  neither (one Set_Limits frame carries both): without them a drive's own
+  configuration is left alone;
 - ``[controller]``: ``rate`` (Hz), ``law`` (a name of :data:`ddmr.laws.LAWS`)
   and that law's parameters;
 - ``[emulator]`` (optional): the emulated drives' velocity loop
@@ -21,12 +22,16 @@ and an unknown one is an error, so a typo cannot pass silently):
   their command at once.
 
 The presets :data:`PRESETS` ship with ddmr (TurtleBot3 Burger and Waffle Pi).
+Command-line flags override single keys (:func:`load`'s ``overrides``); a
+wrong flag value is reported under the flag's name, not the file's. The
+format, key by key, is in ``docs/robots.md``.
 """
 
 from __future__ import annotations
 
 import math
 import sys
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -40,13 +45,20 @@ if sys.version_info >= (3, 11):
 else:  # the same parser, before it joined the standard library
     import tomli as tomllib
 
-__all__ = ["PRESETS", "RobotFile", "WheelDrive", "load", "preset"]
+__all__ = ["DEFAULT", "PRESETS", "RobotFile", "WheelDrive", "load", "preset"]
 
 #: Robots that ship with ddmr: name → file in ``ddmr/robots``.
 PRESETS = {
     "turtlebot3-burger": "turtlebot3_burger.toml",
     "turtlebot3-waffle-pi": "turtlebot3_waffle_pi.toml",
 }
+
+#: The robot ``ddmr run`` and ``ddmr emulate`` drive without ``--robot``.
+DEFAULT = "turtlebot3-burger"
+
+#: Keys set from outside the file: dotted key (``"robot.wheel_radius"``,
+#: ``"drives.left.node"``) → (the name to report it under, its value).
+Overrides = Mapping[str, tuple[str, object]]
 
 _TABLES = {
     "robot": {"wheel_radius", "wheel_separation", "max_wheel_speed"},
@@ -58,6 +70,7 @@ _EMULATOR_KEYS = {
     "vel_gain", "vel_integrator_gain", "current_limit", "torque_constant",
     "rotor_inertia", "wheel_inertia",
 }  # fmt: skip
+_MAY_BE_ZERO = {"vel_integrator_gain", "wheel_inertia"}
 
 
 @dataclass(frozen=True)
@@ -81,8 +94,8 @@ class RobotFile:
     rate: float
     law_name: str
     law_params: dict[str, Any]
-    vel_limit: float | None = None  #: motor turn/s, sent only when set
-    current_limit: float | None = None  #: A, sent only when set
+    vel_limit: float | None = None  #: motor rev/s, sent only when set (with current_limit)
+    current_limit: float | None = None  #: A, sent only when set (with vel_limit)
     emulator: dict[str, float] = field(default_factory=dict)
     source: str = ""
 
@@ -90,19 +103,43 @@ class RobotFile:
     def wheel_separation(self) -> float:
         return 2.0 * self.robot.half_track
 
+    @property
+    def directions(self) -> tuple[int, int]:
+        """(right, left), the paper's wheel order."""
+        return self.right.direction, self.left.direction
+
+    def motor_speed_limit(self) -> float | None:
+        """The motors' top speed (turn/s) the wheel limit implies through the gearbox."""
+        w = self.robot.max_wheel_speed
+        return None if w is None else w / math.tau * self.gear_ratio
+
     def law(self) -> Any:
         """The tracking law the file names, built for the file's loop rate."""
         return build_law(self.law_name, self.law_params, 1.0 / self.rate)
 
 
 class _Checker:
-    def __init__(self, source: str):
+    def __init__(self, source: str, labels: Mapping[str, str]):
         self.source = source
+        self.labels = labels  # dotted key -> flag name, for the overridden keys
 
-    def fail(self, where: str, message: str) -> ValueError:
+    def fail(self, where: str, message: str, key: str = "") -> ValueError:
+        """``message`` about ``key`` of table ``where``: under its flag's name if
+        a flag set it (the message then starts with the flag), else the file's."""
+        label = self.labels.get(f"{where}.{key}") if key else None
+        if label is not None:
+            return ValueError(f"{label}{message[len(key) :]}")
         return ValueError(f"{self.source}: [{where}] {message}")
 
-    def number(self, where: str, table: dict, key: str, allowed: str, ok, default=None):
+    def number(
+        self,
+        where: str,
+        table: dict[str, Any],
+        key: str,
+        allowed: str,
+        ok: Callable[[float], bool],
+        default: float | None = None,
+    ) -> float | None:
         if key not in table:
             if default is not None or allowed.endswith("(optional)"):
                 return default
@@ -114,12 +151,36 @@ class _Checker:
             or not math.isfinite(v)
             or not ok(v)
         ):
-            raise self.fail(where, f"{key} must be {allowed}, got {v!r}")
+            allowed = allowed.removesuffix(" (optional)")
+            raise self.fail(where, f"{key} must be {allowed}, got {v!r}", key)
         return float(v)
 
+    def required(
+        self, where: str, table: dict[str, Any], key: str, allowed: str, ok: Callable[[float], bool]
+    ) -> float:
+        v = self.number(where, table, key, allowed, ok)
+        assert v is not None  # number() raises for a missing required key
+        return v
 
-def _parse(data: dict[str, Any], source: str) -> RobotFile:
-    c = _Checker(source)
+
+def _apply(data: dict[str, Any], overrides: Overrides) -> dict[str, Any]:
+    """``data`` with the overridden keys set (tables copied, ``data`` untouched)."""
+    out = {k: dict(v) if isinstance(v, dict) else v for k, v in data.items()}
+    for dotted, (_, value) in overrides.items():
+        *path, key = dotted.split(".")
+        t = out
+        for part in path:
+            inner = t.get(part)
+            t[part] = dict(inner) if isinstance(inner, dict) else {}
+            t = t[part]
+        t[key] = value
+    return out
+
+
+def _parse(data: dict[str, Any], source: str, overrides: Overrides | None = None) -> RobotFile:
+    overrides = overrides or {}
+    data = _apply(data, overrides)
+    c = _Checker(source, {k: label for k, (label, _) in overrides.items()})
     unknown = sorted(set(data) - set(_TABLES) - {"name"})
     if unknown:
         raise ValueError(f"{source}: unknown table or key {', '.join(unknown)}")
@@ -135,8 +196,8 @@ def _parse(data: dict[str, Any], source: str) -> RobotFile:
             raise c.fail(table, f"unknown key {extra} (known: {', '.join(sorted(keys))})")
 
     geo = data.get("robot", {})
-    r = c.number("robot", geo, "wheel_radius", "finite and > 0 m", lambda v: v > 0)
-    sep = c.number("robot", geo, "wheel_separation", "finite and > 0 m", lambda v: v > 0)
+    r = c.required("robot", geo, "wheel_radius", "finite and > 0 m", lambda v: v > 0)
+    sep = c.required("robot", geo, "wheel_separation", "finite and > 0 m", lambda v: v > 0)
     limit = c.number(
         "robot", geo, "max_wheel_speed", "finite and > 0 rad/s (optional)", lambda v: v > 0
     )
@@ -148,34 +209,61 @@ def _parse(data: dict[str, Any], source: str) -> RobotFile:
     robot = Robot(r, sep / 2.0, limit)
 
     drives = data.get("drives", {})
-    gear = c.number("drives", drives, "gear_ratio", "finite and > 0", lambda v: v > 0, 1.0)
+    gear = (
+        c.required("drives", drives, "gear_ratio", "finite and > 0", lambda v: v > 0)
+        if ("gear_ratio" in drives)
+        else 1.0
+    )
     cpr = drives.get("encoder_cpr", 8192)
     if isinstance(cpr, bool) or not isinstance(cpr, int) or not 1 <= cpr <= 1 << 24:
-        raise c.fail("drives", f"encoder_cpr must be an integer in 1..={1 << 24}, got {cpr!r}")
-    wheels = {}
+        raise c.fail(
+            "drives", f"encoder_cpr must be an integer in 1..={1 << 24}, got {cpr!r}", "encoder_cpr"
+        )
+    wheels: dict[str, WheelDrive] = {}
     for side, node in (("left", 0), ("right", 1)):
         w = drives.get(side, {"node": node, "direction": 1})
         if not isinstance(w, dict) or set(w) - {"node", "direction"}:
             raise c.fail("drives", f"{side} must be {{ node = N, direction = 1 or -1 }}, got {w!r}")
         n, d = w.get("node", node), w.get("direction", 1)
         if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= 63:
-            raise c.fail("drives", f"{side}.node must be an integer in 0..=63, got {n!r}")
+            raise c.fail(
+                "drives", f"{side}.node must be an integer in 0..=63, got {n!r}", f"{side}.node"
+            )
         if d not in (1, -1) or isinstance(d, bool):
-            raise c.fail("drives", f"{side}.direction must be 1 or -1, got {d!r}")
+            raise c.fail(
+                "drives", f"{side}.direction must be 1 or -1, got {d!r}", f"{side}.direction"
+            )
         wheels[side] = WheelDrive(n, d)
     if wheels["left"].node == wheels["right"].node:
-        raise c.fail(
-            "drives", f"left.node and right.node must differ, both are {wheels['left'].node}"
-        )
+        n = wheels["left"].node
+        if {"drives.left.node", "drives.right.node"} & set(c.labels):
+            raise ValueError(f"right_node must be different from left_node, both are {n}")
+        raise c.fail("drives", f"left.node and right.node must differ, both are {n}")
     vel_limit = c.number(
-        "drives", drives, "vel_limit", "finite and > 0 turn/s (optional)", lambda v: v > 0
+        "drives", drives, "vel_limit", "finite and > 0 rev/s (optional)", lambda v: v > 0
     )
     current_limit = c.number(
         "drives", drives, "current_limit", "finite and > 0 A (optional)", lambda v: v > 0
     )
+    if (vel_limit is None) != (current_limit is None):
+        given, missing = (
+            ("vel_limit", "current_limit")
+            if current_limit is None
+            else ("current_limit", "vel_limit")
+        )
+        raise c.fail(
+            "drives",
+            f"{given} needs {missing} too: both go to the drives in one Set_Limits "
+            "frame (give both, or neither to keep the drives' own)",
+            given,
+        )
 
     ctl = dict(data.get("controller", {}))
-    rate = c.number("controller", ctl, "rate", "in [1, 1000] Hz", lambda v: 1 <= v <= 1000, 100.0)
+    rate = (
+        c.required("controller", ctl, "rate", "in [1, 1000] Hz", lambda v: 1 <= v <= 1000)
+        if ("rate" in ctl)
+        else 100.0
+    )
     ctl.pop("rate", None)
     law_name = ctl.pop("law", "scheduled")
     if not isinstance(law_name, str):
@@ -192,8 +280,16 @@ def _parse(data: dict[str, Any], source: str) -> RobotFile:
             "emulator", f"unknown key {extra} (known: {', '.join(sorted(_EMULATOR_KEYS))})"
         )
     for k, v in emu.items():
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
-            raise c.fail("emulator", f"{k} must be a finite number >= 0, got {v!r}")
+        # DriveConfig's own bounds, checked here too so that a bad table is
+        # refused when the file loads, before any bus is open.
+        low = ">= 0" if k in _MAY_BE_ZERO else "> 0"
+        if (
+            isinstance(v, bool)
+            or not isinstance(v, (int, float))
+            or not math.isfinite(v)
+            or not (v >= 0 if k in _MAY_BE_ZERO else v > 0)
+        ):
+            raise c.fail("emulator", f"{k} must be finite and {low}, got {v!r}", k)
 
     return RobotFile(
         name=name,
@@ -212,10 +308,11 @@ def _parse(data: dict[str, Any], source: str) -> RobotFile:
     )
 
 
-def load(path: str | Path) -> RobotFile:
-    """The robot file at ``path`` (or a preset's name); a ValueError says what is wrong."""
-    if str(path) in PRESETS:
-        return preset(str(path))
+def load(path: str | Path, overrides: Overrides | None = None) -> RobotFile:
+    """The robot file at ``path`` (or a preset's name), with ``overrides`` set
+    over its keys; a ValueError says what is wrong, in one line."""
+    if str(path).replace("_", "-") in PRESETS:
+        return preset(str(path), overrides)
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
@@ -225,13 +322,13 @@ def load(path: str | Path) -> RobotFile:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"{p.name}: not valid TOML: {e}") from None
-    return _parse(data, p.name)
+    return _parse(data, p.name, overrides)
 
 
-def preset(name: str) -> RobotFile:
+def preset(name: str, overrides: Overrides | None = None) -> RobotFile:
     """A robot that ships with ddmr (:data:`PRESETS`)."""
     key = name.replace("_", "-")
     if key not in PRESETS:
         raise ValueError(f"robot preset must be one of {', '.join(PRESETS)}, got {name!r}")
     text = resources.files("ddmr.robots").joinpath(PRESETS[key]).read_text(encoding="utf-8")
-    return _parse(tomllib.loads(text), key)
+    return _parse(tomllib.loads(text), key, overrides)

@@ -76,14 +76,15 @@ def arm(
     axes: Sequence[ODriveAxis],
     *,
     input_mode: InputMode,
-    vel_limit: float,
-    current_limit: float,
+    limits: tuple[float, float] | None,
     timeout: float,
     retries: int,
     stop: StopRequest | None = None,
 ) -> None:
-    """Velocity control in ``input_mode`` at ``vel_limit`` (rev/s), armed and
-    streaming; raises :class:`RunError` naming what did not happen within
+    """Velocity control in ``input_mode``, armed and streaming; ``limits``
+    (vel_limit in motor turn/s, current_limit in A) go out as Set_Limits only
+    when given, so a drive's own configuration is not overwritten unasked;
+    raises :class:`RunError` naming what did not happen within
     ``timeout`` s, :class:`Interrupted` if ``stop`` is set meanwhile."""
     n = retries
     if not _wait(ab, lambda: all(a.heartbeat is not None for a in axes), timeout, stop):
@@ -96,7 +97,8 @@ def arm(
         for _ in range(n):
             _send(ab, a.clear_errors, n)
             _send(ab, partial(a.set_controller_mode, ControlMode.VELOCITY, input_mode), n)
-            _send(ab, partial(a.set_limits, vel_limit, current_limit), n)
+            if limits is not None:
+                _send(ab, partial(a.set_limits, *limits), n)
         _send(ab, partial(a.set_input_vel, 0.0), n)
     # Arming: read back through the heartbeat, asked for after the request.
     per_try = timeout / n

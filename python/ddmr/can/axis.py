@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 import can
 
+from ddmr.can.gearing import Gearing
 from ddmr.can.protocol import (
     AxisState,
     CanCodecError,
@@ -25,7 +26,6 @@ from ddmr.can.protocol import (
     InputMode,
     decode,
     encode,
-    set_input_vel,
 )
 
 __all__ = ["AxisBus", "BusCounters", "EncoderEstimate", "Heartbeat", "ODriveAxis"]
@@ -67,14 +67,22 @@ class BusCounters:
 
 
 class ODriveAxis:
-    """One axis: its node id, the commands to it, and its last reports."""
+    """One axis: its node id, the commands to it, and its last reports.
 
-    def __init__(self, bus: AxisBus, node: int, name: str = ""):
+    Commands take the wheel's units (rad/s) and :attr:`gearing` turns them
+    into the motor's turn/s; reports stay in the motor's turns, as the drive
+    sent them, and :meth:`wheel_turns` converts them for the odometry.
+    """
+
+    def __init__(self, bus: AxisBus, node: int, name: str = "", gearing: Gearing | None = None):
         if not (isinstance(node, int) and 0 <= node <= 0x3F):
             raise ValueError(f"node must be an integer in 0..=63, got {node!r}")
         self.bus = bus
         self.node = node
         self.name = name or f"node {node}"
+        self.gearing = gearing if gearing is not None else Gearing()
+        #: the last velocity sent (motor turn/s, before the bus's f32 rounding)
+        self.commanded_vel = 0.0
         self.heartbeat: Heartbeat | None = None
         self.encoder: EncoderEstimate | None = None
         self.encoder_count = 0  #: encoder estimates received
@@ -103,8 +111,10 @@ class ODriveAxis:
         )
 
     def set_input_vel(self, wheel_rad_s: float, dtype: str = "float64") -> bool:
-        """Velocity setpoint in rad/s (sent as rev/s)."""
-        return self.bus.send(set_input_vel(self.node, wheel_rad_s, 0.0, dtype))
+        """The wheel's speed in rad/s, sent as the motor's turn/s (:attr:`gearing`)."""
+        vel = self.gearing.motor_vel(wheel_rad_s, dtype)
+        self.commanded_vel = vel
+        return self.bus.send(encode("Set_Input_Vel", self.node, vel=vel, torque_ff=0.0))
 
     def set_limits(self, vel_limit_rev_s: float, current_limit: float) -> bool:
         return self.bus.send(
@@ -155,6 +165,12 @@ class ODriveAxis:
             return False
         return True
 
+    def wheel_turns(self) -> float:
+        """The last encoder position as the wheel's turns (NaN before any estimate)."""
+        if self.encoder is None:
+            return math.nan
+        return self.gearing.wheel_turns(self.encoder.pos)
+
     def in_closed_loop(self) -> bool:
         hb = self.heartbeat
         return hb is not None and hb.axis_state == AxisState.CLOSED_LOOP_CONTROL
@@ -169,10 +185,10 @@ class AxisBus:
         self.axes: dict[int, ODriveAxis] = {}
         self.counters = BusCounters()
 
-    def axis(self, node: int, name: str = "") -> ODriveAxis:
-        """The axis with ``node`` (created on first use)."""
+    def axis(self, node: int, name: str = "", gearing: Gearing | None = None) -> ODriveAxis:
+        """The axis with ``node`` (created on first use, with ``gearing``)."""
         if node not in self.axes:
-            self.axes[node] = ODriveAxis(self, node, name)
+            self.axes[node] = ODriveAxis(self, node, name, gearing)
         return self.axes[node]
 
     def send(self, msg: can.Message) -> bool:

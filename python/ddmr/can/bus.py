@@ -89,9 +89,15 @@ def add_bus_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def add_robot_arguments(p: argparse.ArgumentParser, start_help: str) -> None:
-    """The wheels' node ids and the start pose: both commands must agree on them."""
-    p.add_argument("--left-node", type=int, default=0, help="node id of the left wheel (0)")
-    p.add_argument("--right-node", type=int, default=1, help="node id of the right wheel (1)")
+    """The wheels' node ids and the start pose: both commands must agree on them.
+
+    The node ids override the robot file's (:mod:`ddmr.can.robot_args`)."""
+    p.add_argument(
+        "--left-node", type=int, default=None, help="node id of the left wheel (the robot file's)"
+    )
+    p.add_argument(
+        "--right-node", type=int, default=None, help="node id of the right wheel (the robot file's)"
+    )
     p.add_argument(
         "--start",
         type=float,

@@ -5,9 +5,21 @@ from __future__ import annotations
 import argparse
 import sys
 from contextlib import ExitStack
-from typing import TextIO
+from typing import TYPE_CHECKING, Any, Protocol, TextIO
+
+if TYPE_CHECKING:
+    from ddmr.robotfile import RobotFile
 
 __all__ = ["main", "register"]
+
+
+class Emulated(Protocol):
+    """What ``ddmr run --emulate`` needs of the in-process emulator."""
+
+    @property
+    def pose(self) -> tuple[float, float, float]: ...
+
+    def stop(self) -> None: ...
 
 
 def _emulator_error(truth: tuple[float, float, float], ref: tuple[float, float, float]) -> float:
@@ -28,15 +40,14 @@ def main(args: argparse.Namespace) -> int:
     ``ValueError`` or ``OSError`` before anything is armed: ``ddmr.cli``
     reports either as one line, exit 2. Once the drives are involved, the
     exit status is the run's :class:`~ddmr.can.supervision.Fault`."""
-    from ddmr import Gains, Robot
     from ddmr.can.bus import open_bus
     from ddmr.can.logs import LogSpec
     from ddmr.can.presets import preset
     from ddmr.can.protocol import InputMode
+    from ddmr.can.robot_args import load_robot
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
     from ddmr.can.signals import stop_signals
     from ddmr.can.supervision import Fault
-    from ddmr.lawspec import parse_law
     from ddmr.trajectories import from_csv
 
     if args.trajectory.endswith(".csv"):  # a path file: t,x,y[,theta,v,w]
@@ -48,18 +59,21 @@ def main(args: argparse.Namespace) -> int:
         traj = preset(args.trajectory, args.period)
         period = traj.params.get("period")
     duration = args.duration if args.duration is not None else (period or 30.0)
-    law = parse_law(args.law, 1.0 / args.rate) if args.law else Gains.scheduled(args.zeta, args.g)
+    rf = load_robot(args, run=True)
     cfg = RunConfig(
         trajectory=traj,
-        law=law,
-        robot=Robot.turtlebot3_burger(),
+        law=_law(args, rf),
+        robot=rf.robot,
         duration=duration,
         start=tuple(args.start),
-        rate=args.rate,
-        left_node=args.left_node,
-        right_node=args.right_node,
+        rate=rf.rate,
+        left_node=rf.left.node,
+        right_node=rf.right.node,
         input_mode=InputMode.VEL_RAMP if args.input_mode == "vel-ramp" else InputMode.PASSTHROUGH,
-        vel_limit=args.vel_limit,
+        vel_limit=rf.vel_limit,
+        current_limit=rf.current_limit,
+        gear_ratio=rf.gear_ratio,
+        directions=rf.directions,
         startup_timeout=args.startup_timeout,
         startup_retries=args.startup_retries,
         heartbeat_timeout=args.heartbeat_timeout,
@@ -86,7 +100,7 @@ def main(args: argparse.Namespace) -> int:
             stack.callback(bus.shutdown)
             emu = None
             if args.emulate:
-                emu = _start_emulator(stack, args)
+                emu = _start_emulator(stack, args, rf)
             show = None
             shown = []  # whether a status line waits for its newline
             if not args.quiet:
@@ -119,8 +133,29 @@ def main(args: argparse.Namespace) -> int:
         return summary.exit_status
 
 
-def _start_emulator(stack: ExitStack, args: argparse.Namespace):
-    """The emulator on its own handle of the virtual bus, stopped when ``stack`` closes.
+def _law(args: argparse.Namespace, rf: RobotFile) -> Any:
+    """``--law`` if given; else the robot file's law, with ``--zeta`` and
+    ``--g`` over its parameters when that law is the scheduled one."""
+    from ddmr.laws import build_law
+    from ddmr.lawspec import parse_law
+
+    dt = 1.0 / rf.rate
+    tuned = {k: v for k, v in (("zeta", args.zeta), ("g", args.g)) if v is not None}
+    if args.law:
+        if tuned:
+            raise ValueError("zeta and g are the scheduled law's: give them in --law instead")
+        return parse_law(args.law, dt)
+    if tuned and rf.law_name != "scheduled":
+        raise ValueError(
+            f"zeta and g are the scheduled law's, and the robot's law is {rf.law_name}: "
+            f"use --law {rf.law_name}:key=value,..."
+        )
+    return build_law(rf.law_name, {**rf.law_params, **tuned}, dt)
+
+
+def _start_emulator(stack: ExitStack, args: argparse.Namespace, rf: RobotFile) -> Emulated:
+    """The emulator of robot ``rf`` on its own handle of the virtual bus,
+    stopped when ``stack`` closes.
 
     Found through the ``ddmr.emulators`` entry point (:mod:`ddmr.plugins`):
     ddmr does not import the emulator's package by name.
@@ -131,7 +166,7 @@ def _start_emulator(stack: ExitStack, args: argparse.Namespace):
     start = plugins.emulator("odrive")
     emu_bus = open_bus("virtual", args.channel)
     stack.callback(emu_bus.shutdown)
-    emu = start(emu_bus, left_node=args.left_node, right_node=args.right_node, start=args.start)
+    emu: Emulated = start(emu_bus, start=args.start, robot=rf, dynamics=args.drive_dynamics)
     stack.callback(emu.stop)
     return emu
 
@@ -146,6 +181,7 @@ def _trajectory_name(text: str) -> str:
 def register(sub: argparse._SubParsersAction) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
     from ddmr.can.presets import PRESETS
+    from ddmr.can.robot_args import add_dynamics_argument, add_robot_file_arguments
     from ddmr.can.supervision import EXIT_STATUS_HELP
     from ddmr.cli import output_file
     from ddmr.laws import LAWS
@@ -173,19 +209,31 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--period", type=float, default=None, help="period of a periodic trajectory, s")
     p.add_argument("--duration", type=float, default=None, help="s (default: one period, or 30)")
-    p.add_argument("--rate", type=float, default=100.0, help="loop rate, Hz (100)")
+    p.add_argument("--rate", type=float, default=None, help="loop rate, Hz (the robot file's)")
     add_robot_arguments(p, "where the robot stands at start-up")
-    p.add_argument("--zeta", type=float, default=0.9, help="scheduled gains' ζ (0.9)")
-    p.add_argument("--g", type=float, default=85.0, help="scheduled gains' g (85)")
+    add_robot_file_arguments(p)
+    p.add_argument("--zeta", type=float, default=None, help="scheduled gains' ζ (the file's)")
+    p.add_argument("--g", type=float, default=None, help="scheduled gains' g (the file's)")
     p.add_argument(
         "--law",
         default=None,
         help="any law as NAME[:key=value,...], e.g. ltv:v_max=0.3 or ramsete:b=2,zeta=0.7 ("
         + "; ".join(f"{n}: {spec.summary}" for n, spec in LAWS.items() if not spec.required)
-        + "; default: scheduled with --zeta and --g)",
+        + "; default: the robot file's)",
     )
     p.add_argument("--input-mode", choices=("passthrough", "vel-ramp"), default="passthrough")
-    p.add_argument("--vel-limit", type=float, default=None, help="drives' vel_limit, rev/s")
+    p.add_argument(
+        "--vel-limit",
+        type=float,
+        default=None,
+        help="drives' vel_limit, motor rev/s, sent with --current-limit (the file's; else none)",
+    )
+    p.add_argument(
+        "--current-limit",
+        type=float,
+        default=None,
+        help="drives' current limit, A, sent with --vel-limit (the file's; else not sent)",
+    )
     p.add_argument("--dtype", choices=("float64", "float32"), default="float64")
     p.add_argument("--startup-timeout", type=float, default=5.0, help="s (5)")
     p.add_argument(
@@ -230,6 +278,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--emulate",
         action="store_true",
-        help="also run the emulator in this process (with --interface virtual)",
+        help="also run the emulator in this process (with --interface virtual), "
+        "from the same robot file",
     )
+    add_dynamics_argument(p)
     p.set_defaults(func=main)

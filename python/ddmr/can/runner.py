@@ -33,6 +33,7 @@ from ddmr._deprecated import gains_alias, resolve_law
 from ddmr.can.arming import Interrupted, RunError, StopRequest, arm, disarm
 from ddmr.can.axis import AxisBus, BusCounters
 from ddmr.can.bus import START
+from ddmr.can.gearing import Gearing
 from ddmr.can.logs import LineLog, LogSpec, LogWriteError
 from ddmr.can.protocol import InputMode
 from ddmr.can.supervision import Fault, Supervisor, SupervisorLimits, Trip
@@ -42,9 +43,9 @@ __all__ = ["LOG_COLUMNS", "RunConfig", "RunError", "RunSummary", "run"]
 
 #: Controller log columns: loop time, monotonic time, odometry pose,
 #: reference pose, tracking error, wheel commands (rad/s), encoder positions
-#: (rev), saturation flag, tick lateness (s) and status (0 while running; a
-#: run stopped by a fault or a signal ends with one row whose status is the
-#: exit status and whose wheel commands are the zeros sent).
+#: (motor turns, as the drives report them), saturation flag, tick lateness
+#: (s) and status (0 while running; a run stopped by a fault or a signal
+#: ends with one row whose status is the exit status and whose wheel commands are the zeros sent).
 LOG_COLUMNS = (
     "t",
     "mono",
@@ -70,7 +71,12 @@ LOG_COLUMNS = (
 @dataclass(frozen=True)
 class RunConfig:
     """What to track, how, and when to give up. Lengths in m, angles in rad,
-    times in s, wheel speeds at the drive in rev/s.
+    times in s; speeds at the drive (limits, tolerances) in motor turn/s.
+
+    ``gear_ratio`` and ``directions`` say how each wheel's motor turns it
+    (:class:`~ddmr.can.gearing.Gearing`); ``vel_limit`` and ``current_limit``
+    go to the drives in one Set_Limits frame, so both or neither are given:
+    without them the drives keep their own configuration.
 
     ``gains`` is the deprecated alias of ``law`` (DeprecationWarning).
     """
@@ -84,8 +90,11 @@ class RunConfig:
     left_node: int = 0
     right_node: int = 1
     input_mode: InputMode = InputMode.PASSTHROUGH
-    vel_limit: float | None = None  #: rev/s; None: the robot's wheel limit (or 10)
-    current_limit: float = 10.0  #: A
+    #: motor turn/s sent to the drives (with current_limit); None: not sent
+    vel_limit: float | None = None
+    current_limit: float | None = None  #: A sent to the drives (with vel_limit)
+    gear_ratio: float = 1.0  #: motor turns per wheel turn
+    directions: tuple[int, int] = (1, 1)  #: (right, left): -1 for a mirrored motor
     startup_timeout: float = 5.0
     startup_retries: int = 3  #: sends of each configuration frame; arming attempts
     heartbeat_timeout: float = 0.5  #: abort if an axis is silent this long
@@ -145,7 +154,24 @@ class RunConfig:
         )
         if self.vel_limit is not None:
             positive("vel_limit", "rev/s")
-        positive("current_limit", "A")
+        if self.current_limit is not None:
+            positive("current_limit", "A")
+        if (self.vel_limit is None) != (self.current_limit is None):
+            given = "vel_limit" if self.current_limit is None else "current_limit"
+            raise ValueError(
+                f"{given} needs {'current_limit' if given == 'vel_limit' else 'vel_limit'} too: "
+                "both go to the drives in one Set_Limits frame (give both, or neither "
+                "to keep the drives' own)"
+            )
+        need("gear_ratio", _real(self.gear_ratio) and math.isfinite(self.gear_ratio)
+             and self.gear_ratio > 0, "finite and > 0")  # fmt: skip
+        need(
+            "directions",
+            isinstance(self.directions, tuple)
+            and len(self.directions) == 2
+            and all(not isinstance(d, bool) and d in (1, -1) for d in self.directions),
+            "(right, left), each 1 or -1",
+        )
         need("startup_timeout", self.startup_timeout > 0, "> 0 s")
         need("heartbeat_timeout", self.heartbeat_timeout > 0, "> 0 s")
         count("startup_retries", 1, 10)
@@ -183,13 +209,26 @@ class RunConfig:
         """Control steps k = 0 … steps−1; the axes stop at t = steps·Ts."""
         return max(1, round(self.duration * self.rate))
 
+    def gearing(self) -> tuple[Gearing, Gearing]:
+        """(right, left) wheels' gearboxes and motor directions."""
+        r, lft = self.directions
+        return Gearing(self.gear_ratio, r), Gearing(self.gear_ratio, lft)
+
+    def set_limits(self) -> tuple[float, float] | None:
+        """(vel_limit, current_limit) for Set_Limits, or None: nothing is sent."""
+        if self.vel_limit is None or self.current_limit is None:
+            return None
+        return self.vel_limit, self.current_limit
+
     def bus_vel_limit(self) -> float:
-        """vel_limit sent to the drives (rev/s): 5 % above the wheel limit, so
-        that the controller's own saturation, not the drive's, shapes the path."""
+        """The motors' speed bound (turn/s) the supervisor judges against:
+        ``vel_limit`` when sent, else 5 % above the wheel limit through the
+        gearbox, so that the controller's own saturation, not the drive's,
+        shapes the path (10 for a robot with no wheel limit)."""
         if self.vel_limit is not None:
             return self.vel_limit
         w = self.robot.max_wheel_speed
-        return 10.0 if w is None else 1.05 * w / math.tau
+        return 10.0 if w is None else 1.05 * w / math.tau * self.gear_ratio
 
     def follow_window(self) -> float:
         """How long (s) a wheel may stay off its command."""
@@ -291,8 +330,9 @@ def run(
     summary (``fault``, ``reason``). The axes are stopped either way.
     """
     ab = AxisBus(bus)
-    left = ab.axis(cfg.left_node, "left")
-    right = ab.axis(cfg.right_node, "right")
+    g_right, g_left = cfg.gearing()
+    left = ab.axis(cfg.left_node, "left", g_left)
+    right = ab.axis(cfg.right_node, "right", g_right)
     axes = (right, left)
     loop = FixedRateLoop(1.0 / cfg.rate, ab.clock)
     dt = loop.period
@@ -323,8 +363,7 @@ def run(
                 ab,
                 axes,
                 input_mode=cfg.input_mode,
-                vel_limit=cfg.bus_vel_limit(),
-                current_limit=cfg.current_limit,
+                limits=cfg.set_limits(),
                 timeout=cfg.startup_timeout,
                 retries=cfg.startup_retries,
                 stop=stop,
@@ -336,7 +375,7 @@ def run(
                 out_log = log.open()
                 own_log = True
             pr, pl = right.encoder.pos, left.encoder.pos  # type: ignore[union-attr]
-            odo.update(pr, pl)
+            odo.update(right.wheel_turns(), left.wheel_turns())
             sup = Supervisor(axes, cfg.limits(), ab.counters.tx_errors)
             loop.start()
         while sup is not None and loop.k < cfg.steps:
@@ -347,7 +386,7 @@ def run(
             found = found or sup.before_step(loop.k, now, ab.counters.tx_errors)
             if found is None:
                 pr, pl = right.encoder.pos, left.encoder.pos  # type: ignore[union-attr]
-                q = odo.update(pr, pl)
+                q = odo.update(right.wheel_turns(), left.wheel_turns())
                 t = loop.t
                 try:
                     out = ctl.step(q, t)
@@ -359,8 +398,8 @@ def run(
             w_r, w_l = out.wheel
             right.set_input_vel(w_r, cfg.dtype)
             left.set_input_vel(w_l, cfg.dtype)
-            sup.commanded(right, w_r / math.tau)
-            sup.commanded(left, w_l / math.tau)
+            sup.commanded(right, right.commanded_vel)
+            sup.commanded(left, left.commanded_vel)
             e = out.e
             pos_e = math.hypot(float(e[0]), float(e[1]))
             sum_e2 += pos_e * pos_e
