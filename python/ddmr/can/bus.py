@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     import can
@@ -31,9 +31,7 @@ class BusOpenError(OSError):
     """The bus could not be opened (no such interface, no CAN in this kernel)."""
 
 
-def open_bus(
-    interface: str, channel: str, trace: Path | None = None, **kwargs: object
-) -> can.BusABC:
+def open_bus(interface: str, channel: str, trace: Path | None = None, **kwargs: Any) -> can.BusABC:
     """A python-can bus; classic CAN with 11-bit ids is all CAN Simple needs.
 
     With ``trace``, every frame sent and received is also written there

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 from contextlib import ExitStack
-from typing import TYPE_CHECKING, Any, Protocol, TextIO
+from typing import TYPE_CHECKING, Any, Protocol, TextIO, cast
 
 if TYPE_CHECKING:
     from ddmr.robotfile import RobotFile
@@ -23,7 +24,7 @@ class Emulated(Protocol):
 
 
 def _emulator_error(truth: tuple[float, float, float], ref: tuple[float, float, float]) -> float:
-    return ((truth[0] - ref[0]) ** 2 + (truth[1] - ref[1]) ** 2) ** 0.5
+    return math.hypot(truth[0] - ref[0], truth[1] - ref[1])
 
 
 def _say(line: str, file: TextIO | None = None) -> None:
@@ -50,6 +51,7 @@ def main(args: argparse.Namespace) -> int:
     from ddmr.can.supervision import Fault
     from ddmr.trajectories import from_csv
 
+    period: float | None
     if args.trajectory.endswith(".csv"):  # a path file: t,x,y[,theta,v,w]
         if args.period is not None:
             raise ValueError("period applies to the periodic presets, not to a path file")
@@ -57,7 +59,7 @@ def main(args: argparse.Namespace) -> int:
         period = float(traj.params["t"][-1])  # the path's own length in time
     else:
         traj = preset(args.trajectory, args.period)
-        period = traj.params.get("period")
+        period = cast("float | None", traj.params.get("period"))
     duration = args.duration if args.duration is not None else (period or 30.0)
     rf = load_robot(args, run=True)
     cfg = RunConfig(
@@ -178,7 +180,7 @@ def _trajectory_name(text: str) -> str:
     return text if text.lower().endswith(".csv") else name(text)
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
     from ddmr.can.presets import PRESETS
     from ddmr.can.robot_args import add_dynamics_argument, add_robot_file_arguments

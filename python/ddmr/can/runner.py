@@ -27,7 +27,7 @@ from dataclasses import InitVar, dataclass, field
 import can
 import numpy as np
 
-from ddmr._args import DTYPES, dtype_name, finite_tuple, radians
+from ddmr._args import dtype_name, finite_tuple, radians
 from ddmr._core import Controller, Gains, Law, Odometry, Robot, Trajectory
 from ddmr._deprecated import gains_alias, resolve_law
 from ddmr.can.arming import Interrupted, RunError, StopRequest, arm, disarm
@@ -192,7 +192,7 @@ class RunConfig:
         """One controller step from the start pose, before anything moves:
         a start the controller cannot work from (``1e308``, or past float32's
         range) is an argument error, not a fault mid-run."""
-        big = float(np.finfo(DTYPES[self.dtype]).max)
+        big = float(np.finfo(np.float32 if self.dtype == "float32" else np.float64).max)
         bad = f"start must be a pose the {self.dtype} controller can work from, got {self.start!r}"
         if any(abs(c) >= big for c in self.start):
             raise ValueError(bad)
@@ -400,14 +400,14 @@ def run(
             left.set_input_vel(w_l, cfg.dtype)
             sup.commanded(right, right.commanded_vel)
             sup.commanded(left, left.commanded_vel)
-            e = out.e
-            pos_e = math.hypot(float(e[0]), float(e[1]))
+            e_out = out.e
+            pos_e = math.hypot(float(e_out[0]), float(e_out[1]))
             sum_e2 += pos_e * pos_e
             max_e = max(max_e, pos_e)
             q_ref = out.q_ref
             steps += 1
             if out_log is not None:
-                err = (float(x) for x in e)
+                err = (float(x) for x in e_out)
                 sat = int(out.saturated)
                 row = (t, now, *q, *q_ref, *err, w_r, w_l, pr, pl, sat, now - loop.deadline, 0)
                 try:
@@ -449,7 +449,7 @@ def run(
         rms_error=math.sqrt(sum_e2 / steps) if steps else math.nan,
         max_error=max_e if steps else math.nan,
         final_pose=odo.pose,
-        final_reference=q_ref,  # type: ignore[arg-type]
+        final_reference=q_ref,
         fault=trip.fault,
         fault_tick=fault_tick,
         stopped=stopped,
