@@ -30,6 +30,7 @@ from ddmr.can.protocol import decode, encode, set_input_vel
 from ddmr.can.runner import RunConfig, run
 from ddmr.robotfile import RobotFile, load
 from firmware_sim import Emulator
+from firmware_sim.lockstep import track
 from firmware_sim.robot import emulator_config
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -143,23 +144,44 @@ def test_one_limit_without_the_other_is_refused() -> None:
 # The geared robot with a mirrored motor ----------------------------------------
 
 
-def final_error_bound(rf: RobotFile, duration: float) -> float:
-    """How close a converged run can end to the reference, from the robot alone.
+def encoder_share(rf: RobotFile, duration: float) -> float:
+    """How far the odometry can drift from the truth on the figure-eight (m).
 
-    A loop at ``rate`` places the robot to within one period's travel at the
-    wheel limit (the last command is held for a period); the encoders see each
-    wheel to within one count, 2π·r/(cpr·gear) of ground, so the heading to
-    within two counts over 2b, which along the path's length L displaces the
-    position by at most L times that.
+    The encoders see each wheel to within one count, 2π·r/(cpr·gear) of
+    ground, so the heading to within two counts over 2b, which along the
+    path's length L displaces the position by at most L times that, plus the
+    two counts themselves.
     """
     r, b = rf.robot.wheel_radius, rf.robot.half_track
-    w_max = rf.robot.max_wheel_speed
-    assert w_max is not None
     count = math.tau * r / (rf.encoder_cpr * rf.gear_ratio)
     traj = preset("figure-eight")
     dt = 1.0 / rf.rate
     length = sum(traj.sample(k * dt)[3] * dt for k in range(round(duration * rf.rate)))
-    return w_max * r * dt + length * (2 * count) / (2 * b) + 2 * count
+    return length * (2 * count) / (2 * b) + 2 * count
+
+
+def final_error_bound(rf: RobotFile, duration: float) -> float:
+    """How close a converged run can end to the reference, from the robot alone:
+    a loop at ``rate`` places the robot to within one period's travel at the
+    wheel limit (the last command is held for a period), plus the encoders'
+    share (:func:`encoder_share`)."""
+    w_max = rf.robot.max_wheel_speed
+    assert w_max is not None
+    return w_max * rf.robot.wheel_radius / rf.rate + encoder_share(rf, duration)
+
+
+@pytest.mark.parametrize("dynamics", [True, False], ids=["drive dynamics", "ideal drives"])
+def test_lock_step_tracking_of_the_geared_robot(dynamics: bool) -> None:
+    """In simulated time (no scheduler): from 10 cm off, the ground truth ends
+    within the robot's resolution of the reference, and the odometry agrees
+    with the truth to the encoders' share, gear and mirrored motor included."""
+    rf = load(GEARED)
+    duration = 20.0
+    t = track(rf, preset("figure-eight"), duration, dynamics=dynamics)
+    assert t.max_truth > 0.1  # it did start 10 cm off
+    assert t.final_truth <= final_error_bound(rf, duration)
+    assert t.rms_truth_late <= final_error_bound(rf, duration)
+    assert abs(t.final_truth - t.final_odometry) <= encoder_share(rf, duration)
 
 
 def test_the_geared_robot_file_gives_the_emulator_its_drives() -> None:

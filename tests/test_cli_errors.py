@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -114,6 +115,33 @@ CASES = [
     (["run", *VIRTUAL, "--log", "run.csv", "--log-format", "xml"], "run", "--log-format"),
     (["run", "--interface", "pcan"], "run", "argument --interface: invalid choice"),
     (["run", "--emulate"], "run", "--emulate needs --interface virtual"),
+    # ddmr run and ddmr emulate: the robot, from a file or a preset, and the flags over it
+    (["run", *VIRTUAL, "--robot", "nope.toml"], "run", "cannot read robot file 'nope.toml'"),
+    (["run", *VIRTUAL, "--robot", "roomba"], "run", "robot preset must be one of turtlebot3"),
+    (["run", *VIRTUAL, "--wheel-radius", "0"], "run", "wheel_radius must be finite and > 0 m"),
+    (["run", *VIRTUAL, "--wheel-radius", "nan"], "run", "wheel_radius must be finite and > 0 m"),
+    (["run", *VIRTUAL, "--wheel-separation", "0.01"], "run", "wheel_separation is the full"),
+    (["run", *VIRTUAL, "--max-wheel-speed", "-1"], "run", "max_wheel_speed must be finite"),
+    (["run", *VIRTUAL, "--gear-ratio", "-2"], "run", "gear_ratio must be finite and > 0, got -2.0"),
+    (["run", *VIRTUAL, "--left-direction", "2"], "run", "argument --left-direction: must be 1"),
+    (["run", *VIRTUAL, "--right-direction", "x"], "run", "argument --right-direction: must be"),
+    (["run", *VIRTUAL, "--vel-limit", "2"], "run", "vel_limit needs current_limit too"),
+    (["run", *VIRTUAL, "--current-limit", "5"], "run", "current_limit needs vel_limit too"),
+    (
+        ["run", *VIRTUAL, "--vel-limit", "2", "--current-limit", "0"],
+        "run",
+        "current_limit must be finite and > 0 A, got 0.0",
+    ),
+    (["run", *VIRTUAL, "--law", "ltv", "--zeta", "0.5"], "run", "zeta and g are the scheduled"),
+    (
+        ["run", *VIRTUAL, "--law", "ramsete:b=-1"],
+        "run",
+        "b must be",
+    ),
+    (["emulate", *VIRTUAL, "--robot", "nope.toml"], "emulate", "cannot read robot file"),
+    (["emulate", *VIRTUAL, "--gear-ratio", "0"], "emulate", "gear_ratio must be finite and > 0"),
+    (["emulate", *VIRTUAL, "--wheel-radius", "inf"], "emulate", "wheel_radius must be finite"),
+    (["emulate", *VIRTUAL, "--left-direction", "0"], "emulate", "argument --left-direction"),
     # ddmr emulate
     (["emulate", *VIRTUAL, "--cpr", "0"], "emulate", "cpr must be an integer >= 1, got 0"),
     (["emulate", *VIRTUAL, "--watchdog-timeout", "-1"], "emulate", "watchdog_timeout must be"),
@@ -325,3 +353,27 @@ def test_sweep_output_is_still_written_with_the_extra_present(tmp_path, capsys):
     csv = tmp_path / "s.csv"
     assert cli.main(["sweep", "--zeta", "0.5", "--duration", "1", "--csv", str(csv)]) == 0
     assert csv.read_text().count("\n") == 2
+
+
+@pytest.mark.parametrize("sub", ["run", "emulate"])
+@pytest.mark.parametrize(
+    ("edit", "text"),
+    [
+        (("wheel_radius = 0.08", "wheel_radius = -0.08"), "[robot] wheel_radius must be finite"),
+        (("direction = -1", "direction = 2"), "[drives] left.direction must be 1 or -1, got 2"),
+        (("vel_gain = 0.1667", "vel_gain = 0"), "[emulator] vel_gain must be finite and > 0"),
+        (("current_limit = 20.0       #", "#"), "[drives] vel_limit needs current_limit too"),
+        (("[drives]", "[drive]"), "unknown table or key drive"),
+    ],
+)
+def test_a_bad_robot_file_is_one_line_naming_its_key(sub, edit, text, capsys, tmp_path):
+    """The robot file is read and checked before any bus is opened, by both commands."""
+    good = (Path(__file__).resolve().parent.parent / "examples" / "geared_robot.toml").read_text()
+    old, new = edit
+    assert old in good
+    robot = tmp_path / "bad.toml"
+    robot.write_text(good.replace(old, new, 1))
+    with pytest.raises(SystemExit) as exc:
+        cli.main([sub, *VIRTUAL, "--robot", str(robot)])
+    assert exc.value.code == 2
+    _check_line(capsys.readouterr().err, sub, f"bad.toml: {text}")

@@ -314,6 +314,8 @@ def load(path: str | Path, overrides: Overrides | None = None) -> RobotFile:
     if str(path).replace("_", "-") in PRESETS:
         return preset(str(path), overrides)
     p = Path(path)
+    if not p.suffix and not p.exists():  # meant as a preset's name
+        return preset(str(path), overrides)
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as e:
