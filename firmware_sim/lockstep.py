@@ -77,14 +77,14 @@ def track(
         dt = 1.0 / rf.rate
         emu.start_clock(0.0)
         for axis, _ in sides:
-            mode = {
-                "control_mode": int(ControlMode.VELOCITY),
-                "input_mode": int(InputMode.PASSTHROUGH),
-            }
-            _to(axis, encode("Set_Controller_Mode", axis.node, **mode), 0.0)
+            vel, passthrough = int(ControlMode.VELOCITY), int(InputMode.PASSTHROUGH)
+            mode = encode(
+                "Set_Controller_Mode", axis.node, control_mode=vel, input_mode=passthrough
+            )
+            _to(axis, mode, 0.0)
             if rf.vel_limit is not None and rf.current_limit is not None:
-                lim = {"vel_limit": rf.vel_limit, "current_limit": rf.current_limit}
-                _to(axis, encode("Set_Limits", axis.node, **lim), 0.0)
+                vl, cl = rf.vel_limit, rf.current_limit
+                _to(axis, encode("Set_Limits", axis.node, vel_limit=vl, current_limit=cl), 0.0)
             _to(
                 axis,
                 encode("Set_Axis_State", axis.node, state=int(AxisState.CLOSED_LOOP_CONTROL)),
@@ -113,8 +113,8 @@ def track(
             if 2 * k >= steps:
                 sum_late += e_t * e_t
             for (axis, g), w in zip(sides, out.wheel):
-                vel = g.motor_vel(w, dtype)
-                _to(axis, encode("Set_Input_Vel", axis.node, vel=vel, torque_ff=0.0), emu.sim_t)
+                cmd = g.motor_vel(w, dtype)
+                _to(axis, encode("Set_Input_Vel", axis.node, vel=cmd, torque_ff=0.0), emu.sim_t)
         return Tracking(
             steps=steps,
             final_odometry=e_o,
