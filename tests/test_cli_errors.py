@@ -133,6 +133,7 @@ CASES = [
         "current_limit must be finite and > 0 A, got 0.0",
     ),
     (["run", *VIRTUAL, "--law", "ltv", "--zeta", "0.5"], "run", "zeta and g are the scheduled"),
+    (["run", *VIRTUAL, "--no-drive-dynamics"], "run", "--drive-dynamics applies to the emulator"),
     (
         ["run", *VIRTUAL, "--law", "ramsete:b=-1"],
         "run",
@@ -360,7 +361,10 @@ def test_sweep_output_is_still_written_with_the_extra_present(tmp_path, capsys):
     ("edit", "text"),
     [
         (("wheel_radius = 0.08", "wheel_radius = -0.08"), "[robot] wheel_radius must be finite"),
-        (("direction = -1", "direction = 2"), "[drives] left.direction must be 1 or -1, got 2"),
+        (
+            ("left = { node = 0, direction = -1 }", "left = { node = 0, direction = 2 }"),
+            "[drives] left.direction must be 1 or -1, got 2",
+        ),
         (("vel_gain = 0.1667", "vel_gain = 0"), "[emulator] vel_gain must be finite and > 0"),
         (("current_limit = 20.0       #", "#"), "[drives] vel_limit needs current_limit too"),
         (("[drives]", "[drive]"), "unknown table or key drive"),

@@ -94,6 +94,8 @@ def main(args: argparse.Namespace) -> int:
         log.check()  # before anything moves; the file is created once armed
     if args.emulate and args.interface != "virtual":
         raise ValueError("--emulate needs --interface virtual")
+    if args.drive_dynamics is not None and not args.emulate:
+        raise ValueError("--drive-dynamics applies to the emulator: use it with --emulate")
 
     # Signals are caught from before the bus opens until the report is out.
     with stop_signals() as stop:
