@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     import can
@@ -31,9 +31,7 @@ class BusOpenError(OSError):
     """The bus could not be opened (no such interface, no CAN in this kernel)."""
 
 
-def open_bus(
-    interface: str, channel: str, trace: Path | None = None, **kwargs: object
-) -> can.BusABC:
+def open_bus(interface: str, channel: str, trace: Path | None = None, **kwargs: Any) -> can.BusABC:
     """A python-can bus; classic CAN with 11-bit ids is all CAN Simple needs.
 
     With ``trace``, every frame sent and received is also written there
@@ -89,9 +87,15 @@ def add_bus_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def add_robot_arguments(p: argparse.ArgumentParser, start_help: str) -> None:
-    """The wheels' node ids and the start pose: both commands must agree on them."""
-    p.add_argument("--left-node", type=int, default=0, help="node id of the left wheel (0)")
-    p.add_argument("--right-node", type=int, default=1, help="node id of the right wheel (1)")
+    """The wheels' node ids and the start pose: both commands must agree on them.
+
+    The node ids override the robot file's (:mod:`ddmr.can.robot_args`)."""
+    p.add_argument(
+        "--left-node", type=int, default=None, help="node id of the left wheel (the robot file's)"
+    )
+    p.add_argument(
+        "--right-node", type=int, default=None, help="node id of the right wheel (the robot file's)"
+    )
     p.add_argument(
         "--start",
         type=float,
