@@ -422,6 +422,8 @@ def test_monte_carlo_without_dask_runs_here(monkeypatch, capsys):
     out = capsys.readouterr()
     assert out.err == ""
     assert out.out.startswith("4 draws × 1 gain points = 4 runs × 101 samples")
+
+
 @pytest.mark.parametrize("sub", ["run", "emulate"])
 @pytest.mark.parametrize(
     ("edit", "text"),
