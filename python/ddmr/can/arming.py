@@ -40,13 +40,34 @@ def _send(ab: AxisBus, send: Callable[[], bool], tries: int) -> bool:
     return False
 
 
-def _wait(ab: AxisBus, cond: Callable[[], bool], timeout: float, stop: StopRequest | None) -> bool:
+#: While arming waits for a read-back, a zero velocity goes to every axis this
+#: often (s): an axis that is already armed must not starve its watchdog
+#: (0.2 s by default on an ODrive) while a lost heartbeat of the other keeps
+#: the sequence waiting.
+FEED_PERIOD = 0.02
+
+
+def _wait(
+    ab: AxisBus,
+    cond: Callable[[], bool],
+    timeout: float,
+    stop: StopRequest | None,
+    feed: Sequence[ODriveAxis] = (),
+) -> bool:
     def done() -> bool:
         if stop is not None and stop.is_set():
             raise Interrupted
         return cond()
 
-    return ab.wait_for(done, timeout)
+    end = ab.clock() + timeout
+    while True:
+        left = end - ab.clock()
+        if ab.wait_for(done, min(left, FEED_PERIOD) if feed else left):
+            return True
+        if ab.clock() >= end:
+            return False
+        for a in feed:
+            a.set_input_vel(0.0)  # a frame the bus refuses is fed again next period
 
 
 def _state(a: ODriveAxis) -> str:
@@ -111,7 +132,7 @@ def arm(
                 _send(ab, a.clear_errors, n)
             _send(ab, partial(a.set_axis_state, AxisState.CLOSED_LOOP_CONTROL), n)
             _send(ab, partial(a.request, "Heartbeat"), n)
-        if _wait(ab, partial(_all, axes, _armed_since, t_req), per_try, stop):
+        if _wait(ab, partial(_all, axes, _armed_since, t_req), per_try, stop, feed=axes):
             armed = True
             break
     if not armed:
@@ -124,6 +145,7 @@ def arm(
         lambda: all(a.encoder_count >= counts[a.node] + 2 for a in axes),
         timeout,
         stop,
+        feed=axes,
     ):
         quiet = [a.name for a in axes if a.encoder_count < counts[a.node] + 2]
         raise RunError(f"no encoder estimates within {timeout} s from {quiet}")
