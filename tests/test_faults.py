@@ -27,12 +27,14 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from unittest import mock
 
 import can
 import numpy as np
 import pytest
 
 from ddmr import Gains
+from ddmr.can import runner as runner_module
 from ddmr.can.logs import LineLog, read_log
 from ddmr.can.presets import preset
 from ddmr.can.protocol import AxisError, AxisState, ControlMode, InputMode, decode, encode
@@ -78,14 +80,15 @@ class FaultBus:
         self.bus = bus
         self.on_send: list[Hook] = []
         self.on_recv: list[Hook] = []
-        self.steps = 0  #: controller steps sent (Set_Input_Vel to the right axis, minus the first)
+        self.steps = 0  #: controller steps sent (Set_Input_Vel to the right axis once armed)
         self.at_step: dict[int, Callable[[], None]] = {}
-        self._vel_frames = 0
+        #: Set by :func:`rig` when ``arm`` returns: start-up's own zero
+        #: velocities (it feeds the watchdogs while it waits) are not steps.
+        self.armed = False
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
-        if msg.arbitration_id == (RIGHT << 5 | 0x0D) and not msg.is_remote_frame:
-            self._vel_frames += 1
-            self.steps = self._vel_frames - 1  # the first one is start-up's zero
+        if self.armed and msg.arbitration_id == (RIGHT << 5 | 0x0D) and not msg.is_remote_frame:
+            self.steps += 1
             action = self.at_step.pop(self.steps, None)
             if action is not None:
                 action()
@@ -142,8 +145,15 @@ def rig(channel: str, **emu_kw) -> Iterator[tuple[Emulator, FaultBus, FaultBus, 
     idle = IdleClock(emu)
     th = emu.run_in_thread()
     host = FaultBus(can.Bus(interface="virtual", channel=channel))
+    arm = runner_module.arm
+
+    def arm_then_count(*args: object, **kwargs: object) -> None:
+        arm(*args, **kwargs)  # type: ignore[arg-type]
+        host.armed = True
+
     try:
-        yield emu, emu_bus, host, idle
+        with mock.patch.object(runner_module, "arm", arm_then_count):
+            yield emu, emu_bus, host, idle
     finally:
         host.shutdown()
         emu.stop()
