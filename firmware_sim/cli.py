@@ -13,6 +13,7 @@ __all__ = ["main", "register"]
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
+    from ddmr.can.realtime import add_realtime_argument
     from ddmr.can.robot_args import add_dynamics_argument, add_robot_file_arguments
     from ddmr.cli import nonnegative_int, output_file
 
@@ -65,6 +66,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--log", type=output_file, default=None, help="ground-truth log (.csv or .jsonl)"
     )
     p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
+    add_realtime_argument(p)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -72,6 +74,7 @@ def run(args: argparse.Namespace) -> int:
     ``ddmr.cli.run_command`` reports either as one line, exit status 2."""
     from ddmr.can.bus import open_bus
     from ddmr.can.logs import LineLog, log_format
+    from ddmr.can.realtime import GcPause, use_realtime
     from ddmr.can.robot_args import load_robot
     from firmware_sim.emulator import LOG_COLUMNS, Emulator
     from firmware_sim.plant import GroundTruth
@@ -121,7 +124,9 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
             flush=True,
         )
-        emu.run(args.duration)
+        use_realtime(args, "ddmr emulate")
+        with GcPause():
+            emu.run(args.duration)
     x, y, th = emu.pose
     c = emu.counters
     print(

@@ -6,20 +6,28 @@ from typing import Any, Literal, final, overload
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ddmr.simulation import SimResult
+
 __all__ = [
     "DEFAULT_TS",
     "DEFAULT_V_MIN",
     "CanCodecError",
     "ControlStep",
     "Controller",
+    "DriveTrain",
+    "Encoder",
     "Gains",
+    "GroundTruth",
     "Law",
     "Odometry",
     "Robot",
+    "RunSpec",
     "Trajectory",
+    "VelocityLoop",
     "WheelPair",
     "__version__",
     "body_to_wheels",
+    "body_to_wheels_one",
     "can_decode",
     "can_encode",
     "can_enums",
@@ -28,11 +36,14 @@ __all__ = [
     "can_set_input_vel",
     "controller_step",
     "controller_step_at",
+    "gain_kinds",
     "gains_at",
     "law_command",
+    "law_kinds",
     "law_ltv",
     "libm_atan2",
     "libm_cos",
+    "libm_log",
     "libm_sin",
     "odometry_track",
     "plan_waypoints",
@@ -43,10 +54,14 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "tracking_error",
+    "tracking_error_one",
+    "trajectory_kinds",
     "trajectory_sample",
     "trajectory_sample_clock",
     "unicycle_rk4",
+    "unicycle_rk4_one",
     "wheels_to_body",
+    "wheels_to_body_one",
     "wrap_angle",
 ]
 
@@ -90,7 +105,7 @@ class Gains:
     def scheduled(zeta: float, g: float) -> Gains: ...
     def at(self, v_r: float, w_r: float) -> tuple[float, float, float]: ...
     @property
-    def kind(self) -> Literal["explicit", "pole_placement", "scheduled"]: ...
+    def kind(self) -> str: ...
     @property
     def params(self) -> dict[str, float]: ...
 
@@ -115,10 +130,13 @@ class Trajectory:
     @overload
     def sample(self, t: ArrayLike) -> NDArray[np.float64]: ...
     @property
-    def kind(self) -> Literal["constant", "circle", "figure_eight", "lemniscate", "sampled"]: ...
+    def kind(self) -> str: ...
     @property
     def params(self) -> dict[str, Any]: ...
 
+def law_kinds() -> list[str]: ...
+def gain_kinds() -> list[str]: ...
+def trajectory_kinds() -> list[str]: ...
 def libm_sin(x: _Array, dtype: _DType) -> _Array: ...
 def libm_cos(x: _Array, dtype: _DType) -> _Array: ...
 def libm_atan2(y: _Array, x: _Array, dtype: _DType) -> _Array: ...
@@ -127,6 +145,14 @@ def tracking_error(q_ref: _Array, q: _Array, dtype: _DType) -> _Array: ...
 def unicycle_rk4(q: _Array, u: _Array, dt: _Array, dtype: _DType) -> _Array: ...
 def body_to_wheels(robot: Robot, u: _Array, dtype: _DType) -> _Array: ...
 def wheels_to_body(robot: Robot, wheels: _Array, dtype: _DType) -> _Array: ...
+
+# One row of plain numbers, checked in the binding (see ddmr.primitives).
+def unicycle_rk4_one(
+    q: Sequence[float], v: float, w: float, dt: float, dtype: _DType
+) -> _Array: ...
+def tracking_error_one(q_ref: Sequence[float], q: Sequence[float], dtype: _DType) -> _Array: ...
+def body_to_wheels_one(robot: Robot, u: Sequence[float], dtype: _DType) -> _Array: ...
+def wheels_to_body_one(robot: Robot, wheels: Sequence[float], dtype: _DType) -> _Array: ...
 def saturate(robot: Robot, wheels: _Array, dtype: _DType) -> tuple[_Array, list[bool]]: ...
 def gains_at(gains: Gains, v_r: _Array, w_r: _Array, dtype: _DType) -> _Array: ...
 def law_command(law: Gains | Law, e: _Array, v_r: _Array, w_r: _Array, dtype: _DType) -> _Array: ...
@@ -163,7 +189,8 @@ def simulate(
     dt: float,
     dtype: _DType,
     plant: Robot | None = None,
-) -> dict[str, Any]: ...
+) -> SimResult:
+    """Raises ``ddmr.errors.SimulationError`` (with the samples before it) for a refused step."""
 
 @final
 class Law:
@@ -176,7 +203,7 @@ class Law:
     @staticmethod
     def matrix_gain(k: list[list[float]]) -> Law: ...
     @property
-    def kind(self) -> Literal["linear", "kanayama", "ramsete", "matrix_gain", "ltv"]: ...
+    def kind(self) -> str: ...
     @property
     def params(self) -> dict[str, Any]: ...
 
@@ -189,8 +216,25 @@ def law_ltv(
     w_nodes: int,
     k: list[list[list[float]]],
 ) -> Law: ...
+
+# Batches of scored runs: crates/ddmr-py/src/runspec.rs, batch.rs
+
+@final
+class RunSpec:
+    def __new__(
+        cls,
+        trajectory: Trajectory,
+        law: Gains | Law,
+        robot: Robot,
+        q0: Sequence[float],
+        plant: Robot | None = None,
+        encoder_cpr: float | None = None,
+        encoder_noise_counts: float = 0.0,
+        encoder_seed: int = 0,
+    ) -> RunSpec: ...
+
 def simulate_batch(
-    runs: list[tuple[Trajectory, Gains | Law, Robot, Robot | None, tuple[float, float, float]]],
+    runs: list[RunSpec],
     samples: int,
     dt: float,
     dtype: _DType,
@@ -210,7 +254,25 @@ def run_metrics(
     settle_floor: float = 1e-9,
 ) -> dict[str, Any]: ...
 
-# CAN (ODrive CAN Simple, firmware 0.6) and odometry: crates/ddmr-py/src/can.rs
+# The incremental encoder: crates/ddmr-py/src/encoder.rs
+
+@final
+class Encoder:
+    def __new__(
+        cls, cpr: float, noise_counts: float | None = None, seed: int | None = None
+    ) -> Encoder: ...
+    def count(self, position_rev: float) -> float: ...
+    def read(self, position_rev: float) -> float: ...
+    @property
+    def cpr(self) -> float: ...
+    @property
+    def noise_counts(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+
+def libm_log(x: NDArray[np.float64]) -> NDArray[np.float64]: ...
+
+# CAN (ODrive CAN Simple, firmware 0.6): crates/ddmr-py/src/can.rs
 
 class CanCodecError(ValueError): ...
 
@@ -232,6 +294,64 @@ _SignalRow = tuple[str, str, int, int, bool, bool, float, str]
 
 def can_layout() -> list[tuple[str, int, list[_SignalRow]]]: ...
 def can_enums() -> list[tuple[str, bool, list[tuple[str, int]]]]: ...
+
+@final
+class VelocityLoop:
+    def __new__(
+        cls,
+        *,
+        vel_gain: float,
+        vel_integrator_gain: float,
+        torque_constant: float,
+        rotor_inertia: float,
+        wheel_inertia: float,
+        gear_ratio: float,
+        substep: float,
+    ) -> VelocityLoop: ...
+    def step(self, vel_setpoint: float, dt: float, load: float, current_limit: float) -> float: ...
+    def reset(self) -> None: ...
+    @property
+    def inertia(self) -> float: ...
+    vel: float
+    pos: float
+    integrator: float
+    torque: float
+    limited: bool
+
+@final
+class GroundTruth:
+    def __new__(
+        cls, robot: Robot, start: Sequence[float], radius_scale: Sequence[float]
+    ) -> GroundTruth: ...
+    def advance(self, w_right: float, w_left: float, dt: float) -> None: ...
+    @property
+    def pose(self) -> tuple[float, float, float]: ...
+    @property
+    def distance(self) -> float: ...
+
+@final
+class DriveTrain:
+    def __new__(
+        cls,
+        right: VelocityLoop | None,
+        left: VelocityLoop | None,
+        truth: GroundTruth,
+        gear_ratio: float,
+        directions: tuple[int, int],
+    ) -> DriveTrain: ...
+    def tick(
+        self,
+        right_setpoint: float,
+        right_armed: bool,
+        right_current_limit: float,
+        left_setpoint: float,
+        left_armed: bool,
+        left_current_limit: float,
+        dt: float,
+    ) -> tuple[float, float, float, float]: ...
+    def flush(self) -> None: ...
+
+# Odometry: crates/ddmr-py/src/odometry.rs
 
 @final
 class Odometry:

@@ -4,6 +4,7 @@
 //! Every trajectory is analytic (no integration, so no drift over hours) and
 //! a plain `Copy` value (no allocation, no dynamic dispatch).
 
+use crate::descriptor::{param, Allowed, Args, Describe, KindName, Params, Value};
 use crate::error::{finite, positive, Error};
 use crate::real::Real;
 use crate::{math, Pose};
@@ -74,6 +75,28 @@ pub enum Trajectory<T> {
         /// Period (s); Ω = 2π/period.
         period: T,
     },
+}
+
+/// The pose after driving an exact arc of length `ds` (m) that turns by
+/// `dtheta` (rad) from `start`: what constant (v, ω) over a time t gives
+/// (ds = v·t, dtheta = ω·t), for the [`Trajectory::Constant`] reference and
+/// for odometry between two encoder readings alike.
+///
+/// Operation order (mirrored by the reference): half = Δθ·½,
+/// chord = Δs·sinc(half), mid = θ0 + half, then
+/// (x0 + chord·cos(mid), y0 + chord·sin(mid), θ0 + Δθ). The chord along the
+/// mean heading is well-conditioned as Δθ → 0, unlike (Δs/Δθ)·sin.
+#[inline]
+pub fn exact_arc<T: Real>(start: &Pose<T>, ds: T, dtheta: T) -> Pose<T> {
+    let half = dtheta * T::HALF;
+    let chord = ds * math::sinc(half);
+    let mid = start[2] + half;
+    let (s, c) = math::sin_cos(mid);
+    Pose::new(
+        start[0] + chord * c,
+        start[1] + chord * s,
+        start[2] + dtheta,
+    )
 }
 
 /// Heading and speeds of a planar curve from its first and second
@@ -165,22 +188,11 @@ impl<T: Real> Trajectory<T> {
     /// change both together.
     pub fn sample(&self, t: T) -> RefPoint<T> {
         match *self {
-            Trajectory::Constant { start, v, w } => {
-                // Exact arc: chord v·t·sinc(ωt/2) along the mean heading
-                // θ0 + ωt/2; well-conditioned as ω → 0, unlike (v/ω)·sin.
-                let half = w * t * T::HALF;
-                let dist = v * t * math::sinc(half);
-                let mid = start[2] + half;
-                RefPoint {
-                    pose: Pose::new(
-                        start[0] + dist * math::cos(mid),
-                        start[1] + dist * math::sin(mid),
-                        start[2] + w * t,
-                    ),
-                    v,
-                    w,
-                }
-            }
+            Trajectory::Constant { start, v, w } => RefPoint {
+                pose: exact_arc(&start, v * t, w * t),
+                v,
+                w,
+            },
             Trajectory::Circle {
                 cx,
                 cy,
@@ -191,10 +203,11 @@ impl<T: Real> Trajectory<T> {
             } => {
                 let rate = dir * speed / radius;
                 let phi = phase + rate * t;
+                let (s, c) = math::sin_cos(phi);
                 RefPoint {
                     pose: Pose::new(
-                        cx + radius * math::cos(phi),
-                        cy + radius * math::sin(phi),
+                        cx + radius * c,
+                        cy + radius * s,
                         phi + dir * (T::PI * T::HALF),
                     ),
                     v: speed,
@@ -212,8 +225,8 @@ impl<T: Real> Trajectory<T> {
                 let ph = omega * t;
                 let ph2 = ph * T::TWO;
                 let w2 = omega * T::TWO;
-                let (s1, c1) = (math::sin(ph), math::cos(ph));
-                let (s2, c2) = (math::sin(ph2), math::cos(ph2));
+                let (s1, c1) = math::sin_cos(ph);
+                let (s2, c2) = math::sin_cos(ph2);
                 from_derivatives(
                     cx + ax * s1,
                     cy + ay * s2,
@@ -226,7 +239,7 @@ impl<T: Real> Trajectory<T> {
             Trajectory::Lemniscate { cx, cy, a, period } => {
                 let omega = T::TAU / period;
                 let ph = omega * t;
-                let (s, c) = (math::sin(ph), math::cos(ph));
+                let (s, c) = math::sin_cos(ph);
                 let aw = a * omega;
                 let aww = aw * omega;
                 from_derivatives(
@@ -306,6 +319,127 @@ impl<T: Real> Trajectory<T> {
             } => Trajectory::figure_eight(c(cx), c(cy), c(ax), c(ay), c(period)),
             Trajectory::Lemniscate { cx, cy, a, period } => {
                 Trajectory::lemniscate(c(a), c(period), c(cx), c(cy))
+            }
+        }
+    }
+}
+
+/// The kinds of [`Trajectory`], by the name of the constructor that builds
+/// each (a line is a [`TrajectoryKind::Constant`] with ω = 0).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TrajectoryKind {
+    /// [`Trajectory::Constant`].
+    Constant,
+    /// [`Trajectory::Circle`].
+    Circle,
+    /// [`Trajectory::FigureEight`].
+    FigureEight,
+    /// [`Trajectory::Lemniscate`].
+    Lemniscate,
+}
+
+impl KindName for TrajectoryKind {
+    const ALL: &'static [Self] = &[
+        TrajectoryKind::Constant,
+        TrajectoryKind::Circle,
+        TrajectoryKind::FigureEight,
+        TrajectoryKind::Lemniscate,
+    ];
+
+    fn name(self) -> &'static str {
+        match self {
+            TrajectoryKind::Constant => "constant",
+            TrajectoryKind::Circle => "circle",
+            TrajectoryKind::FigureEight => "figure_eight",
+            TrajectoryKind::Lemniscate => "lemniscate",
+        }
+    }
+}
+
+impl<T: Real> Describe<T> for Trajectory<T> {
+    type Kind = TrajectoryKind;
+
+    fn kind(&self) -> TrajectoryKind {
+        match self {
+            Trajectory::Constant { .. } => TrajectoryKind::Constant,
+            Trajectory::Circle { .. } => TrajectoryKind::Circle,
+            Trajectory::FigureEight { .. } => TrajectoryKind::FigureEight,
+            Trajectory::Lemniscate { .. } => TrajectoryKind::Lemniscate,
+        }
+    }
+
+    /// In the order of the Python constructors' arguments, which is also
+    /// the Rust constructors' order with pairs and triples spread out.
+    fn params(&self) -> Params<'_, T> {
+        use Allowed::{Finite, Positive};
+        let s = Value::Scalar;
+        match *self {
+            Trajectory::Constant { start, v, w } => Params::of([
+                param("v", s(v), Finite),
+                param("w", s(w), Finite),
+                param(
+                    "start",
+                    Value::Triple([start[0], start[1], start[2]]),
+                    Finite,
+                ),
+            ]),
+            Trajectory::Circle {
+                cx,
+                cy,
+                radius,
+                speed,
+                phase,
+                dir,
+            } => Params::of([
+                param("radius", s(radius), Positive),
+                param("speed", s(speed), Finite),
+                param("center", Value::Pair([cx, cy]), Finite),
+                param("phase", s(phase), Finite),
+                param("clockwise", Value::Flag(dir < T::ZERO), Allowed::Flag),
+            ]),
+            Trajectory::FigureEight {
+                cx,
+                cy,
+                ax,
+                ay,
+                period,
+            } => Params::of([
+                param("center", Value::Pair([cx, cy]), Finite),
+                param("amplitude", Value::Pair([ax, ay]), Positive),
+                param("period", s(period), Positive),
+            ]),
+            Trajectory::Lemniscate { cx, cy, a, period } => Params::of([
+                param("a", s(a), Positive),
+                param("period", s(period), Positive),
+                param("center", Value::Pair([cx, cy]), Finite),
+            ]),
+        }
+    }
+
+    fn from_params(kind: TrajectoryKind, values: &[Option<Value<'_, T>>]) -> Result<Self, Error> {
+        match kind {
+            TrajectoryKind::Constant => {
+                let a = Args::new(values, 3)?;
+                let [x, y, th] = a.triple(2, "start")?;
+                Trajectory::constant(a.scalar(0, "v")?, a.scalar(1, "w")?, Pose::new(x, y, th))
+            }
+            TrajectoryKind::Circle => {
+                let a = Args::new(values, 5)?;
+                let [cx, cy] = a.pair(2, "center")?;
+                let (radius, speed) = (a.scalar(0, "radius")?, a.scalar(1, "speed")?);
+                let (phase, cw) = (a.scalar(3, "phase")?, a.flag(4, "clockwise")?);
+                Trajectory::circle(radius, speed, cx, cy, phase, cw)
+            }
+            TrajectoryKind::FigureEight => {
+                let a = Args::new(values, 3)?;
+                let [cx, cy] = a.pair(0, "center")?;
+                let [ax, ay] = a.pair(1, "amplitude")?;
+                Trajectory::figure_eight(cx, cy, ax, ay, a.scalar(2, "period")?)
+            }
+            TrajectoryKind::Lemniscate => {
+                let a = Args::new(values, 3)?;
+                let [cx, cy] = a.pair(2, "center")?;
+                Trajectory::lemniscate(a.scalar(0, "a")?, a.scalar(1, "period")?, cx, cy)
             }
         }
     }

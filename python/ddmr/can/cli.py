@@ -46,6 +46,7 @@ def main(args: argparse.Namespace) -> int:
     from ddmr.can.presets import preset
     from ddmr.can.protocol import InputMode
     from ddmr.can.robot_args import load_robot
+    from ddmr.can.realtime import use_realtime
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
     from ddmr.can.signals import stop_signals
     from ddmr.can.supervision import Fault
@@ -95,6 +96,8 @@ def main(args: argparse.Namespace) -> int:
     if args.emulate and args.interface != "virtual":
         raise ValueError("--emulate needs --interface virtual")
 
+    # Before the emulator's thread starts, which inherits the priority.
+    use_realtime(args, "ddmr run")
     # Signals are caught from before the bus opens until the report is out.
     with stop_signals() as stop:
         with ExitStack() as stack:
@@ -184,6 +187,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
     from ddmr.can.presets import PRESETS
     from ddmr.can.robot_args import add_dynamics_argument, add_robot_file_arguments
+    from ddmr.can.realtime import add_realtime_argument
     from ddmr.can.supervision import EXIT_STATUS_HELP
     from ddmr.cli import output_file
     from ddmr.laws import LAWS
@@ -284,4 +288,5 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "from the same robot file",
     )
     add_dynamics_argument(p)
+    add_realtime_argument(p)
     p.set_defaults(func=main)

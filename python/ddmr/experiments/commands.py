@@ -8,7 +8,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -17,7 +17,7 @@ from ddmr._args import step_count
 from ddmr._core import Gains, Robot, Trajectory
 from ddmr.cli import name, output_file, positive_int
 from ddmr.experiments import compare as cmp
-from ddmr.experiments import extras, paper, report
+from ddmr.experiments import compare_text, extras, montecarlo_cli, paper, report
 from ddmr.experiments.batch import Run, run_batch
 
 #: Most values in one a:b:n range, and most runs in one sweep grid: beyond
@@ -35,7 +35,8 @@ def _range(text: str) -> list[float]:
             a, b, n = text.split(":")
             if not 1 <= int(n) <= MAX_RANGE:
                 raise ValueError
-            return np.linspace(float(a), float(b), int(n)).tolist()
+            values: list[float] = np.linspace(float(a), float(b), int(n)).tolist()
+            return values
         return [float(x) for x in text.split(",")]
     except ValueError:
         raise argparse.ArgumentTypeError(
@@ -218,7 +219,7 @@ def _cmdline() -> str:
 # --- ddmr sweep (grid) ------------------------------------------------------------------
 
 
-def _reference(name: str):
+def _reference(name: str) -> tuple[Trajectory, tuple[float, float, float]]:
     return {
         "paper": (trajectories.constant(paper.V_R, paper.W_R), paper.START),
         "circle": (trajectories.circle(1.0, 0.2), (1.1, -0.1, 1.7)),
@@ -240,8 +241,9 @@ def _path_file(args: argparse.Namespace) -> tuple[Trajectory, tuple[float, float
 def _sweep_grid(args: argparse.Namespace) -> int:
     path = _path_file(args)
     ref, q0 = path if path else _reference(args.reference)
-    robot = Robot.turtlebot3_burger() if args.limits == "burger" else Robot(0.033, 0.080)
+    robot = _robot(args)
     _check(args)
+    make: Callable[[float, float], Gains]
     if args.gains == "pole-placement":
         axes, make, names = (args.zeta, args.omega_n), Gains.pole_placement, ("zeta", "omega_n")
     else:
@@ -287,7 +289,18 @@ def _key(v: Any) -> float:
     return float("inf") if v is None or (isinstance(v, float) and np.isnan(v)) else float(v)
 
 
+def _robot(args: argparse.Namespace) -> Robot:
+    return Robot.turtlebot3_burger() if args.limits == "burger" else Robot(0.033, 0.080)
+
+
 def _sweep(args: argparse.Namespace) -> int:
+    montecarlo_cli.check(args)
+    if args.monte_carlo is not None:
+        step_count(args.duration, args.dt)
+        ref, q0 = _path_file(args) or _reference(args.reference)
+        return montecarlo_cli.command(
+            args, ref, q0, _robot(args), *montecarlo_cli.gain_points(args)
+        )
     return _sweep_paper(args) if args.paper else _sweep_grid(args)
 
 
@@ -390,7 +403,7 @@ def _compare(args: argparse.Namespace) -> int:
     _write(args, records, meta)
     figs = _compare_plots(args, refs) if args.plots else []
     if args.markdown:
-        md = [COMPARE_SETUP, "", "## Rankings", ""]
+        md = [compare_text.setup_markdown(), "", "## Rankings", ""]
         for m, ranked in rankings.items():
             places = (f"{i}. {law} ({rank:.2f})" for i, (law, rank, _) in enumerate(ranked, 1))
             md += [f"**{m}**: " + ", ".join(places), ""]
@@ -402,33 +415,7 @@ def _compare(args: argparse.Namespace) -> int:
     return 0
 
 
-COMPARE_SETUP = f"""## Setup
-
-- References: a circle (r = 1 m at 0.2 m/s, 98 % of a TurtleBot3 Burger's
-  outer-wheel limit), Klančar's figure-eight (period 30 s, peak 0.33 m/s:
-  faster than a Burger's 0.22 m/s) and a lemniscate of Gerono (a = 1 m,
-  period 40 s, peak 0.22 m/s). With the initial offsets, all three drive a
-  Burger's wheels into their limit.
-- Laws: the paper's with eq. (17) gains (ζ = 0.7, ω_n = 2) and with Klančar's
-  scheduled gains (ζ = 0.9, g = 85); Kanayama et al. (Kx = 10, Ky = 64,
-  Kθ = 16); RAMSETE (b = 2, ζ = 0.7); the paper's law with a 2×3 K from
-  python-control's `place` at the reference's initial (v_r, ω_r); and the
-  LTV unicycle law (LQR gains scheduled on v_r, WPILib's Q and R).
-- Conditions: no wheel limit; the Burger's limit (6.67 rad/s); the limit
-  with wheels 3 % larger than the controller assumes (feedback of the true
-  pose); and the limit with the loop closed through the wheel encoders
-  (8192 counts a turn, 2 counts of Gaussian noise a reading, seeded) and the
-  core's odometry instead of the true pose. Every metric compares the true
-  pose with the reference.
-- Initial offsets from the reference's start, in its frame (along, left,
-  heading): {cmp.OFFSETS}.
-- Settling time: entry for good into max(2 % of the error's peak, 1 mm)
-  (1 mrad for the heading).
-- Rankings: within each (reference, condition, offset) the laws are ranked
-  1 … n; the number is the mean rank over all of them (lower is better)."""
-
-
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("sweep", help="reproduce the paper's tables, or sweep a gain grid")
     p.add_argument("--paper", action="store_true", help="reproduce Tables 1 and 2")
     p.add_argument(
@@ -456,6 +443,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--top", type=positive_int, default=5, help="rows in each best-of table")
     p.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
     _outputs(p)
+    montecarlo_cli.add_arguments(p)
     p.set_defaults(func=_sweep)
 
     c = sub.add_parser("compare", help="every tracking law on circle, figure-eight, lemniscate")

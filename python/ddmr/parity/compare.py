@@ -7,14 +7,17 @@ operation's NaN sign and payload to the hardware), so only NaN-ness counts.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
-from ddmr.simulation import SimResult, SimulationError
+from ddmr._typing import FloatArray
+from ddmr.errors import ParameterError, SimulationError
+from ddmr.simulation import SimResult
 
 #: The arrays of a ``SimResult`` in the order one step computes them, so that
 #: of two fields differing at the same step the cause is reported first.
@@ -24,13 +27,13 @@ _UINT = {np.dtype(np.float64): np.uint64, np.dtype(np.float32): np.uint32}
 _QNAN = {np.dtype(np.float64): np.float64(np.nan), np.dtype(np.float32): np.float32(np.nan)}
 
 
-def bits(a: NDArray) -> NDArray:
+def bits(x: ArrayLike) -> NDArray[np.generic]:
     """The bit patterns of a float array (NaNs canonicalised); other dtypes as they are."""
-    a = np.asarray(a)
+    a: NDArray[np.generic] = np.asarray(x)
     if a.dtype not in _UINT:
         return a
-    a = np.where(np.isnan(a), _QNAN[a.dtype], a)
-    return np.ascontiguousarray(a).view(_UINT[a.dtype])
+    canonical = np.where(np.isnan(a), _QNAN[a.dtype], a)  # type: ignore[call-overload]
+    return np.ascontiguousarray(canonical).view(_UINT[a.dtype])
 
 
 def _hex(x: object, dtype: np.dtype) -> str:
@@ -74,7 +77,7 @@ class Comparison:
     steps: int = 0  #: rows (steps) compared
     comparisons: int = 0  #: element-wise bit comparisons made
     difference: Difference | None = None
-    notes: dict = field(default_factory=dict)
+    notes: dict[str, object] = field(default_factory=dict)
 
     @property
     def identical(self) -> bool:
@@ -89,7 +92,7 @@ class Comparison:
 
 
 def compare_arrays(
-    core: Mapping[str, NDArray], reference: Mapping[str, NDArray], fields: Sequence[str]
+    core: Mapping[str, FloatArray], reference: Mapping[str, FloatArray], fields: Sequence[str]
 ) -> tuple[Difference | None, int, int]:
     """Compares ``fields`` of two dicts of arrays (rows first) bit for bit.
 
@@ -123,7 +126,28 @@ def compare_arrays(
     return first, count, nrows
 
 
-def _result_dict(res: SimResult) -> dict:
+def error_fields(e: BaseException | None) -> tuple[object, ...] | None:
+    """What two refusals must agree on: a ``ParameterError``'s ``(name,
+    allowed, value, row)``, a ``SimulationError``'s step and the fields of its
+    cause; never the message, whose numbers Rust and Python format differently.
+
+    A NaN value is compared as NaN-ness (NaN != NaN). Another ``ValueError``
+    (a shape the binding refused before the core saw it) keeps its type and
+    message, so a mismatch still shows.
+    """
+    if e is None:
+        return None
+    if isinstance(e, SimulationError):
+        return ("step", e.step, error_fields(e.error))
+    if isinstance(e, ParameterError):
+        v = e.value
+        if isinstance(v, float) and math.isnan(v):
+            v = "nan"
+        return (e.name, e.allowed, v, e.row)
+    return (type(e).__name__, str(e))
+
+
+def _result_dict(res: SimResult) -> dict[str, FloatArray]:
     return {name: getattr(res, name) for name in RESULT_FIELDS}
 
 
@@ -136,8 +160,7 @@ def compare_results(
     """Compares two runs: every array of the result, then the refused step, if any."""
     (cr, ce), (rr, re) = core, reference
     d, count, n = compare_arrays(_result_dict(cr), _result_dict(rr), RESULT_FIELDS)
-    c_err = None if ce is None else (ce.step, str(ce))
-    r_err = None if re is None else (re.step, str(re))
+    c_err, r_err = error_fields(ce), error_fields(re)
     if d is None and c_err != r_err:
         d = Difference(len(cr), "<error>", None, c_err, r_err)
     return Comparison(name, dtype, n, count + 1, d)

@@ -10,16 +10,16 @@ in the core; the rest is elementwise.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from ddmr._typing import FloatArray
 from ddmr.reference import math
-from ddmr.reference.params import RobotParams
+from ddmr.reference.params import RobotParams, refuse
 from ddmr.reference.tracking import wrap_angle
 
 __all__ = ["plan", "second_derivatives"]
 
 
-def second_derivatives(s: NDArray, p: NDArray) -> NDArray:
+def second_derivatives(s: FloatArray, p: FloatArray) -> FloatArray:
     """Natural-spline M (M_0 = M_{m−1} = 0), forward sweep then back substitution."""
     n = len(s)
     t = s.dtype.type
@@ -40,7 +40,9 @@ def second_derivatives(s: NDArray, p: NDArray) -> NDArray:
     return m
 
 
-def _eval(s: NDArray, p: NDArray, m: NDArray, i: NDArray, sigma: NDArray) -> tuple:
+def _eval(
+    s: FloatArray, p: FloatArray, m: FloatArray, i: FloatArray, sigma: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     t = s.dtype.type
     six, two = t(6.0), t(2.0)
     h = s[i + 1] - s[i]
@@ -55,39 +57,40 @@ def _eval(s: NDArray, p: NDArray, m: NDArray, i: NDArray, sigma: NDArray) -> tup
 
 
 def plan(
-    px: NDArray,
-    py: NDArray,
+    px: FloatArray,
+    py: FloatArray,
     robot: RobotParams,
     max_speed: np.floating,
     max_accel: np.floating,
     wheel_fraction: np.floating,
     samples: int,
-) -> dict:
+) -> dict[str, FloatArray]:
     """``waypoints::plan`` on waypoints (px, py): columns t, x, y, theta, v, w."""
     dt = px.dtype
     t = dt.type
     c = math.consts(px)
     m = len(px)
     if m < 2:
-        raise ValueError(f"points must be at least 2 waypoints, got {m}")
+        raise refuse("points", "at least 2 waypoints", m)
     if not (np.isfinite(max_speed) and max_speed > 0):
-        raise ValueError(f"max_speed must be finite and > 0, got {float(max_speed)!r}")
+        raise refuse("max_speed", "finite and > 0", max_speed)
     if not (np.isfinite(max_accel) and max_accel > 0):
-        raise ValueError(f"max_accel must be finite and > 0, got {float(max_accel)!r}")
+        raise refuse("max_accel", "finite and > 0", max_accel)
     if not (np.isfinite(wheel_fraction) and 0 < wheel_fraction <= 1):
-        raise ValueError(f"wheel_fraction must be in (0, 1], got {float(wheel_fraction)!r}")
+        raise refuse("wheel_fraction", "in (0, 1]", wheel_fraction)
     n = samples
     if n < 3:
-        raise ValueError(f"samples must be at least 3, got {n}")
+        raise refuse("samples", "at least 3", n)
     if not (np.all(np.isfinite(px)) and np.all(np.isfinite(py))):
-        raise ValueError("points must be finite")
+        both = np.concatenate([px, py])
+        raise refuse("points", "finite", both[~np.isfinite(both)][0])
     s = np.zeros(m, dtype=dt)
     for i in range(1, m):
         ddx = px[i] - px[i - 1]
         ddy = py[i] - py[i - 1]
         d = np.sqrt(ddx * ddx + ddy * ddy)
         if not d > 0:
-            raise ValueError(f"points must be distinct consecutive waypoints, got {i}")
+            raise refuse("points", "distinct consecutive waypoints", i)
         s[i] = s[i - 1] + d
     mx = second_derivatives(s, px)
     my = second_derivatives(s, py)
