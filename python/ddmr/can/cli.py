@@ -45,8 +45,8 @@ def main(args: argparse.Namespace) -> int:
     from ddmr.can.logs import LogSpec
     from ddmr.can.presets import preset
     from ddmr.can.protocol import InputMode
-    from ddmr.can.robot_args import load_robot
     from ddmr.can.realtime import use_realtime
+    from ddmr.can.robot_args import load_robot
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
     from ddmr.can.signals import stop_signals
     from ddmr.can.supervision import Fault
@@ -186,8 +186,8 @@ def _trajectory_name(text: str) -> str:
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
     from ddmr.can.presets import PRESETS
-    from ddmr.can.robot_args import add_dynamics_argument, add_robot_file_arguments
     from ddmr.can.realtime import add_realtime_argument
+    from ddmr.can.robot_args import add_dynamics_argument, add_robot_file_arguments
     from ddmr.can.supervision import EXIT_STATUS_HELP
     from ddmr.cli import output_file
     from ddmr.laws import LAWS
