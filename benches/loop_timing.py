@@ -72,7 +72,7 @@ def emulator_cost(periods: int = 3000) -> dict[str, float]:
     armed in PASSTHROUGH, the command changing every 20 ms."""
     import statistics
 
-    from ddmr.can.protocol import AxisState, ControlMode, InputMode
+    from ddmr.can.drivers.odrive.protocol import AxisState, ControlMode, InputMode
 
     out = {}
     for name, kw in (("ideal shafts", {}), ("drive dynamics", {"drive": DriveConfig()})):

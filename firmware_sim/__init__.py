@@ -1,6 +1,7 @@
-"""firmware_sim: an emulator of two ODrive motor drivers and the robot they move.
+"""firmware_sim: an emulator of two motor drivers and the robot they move.
 
-It speaks ODrive's CAN Simple protocol on a python-can bus (SocketCAN
+Its drives' axis models sit behind a registry (:mod:`firmware_sim.drivers`);
+the one it has speaks ODrive's CAN Simple protocol on a python-can bus (SocketCAN
 ``vcan0`` or ``can0``, or python-can's in-process ``virtual`` bus), so the
 controller (``ddmr run``) can be driven exactly as it would drive two real
 drives. The robot's ground-truth pose is integrated with ddmr's RK4 from the
@@ -17,8 +18,10 @@ import importlib
 from typing import Any
 
 _EXPORTS = {
-    "AxisConfig": "firmware_sim.axis",
-    "AxisSim": "firmware_sim.axis",
+    "AxisConfig": "firmware_sim.drivers.odrive.axis",
+    "AxisSim": "firmware_sim.drivers.odrive.axis",
+    "EMULATED": "firmware_sim.drivers",
+    "get_emulated": "firmware_sim.drivers",
     "DEFAULT_START": "firmware_sim.emulator",
     "LOG_COLUMNS": "firmware_sim.emulator",
     "Emulator": "firmware_sim.emulator",

@@ -7,7 +7,7 @@ what the motor's current limit allows, and the rotor, with the wheel and
 the robot's share of mass reflected through the gearbox, accelerates under
 that torque. This module is that loop and that mechanics, nothing else: the
 input modes (PASSTHROUGH, VEL_RAMP) and the velocity limit stay in
-:class:`firmware_sim.axis.AxisSim`, which hands this loop the setpoint.
+:class:`firmware_sim.drivers.odrive.axis.AxisSim`, which hands this loop the setpoint.
 
 Per substep of ``h`` seconds (ODrive: 1/8000 s), in ODrive's order:
 

@@ -1,8 +1,10 @@
-"""Two emulated ODrive axes and the robot they move, on a python-can bus.
+"""Two emulated drives (ODrive's by default) and the robot they move, on a CAN bus.
 
 The emulator answers the bus as two real drives would: cyclic Heartbeat
 (100 ms) and Encoder Estimates (10 ms) per axis, replies to remote frames,
-and commands applied as they arrive. Physics runs in fixed control ticks
+and commands applied as they arrive. What a drive does with a frame is its
+vendor's axis model, chosen by name from :mod:`firmware_sim.drivers`.
+Physics runs in fixed control ticks
 (1 ms by default) on sim time that follows the monotonic clock, caught up
 lazily whenever a frame or a cyclic message is due, so the CPU cost stays
 small while the watchdog and the ramps act at tick resolution.
@@ -20,6 +22,7 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import can
 import numpy as np
@@ -28,9 +31,8 @@ import ddmr
 from ddmr.can.axis import BusCounters
 from ddmr.can.logs import LineLog
 from ddmr.can.presets import START
-from ddmr.can.protocol import CanCodecError, decode
 from ddmr.emulation import DriveTrain
-from firmware_sim.axis import AxisConfig, AxisSim
+from firmware_sim.drivers import EmulatedAxis, get_emulated
 from firmware_sim.plant import GroundTruth
 
 __all__ = ["DEFAULT_START", "LOG_COLUMNS", "Emulator", "EmulatorConfig"]
@@ -63,7 +65,10 @@ class EmulatorConfig:
 
     left_node: int = 0
     right_node: int = 1
-    axis: AxisConfig = field(default_factory=AxisConfig)
+    #: the emulated driver's name (:data:`firmware_sim.drivers.EMULATED`)
+    driver: str = "odrive"
+    #: the axes' settings: the driver's ``config_type`` (None: its defaults)
+    axis: Any = None
     robot: ddmr.Robot = field(default_factory=ddmr.Robot.turtlebot3_burger)
     start: tuple[float, float, float] = DEFAULT_START
     tick: float = 0.001  #: control tick (s)
@@ -80,10 +85,15 @@ class EmulatorConfig:
     seed: int | None = None  #: for noise and drop
 
     def __post_init__(self) -> None:
+        drv = get_emulated(self.driver)
         for name in ("left_node", "right_node"):
-            n = getattr(self, name)
-            if not (isinstance(n, int) and 0 <= n <= 0x3F):
-                raise ValueError(f"{name} must be an integer in 0..=63, got {n!r}")
+            drv.check_node(name, getattr(self, name))
+        if self.axis is None:
+            object.__setattr__(self, "axis", drv.config_type())
+        elif not isinstance(self.axis, drv.config_type):
+            raise ValueError(
+                f"axis must be a {drv.config_type.__name__} ({self.driver}), got {self.axis!r}"
+            )
         if self.left_node == self.right_node:
             raise ValueError(f"left_node and right_node must differ, both are {self.left_node}")
         if not (math.isfinite(self.tick) and 0 < self.tick <= 0.01):
@@ -117,8 +127,9 @@ class Emulator:
         self.log = log
         self.clock = clock
         self.rng = np.random.default_rng(cfg.seed)
-        self.left = AxisSim(cfg.left_node, cfg.axis, self.rng)
-        self.right = AxisSim(cfg.right_node, cfg.axis, self.rng)
+        self.driver = get_emulated(cfg.driver)
+        self.left: EmulatedAxis = self.driver.axis(cfg.left_node, cfg.axis, self.rng)
+        self.right: EmulatedAxis = self.driver.axis(cfg.right_node, cfg.axis, self.rng)
         self.axes = {cfg.left_node: self.left, cfg.right_node: self.right}
         self.truth = GroundTruth(cfg.robot, cfg.start, cfg.radius_scale)
         self._train = DriveTrain(
@@ -206,11 +217,11 @@ class Emulator:
 
     def _apply(self, msg: can.Message, now: float) -> None:
         try:
-            d = decode(msg)
-        except CanCodecError:
+            node, d = self.driver.route(msg)
+        except ValueError:
             self.counters.malformed += 1
             return
-        axis = self.axes.get(d.node)
+        axis = self.axes.get(node)
         if axis is None:
             self.counters.foreign += 1
             return
@@ -231,6 +242,7 @@ class Emulator:
             return
         x, y, th = self.truth.pose
         r, lft = self.right, self.left
+        (r_state, r_err), (l_state, l_err) = r.log_state(), lft.log_state()
         self.log.write(
             (
                 self.sim_t,
@@ -241,10 +253,10 @@ class Emulator:
                 lft.vel * math.tau,
                 r.pos,
                 lft.pos,
-                int(r.axis_state),
-                int(lft.axis_state),
-                int(r.axis_error),
-                int(lft.axis_error),
+                r_state,
+                l_state,
+                r_err,
+                l_err,
             )
         )
 
@@ -304,15 +316,18 @@ def make_config(
     left_node: int = 0,
     right_node: int = 1,
     start: Sequence[float] = DEFAULT_START,
+    driver: str = "odrive",
     **kw: object,
 ) -> EmulatorConfig:
-    """An :class:`EmulatorConfig` with axis settings given by name alongside."""
-    axis_keys = set(AxisConfig.__dataclass_fields__)
-    axis = AxisConfig(**{k: v for k, v in kw.items() if k in axis_keys})  # type: ignore[arg-type]
+    """An :class:`EmulatorConfig` with the driver's axis settings given by name alongside."""
+    config_type = get_emulated(driver).config_type
+    axis_keys = set(config_type.__dataclass_fields__)
+    axis = config_type(**{k: v for k, v in kw.items() if k in axis_keys})
     rest = {k: v for k, v in kw.items() if k not in axis_keys}
     return EmulatorConfig(
         left_node=left_node,
         right_node=right_node,
+        driver=driver,
         axis=axis,
         start=tuple(float(c) for c in start),  # type: ignore[arg-type]
         **rest,  # type: ignore[arg-type]

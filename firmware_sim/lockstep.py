@@ -6,7 +6,7 @@ the same pieces run in lock step instead: every loop period the emulated
 axes advance (their velocity loop, when the robot file has one), the
 encoders are read back as the bus would carry them (quantised, f32), the
 odometry and the core's controller step run, and the commands go to the
-axes as Set_Input_Vel frames built as :class:`ddmr.can.axis.ODriveAxis`
+axes as Set_Input_Vel frames built as :class:`ddmr.can.drivers.odrive.ODriveAxis`
 builds them (gear and direction included). No supervision, no bus, no
 threads: the same run gives the same figures on any machine, which is what
 ``docs/robots.md`` reports. The one idealisation: each estimate is read at
@@ -23,11 +23,11 @@ from typing import Any
 import can
 
 from ddmr import Controller, Trajectory
+from ddmr.can.drivers.odrive.protocol import AxisState, ControlMode, InputMode, decode, encode
 from ddmr.can.gearing import Gearing
 from ddmr.can.odometry import Odometry
-from ddmr.can.protocol import AxisState, ControlMode, InputMode, decode, encode
 from ddmr.robotfile import RobotFile
-from firmware_sim.axis import AxisSim
+from firmware_sim.drivers.odrive.axis import AxisSim
 from firmware_sim.emulator import DEFAULT_START, Emulator
 from firmware_sim.robot import emulator_config
 

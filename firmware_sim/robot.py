@@ -5,7 +5,7 @@ the emulator here, from the same file the controller reads: the geometry,
 the gearbox, the motors' directions, the encoder's counts per motor turn,
 and, when the file has an ``[emulator]`` table, ODrive's velocity loop
 (:class:`~firmware_sim.drive.DriveConfig`). Only configuration: the
-arithmetic stays in :mod:`firmware_sim.drive`, :mod:`firmware_sim.axis`
+arithmetic stays in :mod:`firmware_sim.drive`, :mod:`firmware_sim.drivers.odrive.axis`
 and :mod:`firmware_sim.emulator`.
 """
 
@@ -15,8 +15,8 @@ from collections.abc import Sequence
 from dataclasses import fields
 
 from ddmr.robotfile import RobotFile
-from firmware_sim.axis import AxisConfig
 from firmware_sim.drive import DriveConfig
+from firmware_sim.drivers.odrive.axis import AxisConfig
 from firmware_sim.emulator import DEFAULT_START, EmulatorConfig, make_config
 
 __all__ = ["drive_config", "emulator_config", "vel_limit"]

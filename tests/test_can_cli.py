@@ -25,7 +25,7 @@ def ddmr(*args: str, cwd: Path, timeout: float = 60) -> subprocess.CompletedProc
 def test_the_wheel_ships_the_emulator_and_the_dbc(tmp_path: Path) -> None:
     """Imported from outside the source tree, both come from site-packages."""
     code = (
-        "import firmware_sim.emulator, ddmr.can.protocol as p; "
+        "import firmware_sim.emulator, ddmr.can.drivers.odrive.protocol as p; "
         "print(firmware_sim.emulator.__file__); print(p.DBC_PATH, p.DBC_PATH.is_file())"
     )
     out = subprocess.run(

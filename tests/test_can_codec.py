@@ -1,4 +1,4 @@
-"""The CAN Simple codec (Rust core, via ddmr.can.protocol), checked against
+"""The CAN Simple codec (Rust core, via ddmr.can.drivers.odrive.protocol), checked against
 independent truth: cantools packing and unpacking ODrive's own 0.6.10 DBC (the
 one odrive-can ships), struct/NumPy for the float32 rounding, and python-can
 messages."""
@@ -16,7 +16,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 from odrive_can.utils import get_dbc_path
 
-from ddmr.can.protocol import (
+from ddmr.can.drivers.odrive.protocol import (
     LAYOUT,
     MESSAGES,
     CanCodecError,

@@ -24,9 +24,9 @@ from hypothesis import strategies as st
 from odrive_can.utils import get_dbc_path
 
 from ddmr import cli
+from ddmr.can.drivers.odrive.protocol import decode, encode, set_input_vel
 from ddmr.can.gearing import Gearing
 from ddmr.can.presets import preset
-from ddmr.can.protocol import decode, encode, set_input_vel
 from ddmr.can.runner import RunConfig, run
 from ddmr.robotfile import RobotFile, load
 from firmware_sim import Emulator

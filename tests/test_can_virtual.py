@@ -18,9 +18,9 @@ import pytest
 
 from ddmr import Gains, Robot
 from ddmr.can.axis import AxisBus
+from ddmr.can.drivers.odrive.protocol import AxisError, AxisState, ControlMode, InputMode, encode
 from ddmr.can.logs import LineLog, read_log
 from ddmr.can.presets import preset
-from ddmr.can.protocol import AxisError, AxisState, ControlMode, InputMode, encode
 from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
 from firmware_sim import Emulator, make_config
 
@@ -203,8 +203,8 @@ def test_watchdog_stops_both_wheels_when_commands_stop(channel: str) -> None:
             assert ax.axis_state == AxisState.IDLE and ax.vel == 0.0
             assert ax.disarm_time - last <= 0.1 + 0.002
         for a in axes:
-            assert a.heartbeat.axis_error & AxisError.WATCHDOG_TIMER_EXPIRED
-            assert a.heartbeat.axis_state == AxisState.IDLE
+            assert a.heartbeat.faults & AxisError.WATCHDOG_TIMER_EXPIRED
+            assert a.heartbeat.idle
 
 
 def test_raw_frames_move_a_wheel(channel: str) -> None:

@@ -422,6 +422,8 @@ def test_a_bad_robot_file_is_one_line_naming_its_key(sub, edit, text, capsys, tm
         cli.main([sub, *VIRTUAL, "--robot", str(robot)])
     assert exc.value.code == 2
     _check_line(capsys.readouterr().err, sub, f"bad.toml: {text}")
+
+
 @pytest.mark.parametrize("option", [["--cluster", "local"], ["--scheduler", "tcp://h:8786"]])
 def test_a_cluster_without_dask_names_the_extra_before_running(option, monkeypatch, capsys):
     _absent(monkeypatch, "distributed")

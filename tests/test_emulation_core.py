@@ -21,8 +21,8 @@ from hypothesis import strategies as st
 
 import ddmr
 from ddmr import emulation
-from firmware_sim.axis import AxisConfig, AxisSim
 from firmware_sim.drive import DriveConfig, VelocityLoop
+from firmware_sim.drivers.odrive.axis import AxisConfig, AxisSim
 from firmware_sim.plant import GroundTruth
 
 # --- the previous Python arithmetic, verbatim ---------------------------------------
@@ -136,7 +136,7 @@ def test_the_core_plant_is_the_python_plant_to_the_bit(geometry, start, scale, d
 
 
 def _armed(axis: AxisSim, vel: float, ramp: bool) -> AxisSim:
-    from ddmr.can.protocol import AxisState, ControlMode, InputMode
+    from ddmr.can.drivers.odrive.protocol import AxisState, ControlMode, InputMode
 
     axis.axis_state = AxisState.CLOSED_LOOP_CONTROL
     axis.control_mode = ControlMode.VELOCITY_CONTROL

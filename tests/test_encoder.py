@@ -16,7 +16,7 @@ import pytest
 
 from ddmr.encoder import Encoder
 from ddmr.reference import encoder as twin
-from firmware_sim.axis import AxisConfig, AxisSim
+from firmware_sim.drivers.odrive.axis import AxisConfig, AxisSim
 
 
 def _core_counts(enc: Encoder, positions: np.ndarray) -> np.ndarray:

@@ -33,9 +33,16 @@ import numpy as np
 import pytest
 
 from ddmr import Gains
+from ddmr.can.drivers.odrive.protocol import (
+    AxisError,
+    AxisState,
+    ControlMode,
+    InputMode,
+    decode,
+    encode,
+)
 from ddmr.can.logs import LineLog, read_log
 from ddmr.can.presets import preset
-from ddmr.can.protocol import AxisError, AxisState, ControlMode, InputMode, decode, encode
 from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunSummary, run
 from ddmr.can.signals import stop_signals
 from ddmr.can.supervision import Fault

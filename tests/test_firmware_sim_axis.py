@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from ddmr.can.protocol import (
+from ddmr.can.drivers.odrive.protocol import (
     AxisError,
     AxisState,
     ControlMode,

@@ -91,7 +91,7 @@ def test_bad_drive_settings_are_refused_by_name(kw, message):
 
 
 def _armed(axis, vel: float):
-    from ddmr.can.protocol import AxisState, ControlMode, InputMode
+    from ddmr.can.drivers.odrive.protocol import AxisState, ControlMode, InputMode
 
     axis.axis_state = AxisState.CLOSED_LOOP_CONTROL
     axis.control_mode = ControlMode.VELOCITY_CONTROL
@@ -101,7 +101,7 @@ def _armed(axis, vel: float):
 
 
 def test_an_axis_with_dynamics_lags_its_command_and_then_follows_it():
-    from firmware_sim.axis import AxisConfig, AxisSim
+    from firmware_sim.drivers.odrive.axis import AxisConfig, AxisSim
 
     cfg = DriveConfig(rotor_inertia=1e-3)
     axis = _armed(AxisSim(0, AxisConfig(watchdog_timeout=0.0, drive=cfg)), 1.0)

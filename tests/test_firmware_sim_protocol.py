@@ -11,9 +11,9 @@ import cantools
 import pytest
 from odrive_can.utils import get_dbc_path
 
-from ddmr.can.protocol import MESSAGES, AxisState, ControlMode, InputMode, decode
+from ddmr.can.drivers.odrive.protocol import MESSAGES, AxisState, ControlMode, InputMode, decode
 from firmware_sim import AxisConfig, AxisSim
-from firmware_sim.axis import SUPPORTED_MODES
+from firmware_sim.drivers.odrive.axis import SUPPORTED_MODES
 
 DBC = cantools.database.load_file(str(get_dbc_path("odrive-cansimple-0.6.10")))
 NODE = 2

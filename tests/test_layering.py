@@ -4,6 +4,11 @@
   controller's public API, registered with the CLI through an entry point.
 - Nothing outside ``ddmr`` imports a private module of it (``ddmr._core``,
   ``ddmr._args``, ...).
+- The vendor-neutral layers (the runner, the axis bus, arming, supervision,
+  the driver seams and the emulator's core) import no vendor's driver
+  package (``ddmr.can.drivers.<vendor>``, ``firmware_sim.drivers.<vendor>``),
+  neither directly nor through the modules they import; they reach a vendor
+  only through its registry, by name.
 - No import cycles among the modules of ``ddmr`` and ``firmware_sim``,
   counting imports inside functions too (a lazy import hides a cycle, it does
   not remove it); imports under ``if TYPE_CHECKING:`` are for the type
@@ -148,3 +153,62 @@ def test_no_import_cycles():
         if m not in state:
             visit(m)
     assert not cycles, "import cycles:\n" + "\n".join(" -> ".join(c) for c in cycles)
+
+
+#: The modules that speak to a drive only through the motor-driver seam.
+NEUTRAL = (
+    "ddmr.can.arming",
+    "ddmr.can.axis",
+    "ddmr.can.drivers",
+    "ddmr.can.runner",
+    "ddmr.can.supervision",
+    "firmware_sim.drivers",
+    "firmware_sim.emulator",
+)
+
+#: The driver registries' packages: one subpackage per vendor below each.
+VENDOR_PARENTS = ("ddmr.can.drivers", "firmware_sim.drivers")
+
+
+def _vendor(module: str) -> str | None:
+    """The vendor package ``module`` belongs to, or None."""
+    for parent in VENDOR_PARENTS:
+        if module.startswith(parent + "."):
+            return parent + "." + module[len(parent) + 1 :].split(".")[0]
+    return None
+
+
+def test_vendor_packages_were_found():
+    assert "ddmr.can.drivers.odrive" in SOURCES and "firmware_sim.drivers.odrive" in SOURCES
+    assert all(m in SOURCES for m in NEUTRAL)
+
+
+@pytest.mark.parametrize("module", NEUTRAL)
+def test_neutral_layers_import_no_vendor(module):
+    """Followed through every module imported, lazily or not: a vendor reached
+    through a helper is as much a dependency as one imported directly.
+    Command modules (``*.cli``) are not followed: they may name a default
+    vendor, and the neutral layers only import them for argument parsing."""
+    graph = _graph()
+    seen: dict[str, str] = {}
+    todo = [module]
+    while todo:
+        m = todo.pop()
+        for n in graph[m]:
+            if n not in seen and n != module:
+                seen[n] = m
+                if not (n == "ddmr.cli" or n.endswith(".cli") or _vendor(n)):
+                    todo.append(n)
+    leaks = sorted(n for n in seen if _vendor(n))
+    assert not leaks, "; ".join(f"{module} reaches {n} (imported by {seen[n]})" for n in leaks)
+
+
+@pytest.mark.parametrize("module", [m for m in NEUTRAL if m not in VENDOR_PARENTS])
+def test_neutral_layers_name_no_vendor_module(module):
+    """Nor by a module name in a string: only the registries map a name to a vendor's module."""
+    tree = ast.parse(SOURCES[module].read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str):
+            assert not _vendor(node.value.split(":")[0]), (
+                f"{SOURCES[module].relative_to(ROOT)}:{node.lineno}: names {node.value!r}"
+            )

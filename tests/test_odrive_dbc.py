@@ -1,4 +1,4 @@
-"""The shipped DBC (``ddmr.can.protocol.DBC_PATH``) against ODrive's own
+"""The shipped DBC (``ddmr.can.drivers.odrive.protocol.DBC_PATH``) against ODrive's own
 0.6.10 DBC, the one odrive-can ships: message by message and signal by signal,
 both loaded with cantools."""
 
@@ -8,7 +8,7 @@ import cantools
 import pytest
 from odrive_can.utils import get_dbc_path
 
-from ddmr.can.protocol import DBC_PATH, MESSAGES, dbc_database
+from ddmr.can.drivers.odrive.protocol import DBC_PATH, MESSAGES, dbc_database
 
 OURS = cantools.database.load_file(str(DBC_PATH))
 ODRIVE = cantools.database.load_file(str(get_dbc_path("odrive-cansimple-0.6.10")))

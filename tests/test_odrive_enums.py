@@ -1,4 +1,4 @@
-"""ddmr's ODrive enums (the core's tables, as ddmr.can.protocol exposes them)
+"""ddmr's ODrive enums (the core's tables, as ddmr.can.drivers.odrive.protocol exposes them)
 against ODrive's own: ``odrive.enums`` of ODrive's Python package 0.6.11,
 name by name and value by value, and the VAL_ tables of ODrive's DBC."""
 
@@ -9,7 +9,7 @@ import odrive.enums as theirs
 import pytest
 from odrive_can.utils import get_dbc_path
 
-from ddmr.can import protocol as ours
+from ddmr.can.drivers.odrive import protocol as ours
 
 DBC = cantools.database.load_file(str(get_dbc_path("odrive-cansimple-0.6.10")))
 

@@ -38,8 +38,8 @@ from odrive_can.odrive import DriveError, ODriveCAN
 from odrive_can.utils import get_dbc_path
 
 from ddmr import Gains
+from ddmr.can.drivers.odrive.protocol import AxisError
 from ddmr.can.presets import preset
-from ddmr.can.protocol import AxisError
 from ddmr.can.runner import RunConfig, run
 from firmware_sim import Emulator, make_config
 

@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 from ddmr import Robot
+from ddmr.can.drivers.odrive.protocol import DBC_PATH, AxisError, AxisState
 from ddmr.can.presets import preset
-from ddmr.can.protocol import DBC_PATH, AxisError, AxisState
 
 from .helpers import (
     candump,

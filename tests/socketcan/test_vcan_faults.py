@@ -20,7 +20,7 @@ import can
 import numpy as np
 import pytest
 
-from ddmr.can.protocol import AxisError, AxisState, decode
+from ddmr.can.drivers.odrive.protocol import AxisError, AxisState, decode
 from ddmr.can.supervision import Fault
 from firmware_sim import Emulator, make_config
 

@@ -1,6 +1,8 @@
-"""ddmr over CAN: ODrive CAN Simple motor drivers and the fixed-rate controller.
+"""ddmr over CAN: motor drivers (ODrive CAN Simple) and the fixed-rate controller.
 
-- :mod:`ddmr.can.protocol`: frames, through the core's codec (``ddmr_core::drivers::odrive``).
+- :mod:`ddmr.can.drivers`: the motor-driver seam and its registry; ODrive's
+  CAN Simple in :mod:`ddmr.can.drivers.odrive` (frames through the core's
+  codec, ``ddmr_core::drivers::odrive``).
 - :mod:`ddmr.can.odometry`: the pose from encoder positions (the core's exact arcs).
 - :mod:`ddmr.can.axis`: the host's view of the axes on a python-can bus.
 - :mod:`ddmr.can.timing`: a loop on absolute deadlines and its jitter statistics.
@@ -19,22 +21,25 @@ import importlib
 from typing import Any
 
 _EXPORTS = {
+    "Axis": "ddmr.can.axis",
     "AxisBus": "ddmr.can.axis",
     "BusCounters": "ddmr.can.axis",
-    "ODriveAxis": "ddmr.can.axis",
+    "MotorDriver": "ddmr.can.drivers",
+    "get_driver": "ddmr.can.drivers",
+    "ODriveAxis": "ddmr.can.drivers.odrive",
     "open_bus": "ddmr.can.bus",
     "Odometry": "ddmr.can.odometry",
     "odometry_track": "ddmr.can.odometry",
-    "DBC_PATH": "ddmr.can.protocol",
-    "AxisError": "ddmr.can.protocol",
-    "AxisState": "ddmr.can.protocol",
-    "CanCodecError": "ddmr.can.protocol",
-    "ControlMode": "ddmr.can.protocol",
-    "Decoded": "ddmr.can.protocol",
-    "InputMode": "ddmr.can.protocol",
-    "decode": "ddmr.can.protocol",
-    "encode": "ddmr.can.protocol",
-    "set_input_vel": "ddmr.can.protocol",
+    "DBC_PATH": "ddmr.can.drivers.odrive.protocol",
+    "AxisError": "ddmr.can.drivers.odrive.protocol",
+    "AxisState": "ddmr.can.drivers.odrive.protocol",
+    "CanCodecError": "ddmr.can.drivers.odrive.protocol",
+    "ControlMode": "ddmr.can.drivers.odrive.protocol",
+    "Decoded": "ddmr.can.drivers.odrive.protocol",
+    "InputMode": "ddmr.can.drivers.odrive.protocol",
+    "decode": "ddmr.can.drivers.odrive.protocol",
+    "encode": "ddmr.can.drivers.odrive.protocol",
+    "set_input_vel": "ddmr.can.drivers.odrive.protocol",
     "RunConfig": "ddmr.can.runner",
     "RunError": "ddmr.can.runner",
     "RunSummary": "ddmr.can.runner",

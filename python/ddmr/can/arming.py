@@ -1,10 +1,12 @@
-"""Arming and disarming two ODrive axes over CAN Simple, with read-back.
+"""Arming and disarming the axes through their motor driver, with read-back.
 
-CAN Simple acknowledges no command. What can be read back is read back:
-the axis state and error through a heartbeat asked for after the request,
-the encoder stream by its fresh estimates. What cannot (control mode,
-limits) is sent several times, idempotently; if it is lost all the same, the
-supervisor's velocity-follow check finds the wheel that does not move.
+Drives such as ODrive's CAN Simple acknowledge no command. What can be read
+back is read back: the axis state and error through a status asked for after
+the request, the encoder stream by its fresh estimates. What cannot (the
+driver's configuration frames) is sent several times, idempotently; if it is
+lost all the same, the supervisor's velocity-follow check finds the wheel
+that does not move. Which frames go out is the driver's
+(:class:`~ddmr.can.drivers.MotorDriver`); the order and the read-back are here.
 """
 
 from __future__ import annotations
@@ -13,8 +15,10 @@ from collections.abc import Callable, Sequence
 from functools import partial
 from typing import Protocol
 
-from ddmr.can.axis import AxisBus, ODriveAxis
-from ddmr.can.protocol import AxisError, AxisState, ControlMode, InputMode
+import can
+
+from ddmr.can.axis import Axis, AxisBus
+from ddmr.can.drivers import VelocityInput
 
 __all__ = ["Interrupted", "RunError", "StopRequest", "arm", "disarm"]
 
@@ -40,6 +44,17 @@ def _send(ab: AxisBus, send: Callable[[], bool], tries: int) -> bool:
     return False
 
 
+def _send_all(ab: AxisBus, frames: Sequence[can.Message], tries: int) -> None:
+    for f in frames:
+        _send(ab, partial(ab.send, f), tries)
+
+
+def _ask_status(ab: AxisBus, a: Axis, tries: int) -> None:
+    req = ab.driver.status_request(a.node)
+    if req is not None:
+        _send(ab, partial(ab.send, req), tries)
+
+
 def _wait(ab: AxisBus, cond: Callable[[], bool], timeout: float, stop: StopRequest | None) -> bool:
     def done() -> bool:
         if stop is not None and stop.is_set():
@@ -49,33 +64,34 @@ def _wait(ab: AxisBus, cond: Callable[[], bool], timeout: float, stop: StopReque
     return ab.wait_for(done, timeout)
 
 
-def _state(a: ODriveAxis) -> str:
+def _state(a: Axis) -> str:
     hb = a.heartbeat
     if hb is None:
         return f"{a.name}: silent"
-    return f"{a.name}: state {hb.axis_state}, error {AxisError(hb.axis_error)!r}"
+    d = a.driver
+    return f"{a.name}: state {d.state_name(hb.state)}, error {d.describe_faults(hb.faults)}"
 
 
-def _all(axes: Sequence[ODriveAxis], pred: Callable[[ODriveAxis, float], bool], t: float) -> bool:
+def _all(axes: Sequence[Axis], pred: Callable[[Axis, float], bool], t: float) -> bool:
     return all(pred(a, t) for a in axes)
 
 
-def _armed_since(a: ODriveAxis, t: float) -> bool:
-    """The heartbeat, sent at or after ``t``, reports closed loop without error."""
+def _armed_since(a: Axis, t: float) -> bool:
+    """The status, sent at or after ``t``, reports closed loop without error."""
     hb = a.heartbeat
-    return hb is not None and hb.t >= t and a.in_closed_loop() and not hb.axis_error
+    return hb is not None and hb.t >= t and hb.armed and not hb.faults
 
 
-def _idle_since(a: ODriveAxis, t: float) -> bool:
+def _idle_since(a: Axis, t: float) -> bool:
     hb = a.heartbeat
-    return hb is not None and hb.t >= t and hb.axis_state == AxisState.IDLE
+    return hb is not None and hb.t >= t and hb.idle
 
 
 def arm(
     ab: AxisBus,
-    axes: Sequence[ODriveAxis],
+    axes: Sequence[Axis],
     *,
-    input_mode: InputMode,
+    input_mode: VelocityInput,
     limits: tuple[float, float] | None,
     timeout: float,
     retries: int,
@@ -90,15 +106,13 @@ def arm(
     if not _wait(ab, lambda: all(a.heartbeat is not None for a in axes), timeout, stop):
         silent = [f"{a.name} (node {a.node})" for a in axes if a.heartbeat is None]
         raise RunError(f"no heartbeat within {timeout} s from {', '.join(silent)}")
-    # Configuration: nothing in CAN Simple reads these back, so each goes out
-    # n times (idempotent); a mode lost all n times is caught by the
-    # velocity-follow check once the loop runs.
+    # Configuration: nothing reads these back, so each goes out n times
+    # (idempotent); a mode lost all n times is caught by the velocity-follow
+    # check once the loop runs.
+    driver = ab.driver
     for a in axes:
         for _ in range(n):
-            _send(ab, a.clear_errors, n)
-            _send(ab, partial(a.set_controller_mode, ControlMode.VELOCITY, input_mode), n)
-            if limits is not None:
-                _send(ab, partial(a.set_limits, *limits), n)
+            _send_all(ab, driver.configure(a.node, input_mode, limits), n)
         _send(ab, partial(a.set_input_vel, 0.0), n)
     # Arming: read back through the heartbeat, asked for after the request.
     per_try = timeout / n
@@ -107,16 +121,14 @@ def arm(
     for attempt in range(n):
         t_req = ab.clock()
         for a in axes:
-            if attempt:
-                _send(ab, a.clear_errors, n)
-            _send(ab, partial(a.set_axis_state, AxisState.CLOSED_LOOP_CONTROL), n)
-            _send(ab, partial(a.request, "Heartbeat"), n)
+            _send_all(ab, driver.arm(a.node, retry=attempt > 0), n)
+            _ask_status(ab, a, n)
         if _wait(ab, partial(_all, axes, _armed_since, t_req), per_try, stop):
             armed = True
             break
     if not armed:
         states = ", ".join(_state(a) for a in axes)
-        raise RunError(f"axes did not reach CLOSED_LOOP_CONTROL ({states})")
+        raise RunError(f"axes did not reach closed-loop control ({states})")
     # The encoder stream: two fresh estimates from each axis.
     counts = {a.node: a.encoder_count for a in axes}
     if not _wait(
@@ -129,16 +141,16 @@ def arm(
         raise RunError(f"no encoder estimates within {timeout} s from {quiet}")
 
 
-def disarm(ab: AxisBus, axes: Sequence[ODriveAxis], tries: int) -> bool:
-    """Zero, IDLE, then the heartbeats' word for it (asked for, 2 × 0.25 s)."""
+def disarm(ab: AxisBus, axes: Sequence[Axis], tries: int) -> bool:
+    """Zero, the driver's disarm, then the statuses' word for it (asked for, 2 × 0.25 s)."""
     for _ in range(2):
         for a in axes:
             _send(ab, partial(a.set_input_vel, 0.0), tries)
         for a in axes:
-            _send(ab, partial(a.set_axis_state, AxisState.IDLE), tries)
+            _send_all(ab, ab.driver.disarm(a.node), tries)
         t0 = ab.clock()
         for a in axes:
-            _send(ab, partial(a.request, "Heartbeat"), tries)
+            _ask_status(ab, a, tries)
 
         if ab.wait_for(partial(_all, axes, _idle_since, t0), 0.25):
             return True

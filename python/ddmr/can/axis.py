@@ -1,10 +1,13 @@
-"""Host-side view of ODrive axes on one CAN bus: commands out, state in.
+"""Host-side view of the axes on one CAN bus: commands out, state in.
 
-:class:`ODriveAxis` sends one axis's commands and keeps what its frames
-said (heartbeat, encoder estimates, errors). :class:`AxisBus` owns the
-python-can bus, receives frames and hands each to its axis, and counts what
-could not be used (malformed frames, other nodes' traffic, send failures) so
-that a run can report it instead of dying on it.
+:class:`Axis` sends one axis's velocity commands and keeps what its frames
+said (status, encoder estimates, errors). :class:`AxisBus` owns the
+python-can bus, reads each received frame through its motor driver
+(:class:`~ddmr.can.drivers.MotorDriver`) and hands the report to its axis,
+and counts what could not be used (malformed frames, other nodes' traffic,
+send failures) so that a run can report it instead of dying on it. Nothing
+here knows a vendor's frames: a driver's own commands live in its axis
+subclass (e.g. :class:`ddmr.can.drivers.odrive.ODriveAxis`).
 """
 
 from __future__ import annotations
@@ -17,34 +20,34 @@ from dataclasses import dataclass
 
 import can
 
-from ddmr.can.gearing import Gearing
-from ddmr.can.protocol import (
-    AxisState,
-    CanCodecError,
-    ControlMode,
-    Decoded,
-    InputMode,
-    decode,
-    encode,
+from ddmr.can.drivers import (
+    DriveFault,
+    Encoder,
+    FrameError,
+    MotorDriver,
+    Report,
+    Status,
+    get_driver,
 )
+from ddmr.can.gearing import Gearing
 
-__all__ = ["AxisBus", "BusCounters", "EncoderEstimate", "Heartbeat", "ODriveAxis"]
+__all__ = ["Axis", "AxisBus", "BusCounters", "EncoderEstimate", "Heartbeat"]
 
 
 @dataclass(frozen=True)
 class Heartbeat:
-    """The last Heartbeat of an axis."""
+    """The last status report of an axis (its heartbeat)."""
 
     t: float  #: monotonic receive time (s)
-    axis_error: int
-    axis_state: int
-    procedure_result: int
-    trajectory_done: bool
+    state: int  #: the vendor's state number
+    armed: bool  #: in closed-loop velocity control
+    idle: bool
+    faults: int  #: the vendor's error bits; 0 when healthy
 
 
 @dataclass(frozen=True)
 class EncoderEstimate:
-    """The last Get_Encoder_Estimates of an axis."""
+    """The last encoder estimate of an axis."""
 
     t: float  #: monotonic receive time (s)
     pos: float  #: rev (f32 widened)
@@ -66,7 +69,7 @@ class BusCounters:
     tx_errors: int = 0  #: sends python-can refused (e.g. ENOBUFS)
 
 
-class ODriveAxis:
+class Axis:
     """One axis: its node id, the commands to it, and its last reports.
 
     Commands take the wheel's units (rad/s) and :attr:`gearing` turns them
@@ -75,10 +78,9 @@ class ODriveAxis:
     """
 
     def __init__(self, bus: AxisBus, node: int, name: str = "", gearing: Gearing | None = None):
-        if not (isinstance(node, int) and 0 <= node <= 0x3F):
-            raise ValueError(f"node must be an integer in 0..=63, got {node!r}")
         self.bus = bus
-        self.node = node
+        self.driver = bus.driver
+        self.node = bus.driver.check_node("node", node)
         self.name = name or f"node {node}"
         self.gearing = gearing if gearing is not None else Gearing()
         #: the last velocity sent (motor turn/s, before the bus's f32 rounding)
@@ -97,70 +99,35 @@ class ODriveAxis:
 
     # Commands -----------------------------------------------------------
 
-    def set_axis_state(self, state: AxisState) -> bool:
-        return self.bus.send(encode("Set_Axis_State", self.node, state=int(state)))
-
-    def set_controller_mode(self, control: ControlMode, input_mode: InputMode) -> bool:
-        return self.bus.send(
-            encode(
-                "Set_Controller_Mode",
-                self.node,
-                control_mode=int(control),
-                input_mode=int(input_mode),
-            )
-        )
-
     def set_input_vel(self, wheel_rad_s: float, dtype: str = "float64") -> bool:
         """The wheel's speed in rad/s, sent as the motor's turn/s (:attr:`gearing`)."""
         vel = self.gearing.motor_vel(wheel_rad_s, dtype)
         self.commanded_vel = vel
-        return self.bus.send(encode("Set_Input_Vel", self.node, vel=vel, torque_ff=0.0))
+        return self.bus.send(self.driver.velocity_command(self.node, vel))
 
-    def set_limits(self, vel_limit_rev_s: float, current_limit: float) -> bool:
-        return self.bus.send(
-            encode(
-                "Set_Limits",
-                self.node,
-                vel_limit=float(vel_limit_rev_s),
-                current_limit=float(current_limit),
-            )
-        )
-
-    def clear_errors(self) -> bool:
-        return self.bus.send(encode("Clear_Errors", self.node, identify=0))
-
-    def estop(self) -> bool:
-        return self.bus.send(encode("Estop", self.node))
-
-    def request(self, name: str) -> bool:
-        """A remote frame asking for ``name`` (e.g. ``"Get_Error"``)."""
-        return self.bus.send(encode(name, self.node, rtr=True))
+    def send_all(self, frames: Iterable[can.Message]) -> bool:
+        """Sends ``frames`` in order; False if the bus refused any."""
+        ok = True
+        for f in frames:
+            ok = self.bus.send(f) and ok
+        return ok
 
     # Reports ------------------------------------------------------------
 
-    def handle(self, d: Decoded, t: float, stamp: float = math.nan) -> bool:
-        """Takes a frame from this axis (received at monotonic ``t``, stamped
+    def handle(self, r: Report, t: float, stamp: float = math.nan) -> bool:
+        """Takes a report from this axis (received at monotonic ``t``, stamped
         ``stamp`` by the bus); False if it carried nothing of use."""
-        f = d.fields
-        if d.is_request:
-            return False
-        if d.name == "Heartbeat":
-            self.heartbeat = Heartbeat(
-                t,
-                f["axis_error"],
-                f["axis_state"],
-                f["procedure_result"],
-                bool(f["trajectory_done"]),
-            )
-        elif d.name == "Get_Encoder_Estimates":
-            if not (math.isfinite(f["pos"]) and math.isfinite(f["vel"])):
+        if isinstance(r, Status):
+            self.heartbeat = Heartbeat(t, r.state, r.armed, r.idle, r.faults)
+        elif isinstance(r, Encoder):
+            if not (math.isfinite(r.pos) and math.isfinite(r.vel)):
                 self.encoder_rejected += 1
                 return True
-            self.encoder = EncoderEstimate(t, f["pos"], f["vel"], stamp)
+            self.encoder = EncoderEstimate(t, r.pos, r.vel, stamp)
             self.encoder_count += 1
             self.fresh.append(self.encoder)
-        elif d.name == "Get_Error":
-            self.error = (f["active_errors"], f["disarm_reason"])
+        elif isinstance(r, DriveFault):
+            self.error = (r.active, r.reason)
         else:
             return False
         return True
@@ -173,22 +140,28 @@ class ODriveAxis:
 
     def in_closed_loop(self) -> bool:
         hb = self.heartbeat
-        return hb is not None and hb.axis_state == AxisState.CLOSED_LOOP_CONTROL
+        return hb is not None and hb.armed
 
 
 class AxisBus:
-    """A python-can bus and the axes on it."""
+    """A python-can bus and the axes on it, all of one motor driver."""
 
-    def __init__(self, bus: can.BusABC, clock: Callable[[], float] = time.monotonic):
+    def __init__(
+        self,
+        bus: can.BusABC,
+        clock: Callable[[], float] = time.monotonic,
+        driver: str | MotorDriver = "odrive",
+    ):
         self.can = bus
         self.clock = clock
-        self.axes: dict[int, ODriveAxis] = {}
+        self.driver = get_driver(driver)
+        self.axes: dict[int, Axis] = {}
         self.counters = BusCounters()
 
-    def axis(self, node: int, name: str = "", gearing: Gearing | None = None) -> ODriveAxis:
+    def axis(self, node: int, name: str = "", gearing: Gearing | None = None) -> Axis:
         """The axis with ``node`` (created on first use, with ``gearing``)."""
         if node not in self.axes:
-            self.axes[node] = ODriveAxis(self, node, name, gearing)
+            self.axes[node] = self.driver.axis_type(self, node, name, gearing)
         return self.axes[node]
 
     def send(self, msg: can.Message) -> bool:
@@ -204,14 +177,14 @@ class AxisBus:
         """Hands one received frame to its axis, counting what is unusable."""
         self.counters.rx += 1
         try:
-            d = decode(msg)
-        except CanCodecError:
+            r = self.driver.read(msg)
+        except FrameError:
             self.counters.malformed += 1
             return
-        ax = self.axes.get(d.node)
+        ax = self.axes.get(r.node)
         if ax is None:
             self.counters.foreign += 1
-        elif not ax.handle(d, t, msg.timestamp):
+        elif not ax.handle(r, t, msg.timestamp):
             self.counters.ignored += 1
 
     def pump_until(self, deadline: float) -> None:
@@ -248,5 +221,5 @@ class AxisBus:
                 self.dispatch(msg, self.clock())
         return True
 
-    def all(self, nodes: Iterable[int]) -> list[ODriveAxis]:
+    def all(self, nodes: Iterable[int]) -> list[Axis]:
         return [self.axes[n] for n in nodes]

@@ -1,4 +1,4 @@
-"""``ddmr run``: the fixed-rate controller driving two ODrive axes over CAN."""
+"""``ddmr run``: the fixed-rate controller driving two axes over CAN (ODrive's by default)."""
 
 from __future__ import annotations
 
@@ -42,9 +42,9 @@ def main(args: argparse.Namespace) -> int:
     reports either as one line, exit 2. Once the drives are involved, the
     exit status is the run's :class:`~ddmr.can.supervision.Fault`."""
     from ddmr.can.bus import open_bus
+    from ddmr.can.drivers import VelocityInput
     from ddmr.can.logs import LogSpec
     from ddmr.can.presets import preset
-    from ddmr.can.protocol import InputMode
     from ddmr.can.realtime import use_realtime
     from ddmr.can.robot_args import load_robot
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
@@ -72,7 +72,8 @@ def main(args: argparse.Namespace) -> int:
         rate=rf.rate,
         left_node=rf.left.node,
         right_node=rf.right.node,
-        input_mode=InputMode.VEL_RAMP if args.input_mode == "vel-ramp" else InputMode.PASSTHROUGH,
+        input_mode=VelocityInput(args.input_mode),
+        driver=args.driver,
         vel_limit=rf.vel_limit,
         current_limit=rf.current_limit,
         gear_ratio=rf.gear_ratio,
@@ -185,6 +186,7 @@ def _trajectory_name(text: str) -> str:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     from ddmr.can.bus import add_bus_arguments, add_robot_arguments
+    from ddmr.can.drivers import DRIVERS
     from ddmr.can.presets import PRESETS
     from ddmr.can.realtime import add_realtime_argument
     from ddmr.can.robot_args import add_dynamics_argument, add_robot_file_arguments
@@ -228,6 +230,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         + "; default: the robot file's)",
     )
     p.add_argument("--input-mode", choices=("passthrough", "vel-ramp"), default="passthrough")
+    p.add_argument(
+        "--driver",
+        choices=sorted(DRIVERS),
+        default="odrive",
+        help="the drives' CAN protocol (odrive: ODrive CAN Simple)",
+    )
     p.add_argument(
         "--vel-limit",
         type=float,

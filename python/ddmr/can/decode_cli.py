@@ -22,7 +22,7 @@ def decode_trace(path: Path, dbc: Path | None = None) -> Iterator[str]:
     import can
     import cantools
 
-    from ddmr.can.protocol import DBC_PATH
+    from ddmr.can.drivers.odrive.protocol import DBC_PATH
 
     db = cantools.database.load_file(str(dbc or DBC_PATH))
     t0 = None

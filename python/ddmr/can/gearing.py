@@ -6,7 +6,7 @@ turn multiplies speeds on the way out and divides positions on the way in;
 a motor mounted mirrored (``direction = -1``, one motor of most real robots,
 whose shafts face each other) turns its wheel backwards for a positive
 command, so its sign flips both ways. Nothing else in ddmr knows about
-either: :class:`~ddmr.can.axis.ODriveAxis` applies them at the bus.
+either: :class:`~ddmr.can.axis.Axis` applies them at the bus.
 """
 
 from __future__ import annotations

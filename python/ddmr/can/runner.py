@@ -1,8 +1,8 @@
 """The 100 Hz controller over CAN: start-up, the supervised loop, shutdown.
 
 Start-up is what real drives need: wait for both heartbeats, clear errors,
-set velocity control and limits (each frame sent a few times: CAN Simple
-acknowledges none of them), request CLOSED_LOOP_CONTROL until the heartbeat
+configure velocity control (each frame sent a few times: drives such as CAN Simple
+acknowledge none), request closed loop until the status
 reports it, and wait for the encoder stream. The loop then runs on absolute
 deadlines (:class:`~ddmr.can.timing.FixedRateLoop`): between ticks it
 receives frames; at each tick the :class:`~ddmr.can.supervision.Supervisor`
@@ -33,9 +33,9 @@ from ddmr._deprecated import gains_alias, resolve_law
 from ddmr.can.arming import Interrupted, RunError, StopRequest, arm, disarm
 from ddmr.can.axis import AxisBus, BusCounters
 from ddmr.can.bus import START
+from ddmr.can.drivers import DRIVERS, MotorDriver, VelocityInput, get_driver
 from ddmr.can.gearing import Gearing
 from ddmr.can.logs import LineLog, LogSpec, LogWriteError
-from ddmr.can.protocol import InputMode
 from ddmr.can.realtime import GcPause
 from ddmr.can.supervision import Fault, Supervisor, SupervisorLimits, Trip
 from ddmr.can.timing import FixedRateLoop, TimingStats
@@ -90,7 +90,10 @@ class RunConfig:
     rate: float = 100.0  #: loop rate, Hz
     left_node: int = 0
     right_node: int = 1
-    input_mode: InputMode = InputMode.PASSTHROUGH
+    #: PASSTHROUGH or VEL_RAMP (a driver's own enum member of that name is taken too)
+    input_mode: VelocityInput = VelocityInput.PASSTHROUGH
+    #: the motor driver's registry name (:data:`ddmr.can.drivers.DRIVERS`), or a driver
+    driver: str | MotorDriver = "odrive"
     #: motor turn/s sent to the drives (with current_limit); None: not sent
     vel_limit: float | None = None
     current_limit: float | None = None  #: A sent to the drives (with vel_limit)
@@ -145,14 +148,20 @@ class RunConfig:
 
         need("duration", math.isfinite(self.duration) and self.duration > 0, "finite and > 0 s")
         need("rate", math.isfinite(self.rate) and 1 <= self.rate <= 1000, "in [1, 1000] Hz")
-        for n in ("left_node", "right_node"):
-            count(n, 0, 0x3F)
-        need("right_node", self.left_node != self.right_node, "different from left_node")
+        known = isinstance(self.driver, str) and self.driver in DRIVERS
         need(
-            "input_mode",
-            self.input_mode in (InputMode.PASSTHROUGH, InputMode.VEL_RAMP),
-            "PASSTHROUGH or VEL_RAMP",
+            "driver",
+            known or (not isinstance(self.driver, str) and hasattr(self.driver, "read")),
+            f"one of {', '.join(sorted(DRIVERS))} (or a MotorDriver)",
         )
+        drv = get_driver(self.driver)
+        for n in ("left_node", "right_node"):
+            drv.check_node(n, getattr(self, n))
+        need("right_node", self.left_node != self.right_node, "different from left_node")
+        mode = VelocityInput.__members__.get(getattr(self.input_mode, "name", ""))
+        need("input_mode", mode is not None, "PASSTHROUGH or VEL_RAMP")
+        object.__setattr__(self, "input_mode", mode)
+
         if self.vel_limit is not None:
             positive("vel_limit", "rev/s")
         if self.current_limit is not None:
@@ -234,7 +243,7 @@ class RunConfig:
     def follow_window(self) -> float:
         """How long (s) a wheel may stay off its command."""
         ramp = 0.0
-        if self.input_mode == InputMode.VEL_RAMP:
+        if self.input_mode == VelocityInput.VEL_RAMP:
             ramp = 2 * self.bus_vel_limit() / self.vel_ramp_rate
         return self.follow_time + ramp
 
@@ -332,7 +341,7 @@ def run(
     From arming to the stop, the garbage collector is held still
     (:class:`~ddmr.can.realtime.GcPause`), and restored however the run ends.
     """
-    ab = AxisBus(bus)
+    ab = AxisBus(bus, driver=cfg.driver)
     g_right, g_left = cfg.gearing()
     left = ab.axis(cfg.left_node, "left", g_left)
     right = ab.axis(cfg.right_node, "right", g_right)

@@ -19,8 +19,7 @@ from collections import deque
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ddmr.can.axis import EncoderEstimate, ODriveAxis
-from ddmr.can.protocol import AxisError, AxisState
+from ddmr.can.axis import Axis, EncoderEstimate
 
 __all__ = [
     "EXIT_STATUS_HELP",
@@ -94,7 +93,7 @@ class SupervisorLimits:
     heartbeat_timeout: float  #: s
 
 
-def _name(a: ODriveAxis) -> str:
+def _name(a: Axis) -> str:
     return f"{a.name} (node {a.node})"
 
 
@@ -104,19 +103,20 @@ class HeartbeatCheck:
     def __init__(self, timeout: float):
         self.timeout = timeout
 
-    def check(self, axes: Sequence[ODriveAxis], now: float) -> Trip | None:
+    def check(self, axes: Sequence[Axis], now: float) -> Trip | None:
         for a in axes:
             hb = a.heartbeat
             if hb is None or now - hb.t > self.timeout:
                 return Trip(
                     Fault.HEARTBEAT_LOST, f"heartbeat of {_name(a)} lost for > {self.timeout} s"
                 )
-            if hb.axis_error:
-                return Trip(Fault.DRIVE_ERROR, f"{_name(a)} reports {AxisError(hb.axis_error)!r}")
-            if hb.axis_state != AxisState.CLOSED_LOOP_CONTROL:
+            if hb.faults:
+                faults = a.driver.describe_faults(hb.faults)
+                return Trip(Fault.DRIVE_ERROR, f"{_name(a)} reports {faults}")
+            if not hb.armed:
                 return Trip(
                     Fault.DRIVE_ERROR,
-                    f"{_name(a)} left CLOSED_LOOP_CONTROL (state {hb.axis_state})",
+                    f"{_name(a)} left closed-loop control (state {a.driver.state_name(hb.state)})",
                 )
         return None
 
@@ -130,13 +130,13 @@ class StaleCheck:
     builds up a run of empty ticks.
     """
 
-    def __init__(self, axes: Sequence[ODriveAxis], limit: int):
+    def __init__(self, axes: Sequence[Axis], limit: int):
         self.limit = limit
         self.seen = {a.node: a.encoder_count for a in axes}
         self.empty = {a.node: 0 for a in axes}
         self.stale = 0  #: axis-ticks without a new estimate, over the run
 
-    def check(self, axes: Sequence[ODriveAxis]) -> Trip | None:
+    def check(self, axes: Sequence[Axis]) -> Trip | None:
         for a in axes:
             if a.encoder_count == self.seen[a.node]:
                 self.empty[a.node] += 1
@@ -172,7 +172,7 @@ class PlausibilityCheck:
     never enter the pose.
     """
 
-    def __init__(self, axes: Sequence[ODriveAxis], vel_limit: float, margin: float, slack: float):
+    def __init__(self, axes: Sequence[Axis], vel_limit: float, margin: float, slack: float):
         self.max_vel = margin * vel_limit
         self.slack = slack
         self.last: dict[int, EncoderEstimate | None] = {a.node: a.encoder for a in axes}
@@ -180,7 +180,7 @@ class PlausibilityCheck:
         for a in axes:
             a.fresh.clear()
 
-    def check(self, axes: Sequence[ODriveAxis]) -> Trip | None:
+    def check(self, axes: Sequence[Axis]) -> Trip | None:
         for a in axes:
             if a.encoder_rejected != self.rejected[a.node]:
                 return Trip(
@@ -192,7 +192,7 @@ class PlausibilityCheck:
                     return trip
         return None
 
-    def _judge(self, a: ODriveAxis, new: EncoderEstimate) -> Trip | None:
+    def _judge(self, a: Axis, new: EncoderEstimate) -> Trip | None:
         if abs(new.vel) > self.max_vel:
             return Trip(
                 Fault.IMPLAUSIBLE_FEEDBACK,
@@ -227,18 +227,18 @@ class FollowCheck:
     control: the wheel then holds still whatever it is told.
     """
 
-    def __init__(self, axes: Sequence[ODriveAxis], vel_limit: float, tolerance: float, ticks: int):
+    def __init__(self, axes: Sequence[Axis], vel_limit: float, tolerance: float, ticks: int):
         self.vel_limit = vel_limit
         self.tolerance = tolerance
         self.ticks = ticks
         self.off = {a.node: 0 for a in axes}
         self.commanded: dict[int, float | None] = {a.node: None for a in axes}
 
-    def command(self, a: ODriveAxis, rev_s: float) -> None:
+    def command(self, a: Axis, rev_s: float) -> None:
         """Records what ``a`` was just told (rev/s), for the next tick's check."""
         self.commanded[a.node] = min(max(rev_s, -self.vel_limit), self.vel_limit)
 
-    def check(self, axes: Sequence[ODriveAxis]) -> Trip | None:
+    def check(self, axes: Sequence[Axis]) -> Trip | None:
         for a in axes:
             cmd = self.commanded[a.node]
             if cmd is None or a.encoder is None:
@@ -287,7 +287,7 @@ class Supervisor:
     then whether feedback came, then whether it is believable, then whether
     the wheels do what they are told, then whether commands leave the host."""
 
-    def __init__(self, axes: Sequence[ODriveAxis], lim: SupervisorLimits, send_errors: int = 0):
+    def __init__(self, axes: Sequence[Axis], lim: SupervisorLimits, send_errors: int = 0):
         self.axes = tuple(axes)
         self.heartbeat = HeartbeatCheck(lim.heartbeat_timeout)
         self.stale = StaleCheck(axes, lim.stale_ticks)
@@ -307,5 +307,5 @@ class Supervisor:
             or self.send.check(tick, send_errors)
         )
 
-    def commanded(self, a: ODriveAxis, rev_s: float) -> None:
+    def commanded(self, a: Axis, rev_s: float) -> None:
         self.follow.command(a, rev_s)

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import can
 import numpy as np
 
-from ddmr.can.protocol import (
+from ddmr.can.drivers.odrive.protocol import (
     MESSAGES,
     AxisError,
     AxisState,
@@ -220,6 +220,9 @@ class AxisSim:
             procedure_result=int(self.procedure_result),
             trajectory_done=1,
         )
+
+    def log_state(self) -> tuple[int, int]:
+        return int(self.axis_state), int(self.axis_error)
 
     def encoder_estimates(self) -> can.Message:
         return encode(

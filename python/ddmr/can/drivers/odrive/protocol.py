@@ -226,7 +226,7 @@ def dbc_database(nodes: range = range(64)) -> Any:
     core's :data:`LAYOUT`) repeated at ``node << 5``, written with cantools::
 
         import cantools
-        from ddmr.can.protocol import DBC_PATH, dbc_database
+        from ddmr.can.drivers.odrive.protocol import DBC_PATH, dbc_database
 
         cantools.database.dump_file(dbc_database(), str(DBC_PATH))
 

@@ -1,0 +1,37 @@
+"""Emulated ODrive axes (CAN Simple, firmware 0.6) for the emulator's registry."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import can
+import numpy as np
+
+from ddmr.can.drivers.odrive.protocol import decode
+from firmware_sim.drivers.odrive.axis import AxisConfig, AxisSim
+
+__all__ = ["EMULATED", "AxisConfig", "AxisSim", "EmulatedODrive"]
+
+
+class EmulatedODrive:
+    """ODrive's axis model and CAN Simple's routing (node ids 0..=63)."""
+
+    name = "odrive"
+    config_type = AxisConfig
+
+    def check_node(self, name: str, node: object) -> int:
+        if not (isinstance(node, int) and 0 <= node <= 0x3F):
+            raise ValueError(f"{name} must be an integer in 0..=63, got {node!r}")
+        return node
+
+    def axis(self, node: int, config: Any, rng: np.random.Generator) -> AxisSim:
+        return AxisSim(node, config, rng)
+
+    def route(self, msg: can.Message) -> tuple[int, Any]:
+        # CanCodecError is a ValueError: the emulator counts it as malformed.
+        d = decode(msg)
+        return d.node, d
+
+
+#: The one instance the registry hands out.
+EMULATED = EmulatedODrive()
