@@ -25,6 +25,8 @@ def decode_trace(path: Path, dbc: Path | None = None) -> Iterator[str]:
     from ddmr.can.drivers.odrive.protocol import DBC_PATH
 
     db = cantools.database.load_file(str(dbc or DBC_PATH))
+    if not isinstance(db, cantools.database.can.Database):
+        raise ValueError(f"dbc {str(dbc)!r} is not a CAN database")
     t0 = None
     with can.LogReader(str(path)) as reader:
         for msg in reader:
@@ -47,9 +49,14 @@ def decode_trace(path: Path, dbc: Path | None = None) -> Iterator[str]:
                 yield f"{head} node {msg.arbitration_id >> 5:2d} {name} request ({raw})"
                 continue
             try:
-                signals = db.decode_message(msg.arbitration_id, msg.data, decode_choices=True)
+                signals = db.decode_message(
+                    msg.arbitration_id, bytes(msg.data), decode_choices=True
+                )
             except Exception as e:  # cantools raises several types for a bad payload
                 yield f"{head} node {msg.arbitration_id >> 5:2d} {name} undecodable ({e}): {raw}"
+                continue
+            if not isinstance(signals, dict):  # a container message: not CAN Simple's
+                yield f"{head} node {msg.arbitration_id >> 5:2d} {name} container: {raw}"
                 continue
             text = ", ".join(f"{k}={_value(v)}" for k, v in signals.items())
             yield f"{head} node {msg.arbitration_id >> 5:2d} {name} {text}"
@@ -73,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def register(sub: argparse._SubParsersAction) -> None:
+def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "decode",
         help="print a CAN trace (.log, .asc, .blf, .trc) decoded with the DBC",

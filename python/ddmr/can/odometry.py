@@ -9,6 +9,7 @@ arc (chord ``Δs·sinc(Δθ/2)`` along ``θ + Δθ/2``).
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -25,7 +26,7 @@ def odometry_track(
     positions: ArrayLike,
     q0: Sequence[float] = (0.0, 0.0, 0.0),
     dtype: object = np.float64,
-) -> NDArray:
+) -> NDArray[np.floating[Any]]:
     """Poses after each row of absolute wheel positions ``(right, left)`` in rev.
 
     Row 0 only sets the wheel origin, so ``out[0] == q0``.

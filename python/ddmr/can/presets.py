@@ -37,8 +37,10 @@ def preset(name: str, period: float | None = None) -> Trajectory:
     if p is not None and not (math.isfinite(p) and p > 0):
         raise ValueError(f"period must be finite and > 0 s, got {period!r}")
     if name == "figure-eight":
+        assert p is not None  # every periodic preset has a default period
         return trajectories.figure_eight(period=p, center=(1.1, 0.9), amplitude=0.7)
     if name == "lemniscate":
+        assert p is not None
         return trajectories.lemniscate(a=0.7, period=p, center=(0.4, 0.8))
     if name == "circle":
         return trajectories.circle(0.5, 0.1, center=(1.1, 1.3), phase=-math.pi / 2)

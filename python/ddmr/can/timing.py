@@ -49,7 +49,7 @@ class Series:
         self.max = -math.inf
         self.min = math.inf
         self.last = math.nan
-        self._exact: array | None = array("d")
+        self._exact: array[float] | None = array("d")
         self._neg = self._pos = np.zeros(0, dtype=np.int64)
         self._zero = 0
 
@@ -112,7 +112,7 @@ class Series:
             return 0.0
         i = j - self.BINS - 1 if j > self.BINS else self.BINS - 1 - j
         middle = self.SMALLEST * self.RATIO ** (i + 0.5)
-        return min(middle, self.max) if j > self.BINS else max(-middle, self.min)
+        return float(min(middle, self.max) if j > self.BINS else max(-middle, self.min))
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from typing import Any, NamedTuple
 import can
 
 from ddmr import _core
+from ddmr._args import dtype_name
 from ddmr._core import CanCodecError
 
 __all__ = [
@@ -90,7 +91,7 @@ class _HexFlag(enum.IntFlag):
         for m in type(self).__members__.values():
             v = int(m)
             if v and v & (v - 1) == 0 and value & v:
-                names.append(m.name)
+                names.append(m.name or hex(v))
                 rest &= ~v
         if rest:
             names.append(hex(rest))
@@ -118,7 +119,8 @@ _ALIASES = {
 
 def _enum(name: str, doc: str, public: str | None = None) -> Any:
     flags, members = _TABLES[name]
-    base = _HexFlag if flags else enum.IntEnum
+    # Typed as Any: mypy cannot follow the functional API with a variable base.
+    base: Any = _HexFlag if flags else enum.IntEnum
     e = base(public or name, [*members, *_ALIASES.get(name, [])], module=__name__)
     e.__doc__ = doc
     return e
@@ -183,7 +185,9 @@ def set_input_vel(
     The rad → rev division runs in ``dtype`` (the controller's scalar type),
     then one rounding to f32.
     """
-    return _message(_core.can_set_input_vel(node, float(wheel_rad_s), float(torque_ff), dtype))
+    return _message(
+        _core.can_set_input_vel(node, float(wheel_rad_s), float(torque_ff), dtype_name(dtype))
+    )
 
 
 def decode(msg: can.Message) -> Decoded:
@@ -245,7 +249,8 @@ def dbc_database(nodes: range = range(64)) -> Any:
             sender = axis if name.startswith("Get_") or name in ("Heartbeat", "TxSdo") else "Master"
             signals = []
             for s in LAYOUT[name][1]:
-                choices = None
+                # Any: cantools wants an OrderedDict of its own value type here.
+                choices: Any = None
                 if s.signal in _CHOICES:
                     table = _TABLES[_CHOICES[s.signal]][1]
                     choices = {v: n for n, v in table}
