@@ -204,7 +204,9 @@ def host(channel: str) -> Iterator[can.BusABC]:
 def _satisfies(obj: object, proto: type) -> list[str]:
     """The members of ``proto`` (a typing.Protocol) that ``obj`` lacks."""
     names = set(getattr(proto, "__annotations__", {})) | {
-        n for n, v in vars(proto).items() if callable(v) and not n.startswith("_")
+        n
+        for n, v in vars(proto).items()
+        if (callable(v) or isinstance(v, property)) and not n.startswith("_")
     }
     return sorted(n for n in names if not hasattr(obj, n))
 

@@ -102,9 +102,13 @@ class MotorDriver(Protocol):
     #: the supervisor's heartbeat timeout and stale-tick count are judged against these.
     status_period: float
     encoder_period: float
-    #: The class of the host's axes: :class:`~ddmr.can.axis.Axis`, or a
-    #: subclass that adds the vendor's own commands.
-    axis_type: type[Axis]
+
+    @property
+    def axis_type(self) -> type[Axis]:
+        """The class of the host's axes: :class:`~ddmr.can.axis.Axis`, or a
+        subclass that adds the vendor's own commands (read-only, so that a
+        driver may name its subclass)."""
+        ...
 
     def check_node(self, name: str, node: object) -> int:
         """``node`` if it is a valid axis address; else ValueError naming ``name`` and the range."""

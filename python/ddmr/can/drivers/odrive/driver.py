@@ -15,6 +15,7 @@ from ddmr.can.drivers import (
     DriveFault,
     Encoder,
     FrameError,
+    MotorDriver,
     Other,
     Report,
     Status,
@@ -116,4 +117,4 @@ class ODriveDriver:
 
 
 #: The one instance the registry hands out.
-DRIVER = ODriveDriver()
+DRIVER: MotorDriver = ODriveDriver()
