@@ -401,29 +401,6 @@ def test_sweep_output_is_still_written_with_the_extra_present(tmp_path, capsys):
     assert csv.read_text().count("\n") == 2
 
 
-@pytest.mark.parametrize("option", [["--cluster", "local"], ["--scheduler", "tcp://h:8786"]])
-def test_a_cluster_without_dask_names_the_extra_before_running(option, monkeypatch, capsys):
-    _absent(monkeypatch, "distributed")
-    with pytest.raises(SystemExit) as exc:
-        cli.main(["sweep", "--monte-carlo", "5", "--duration", "1", *option])
-    assert exc.value.code == 2
-    out = capsys.readouterr()
-    assert out.out == "", "the runs went ahead before the missing extra was reported"
-    assert out.err == (
-        f"ddmr sweep: error: {option[0]} needs dask.distributed, which is not installed: "
-        "pip install 'ddmr[cluster]'\n"
-    )
-
-
-def test_monte_carlo_without_dask_runs_here(monkeypatch, capsys):
-    _absent(monkeypatch, "distributed")
-    argv = ["sweep", "--monte-carlo", "4", "--zeta", "0.7", "--duration", "1", "--no-progress"]
-    assert cli.main([*argv, "--radius-error", "0.01"]) == 0
-    out = capsys.readouterr()
-    assert out.err == ""
-    assert out.out.startswith("4 draws × 1 gain points = 4 runs × 101 samples")
-
-
 @pytest.mark.parametrize("sub", ["run", "emulate"])
 @pytest.mark.parametrize(
     ("edit", "text"),
@@ -449,3 +426,26 @@ def test_a_bad_robot_file_is_one_line_naming_its_key(sub, edit, text, capsys, tm
         cli.main([sub, *VIRTUAL, "--robot", str(robot)])
     assert exc.value.code == 2
     _check_line(capsys.readouterr().err, sub, f"bad.toml: {text}")
+
+
+@pytest.mark.parametrize("option", [["--cluster", "local"], ["--scheduler", "tcp://h:8786"]])
+def test_a_cluster_without_dask_names_the_extra_before_running(option, monkeypatch, capsys):
+    _absent(monkeypatch, "distributed")
+    with pytest.raises(SystemExit) as exc:
+        cli.main(["sweep", "--monte-carlo", "5", "--duration", "1", *option])
+    assert exc.value.code == 2
+    out = capsys.readouterr()
+    assert out.out == "", "the runs went ahead before the missing extra was reported"
+    assert out.err == (
+        f"ddmr sweep: error: {option[0]} needs dask.distributed, which is not installed: "
+        "pip install 'ddmr[cluster]'\n"
+    )
+
+
+def test_monte_carlo_without_dask_runs_here(monkeypatch, capsys):
+    _absent(monkeypatch, "distributed")
+    argv = ["sweep", "--monte-carlo", "4", "--zeta", "0.7", "--duration", "1", "--no-progress"]
+    assert cli.main([*argv, "--radius-error", "0.01"]) == 0
+    out = capsys.readouterr()
+    assert out.err == ""
+    assert out.out.startswith("4 draws × 1 gain points = 4 runs × 101 samples")

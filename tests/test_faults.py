@@ -35,9 +35,16 @@ import pytest
 
 from ddmr import Gains
 from ddmr.can import runner as runner_module
+from ddmr.can.drivers.odrive.protocol import (
+    AxisError,
+    AxisState,
+    ControlMode,
+    InputMode,
+    decode,
+    encode,
+)
 from ddmr.can.logs import LineLog, read_log
 from ddmr.can.presets import preset
-from ddmr.can.protocol import AxisError, AxisState, ControlMode, InputMode, decode, encode
 from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunSummary, run
 from ddmr.can.signals import stop_signals
 from ddmr.can.supervision import Fault
