@@ -101,9 +101,12 @@ def test_figure_eight_tracks_over_vcan_and_candump_sees_100_hz(
     for ident, side in SET_VEL.items():
         ts = np.array([t for t, _ in by_id[ident]])
         vel = np.array([v for _, v in by_id[ident]], dtype=np.float32)
-        # One zero at start-up, one command per loop step, one zero at shutdown.
-        assert len(ts) == n + 2, (side, len(ts), n)
-        assert vel[0] == 0 and vel[-1] == 0
+        # Zeros at start-up (one, then one every 20 ms while arming waits for
+        # the drives' word), one command per loop step, one zero at shutdown.
+        startup = len(ts) - n - 1
+        assert startup >= 1, (side, len(ts), n)
+        assert not vel[:startup].any() and vel[-1] == 0
+        ts, vel = ts[startup - 1 :], vel[startup - 1 :]
         period = np.median(np.diff(ts[1:-1]))
         report(f"candump_{side}", frames=len(ts), median_period_s=float(period))
         assert abs(period - 0.01) < 0.001
