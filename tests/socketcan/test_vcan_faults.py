@@ -60,7 +60,10 @@ def emulator_here(
 ) -> Iterator[tuple[Emulator, FrozenEncoders]]:
     bus = can.Bus(interface="socketcan", channel=channel)
     filt = FrozenEncoders(bus, nodes)
-    emu = Emulator(filt, make_config())  # type: ignore[arg-type]
+    # The drives' watchdog is not what these tests are about; at its 0.2 s
+    # default one stall of the guest's slow syscalls ends a run before the
+    # fault under test is injected.
+    emu = Emulator(filt, make_config(watchdog_timeout=1.0))  # type: ignore[arg-type]
     idle: dict[int, float] = {}
     for node, ax in emu.axes.items():
         inner = ax._request_state
