@@ -10,8 +10,13 @@
  *   full_*   a buffer of the kernel's own size: must be untouched;
  *   small_*  UML's 2696-byte buffer: the raw SETREGSET is refused where the
  *            host's XSAVE area is larger (the bug), the shimmed one must
- *            write exactly the bytes given, and the shimmed GETREGSET must
- *            return exactly the kernel's first 2696 bytes but for XSTATE_BV.
+ *            write exactly the bytes given (the first min(2696, K) of them,
+ *            K the kernel's size: a longer buffer is cut to K), and the
+ *            shimmed GETREGSET must return exactly the kernel's first
+ *            min(2696, K) bytes but for XSTATE_BV, writing nothing past them.
+ *   cpuid_*  what CPUID leaf 0xD says (the shim's own source of K and of
+ *            where each component ends), and beyond_bv: the enabled
+ *            components that end past 2696, which a 2696-byte copy lacks.
  * Prints key=value pairs; exits 0 when it could run the checks, 2 if not.
  */
 #define _GNU_SOURCE
@@ -99,12 +104,44 @@ static int use_amx(void)
 	return 1;
 }
 
+/* CPUID leaf 0xD: the XSAVE size for XCR0's components, and the mask of
+ * enabled components ending past UML's buffer. */
+static void read_cpuid(unsigned int *cpuid_size, uint64_t *beyond_bv, uint64_t *xcr0)
+{
+	unsigned int a, b, c, d;
+	uint32_t lo, hi;
+
+	__cpuid_count(0xD, 0, a, b, c, d);
+	*cpuid_size = b;
+	__asm__ volatile("xgetbv" : "=a"(lo), "=d"(hi) : "c"(0));
+	*xcr0 = ((uint64_t)hi << 32) | lo;
+	*beyond_bv = 0;
+	for (unsigned int i = 2; i < 63; i++) {
+		if (!(*xcr0 & (1ULL << i)))
+			continue;
+		__cpuid_count(0xD, i, a, b, c, d);
+		if ((size_t)a + b > UML_LEN)
+			*beyond_bv |= 1ULL << i;
+	}
+}
+
+/* Whether bytes [from, to] of area still hold the fill byte. */
+static int untouched(const unsigned char *area, size_t from, size_t to)
+{
+	for (size_t i = from; i <= to; i++)
+		if (area[i] != 0xee)
+			return 0;
+	return 1;
+}
+
 int main(void)
 {
 	pid_t pid;
 	int ws;
-	size_t size, len;
+	size_t size, len, cmp_len;
 	long ret;
+	unsigned int cpuid_size;
+	uint64_t beyond_bv, xcr0;
 
 	__builtin_cpu_init();
 	pid = fork();
@@ -129,6 +166,10 @@ int main(void)
 		return 2;
 	}
 	printf("kernel_size=%zu raw_bv=%#llx\n", size, (unsigned long long)bv(raw_state));
+	read_cpuid(&cpuid_size, &beyond_bv, &xcr0);
+	printf("cpuid_size=%u cpuid_xcr0=%#llx beyond_bv=%#llx\n", cpuid_size,
+	       (unsigned long long)xcr0, (unsigned long long)beyond_bv);
+	cmp_len = size < UML_LEN ? size : UML_LEN;
 
 	/* A full-size buffer: the shim must pass it through. */
 	len = BIG;
@@ -151,11 +192,11 @@ int main(void)
 	ret = regset(1, PTRACE_GETREGSET, pid, shim_state, &len);
 	printf("small_get=%ld small_get_len=%zu small_get_same=%d small_get_bv=%#llx "
 	       "small_get_untouched_after=%d\n",
-	       ret, len, ret == 0 && same_but_bv(shim_state, raw_state, UML_LEN),
-	       (unsigned long long)bv(shim_state), shim_state[UML_LEN] == 0xee);
+	       ret, len, ret == 0 && same_but_bv(shim_state, raw_state, cmp_len),
+	       (unsigned long long)bv(shim_state), untouched(shim_state, len, UML_LEN));
 
 	/* Write a new xmm0 (bytes 160..175) through UML's buffer; everything
-	 * else in those 2696 bytes must come back as it was. */
+	 * else in the first min(2696, K) bytes must come back as it was. */
 	memcpy(scratch, raw_state, UML_LEN);
 	for (int i = 0; i < 16; i++)
 		scratch[160 + i] = (unsigned char)(0xa0 + i);
@@ -165,7 +206,7 @@ int main(void)
 	len = BIG;
 	regset(0, PTRACE_GETREGSET, pid, shim_state, &len);
 	printf("small_set=%ld small_set_written=%d small_set_bv=%#llx\n", ret,
-	       ret == 0 && same_but_bv(shim_state, scratch, UML_LEN),
+	       ret == 0 && same_but_bv(shim_state, scratch, cmp_len),
 	       (unsigned long long)bv(shim_state));
 
 	kill(pid, SIGKILL);
