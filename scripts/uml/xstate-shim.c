@@ -126,11 +126,13 @@ static void give_area(unsigned char *area, size_t size)
 
 /* Whether the shim steps in: only for a buffer that holds the legacy area and
  * the XSAVE header but is shorter than the host's area. A buffer of the
- * host's size or longer is one the kernel takes as it is. */
+ * host's size or longer is one the kernel takes as it is; a length that is
+ * not a multiple of 8 is left to the kernel to refuse (EINVAL), as it would
+ * without the shim. */
 static int needs_shim(const struct xstate_host *host, size_t len)
 {
 	return host->size != 0 && host->size <= BUF_SIZE && len >= XSAVE_HEADER_END &&
-	       len < host->size;
+	       len % 8 == 0 && len < host->size;
 }
 
 static long shimmed_regset(const struct xstate_host *host, int req, pid_t pid,

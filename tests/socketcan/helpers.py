@@ -88,3 +88,8 @@ def intervals(ts: list[float]) -> np.ndarray:
 
 def finite(x: float) -> bool:
     return math.isfinite(x)
+
+
+def in_uml() -> bool:
+    """Whether this runs inside User-Mode Linux (scripts/socketcan-uml's guest)."""
+    return "User Mode Linux" in Path("/proc/cpuinfo").read_text()
