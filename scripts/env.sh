@@ -37,9 +37,20 @@ install_tools() {
 # dependencies, as `pip install` of the wheel would.
 build_and_install() {
   local mode="${1:-}"
+  # A first build compiles the Rust core in release (a minute or more on two
+  # cores): outside the test command cargo's own progress shows that it is
+  # building and how far it has got.
+  local quiet=()
+  if [ "$mode" = test ]; then
+    quiet=(--quiet)
+  else
+    echo "ddmr: installing the build tool (maturin) into $VENV" >&2
+  fi
   install_tools "$mode"
   rm -rf "$ROOT/dist"
-  (cd "$ROOT" && maturin build --release --quiet --out dist)
+  [ "$mode" = test ] || echo "ddmr: building the ddmr wheel (Rust, release); cargo's progress follows" >&2
+  (cd "$ROOT" && maturin build --release ${quiet[@]+"${quiet[@]}"} --out dist)
+  [ "$mode" = test ] || echo "ddmr: installing the wheel and its dependencies" >&2
   local wheel
   wheel="$(ls "$ROOT"/dist/ddmr-*.whl)"
   python -m pip install -q --disable-pip-version-check --force-reinstall --no-deps "$wheel"
