@@ -136,10 +136,22 @@ def test_batch_scratch_memory_that_does_not_fit_is_a_memory_error():
 # the Rust loop (the GIL is then released and the frame stays on the line
 # that calls into _core), and only then raises SIGINT, so that the signal
 # meets the loop rather than the Python code around it. Should it still
-# land just before the call (a KeyboardInterrupt from Python code), the
-# child tries again.
+# land just before the call (a KeyboardInterrupt from Python code), or the
+# call end before the thread got to look (a loaded machine can keep it from
+# running), the child tries again; a signal raised during the call that did
+# not stop it is a failure. The child first restores Python's own SIGINT
+# handler and unblocks SIGINT, so that nothing it inherits from the test
+# process decides the result.
 INTERRUPTER = """
 import linecache, signal, sys, threading, time
+
+INHERITED = (signal.getsignal(signal.SIGINT), signal.pthread_sigmask(signal.SIG_BLOCK, []))
+signal.signal(signal.SIGINT, signal.default_int_handler)
+signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
+FIRED = []  # monotonic times at which SIGINT was raised
+
+def raised_during(t0, t1):
+    return any(t0 <= t <= t1 for t in FIRED)
 
 def interrupt_inside(func, call):
     main = threading.main_thread().ident
@@ -152,6 +164,7 @@ def interrupt_inside(func, call):
     def run():
         while not (inside() and (time.sleep(0.05) or inside())):
             time.sleep(0.01)
+        FIRED.append(time.monotonic())
         signal.raise_signal(signal.SIGINT)
 
     threading.Thread(target=run, daemon=True).start()
@@ -167,10 +180,12 @@ gains = ddmr.Gains.pole_placement(0.6, 2.0)
 kw = dict(q0=(1.1, 0.8, 0.0), dt=0.01, dtype=DTYPE)
 for attempt in range(5):
     interrupt_inside(simulation.simulate, "_core.simulate(")
+    t0 = time.monotonic()
     try:
         ddmr.simulate(ref, gains, duration=2e5, **kw)
-        print("finished")
-        break
+        if raised_during(t0, time.monotonic()) or attempt == 4:
+            print("finished", raised_during(t0, time.monotonic()), INHERITED)
+            break
     except KeyboardInterrupt as e:
         r = getattr(e, "result", None)
         if r is None:
@@ -209,10 +224,12 @@ run = batch.Run(ref, ddmr.Gains.pole_placement(0.6, 2.0), ddmr.Robot.turtlebot3_
                 (1.1, 0.8, 0.0))
 for attempt in range(5):
     interrupt_inside(batch.run_batch, "_core.simulate_batch(")
+    t0 = time.monotonic()
     try:
         batch.run_batch([run] * 4, duration=4e5, dt=0.01)
-        print("finished")
-        break
+        if raised_during(t0, time.monotonic()) or attempt == 4:
+            print("finished", raised_during(t0, time.monotonic()), INHERITED)
+            break
     except KeyboardInterrupt:
         print("KeyboardInterrupt")
         break
@@ -220,4 +237,4 @@ for attempt in range(5):
     )
     assert "PanicException" not in out.stderr
     assert out.returncode == 0, out.stderr
-    assert out.stdout.strip() == "KeyboardInterrupt"
+    assert out.stdout.strip() == "KeyboardInterrupt", out.stdout + out.stderr
