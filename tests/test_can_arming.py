@@ -11,9 +11,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
+import can
 import pytest
 
 from ddmr.can import arming
+from ddmr.can.drivers.odrive.protocol import AxisState, decode, encode
 
 
 class SimulatedBus:
@@ -77,3 +79,67 @@ def test_a_stop_request_interrupts_the_wait():
     bus = SimulatedBus(ready_at=0.5)
     with pytest.raises(arming.Interrupted):
         arming._wait(bus, lambda: False, 1.0, Stop(), feed=[FedAxis(bus)])  # type: ignore[arg-type]
+
+
+class OneDriveBus:
+    """A python-can bus on simulated time with one ODrive axis on it (node
+    ``node``, IDLE, answering every status request at once); the other is
+    absent. A receive that finds nothing waiting takes its whole timeout."""
+
+    def __init__(self, node: int) -> None:
+        self.now = 0.0
+        self.node = node
+        self.state = AxisState.IDLE
+        self.sent: list = []
+        self.queue = [self._heartbeat()]
+
+    def clock(self) -> float:
+        return self.now
+
+    def _heartbeat(self) -> can.Message:
+        return encode(
+            "Heartbeat", self.node, axis_error=0, axis_state=int(self.state), procedure_result=0,
+            trajectory_done=0,
+        )  # fmt: skip
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        d = decode(msg)
+        self.sent.append(d)
+        if d.node != self.node:
+            return
+        if d.name == "Set_Axis_State":
+            self.state = AxisState(d.fields["state"])
+        if d.is_request and d.name == "Heartbeat":
+            self.queue.append(self._heartbeat())
+
+    def recv(self, timeout: float | None = None) -> can.Message | None:
+        if self.queue:
+            msg = self.queue.pop(0)
+            msg.timestamp = self.now
+            return msg
+        self.now += timeout or 0.0
+        return None
+
+    def shutdown(self) -> None:
+        pass
+
+
+def test_a_missing_drive_is_reported_within_the_startup_timeout():
+    """Finding 14: with one drive absent the start-up gives up at
+    ``startup_timeout`` on the simulated clock; the stop after it is sent to
+    both axes but waits only for the one that answers, which confirms IDLE
+    at once (the absent one would have added 2 × 0.25 s)."""
+    from ddmr import Gains
+    from ddmr.can.presets import preset
+    from ddmr.can.runner import RunConfig, RunError, run
+
+    bus = OneDriveBus(node=0)  # the left drive; the right (node 1) is absent
+    cfg = RunConfig(trajectory=preset("line"), law=Gains.scheduled(0.9, 85.0), startup_timeout=0.5)
+    with pytest.raises(RunError, match=r"no heartbeat within 0.5 s from right \(node 1\)"):
+        run(bus, cfg, clock=bus.clock)  # type: ignore[arg-type]
+    assert bus.now == pytest.approx(cfg.startup_timeout, abs=1e-9)
+    for node in (0, 1):  # the stop went to both all the same
+        mine = [d for d in bus.sent if d.node == node and not d.is_request]
+        assert any(d.name == "Set_Input_Vel" and d.fields["vel"] == 0.0 for d in mine)
+        assert any(d.name == "Set_Axis_State" and d.fields["state"] == AxisState.IDLE for d in mine)
+    assert bus.state == AxisState.IDLE

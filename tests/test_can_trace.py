@@ -17,7 +17,7 @@ from pathlib import Path
 import can
 import pytest
 
-from ddmr.can.trace import TracedBus
+from ddmr.can.trace import COMPLETE_SUFFIXES, TracedBus
 
 
 def ddmr(*args: str, cwd: Path, timeout: float = 120) -> subprocess.CompletedProcess:
@@ -106,6 +106,8 @@ def test_the_emulator_traces_as_vector_logs(suffix, tmp_path):
         ("run.txt", "trace must end in one of .log, .asc, .blf, .trc"),
         ("exists.log", "trace 'exists.log' exists already"),
         ("nofolder/run.log", "no folder 'nofolder' to write 'run.log' in"),
+        # python-can's TRC writer drops remote frames; the run sends status requests
+        ("run.trc", "trace 'run.trc': python-can's .trc writer drops remote (RTR) frames"),
     ],
 )
 def test_a_bad_trace_path_is_one_line_before_anything_moves(name, message, tmp_path):
@@ -117,6 +119,35 @@ def test_a_bad_trace_path_is_one_line_before_anything_moves(name, message, tmp_p
     assert r.returncode == 2
     assert r.stderr.count("\n") == 1 and message in r.stderr, r.stderr
     assert (tmp_path / "exists.log").read_text() == "keep me\n"
+    assert not (tmp_path / "run.trc").exists()  # refused before the bus opened
+
+
+@pytest.mark.parametrize("suffix", COMPLETE_SUFFIXES)
+def test_the_complete_formats_keep_remote_frames(suffix, tmp_path):
+    """What docs/can.md calls complete: python-can's own reader gets back
+    every frame sent through a TracedBus, remote (RTR) requests included,
+    in order and with their direction."""
+    a = can.Bus(interface="virtual", channel=f"rtr{suffix}")
+    b = can.Bus(interface="virtual", channel=f"rtr{suffix}")
+    path = tmp_path / f"t{suffix}"
+    traced = TracedBus(a, path, "can0")
+    sent = [
+        can.Message(arbitration_id=0x021, is_remote_frame=True, dlc=8, is_extended_id=False),
+        can.Message(arbitration_id=0x02D, data=bytes(range(8)), is_extended_id=False),
+        can.Message(arbitration_id=0x029, is_remote_frame=True, dlc=8, is_extended_id=False),
+    ]
+    try:
+        for m in sent:
+            traced.send(m)
+    finally:
+        traced.shutdown()
+        b.shutdown()
+    assert traced.error is None and traced.frames == len(sent)
+    got = list(can.LogReader(str(path)))
+    assert [(m.arbitration_id, m.is_remote_frame, m.is_rx) for m in got] == [
+        (m.arbitration_id, m.is_remote_frame, False) for m in sent
+    ]
+    assert bytes(got[1].data) == bytes(range(8))
 
 
 def test_decode_refuses_what_is_not_a_trace(tmp_path):

@@ -17,6 +17,7 @@ import itertools
 import json
 import math
 import os
+import re
 import resource
 import signal
 import struct
@@ -48,6 +49,7 @@ from ddmr.can.presets import preset
 from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunSummary, run
 from ddmr.can.signals import stop_signals
 from ddmr.can.supervision import Fault
+from ddmr.can.trace import TracedBus
 from firmware_sim import Emulator, make_config
 
 _channels = itertools.count()
@@ -775,3 +777,234 @@ def test_help_and_docs_list_every_exit_status(tmp_path: Path) -> None:
         name = f.name.lower()
         assert f"{f.value:3d}  {name}" in r.stdout, name
         assert f"| {f.value} | {name.replace('_', ' ')} |" in table, name
+
+
+# Issue 22: nothing moves before every check passed; side tasks never block the stop --
+
+
+class Recorder:
+    """Every frame the host put on the bus, decoded (a hook on its FaultBus)."""
+
+    def __init__(self) -> None:
+        self.frames: list = []
+
+    def __call__(self, msg: can.Message) -> can.Message:
+        self.frames.append(decode(msg))
+        return msg
+
+
+def assert_zeroed_and_idle(rec: Recorder, nodes: tuple[int, ...] = (RIGHT, LEFT)) -> None:
+    """From the frames sent: each axis's last velocity command is zero, and
+    an IDLE request follows it, with no closed-loop request after that."""
+    for node in nodes:
+        mine = [d for d in rec.frames if d.node == node and not d.is_request]
+        vel = [i for i, d in enumerate(mine) if d.name == "Set_Input_Vel"]
+        states = [(i, d.fields["state"]) for i, d in enumerate(mine) if d.name == "Set_Axis_State"]
+        assert vel and states, node
+        assert mine[vel[-1]].fields["vel"] == 0.0, (node, mine[vel[-1]])
+        last_state_at, last_state = states[-1]
+        assert last_state == AxisState.IDLE and last_state_at > vel[-1], (node, states[-3:])
+
+
+def heartbeat(node: int, error: int = 0, state: int = AxisState.CLOSED_LOOP_CONTROL) -> can.Message:
+    return encode(
+        "Heartbeat", node, axis_error=error, axis_state=int(state), procedure_result=0,
+        trajectory_done=0,
+    )  # fmt: skip
+
+
+def test_an_error_heartbeat_followed_by_a_good_one_before_the_tick_stops_the_run(
+    channel: str,
+) -> None:
+    """Both heartbeats reach the host's queue before the next tick (the
+    virtual bus delivers at once), so the tick sees the good one last: only
+    a check of every heartbeat finds the error."""
+    at = 100
+    bad = int(AxisError.CURRENT_LIMIT_VIOLATION)
+    with rig(channel) as (emu, _, host, _idle), other_node(channel) as other:
+        host.at_step[at] = lambda: (other.send(heartbeat(RIGHT, bad)), other.send(heartbeat(RIGHT)))
+        s = run(host, config())
+        assert_stopped(emu, s, Fault.DRIVE_ERROR)
+    assert "right (node 1) reports" in s.reason and "CURRENT_LIMIT_VIOLATION" in s.reason
+    assert s.steps == at and s.fault_tick == at, (s.steps, s.fault_tick)
+
+
+class Failing:
+    """Raises ``exc`` from the ``n``-th call of whatever it wraps on."""
+
+    def __init__(self, inner: Callable, exc: BaseException, n: int = 1, when=None):
+        self.inner, self.exc, self.n, self.when = inner, exc, n, when
+        self.calls = 0
+
+    def __call__(self, *args, **kwargs):
+        if self.when is None or self.when(*args):
+            self.calls += 1
+            if self.calls >= self.n:
+                raise self.exc
+        return self.inner(*args, **kwargs)
+
+
+def is_idle_request(msg: can.Message) -> bool:
+    d = decode(msg)
+    return d.name == "Set_Axis_State" and d.fields.get("state") == AxisState.IDLE
+
+
+SIDE_TASKS = {
+    # name: (what fails, the run's fault, words of the note or reason)
+    "trace-blf-channel": ("trace", Fault.FINISHED, "struct.error"),
+    "trace-full-disk-mid-run": ("trace", Fault.FINISHED, "No space left on device"),
+    "trace-at-the-stop": ("trace", Fault.FINISHED, "RuntimeError"),
+    "status-line": ("status", Fault.FINISHED, "status line stopped: RuntimeError"),
+    "log-mid-run": ("log", Fault.LOG_FAILED, "log failed: RuntimeError"),
+    "log-stop-row": ("log", Fault.INTERRUPTED, "log's stop row failed: RuntimeError"),
+}
+
+
+@pytest.mark.parametrize("case", SIDE_TASKS)
+def test_a_failing_side_task_never_keeps_the_axes_from_stopping(
+    channel: str, case: str, tmp_path: Path
+) -> None:
+    """The general rule: an exception from the trace, the log or the status
+    line, mid-run or in the stop itself, ends that task only; the frames the
+    host sent show both axes zeroed and set IDLE."""
+    task, fault, words = SIDE_TASKS[case]
+    rec = Recorder()
+    stop = threading.Event()
+    with rig(channel) as (emu, _, host, _idle):
+        host.on_send.append(rec)
+        bus: can.BusABC = host  # type: ignore[assignment]
+        log = status = None
+        if task == "trace":
+            host.channel_info = "virtual"  # type: ignore[attr-defined]
+            if case == "trace-blf-channel":  # python-can's BLF writer: channel 70000 > 0xFFFF
+                bus = TracedBus(host, tmp_path / "t.blf", "bus70000")  # type: ignore[arg-type]
+            else:
+                bus = TracedBus(host, tmp_path / "t.log", channel)  # type: ignore[arg-type]
+                writer = bus._writer
+                assert writer is not None
+                if case == "trace-full-disk-mid-run":
+                    exc: BaseException = OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+                    failing = Failing(
+                        writer.on_message_received, exc, when=lambda m: host.steps >= 50
+                    )
+                else:
+                    failing = Failing(
+                        writer.on_message_received, RuntimeError("boom"), when=is_idle_request
+                    )
+                writer.on_message_received = failing  # type: ignore[method-assign]
+        elif task == "status":
+            status = Failing(lambda line: None, RuntimeError("console gone"), n=3)
+        else:
+            log = LineLog(tmp_path / "run.csv", LOG_COLUMNS)
+            if case == "log-mid-run":
+                log.write = Failing(log.write, RuntimeError("boom"), n=50)  # type: ignore[method-assign]
+            else:  # a stop, then the stop row fails
+                host.at_step[50] = stop.set
+                log.write = Failing(log.write, RuntimeError("boom"), when=lambda row: row[-1] != 0)  # type: ignore[method-assign]
+        s = run(bus, config(1.5), log, status, stop)
+        if log is not None:
+            log.close()
+        assert_stopped(emu, s, fault)
+    assert_zeroed_and_idle(rec)
+    said = " ".join((s.reason, *s.notes))
+    assert words in said, (s.reason, s.notes)
+    assert all(f"side task: {n}" in s.describe() for n in s.notes)
+    if task == "trace":
+        (note,) = s.notes
+        assert note.startswith("trace 't.")
+        if case == "trace-full-disk-mid-run":  # cut mid-run: where, in loop time
+            assert "the last at t = " in note, note
+        if case == "trace-blf-channel":  # the first frame sent, during start-up
+            assert "the last before the control loop started" in note, note
+
+
+def test_a_stall_before_the_tick_that_finds_a_fault_is_an_overrun(
+    channel: str, tmp_path: Path
+) -> None:
+    """The host stalls 0.35 s between ticks (in its receive), and the frame
+    it then reads carries an axis error: the tick that finds it starts at
+    least 0.34 s late (the sleep's own guarantee), so it is an overrun that
+    skipped deadlines, and its log row has its lateness."""
+    at, stall = 100, 0.35
+    armed = threading.Event()
+
+    def stall_then_fault(msg: can.Message) -> can.Message | None:
+        if not armed.is_set():
+            return msg
+        armed.clear()
+        time.sleep(stall)
+        return heartbeat(RIGHT, int(AxisError.CURRENT_LIMIT_VIOLATION))
+
+    with rig(channel, watchdog_timeout=2.0) as (emu, _, host, _idle):
+        host.on_recv.append(stall_then_fault)
+        host.at_step[at] = armed.set
+        with LineLog(tmp_path / "run.csv", LOG_COLUMNS) as log:
+            s = run(host, config(), log)
+        assert_stopped(emu, s, Fault.DRIVE_ERROR)
+    period = 1 / RATE
+    assert s.timing.overruns >= 1
+    assert s.timing.skipped >= math.floor((stall - period) / period) - 1, s.timing
+    rows = read_log(tmp_path / "run.csv")
+    late = rows["lateness"][-1]
+    assert rows["status"][-1] == Fault.DRIVE_ERROR
+    assert late == s.timing.drift, (late, s.timing)  # the last tick run is the one that found it
+    assert late >= stall - period
+
+
+@pytest.mark.parametrize(
+    ("robot_edit", "args", "text"),
+    [
+        (("gear_ratio = 1.0", "gear_ratio = 1e300"), [], "gear_ratio must turn the robot's"),
+        (("gear_ratio = 1.0", "gear_ratio = 1e39"), ["--dtype", "float32"], "gear_ratio must"),
+        (None, ["--vel-limit", "1e39", "--current-limit", "10"], "vel_limit and current_limit"),
+        (None, ["--vel-limit", "10", "--current-limit", "-0.0"], "current_limit must be finite"),
+        (None, ["--vel-limit", "10", "--current-limit", "1e39"], "vel_limit and current_limit"),
+    ],
+    ids=["gear-1e300", "gear-1e39-float32", "vel-limit-1e39", "current-limit-zero", "current-1e39"],
+)
+def test_a_value_the_bus_cannot_carry_is_refused_before_the_bus_opens(
+    robot_edit, args, text, tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    """The codec's own ranges decide, before any bus exists: ``open_bus``
+    is never called, so no frame can have gone out."""
+    from ddmr import cli
+    from ddmr.can import bus as bus_module
+
+    opened: list[object] = []
+    monkeypatch.setattr(bus_module, "open_bus", lambda *a, **k: opened.append(a))
+    robot = []
+    if robot_edit is not None:
+        burger = Path(cli.__file__).with_name("robots") / "turtlebot3_burger.toml"
+        path = tmp_path / "g.toml"
+        path.write_text(burger.read_text().replace(*robot_edit))
+        robot = ["--robot", str(path)]
+    with pytest.raises(SystemExit) as exited:
+        cli.main(["run", "--interface", "virtual", "--channel", "never", *robot, *args])
+    err = capsys.readouterr().err
+    assert exited.value.code == 2, err
+    assert err.count("\n") == 1 and text in err, err
+    assert opened == []
+
+
+def test_a_trace_cut_by_a_file_size_limit_is_one_line_and_in_the_summary(tmp_path: Path) -> None:
+    """RLIMIT_FSIZE (write(2) lands in part, then EFBIG) on the trace alone:
+    the run goes on to its end, exit 0, and says where the trace stops."""
+    limit = 40_000
+
+    def limit_file_size() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    r = ddmr_run(
+        "--channel", "fsize-trace", "--emulate", "--quiet", "--duration", "3", "--trace", "t.log",
+        cwd=tmp_path, preexec_fn=limit_file_size,
+        env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"},
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr
+    assert r.stderr.count("\n") == 1, r.stderr
+    assert "trace 't.log' cut after" in r.stderr and "File too large" in r.stderr, r.stderr
+    m = re.search(r"the last at t = ([0-9.]+) s", r.stderr)
+    assert m and 0 <= float(m.group(1)) < 3.0, r.stderr
+    assert "side task: trace 't.log' cut" in r.stdout
+    assert "confirmed by their heartbeats" in r.stdout
+    assert (tmp_path / "t.log").stat().st_size <= limit

@@ -20,7 +20,7 @@ import can
 from ddmr.can.axis import Axis, AxisBus
 from ddmr.can.drivers import VelocityInput
 
-__all__ = ["Interrupted", "RunError", "StopRequest", "arm", "disarm"]
+__all__ = ["IDLE_TRIES", "IDLE_WAIT", "Interrupted", "RunError", "StopRequest", "arm", "disarm"]
 
 
 class RunError(RuntimeError):
@@ -163,17 +163,33 @@ def arm(
         raise RunError(f"no encoder estimates within {timeout} s from {quiet}")
 
 
+#: How long the stop waits for the heartbeats' word that the axes are IDLE
+#: (s), and how often it asks: at most IDLE_TRIES × IDLE_WAIT after the stop.
+IDLE_WAIT = 0.25
+IDLE_TRIES = 2
+
+
 def disarm(ab: AxisBus, axes: Sequence[Axis], tries: int) -> bool:
-    """Zero, the driver's disarm, then the statuses' word for it (asked for, 2 × 0.25 s)."""
-    for _ in range(2):
+    """Zero, the driver's disarm, then the statuses' word for it (asked for,
+    at most :data:`IDLE_TRIES` × :data:`IDLE_WAIT`); True if every axis confirmed.
+
+    Every axis is sent the stop; the wait is only for those heard from
+    before. An axis that never sent a heartbeat (absent, or on another bus)
+    cannot confirm, and waiting for it would only delay the report of a
+    failed start-up past ``--startup-timeout`` (by 0.5 s, measured before
+    this rule); the result is then False all the same."""
+    heard = [a for a in axes if a.heartbeat is not None]
+    for _ in range(IDLE_TRIES):
         for a in axes:
             _send(ab, partial(a.set_input_vel, 0.0), tries)
         for a in axes:
             _send_all(ab, ab.driver.disarm(a.node), tries)
+        if not heard:
+            return False
         t0 = ab.clock()
-        for a in axes:
+        for a in heard:
             _ask_status(ab, a, tries)
 
-        if ab.wait_for(partial(_all, axes, _idle_since, t0), 0.25):
-            return True
+        if ab.wait_for(partial(_all, heard, _idle_since, t0), IDLE_WAIT):
+            return len(heard) == len(axes)
     return False

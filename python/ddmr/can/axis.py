@@ -86,6 +86,13 @@ class Axis:
         #: the last velocity sent (motor turn/s, before the bus's f32 rounding)
         self.commanded_vel = 0.0
         self.heartbeat: Heartbeat | None = None
+        #: The first heartbeat since the supervisor last looked that reports an
+        #: error or a state other than closed loop (None: none did). Kept apart
+        #: from :attr:`heartbeat`, the newest: an error followed by a good
+        #: heartbeat within one tick must still stop the run, and a flood of
+        #: good ones cannot push it out.
+        self.alarm: Heartbeat | None = None
+        self.heartbeats = 0  #: heartbeats received
         self.encoder: EncoderEstimate | None = None
         self.encoder_count = 0  #: encoder estimates received
         #: estimates refused for a non-finite value (kept out of :attr:`encoder`,
@@ -118,7 +125,11 @@ class Axis:
         """Takes a report from this axis (received at monotonic ``t``, stamped
         ``stamp`` by the bus); False if it carried nothing of use."""
         if isinstance(r, Status):
-            self.heartbeat = Heartbeat(t, r.state, r.armed, r.idle, r.faults)
+            hb = Heartbeat(t, r.state, r.armed, r.idle, r.faults)
+            self.heartbeat = hb
+            self.heartbeats += 1
+            if self.alarm is None and (hb.faults or not hb.armed):
+                self.alarm = hb
         elif isinstance(r, Encoder):
             if not (math.isfinite(r.pos) and math.isfinite(r.vel)):
                 self.encoder_rejected += 1

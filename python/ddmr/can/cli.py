@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from contextlib import ExitStack
@@ -28,11 +29,12 @@ def _emulator_error(truth: tuple[float, float, float], ref: tuple[float, float, 
 
 
 def _say(line: str, file: TextIO | None = None) -> None:
-    # A dropped terminal (SIGHUP after ssh died) must not turn the summary
-    # into a traceback: the axes are already stopped when this runs.
+    # A dropped terminal (SIGHUP after ssh died), or one that cannot encode
+    # the line, must not turn the summary into a traceback: the axes are
+    # already stopped when this runs.
     try:
         print(line, file=file or sys.stdout, flush=True)
-    except OSError:
+    except Exception:
         pass
 
 
@@ -42,7 +44,7 @@ def main(args: argparse.Namespace) -> int:
     reports either as one line, exit 2. Once the drives are involved, the
     exit status is the run's :class:`~ddmr.can.supervision.Fault`."""
     from ddmr.can.bus import open_bus
-    from ddmr.can.drivers import VelocityInput
+    from ddmr.can.drivers import VelocityInput, get_driver
     from ddmr.can.logs import LogSpec
     from ddmr.can.presets import preset
     from ddmr.can.realtime import use_realtime
@@ -50,6 +52,7 @@ def main(args: argparse.Namespace) -> int:
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
     from ddmr.can.signals import stop_signals
     from ddmr.can.supervision import Fault
+    from ddmr.can.trace import TracedBus, check_trace_path
     from ddmr.trajectories import from_csv
 
     period: float | None
@@ -98,6 +101,10 @@ def main(args: argparse.Namespace) -> int:
         raise ValueError("--emulate needs --interface virtual")
     if args.drive_dynamics is not None and not args.emulate:
         raise ValueError("--drive-dynamics applies to the emulator: use it with --emulate")
+    if args.trace is not None:
+        # Start-up and shutdown ask for statuses with remote frames.
+        asks = get_driver(cfg.driver).status_request(cfg.right_node) is not None
+        check_trace_path(args.trace, sends_requests=asks)
 
     # Before the emulator's thread starts, which inherits the priority.
     use_realtime(args, "ddmr run")
@@ -117,8 +124,8 @@ def main(args: argparse.Namespace) -> int:
                     shown.append(True)
                     try:
                         print(f"\r{line}", end="", file=sys.stderr, flush=True)
-                    except OSError:
-                        pass
+                    except Exception:
+                        pass  # a console gone: the run goes on
 
             try:
                 summary = run(bus, cfg, log, show, stop)
@@ -128,12 +135,23 @@ def main(args: argparse.Namespace) -> int:
                 if shown:
                     _say("", sys.stderr)
                 _say(f"ddmr run: {e}", sys.stderr)
+                stack.close()
+                cut = bus.cut() if isinstance(bus, TracedBus) else None
+                if cut is not None:
+                    _say(f"ddmr run: {cut}", sys.stderr)
                 return int(Fault.STARTUP)
             if shown:
                 _say("", sys.stderr)
-        # Everything is stopped and closed; only the report is left.
+        # Everything is stopped and closed; only the report is left. Closing
+        # the trace flushes its writer: a failure there cuts it too.
+        if isinstance(bus, TracedBus) and not any(n.startswith("trace ") for n in summary.notes):
+            cut = bus.cut(summary.loop_start)
+            if cut is not None:
+                summary = dataclasses.replace(summary, notes=(*summary.notes, cut))
         if not summary.ok:
             _say(f"ddmr run: stopped: {summary.reason}", sys.stderr)
+        for note in summary.notes:
+            _say(f"ddmr run: {note}", sys.stderr)
         _say(summary.describe())
         if emu is not None:
             err = _emulator_error(emu.pose, summary.final_reference)

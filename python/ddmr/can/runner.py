@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import sys
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import InitVar, dataclass, field
 
@@ -39,6 +40,7 @@ from ddmr.can.logs import LineLog, LogSpec, LogWriteError
 from ddmr.can.realtime import GcPause
 from ddmr.can.supervision import Fault, Supervisor, SupervisorLimits, Trip
 from ddmr.can.timing import FixedRateLoop, TimingStats
+from ddmr.can.trace import TracedBus
 
 __all__ = ["LOG_COLUMNS", "RunConfig", "RunError", "RunSummary", "run"]
 
@@ -196,12 +198,14 @@ class RunConfig:
         object.__setattr__(self, "start", finite_tuple("start", self.start, 3))
         radians("start[2] (heading)", self.start[2], stacklevel=4)
         object.__setattr__(self, "dtype", dtype_name(self.dtype))
-        self._preflight()
+        first = self._preflight()
+        self._prove_encodable(first)
 
-    def _preflight(self) -> None:
+    def _preflight(self) -> tuple[float, float]:
         """One controller step from the start pose, before anything moves:
         a start the controller cannot work from (``1e308``, or past float32's
-        range) is an argument error, not a fault mid-run."""
+        range) is an argument error, not a fault mid-run. Returns the first
+        command (right, left), rad/s at the wheels."""
         big = float(np.finfo(np.float32 if self.dtype == "float32" else np.float64).max)
         bad = f"start must be a pose the {self.dtype} controller can work from, got {self.start!r}"
         if any(abs(c) >= big for c in self.start):
@@ -213,6 +217,56 @@ class RunConfig:
             raise ValueError(f"{bad} ({e})") from None
         if not all(math.isfinite(w) for w in out.wheel):
             raise ValueError(bad)
+        w_r, w_l = out.wheel
+        return float(w_r), float(w_l)
+
+    def _prove_encodable(self, first: tuple[float, float]) -> None:
+        """Every frame the run can send, made by the driver's own codec before
+        any bus is opened: the configuration and arming frames with this
+        configuration's values, the stop, the status request, and velocity
+        commands at the robot's largest wheel speed (±``max_wheel_speed``
+        through each wheel's gear and direction, in ``dtype``; the first
+        step's command for a robot without a limit, whose commands have no
+        bound to prove). The codec's ranges are the one source of truth: a
+        value it refuses here is a ValueError naming the key, not a refusal
+        after the drives were armed. (A command that still fails mid-run
+        stops the run as a controller fault.)"""
+        drv = get_driver(self.driver)
+        w_max = self.robot.max_wheel_speed
+        wheel_speeds = (w_max, -w_max) if w_max is not None else ()
+        for node, gear, w_first, side in zip(
+            (self.right_node, self.left_node), self.gearing(), first, ("right", "left")
+        ):
+            try:
+                for mode in VelocityInput:
+                    drv.configure(node, mode, self.set_limits())
+            except ValueError as e:
+                raise ValueError(
+                    f"vel_limit and current_limit must be values the drives' Set_Limits "
+                    f"can carry, got {self.vel_limit!r} rev/s, {self.current_limit!r} A ({e})"
+                ) from None
+            for w in (*wheel_speeds, w_first):
+                with np.errstate(all="ignore"):  # an overflow is the codec's to refuse
+                    motor = gear.motor_vel(w, self.dtype)
+                try:
+                    drv.velocity_command(node, motor)
+                except ValueError as e:
+                    which = "max_wheel_speed" if w_max is not None else "first command"
+                    raise ValueError(
+                        f"gear_ratio must turn the robot's wheel speeds into motor speeds "
+                        f"the drives' velocity command can carry: gear_ratio "
+                        f"{self.gear_ratio!r} makes the {side} wheel's {which} {w:.6g} rad/s "
+                        f"{motor:.6g} turn/s ({e})"
+                    ) from None
+            try:
+                drv.velocity_command(node, 0.0)
+                for retry in (False, True):
+                    drv.arm(node, retry)
+                drv.disarm(node)
+                drv.status_request(node)
+            except ValueError as e:  # node ids were checked: a driver that disagrees
+                name = "right_node" if side == "right" else "left_node"
+                raise ValueError(f"{name} {node!r}: the driver cannot address it ({e})") from None
 
     @property
     def steps(self) -> int:
@@ -289,6 +343,10 @@ class RunSummary:
     fault_tick: int | None = None  #: loop tick k at which the fault was found
     stopped: bool = False  #: both heartbeats confirmed IDLE after the stop
     log_rows: int | None = None  #: complete rows in the log (None: no log)
+    #: Side tasks (trace, status line, log) that failed and were stopped, one line each
+    notes: tuple[str, ...] = ()
+    #: The loop's t0 on the run's monotonic clock (NaN: the loop never started)
+    loop_start: float = math.nan
 
     @property
     def ok(self) -> bool:
@@ -319,6 +377,7 @@ class RunSummary:
             lines.insert(1, f"fault: {self.fault.name} (exit status {self.exit_status})")
         if self.log_rows is not None:
             lines.append(f"log: {self.log_rows} complete rows")
+        lines += [f"side task: {n}" for n in self.notes]
         return "\n".join(lines)
 
 
@@ -328,6 +387,7 @@ def run(
     log: LineLog | LogSpec | None = None,
     status: Callable[[str], None] | None = None,
     stop: StopRequest | threading.Event | None = None,
+    clock: Callable[[], float] = time.monotonic,
 ) -> RunSummary:
     """Tracks ``cfg.trajectory`` with the two axes on ``bus``.
 
@@ -340,8 +400,15 @@ def run(
     summary (``fault``, ``reason``). The axes are stopped either way.
     From arming to the stop, the garbage collector is held still
     (:class:`~ddmr.can.realtime.GcPause`), and restored however the run ends.
+
+    The side tasks (the log, the ``status`` line, a :class:`TracedBus`'s
+    trace) cannot break the stop: any exception of theirs ends that task
+    only, and the summary's :attr:`~RunSummary.notes` say so. A log that
+    fails stops the run (:attr:`Fault.LOG_FAILED`), as documented; a status
+    line or a trace that fails is dropped and the run goes on. ``clock`` is
+    the monotonic clock the loop and the start-up run on.
     """
-    ab = AxisBus(bus, driver=cfg.driver)
+    ab = AxisBus(bus, clock, driver=cfg.driver)
     g_right, g_left = cfg.gearing()
     left = ab.axis(cfg.left_node, "left", g_left)
     right = ab.axis(cfg.right_node, "right", g_right)
@@ -365,6 +432,18 @@ def run(
     stopped = False
     pr = pl = math.nan
     gc_pause = GcPause()
+    notes: list[str] = []  #: side tasks that failed and were stopped
+    tick_lateness = math.nan  #: the last tick's start − its deadline
+
+    def show(line: str) -> None:
+        nonlocal status
+        if status is None:
+            return
+        try:
+            status(line)
+        except Exception as exc:  # a console that fails is no reason to stop
+            status = None
+            notes.append(f"status line stopped: {type(exc).__name__}: {exc}")
 
     def interrupted() -> Trip:
         name = getattr(stop, "name", None)
@@ -397,6 +476,7 @@ def run(
             ab.pump_until(loop.deadline)
             now = ab.clock()
             loop.begin(now)
+            tick_lateness = loop.lateness
             found = interrupted() if stop is not None and stop.is_set() else None
             found = found or sup.before_step(loop.k, now, ab.counters.tx_errors)
             if found is None:
@@ -407,12 +487,17 @@ def run(
                     out = ctl.step(q, t)
                 except ValueError as e:
                     found = Trip(Fault.CONTROLLER, f"controller step failed: {e}")
+            if found is None:
+                w_r, w_l = out.wheel
+                try:
+                    right.set_input_vel(w_r, cfg.dtype)
+                    left.set_input_vel(w_l, cfg.dtype)
+                except ValueError as e:  # the codec refused the command
+                    found = Trip(Fault.CONTROLLER, f"command cannot be sent: {e}")
             if found is not None:
                 trip, fault_tick = found, loop.k
+                loop.finish(ab.clock())  # a stall before this tick is an overrun too
                 break
-            w_r, w_l = out.wheel
-            right.set_input_vel(w_r, cfg.dtype)
-            left.set_input_vel(w_l, cfg.dtype)
             sup.commanded(right, right.commanded_vel)
             sup.commanded(left, left.commanded_vel)
             e_out = out.e
@@ -427,11 +512,13 @@ def run(
                 row = (t, now, *q, *q_ref, *err, w_r, w_l, pr, pl, sat, now - loop.deadline, 0)
                 try:
                     out_log.write(row)
-                except LogWriteError as exc:
-                    trip, fault_tick, log_ok = Trip(Fault.LOG_FAILED, str(exc)), loop.k, False
+                except Exception as exc:  # a full disk, or anything else: the log is cut
+                    reason = str(exc) if isinstance(exc, LogWriteError) else _failed("log", exc)
+                    trip, fault_tick, log_ok = Trip(Fault.LOG_FAILED, reason), loop.k, False
+                    loop.finish(ab.clock())
                     break
             if status is not None and steps % status_every == 0:
-                status(
+                show(
                     f"t {t:6.2f}/{cfg.duration:.2f} s  pose ({q[0]:+.3f}, {q[1]:+.3f}, "
                     f"{q[2]:+.3f})  |e| {pos_e * 100:5.2f} cm  overruns {loop.overruns}"
                 )
@@ -443,17 +530,29 @@ def run(
         try:
             stopped = disarm(ab, axes, cfg.startup_retries)
         except Exception as exc:  # the bus itself failed: nothing else to try
-            print(f"ddmr: could not stop the axes: {exc}", file=sys.stderr)
+            try:
+                print(f"ddmr: could not stop the axes: {exc}", file=sys.stderr)
+            except Exception:
+                pass  # the summary says IDLE was not confirmed
         if out_log is not None and log_ok and trip.fault != Fault.FINISHED:
             now = ab.clock()
             nan3 = (math.nan,) * 3
-            row = (loop.t, now, *odo.pose, *nan3, *nan3, 0.0, 0.0, pr, pl, 0, math.nan)
+            row = (loop.t, now, *odo.pose, *nan3, *nan3, 0.0, 0.0, pr, pl, 0, tick_lateness)
             try:
                 out_log.write((*row, int(trip.fault)))
             except LogWriteError:
                 pass  # the summary still names the cause
+            except Exception as exc:
+                notes.append(_failed("log's stop row", exc))
         if own_log and out_log is not None:
-            out_log.close()
+            try:
+                out_log.close()
+            except Exception as exc:
+                notes.append(_failed("log's close", exc))
+    if isinstance(bus, TracedBus):
+        cut = bus.cut(loop.t0)
+        if cut is not None:
+            notes.append(cut)
     return RunSummary(
         reason=trip.reason,
         steps=steps,
@@ -470,4 +569,10 @@ def run(
         fault_tick=fault_tick,
         stopped=stopped,
         log_rows=out_log.rows if out_log is not None else None,
+        notes=tuple(notes),
+        loop_start=loop.t0,
     )
+
+
+def _failed(task: str, exc: BaseException) -> str:
+    return f"{task} failed: {type(exc).__name__}: {exc}"

@@ -98,18 +98,28 @@ def _name(a: Axis) -> str:
 
 
 class HeartbeatCheck:
-    """The drive's own verdict: an error bit, a state change, or silence."""
+    """The drive's own verdict: an error bit, a state change, or silence.
 
-    def __init__(self, timeout: float):
+    Every heartbeat received since the previous tick is judged, not only the
+    newest (:attr:`Axis.alarm` keeps the first bad one): a heartbeat with an
+    error that a good one follows within the tick (another node's, or a
+    drive that reported a fault and cleared it) still stops the run, as the
+    encoder path judges every estimate.
+    """
+
+    def __init__(self, axes: Sequence[Axis], timeout: float):
         self.timeout = timeout
+        for a in axes:  # what came before arming was judged by arming itself
+            a.alarm = None
 
     def check(self, axes: Sequence[Axis], now: float) -> Trip | None:
         for a in axes:
-            hb = a.heartbeat
-            if hb is None or now - hb.t > self.timeout:
+            last = a.heartbeat
+            if last is None or now - last.t > self.timeout:
                 return Trip(
                     Fault.HEARTBEAT_LOST, f"heartbeat of {_name(a)} lost for > {self.timeout} s"
                 )
+            hb = a.alarm or last
             if hb.faults:
                 faults = a.driver.describe_faults(hb.faults)
                 return Trip(Fault.DRIVE_ERROR, f"{_name(a)} reports {faults}")
@@ -289,7 +299,7 @@ class Supervisor:
 
     def __init__(self, axes: Sequence[Axis], lim: SupervisorLimits, send_errors: int = 0):
         self.axes = tuple(axes)
-        self.heartbeat = HeartbeatCheck(lim.heartbeat_timeout)
+        self.heartbeat = HeartbeatCheck(axes, lim.heartbeat_timeout)
         self.stale = StaleCheck(axes, lim.stale_ticks)
         self.plausible = PlausibilityCheck(
             axes, lim.vel_limit, lim.jump_margin, lim.stale_ticks * lim.period

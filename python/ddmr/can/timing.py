@@ -157,10 +157,10 @@ class FixedRateLoop:
         self.k = 0
         self.overruns = 0
         self.skipped = 0
+        self._first_begin = math.nan
         self._last_begin = math.nan
         self._lateness = Series()
         self._jitter = Series()
-        self._period_sum = 0.0
 
     def start(self, now: float | None = None) -> None:
         """Sets t0 (now, unless given); the first deadline is t0 itself."""
@@ -180,13 +180,30 @@ class FixedRateLoop:
     def begin(self, now: float) -> None:
         """Records the start of tick :attr:`k` at ``now``."""
         self._lateness.add(now - self.deadline)
-        if not math.isnan(self._last_begin):
-            self._period_sum += now - self._last_begin
+        if math.isnan(self._last_begin):
+            self._first_begin = now
+        else:
             self._jitter.add(abs(now - self._last_begin - self.period))
         self._last_begin = now
 
+    @property
+    def lateness(self) -> float:
+        """Tick :attr:`k`'s start − its deadline (NaN before :meth:`begin`)."""
+        return self._lateness.last
+
     def end(self, now: float) -> None:
         """Records the end of tick :attr:`k`'s work and picks the next tick."""
+        self.k = self._account(now)
+
+    def finish(self, now: float) -> None:
+        """Records the end of the last tick's work (the one that found a fault):
+        an overrun, and the deadlines it missed, count as after any tick,
+        but :attr:`k` and :attr:`t` stay that tick's."""
+        self._account(now)
+
+    def _account(self, now: float) -> int:
+        """Counts an overrun (and skipped deadlines) for the tick ending at
+        ``now``; the next tick to run."""
         nxt = self.k + 1
         if now > self.t0 + nxt * self.period:
             self.overruns += 1
@@ -194,7 +211,7 @@ class FixedRateLoop:
             if behind > nxt:
                 self.skipped += behind - nxt
                 nxt = behind
-        self.k = nxt
+        return nxt
 
     def stats(self) -> TimingStats:
         """Statistics over the ticks run so far (see :class:`Series` for
@@ -215,6 +232,9 @@ class FixedRateLoop:
             lateness_p50=lat.quantile(50),
             lateness_p99=lat.quantile(99),
             lateness_max=top(lat),
-            mean_period=self._period_sum / jit.count if jit.count else math.nan,
+            # Span over count, not a running sum of periods: nothing accumulates.
+            mean_period=(self._last_begin - self._first_begin) / jit.count
+            if jit.count
+            else math.nan,
             drift=lat.last,
         )

@@ -7,29 +7,53 @@ candump's ``-l`` log (``.log``, read by can-utils' ``canplayer`` and
 hands its listeners only what it receives. :class:`TracedBus` is the thin
 wrapper that passes both directions to the writer, each frame with its
 direction, so a trace holds the whole conversation with the drives.
+
+A trace is a side task: whatever its writer raises (a full disk, a file-size
+limit, python-can's BLF writer refusing a channel name with ``struct.error``)
+stops the trace, never the frames. :attr:`TracedBus.error` keeps the cause and
+:meth:`TracedBus.cut` says in one line where the record ends.
+
+python-can's TRC writer drops remote (RTR) frames: a ``.trc`` trace of a
+command that sends requests would not be complete, so such a command refuses
+it (:func:`check_trace_path` with ``sends_requests``).
 """
 
 from __future__ import annotations
 
 import copy
+import math
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 import can
 
-__all__ = ["TRACE_SUFFIXES", "TracedBus", "check_trace_path"]
+__all__ = ["COMPLETE_SUFFIXES", "TRACE_SUFFIXES", "TracedBus", "check_trace_path"]
 
 #: File types a trace may be written as (python-can's writers).
 TRACE_SUFFIXES = (".log", ".asc", ".blf", ".trc")
+#: Those whose writer keeps every frame, remote (RTR) frames included: not
+#: ``.trc``, whose python-can writer skips remote frames.
+COMPLETE_SUFFIXES = (".log", ".asc", ".blf")
 
 
-def check_trace_path(path: Path) -> Path:
-    """A trace file to create: a known extension, and no file there already."""
+def check_trace_path(path: Path, sends_requests: bool = False) -> Path:
+    """A trace file to create: a known extension, and no file there already.
+
+    ``sends_requests``: the command sends remote frames (status requests), so
+    only a format in :data:`COMPLETE_SUFFIXES` can record it whole.
+    """
     path = Path(path)
-    if path.suffix.lower() not in TRACE_SUFFIXES:
+    suffix = path.suffix.lower()
+    if suffix not in TRACE_SUFFIXES:
         raise ValueError(
             f"trace must end in one of {', '.join(TRACE_SUFFIXES)} "
             f"(candump log, Vector ASC/BLF, PEAK TRC), got {path.name!r}"
+        )
+    if sends_requests and suffix not in COMPLETE_SUFFIXES:
+        raise ValueError(
+            f"trace {path.name!r}: python-can's {suffix} writer drops remote (RTR) frames, "
+            f"and this run sends status requests: use one of {', '.join(COMPLETE_SUFFIXES)}"
         )
     if path.exists():
         raise ValueError(f"trace {str(path)!r} exists already: remove it or choose another name")
@@ -40,17 +64,29 @@ class TracedBus(can.BusABC):
     """``bus``, with every frame sent or received also written to ``path``.
 
     A frame that could not be sent is not traced (it never was on the bus).
-    If writing the trace fails (a full disk), tracing stops and
-    :attr:`error` says why; the bus goes on, since the drives matter more
-    than the record of them.
+    If writing the trace fails in any way (a full disk, ``RLIMIT_FSIZE``, a
+    writer's own exception), tracing stops and :attr:`error` says why; the
+    bus goes on, since the drives matter more than the record of them, and
+    no exception of the writer reaches the caller (it may be the stop path).
     """
 
-    def __init__(self, bus: can.BusABC, path: Path, channel: str):
+    def __init__(
+        self,
+        bus: can.BusABC,
+        path: Path,
+        channel: str,
+        clock: Callable[[], float] = time.monotonic,
+    ):
         self.bus = bus
         self.path = Path(path)
         self.channel_name = channel
-        self.frames = 0  #: frames written
-        self.error: OSError | None = None
+        self.clock = clock
+        self.frames = 0  #: frames handed to the writer without an error
+        self.error: BaseException | None = None
+        #: ``clock()`` when the last frame went to the writer, and when the
+        #: trace was cut (NaN: not yet)
+        self.last_frame = math.nan
+        self.cut_at = math.nan
         self._writer: can.Listener | None = can.Logger(self.path)
         super().__init__(channel=channel)
         self.channel_info = f"{bus.channel_info} (traced to {self.path.name})"
@@ -60,10 +96,44 @@ class TracedBus(can.BusABC):
             return
         try:
             self._writer.on_message_received(msg)
-            self.frames += 1
-        except OSError as e:
+        except Exception as e:  # any writer failure is the trace's, not the bus's
+            self._fail(e)
+            return
+        self.frames += 1
+        self.last_frame = self.clock()
+
+    def _fail(self, e: BaseException) -> None:
+        if self.error is None:
             self.error = e
-            self._close_writer()
+            self.cut_at = self.clock()
+        self._close_writer()
+
+    def cut(self, t0: float = math.nan) -> str | None:
+        """One line saying the trace was cut, by what, and the last frame it
+        holds (as loop time when ``t0``, the loop's start on :attr:`clock`,
+        is given); None while the trace is whole.
+
+        The writers buffer, so frames handed over shortly before the failure
+        may be missing too: the line says so rather than claim more.
+        """
+        if self.error is None:
+            return None
+        e = self.error
+        kind = type(e)
+        name = (
+            kind.__name__ if kind.__module__ == "builtins" else f"{kind.__module__}.{kind.__name__}"
+        )
+        why = str(e) if isinstance(e, OSError) else f"{name}: {e}"
+        if math.isnan(self.last_frame):
+            last = "before any frame was recorded"
+        elif math.isfinite(t0) and self.last_frame >= t0:
+            last = f"after {self.frames} frames, the last at t = {self.last_frame - t0:.3f} s"
+        else:
+            last = f"after {self.frames} frames, the last before the control loop started"
+        return (
+            f"trace {self.path.name!r} cut {last} ({why}; frames in the writer's buffer "
+            "then may be missing too); the run went on"
+        )
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         self.bus.send(msg, timeout)
@@ -86,8 +156,10 @@ class TracedBus(can.BusABC):
         if writer is not None:
             try:
                 writer.stop()
-            except OSError as e:
-                self.error = self.error or e
+            except Exception as e:  # the buffer's last flush: the trace is cut there
+                if self.error is None:
+                    self.error = e
+                    self.cut_at = self.clock()
 
     def shutdown(self) -> None:
         self._close_writer()
