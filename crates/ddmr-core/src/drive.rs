@@ -262,10 +262,17 @@ pub fn move_axis<T: Real>(
 /// Motor speeds held over a span of ticks, integrated as one RK4 step when
 /// they change: held speeds make the same motion however the span is cut,
 /// and one step per change keeps the plant's cost off the 1 kHz tick.
+///
+/// The span's length is counted, not summed: `n` ticks of `dt` are the
+/// product `n·dt` in `f64`, rounded to `T` once. A running sum of `dt` in
+/// `f32` stops growing after 2^24 ticks of equal size (4.7 h at 1 kHz) and
+/// drifts long before; in `f64` it drifts by the rounding of every addition.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct HeldSpan<T> {
     held: Option<(T, T)>,
-    span: T,
+    /// Ticks held, each `tick` s long.
+    ticks: u64,
+    tick: T,
     /// Wheel rad/s per motor turn/s, (right, left): `direction·(2π/gear)`.
     wheel_per_motor: (T, T),
 }
@@ -283,7 +290,8 @@ impl<T: Real> HeldSpan<T> {
         };
         Ok(Self {
             held: None,
-            span: T::ZERO,
+            ticks: 0,
+            tick: T::ZERO,
             wheel_per_motor: (
                 dir("directions.right", directions.0)? * k,
                 dir("directions.left", directions.1)? * k,
@@ -292,25 +300,33 @@ impl<T: Real> HeldSpan<T> {
     }
 
     /// Adds a tick of `dt` at motor speeds (right, left) turn/s; the span
-    /// before a change of speeds is driven first.
+    /// before a change of speeds (or of the tick's length) is driven first.
     pub fn add(&mut self, truth: &mut GroundTruth<T>, speeds: (T, T), dt: T) {
-        if self.held != Some(speeds) {
+        if self.held != Some(speeds) || self.tick != dt {
             self.flush(truth);
             self.held = Some(speeds);
+            self.tick = dt;
         }
-        self.span += dt;
+        self.ticks += 1;
+    }
+
+    /// The span held so far (s): `ticks·dt`, a product in `f64` rounded to
+    /// `T` once.
+    pub fn span(&self) -> T {
+        T::of_f64(self.ticks as f64 * self.tick.widen())
     }
 
     /// Drives the pending span, if any: the robot is where the ticks so far
     /// took it.
     pub fn flush(&mut self, truth: &mut GroundTruth<T>) {
         if let Some((r, l)) = self.held {
-            if self.span > T::ZERO {
+            let span = self.span();
+            if span > T::ZERO {
                 let (kr, kl) = self.wheel_per_motor;
-                truth.advance(r * kr, l * kl, self.span);
+                truth.advance(r * kr, l * kl, span);
             }
         }
         self.held = None;
-        self.span = T::ZERO;
+        self.ticks = 0;
     }
 }

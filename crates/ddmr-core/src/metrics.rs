@@ -81,7 +81,8 @@ pub struct RunMetrics {
     pub heading: Integrals,
     /// Time with the wheel limit active (s): `dt` for each saturated sample
     /// but the last, since sample k's command is held over `[t_k, t_{k+1})`
-    /// and the last sample's command is never applied within the run.
+    /// and the last sample's command is never applied within the run;
+    /// counted, then multiplied (`n·dt`), never summed.
     pub time_saturated: f64,
     /// Largest |wheel speed| commanded (rad/s).
     pub peak_wheel_speed: f64,
@@ -113,6 +114,8 @@ pub struct Accumulator {
     /// Whether the previous sample's command was saturated: its hold
     /// interval is counted once the next sample shows the interval ended.
     prev_saturated: bool,
+    /// Hold intervals counted saturated so far.
+    saturated_ticks: u64,
 }
 
 impl Accumulator {
@@ -125,6 +128,7 @@ impl Accumulator {
             sum_world: [0.0; 3],
             prev: None,
             prev_saturated: false,
+            saturated_ticks: 0,
         }
     }
 
@@ -160,7 +164,8 @@ impl Accumulator {
             .push(self.prev.map(|(tp, _, h)| (tp, h)), t, head, dt);
         self.prev = Some((t, pos, head));
         if self.prev_saturated {
-            self.m.time_saturated += dt;
+            self.saturated_ticks += 1;
+            self.m.time_saturated = self.saturated_ticks as f64 * dt;
         }
         self.prev_saturated = saturated;
         let peak = libm::fmax(libm::fabs(wheels[0].widen()), libm::fabs(wheels[1].widen()));

@@ -170,3 +170,48 @@ fn zero_allocations_over_1e5_ticks_of_both_axes_and_the_plant() {
     assert_eq!(allocations, 0, "allocations during 10⁵ ticks");
     assert!(pose.0[0] != 0.0 && pose.1[2] != 0.0);
 }
+
+/// Ticks in 36 h and in one day at the loop's Ts = 10 ms.
+const LONG_HOLDS: [u64; 2] = [36 * 3600 * 100, 86_400 * 100];
+
+/// A span held for `n` ticks of `dt`, flushed, against one RK4 step over the
+/// exact `n·dt` (the product in `f64`, rounded to `T` once): the same motion
+/// bit for bit, so the span is counted, not summed (a running `f32` sum of
+/// 10 ms runs at 78 % of real time past 2^16 s, and stops at 2^18 s).
+fn held_for<T: ddmr_core::real::Real>(n: u64, dt: T) -> (GroundTruth<T>, GroundTruth<T>) {
+    let robot = Robot::<T>::turtlebot3_burger();
+    let start = Pose::new(T::ZERO, T::ZERO, T::ZERO);
+    let one = (T::ONE, T::ONE);
+    let (mut held, mut once) = (
+        GroundTruth::new(robot, start, one).unwrap(),
+        GroundTruth::new(robot, start, one).unwrap(),
+    );
+    let mut span = HeldSpan::new(T::ONE, (1, 1)).unwrap();
+    let speeds = (T::HALF, T::HALF * T::HALF);
+    for _ in 0..n {
+        span.add(&mut held, speeds, dt);
+    }
+    span.flush(&mut held);
+    let exact = T::of_f64(n as f64 * dt.widen());
+    let k = T::ONE * (T::TAU / T::ONE);
+    once.advance(speeds.0 * k, speeds.1 * k, exact);
+    (held, once)
+}
+
+#[test]
+fn a_span_held_for_36_hours_or_a_day_is_exactly_k_ticks_long() {
+    for n in LONG_HOLDS {
+        let (held, once) = held_for(n, 0.01f64);
+        assert_eq!(
+            (held.pose, held.distance),
+            (once.pose, once.distance),
+            "f64, {n} ticks"
+        );
+        let (held, once) = held_for(n, 0.01f32);
+        assert_eq!(
+            (held.pose, held.distance),
+            (once.pose, once.distance),
+            "f32, {n} ticks"
+        );
+    }
+}

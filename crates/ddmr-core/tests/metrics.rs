@@ -87,3 +87,31 @@ fn a_run_saturated_throughout_is_saturated_for_its_duration() {
     one.push(0.0, &zero, &q, &q, &WheelSpeeds::new(1.0, 1.0), true);
     assert_eq!(one.finish().time_saturated, 0.0);
 }
+
+#[test]
+fn time_saturated_after_a_day_is_the_count_times_dt() {
+    // Counted, then one product: a running f64 sum of 10 ms drifts from it
+    // (by 6.6 µs over this day). One day only: a push costs a microsecond
+    // in a debug build.
+    let dt = 0.01;
+    let zero = TrackingError::new(0.0, 0.0, 0.0);
+    let q = Pose::new(0.0, 0.0, 0.0);
+    for n in [86_400 * 100u64] {
+        let mut acc = Accumulator::new(dt);
+        for k in 0..n {
+            acc.push(
+                k as f64 * dt,
+                &zero,
+                &q,
+                &q,
+                &WheelSpeeds::new(1.0, 1.0),
+                true,
+            );
+        }
+        assert_eq!(
+            acc.finish().time_saturated,
+            (n - 1) as f64 * dt,
+            "{n} samples"
+        );
+    }
+}
