@@ -949,6 +949,8 @@ def test_a_stall_before_the_tick_that_finds_a_fault_is_an_overrun(
     assert rows["status"][-1] == Fault.DRIVE_ERROR
     assert late == s.timing.drift, (late, s.timing)  # the last tick run is the one that found it
     assert late >= stall - period
+    record("stall_before_fault", lateness_s=late, overruns=s.timing.overruns,
+           skipped=s.timing.skipped)  # fmt: skip
 
 
 @pytest.mark.parametrize(
