@@ -76,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
     from ddmr.can.logs import LineLog, log_format
     from ddmr.can.realtime import GcPause, use_realtime
     from ddmr.can.robot_args import load_robot
+    from ddmr.can.trace import TracedBus
     from firmware_sim.emulator import LOG_COLUMNS, Emulator
     from firmware_sim.plant import GroundTruth
     from firmware_sim.robot import emulator_config
@@ -135,6 +136,9 @@ def run(args: argparse.Namespace) -> int:
         f"send errors {c.tx_errors}",
         file=sys.stderr,
     )
+    cut = bus.cut() if isinstance(bus, TracedBus) else None
+    if cut is not None:  # the emulation went on; the record of it did not
+        print(f"ddmr emulate: {cut}", file=sys.stderr)
     return 0
 
 

@@ -162,3 +162,34 @@ def test_controller_step_at_is_the_reference_twins_step_on_the_clock(dtype):
         (out["wheel"], np.stack(cmd.wheels, 1)),
     ]:
         assert (parity.bits(got) == parity.bits(want)).all()
+
+
+#: A path from data two days long (a 1 m circle once an hour, a sample a
+#: minute), its columns as a float32 run holds them.
+_TS_PATH = np.arange(0.0, 2 * 86_400.0 + 1, 60.0)
+PATH = trajectories.sampled(
+    _TS_PATH, np.cos(_TS_PATH * (2 * np.pi / 3600)), np.sin(_TS_PATH * (2 * np.pi / 3600))
+)
+K36H, K1D = 36 * 3600 * 100, 86_400 * 100  #: ticks in 36 h and in a day at 10 ms
+
+
+@pytest.mark.parametrize("k0", [K36H, K1D], ids=["36h", "1day"])
+def test_a_float32_path_from_data_moves_every_tick_at_the_exact_clock(k0):
+    """The sampled path's own clock: segment and fraction from k·Ts in
+    float64. Truth: linear interpolation of the same float32 columns
+    (widened) at the exact time k·Ts; before, the time was rounded to
+    float32 first, and past 2^16 s the reference stood still on some ticks."""
+    k = np.arange(k0, k0 + 300, dtype=np.uint64)
+    got = _core.trajectory_sample_clock(PATH, clock(k), "float32").astype(np.float64)
+    cols = TrajectoryParams.of(PATH, np.float32).values
+    t64, x64, y64 = (cols[c].astype(np.float64) for c in ("t", "x", "y"))
+    truth_x, truth_y = np.interp(clock(k), t64, x64), np.interp(clock(k), t64, y64)
+    assert np.hypot(got[:, 0] - truth_x, got[:, 1] - truth_y).max() < BOUND_M
+    step = np.hypot(np.diff(got[:, 0]), np.diff(got[:, 1]))
+    assert (step > 0).all()
+    # and the NumPy reference samples the same clock bit for bit
+    ref = r_trajectory.sample_clock(TrajectoryParams.of(PATH, np.float32), clock(k))
+    cols_ref = (ref.pose.x, ref.pose.y, ref.pose.theta, ref.v, ref.w)
+    core32 = _core.trajectory_sample_clock(PATH, clock(k), "float32")
+    for j, col in enumerate(cols_ref):
+        assert (parity.bits(core32[:, j]) == parity.bits(np.asarray(col))).all(), j

@@ -40,6 +40,10 @@ impl<T: Real> Reference<T> for Sampled<'_, T> {
     fn sample(&self, t: T) -> RefPoint<T> {
         Sampled::sample(self, t)
     }
+    #[inline]
+    fn sample_clock(&self, t: f64) -> RefPoint<T> {
+        Sampled::sample_clock(self, t)
+    }
 }
 
 /// An analytic trajectory or a sampled path.

@@ -167,6 +167,39 @@ impl<'a, T: Real> Sampled<'a, T> {
             .saturating_sub(1)
             .min(n - 2);
         let f = (t - self.t[i]) / (self.t[i + 1] - self.t[i]);
+        self.lerp(i, f)
+    }
+
+    /// The reference at the controller's `f64` clock `t` (k·Ts): the rule
+    /// of [`Sampled::sample`] with the segment found and the fraction
+    /// f = (t − t_i)/(t_{i+1} − t_i) computed in `f64` (the samples' times
+    /// widened exactly), f rounded to `T` once. Rounding `t` itself to
+    /// `f32` first would make the reference stand still for two ticks out
+    /// of three past 2^17 s (36.4 h at 10 ms), however fine the path; in
+    /// `f64` this is [`Sampled::sample`], bit for bit.
+    pub fn sample_clock(&self, t: f64) -> RefPoint<T> {
+        let n = self.t.len();
+        let (first, last) = (self.t[0].widen(), self.t[n - 1].widen());
+        if matches!(t.partial_cmp(&first), None | Some(Ordering::Less)) {
+            return self.at_index(0, true);
+        }
+        if t > last {
+            return self.at_index(n - 1, true);
+        }
+        if t == last {
+            return self.at_index(n - 1, false);
+        }
+        let i = self
+            .t
+            .partition_point(|&ti| ti.widen() <= t)
+            .saturating_sub(1)
+            .min(n - 2);
+        let (t0, t1) = (self.t[i].widen(), self.t[i + 1].widen());
+        self.lerp(i, T::of_f64((t - t0) / (t1 - t0)))
+    }
+
+    /// Each channel at fraction `f` of segment `i`: c_i + (c_{i+1} − c_i)·f.
+    fn lerp(&self, i: usize, f: T) -> RefPoint<T> {
         let lerp = |c: &[T]| c[i] + (c[i + 1] - c[i]) * f;
         RefPoint {
             pose: Pose::new(lerp(self.x), lerp(self.y), lerp(self.theta)),

@@ -126,7 +126,9 @@ class TracedBus(can.BusABC):
         why = str(e) if isinstance(e, OSError) else f"{name}: {e}"
         if math.isnan(self.last_frame):
             last = "before any frame was recorded"
-        elif math.isfinite(t0) and self.last_frame >= t0:
+        elif math.isnan(t0):
+            last = f"after {self.frames} frames"
+        elif self.last_frame >= t0:
             last = f"after {self.frames} frames, the last at t = {self.last_frame - t0:.3f} s"
         else:
             last = f"after {self.frames} frames, the last before the control loop started"

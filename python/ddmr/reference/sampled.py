@@ -16,21 +16,35 @@ from ddmr.reference import math
 from ddmr.reference.tracking import wrap_angle
 from ddmr.reference.vectors import Pose, RefPoint
 
-__all__ = ["derive", "sample", "slope"]
+__all__ = ["derive", "sample", "sample_clock", "slope"]
 
 
 def sample(cols: dict[str, FloatArray], t: FloatArray) -> RefPoint:
     """``Sampled::sample`` at times ``t`` (any shape); ``cols`` has t, x, y, theta, v, w."""
-    ts = cols["t"]
     t = np.asarray(t)
-    c = math.consts(t)
+    return _at(cols, t, cols["t"], math.consts(t))
+
+
+def sample_clock(cols: dict[str, FloatArray], t: FloatArray) -> RefPoint:
+    """``Sampled::sample_clock`` at float64 clock times ``t``: segment and
+    fraction in float64 (the sample times widened exactly), the fraction
+    rounded once to the columns' dtype."""
+    t = np.asarray(t, dtype=np.float64)
+    return _at(cols, t, cols["t"].astype(np.float64), math.consts(cols["x"]))
+
+
+def _at(cols: dict[str, FloatArray], t: FloatArray, ts: FloatArray, c: math.Consts) -> RefPoint:
+    """The rule of ``Sampled::sample`` with times ``t`` against sample times
+    ``ts`` (of t's dtype); the fraction is cast to the columns' dtype."""
     n = len(ts)
     before = ~(t >= ts[0])
     after = t > ts[n - 1]
     at_end = t == ts[n - 1]
     i = np.clip(np.searchsorted(ts, t, side="right") - 1, 0, n - 2)
     inside = ~(before | after | at_end)
-    f = np.where(inside, (t - ts[i]) / (ts[i + 1] - ts[i]), c.ZERO)
+    with np.errstate(invalid="ignore", divide="ignore"):  # outside: replaced by zero
+        raw = (t - ts[i]) / (ts[i + 1] - ts[i])
+    f = np.where(inside, raw.astype(cols["x"].dtype), c.ZERO)
 
     def channel(name: str, still: bool) -> FloatArray:
         a = cols[name]

@@ -186,6 +186,8 @@ def sample_clock(traj: TrajectoryParams, t: FloatArray) -> RefPoint:
     ``t`` (k·Ts), each first reduced modulo :func:`cycle` (``fmod``, exact in
     both implementations), then rounded once to the parameters' dtype."""
     t = np.asarray(t, dtype=np.float64)
+    if traj.kind == "sampled":
+        return sampled.sample_clock(traj.values, t)
     p = cycle(traj)
     if p is not None:
         t = np.fmod(t, p)
