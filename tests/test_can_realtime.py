@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import ctypes
 import gc
+import itertools
 import os
 import resource
 import subprocess
@@ -77,8 +78,25 @@ def test_the_collector_is_restored_after_a_fault_and_after_an_exception():
     def boom(_line: str) -> None:
         raise RuntimeError("status display failed")
 
+    # A status line that fails is a side task: dropped, the run goes on.
+    with emulated("realtime-gc-status") as bus:
+        s = run(bus, config(1.0), status=boom)
+    assert s.ok and s.notes == ("status line stopped: RuntimeError: status display failed",)
+    assert gc_state() == before
+
+    # An exception that is not a side task's (the bus's own) escapes, and
+    # the collector is restored all the same.
     with emulated("realtime-gc-raise") as bus, pytest.raises(RuntimeError):
-        run(bus, config(5.0), status=boom)
+        calls = itertools.count()
+        recv = bus.recv
+
+        def failing_recv(timeout: float | None = None) -> can.Message | None:
+            if next(calls) == 200:
+                raise RuntimeError("the bus failed")
+            return recv(timeout)
+
+        bus.recv = failing_recv  # type: ignore[method-assign]
+        run(bus, config(5.0))
     assert gc_state() == before
 
     # No drive answers: start-up fails before the pause began.

@@ -829,6 +829,34 @@ def test_an_error_heartbeat_followed_by_a_good_one_before_the_tick_stops_the_run
     assert s.steps == at and s.fault_tick == at, (s.steps, s.fault_tick)
 
 
+def test_an_error_heartbeat_while_start_up_waits_for_the_encoders_stops_the_first_tick(
+    channel: str,
+) -> None:
+    """Closed loop read back, start-up still waiting for the encoder stream:
+    an error heartbeat then a good one from another node must stop the run
+    before its first command (arming hands every later heartbeat on)."""
+    bad = int(AxisError.CURRENT_LIMIT_VIOLATION)
+    with rig(channel) as (emu, _, host, _idle), other_node(channel) as other:
+        sent = []
+
+        def after_closed_loop(msg: can.Message) -> can.Message | None:
+            d = decode(msg)
+            closed = (
+                d.name == "Heartbeat" and d.fields["axis_state"] == AxisState.CLOSED_LOOP_CONTROL
+            )
+            if closed and d.node == RIGHT and not sent:
+                sent.append(True)
+                other.send(heartbeat(RIGHT, bad))
+                other.send(heartbeat(RIGHT))
+            return msg
+
+        host.on_recv.append(after_closed_loop)
+        s = run(host, config())
+        assert_stopped(emu, s, Fault.DRIVE_ERROR)
+    assert sent and "CURRENT_LIMIT_VIOLATION" in s.reason
+    assert s.steps == 0 and s.fault_tick == 0, (s.steps, s.fault_tick)
+
+
 class Failing:
     """Raises ``exc`` from the ``n``-th call of whatever it wraps on."""
 

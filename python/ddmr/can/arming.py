@@ -108,6 +108,29 @@ def _idle_since(a: Axis, t: float) -> bool:
     return hb is not None and hb.t >= t and hb.idle
 
 
+class _Confirmed:
+    """Whether every axis has read back closed loop since ``t_req``.
+
+    Called after each frame received, it notes the moment each axis confirms
+    and clears that axis's :attr:`~ddmr.can.axis.Axis.alarm` then: what came
+    before (IDLE, the errors just cleared) was judged by this read-back, and
+    every heartbeat after it (while the other axis, or the encoder stream,
+    is still awaited) is left for the supervisor to judge.
+    """
+
+    def __init__(self, axes: Sequence[Axis], t_req: float):
+        self.axes = axes
+        self.t_req = t_req
+        self.done: set[int] = set()
+
+    def __call__(self) -> bool:
+        for a in self.axes:
+            if a.node not in self.done and _armed_since(a, self.t_req):
+                self.done.add(a.node)
+                a.alarm = None
+        return len(self.done) == len(self.axes)
+
+
 def arm(
     ab: AxisBus,
     axes: Sequence[Axis],
@@ -144,7 +167,7 @@ def arm(
         for a in axes:
             _send_all(ab, driver.arm(a.node, retry=attempt > 0), n)
             _ask_status(ab, a, n)
-        if _wait(ab, partial(_all, axes, _armed_since, t_req), per_try, stop, feed=axes):
+        if _wait(ab, _Confirmed(axes, t_req), per_try, stop, feed=axes):
             armed = True
             break
     if not armed:

@@ -104,13 +104,13 @@ class HeartbeatCheck:
     newest (:attr:`Axis.alarm` keeps the first bad one): a heartbeat with an
     error that a good one follows within the tick (another node's, or a
     drive that reported a fault and cleared it) still stops the run, as the
-    encoder path judges every estimate.
+    encoder path judges every estimate. Arming clears the alarms once it has
+    read back closed loop, so that heartbeats from then on (the wait for the
+    encoder stream included) are all judged here.
     """
 
-    def __init__(self, axes: Sequence[Axis], timeout: float):
+    def __init__(self, timeout: float):
         self.timeout = timeout
-        for a in axes:  # what came before arming was judged by arming itself
-            a.alarm = None
 
     def check(self, axes: Sequence[Axis], now: float) -> Trip | None:
         for a in axes:
@@ -299,7 +299,7 @@ class Supervisor:
 
     def __init__(self, axes: Sequence[Axis], lim: SupervisorLimits, send_errors: int = 0):
         self.axes = tuple(axes)
-        self.heartbeat = HeartbeatCheck(axes, lim.heartbeat_timeout)
+        self.heartbeat = HeartbeatCheck(lim.heartbeat_timeout)
         self.stale = StaleCheck(axes, lim.stale_ticks)
         self.plausible = PlausibilityCheck(
             axes, lim.vel_limit, lim.jump_margin, lim.stale_ticks * lim.period
