@@ -1016,6 +1016,34 @@ def test_a_value_the_bus_cannot_carry_is_refused_before_the_bus_opens(
     assert opened == []
 
 
+@pytest.mark.parametrize(
+    ("args", "text"),
+    [
+        (["--duration", "1e308"], "duration must be a finite number of loop ticks"),
+        (["--follow-time", "1e308"], "follow_time must be a finite number of loop ticks"),
+        (["--input-mode", "vel-ramp", "--vel-ramp-rate", "5e-324"], "follow_time must be"),
+        (["--send-error-window", "1e308"], "send_error_window must be a finite number"),
+    ],
+    ids=["duration", "follow-time", "vel-ramp-rate", "send-error-window"],
+)
+def test_a_time_that_overflows_the_tick_count_is_refused_before_the_bus_opens(
+    args, text, monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    """Finite seconds, infinite ticks: counted only once the drives were
+    armed (an OverflowError there), now refused with the other values."""
+    from ddmr import cli
+    from ddmr.can import bus as bus_module
+
+    opened: list[object] = []
+    monkeypatch.setattr(bus_module, "open_bus", lambda *a, **k: opened.append(a))
+    with pytest.raises(SystemExit) as exited:
+        cli.main(["run", "--interface", "virtual", "--channel", "never", *args])
+    err = capsys.readouterr().err
+    assert exited.value.code == 2, err
+    assert err.count("\n") == 1 and text in err, err
+    assert opened == []
+
+
 def test_a_trace_cut_by_a_file_size_limit_is_one_line_and_in_the_summary(tmp_path: Path) -> None:
     """RLIMIT_FSIZE (write(2) lands in part, then EFBIG) on the trace alone:
     the run goes on to its end, exit 0, and says where the trace stops."""

@@ -198,6 +198,13 @@ class RunConfig:
         object.__setattr__(self, "start", finite_tuple("start", self.start, 3))
         radians("start[2] (heading)", self.start[2], stacklevel=4)
         object.__setattr__(self, "dtype", dtype_name(self.dtype))
+        # Counted in ticks once armed: each must be a finite number of them
+        # (1e308 s is finite, 1e308 s × 100 Hz is not).
+        ticks = "a finite number of loop ticks (× rate)"
+        need("duration", math.isfinite(self.duration * self.rate), ticks)
+        window = self.follow_window() * self.rate
+        need("follow_time", math.isfinite(window), f"{ticks}, with the VEL_RAMP ramp time")
+        need("send_error_window", math.isfinite(self.send_error_window * self.rate), ticks)
         first = self._preflight()
         self._prove_encodable(first)
 
