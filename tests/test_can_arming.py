@@ -82,35 +82,37 @@ def test_a_stop_request_interrupts_the_wait():
 
 
 class OneDriveBus:
-    """A python-can bus on simulated time with one ODrive axis on it (node
-    ``node``, IDLE, answering every status request at once); the other is
-    absent. A receive that finds nothing waiting takes its whole timeout."""
+    """A python-can bus on simulated time with ODrive axes ``nodes`` on it,
+    IDLE, answering every status request at once (and going IDLE when told,
+    to closed loop only if ``arms``); other nodes are absent. A receive that
+    finds nothing waiting takes its whole timeout."""
 
-    def __init__(self, node: int) -> None:
+    def __init__(self, nodes: tuple[int, ...], arms: bool = True) -> None:
         self.now = 0.0
-        self.node = node
-        self.state = AxisState.IDLE
+        self.nodes = nodes
+        self.arms = arms
+        self.state = dict.fromkeys(nodes, AxisState.IDLE)
         self.sent: list = []
-        self.queue = [self._heartbeat()]
+        self.queue = [self._heartbeat(n) for n in nodes]
 
     def clock(self) -> float:
         return self.now
 
-    def _heartbeat(self) -> can.Message:
+    def _heartbeat(self, node: int) -> can.Message:
         return encode(
-            "Heartbeat", self.node, axis_error=0, axis_state=int(self.state), procedure_result=0,
+            "Heartbeat", node, axis_error=0, axis_state=int(self.state[node]), procedure_result=0,
             trajectory_done=0,
         )  # fmt: skip
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         d = decode(msg)
         self.sent.append(d)
-        if d.node != self.node:
+        if d.node not in self.nodes:
             return
-        if d.name == "Set_Axis_State":
-            self.state = AxisState(d.fields["state"])
+        if d.name == "Set_Axis_State" and (self.arms or d.fields["state"] == AxisState.IDLE):
+            self.state[d.node] = AxisState(d.fields["state"])
         if d.is_request and d.name == "Heartbeat":
-            self.queue.append(self._heartbeat())
+            self.queue.append(self._heartbeat(d.node))
 
     def recv(self, timeout: float | None = None) -> can.Message | None:
         if self.queue:
@@ -133,7 +135,7 @@ def test_a_missing_drive_is_reported_within_the_startup_timeout():
     from ddmr.can.presets import preset
     from ddmr.can.runner import RunConfig, RunError, run
 
-    bus = OneDriveBus(node=0)  # the left drive; the right (node 1) is absent
+    bus = OneDriveBus(nodes=(0,))  # the left drive; the right (node 1) is absent
     cfg = RunConfig(trajectory=preset("line"), law=Gains.scheduled(0.9, 85.0), startup_timeout=0.5)
     with pytest.raises(RunError, match=r"no heartbeat within 0.5 s from right \(node 1\)"):
         run(bus, cfg, clock=bus.clock)  # type: ignore[arg-type]
@@ -142,4 +144,20 @@ def test_a_missing_drive_is_reported_within_the_startup_timeout():
         mine = [d for d in bus.sent if d.node == node and not d.is_request]
         assert any(d.name == "Set_Input_Vel" and d.fields["vel"] == 0.0 for d in mine)
         assert any(d.name == "Set_Axis_State" and d.fields["state"] == AxisState.IDLE for d in mine)
-    assert bus.state == AxisState.IDLE
+    assert bus.state == {0: AxisState.IDLE}
+
+
+def test_drives_that_never_arm_are_reported_within_the_startup_timeout():
+    """Both answer, neither reaches closed loop: the arming stage's
+    ``startup_timeout`` (shared by its attempts), then a stop both confirm
+    at once, so nothing is added (docs/fault-matrix.md states the bound)."""
+    from ddmr import Gains
+    from ddmr.can.presets import preset
+    from ddmr.can.runner import RunConfig, RunError, run
+
+    bus = OneDriveBus(nodes=(0, 1), arms=False)
+    cfg = RunConfig(trajectory=preset("line"), law=Gains.scheduled(0.9, 85.0), startup_timeout=0.5)
+    with pytest.raises(RunError, match="did not reach closed-loop control"):
+        run(bus, cfg, clock=bus.clock)  # type: ignore[arg-type]
+    # the configuration frames and arming requests take no simulated time
+    assert bus.now == pytest.approx(cfg.startup_timeout, abs=1e-9)

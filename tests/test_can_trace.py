@@ -179,3 +179,22 @@ def test_a_full_disk_stops_the_trace_not_the_bus(tmp_path, monkeypatch):
     finally:
         traced.shutdown()
         b.shutdown()
+
+
+def test_a_blf_writer_that_refuses_the_channel_cuts_the_trace_not_the_run(tmp_path):
+    """python-can's BLF writer packs the channel's number in 16 bits:
+    ``bus70000`` makes it raise ``struct.error`` on the first frame sent.
+    The run goes on, stops both axes and says in one line where the trace
+    ends; before, the error escaped the stop ("could not stop the axes")."""
+    r = ddmr(
+        "run", "--interface", "virtual", "--channel", "bus70000", "--emulate",
+        "--duration", "1", "--quiet", "--trace", "t.blf", cwd=tmp_path,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "Traceback" not in r.stderr and "could not stop" not in r.stderr
+    assert r.stderr.count("\n") == 1, r.stderr
+    # sent and received frames alike name the channel: none is recorded
+    assert "trace 't.blf' cut before any frame was recorded" in r.stderr, r.stderr
+    assert "struct.error" in r.stderr, r.stderr
+    assert "both axes zeroed and IDLE (confirmed by their heartbeats)" in r.stdout
+    assert "side task: trace 't.blf' cut" in r.stdout

@@ -132,10 +132,8 @@ class TracedBus(can.BusABC):
             last = f"after {self.frames} frames, the last at t = {self.last_frame - t0:.3f} s"
         else:
             last = f"after {self.frames} frames, the last before the control loop started"
-        return (
-            f"trace {self.path.name!r} cut {last} ({why}; frames in the writer's buffer "
-            "then may be missing too); the run went on"
-        )
+        buffered = "; frames in the writer's buffer then may be missing too" if self.frames else ""
+        return f"trace {self.path.name!r} cut {last} ({why}{buffered}); the run went on"
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         self.bus.send(msg, timeout)
