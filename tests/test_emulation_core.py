@@ -187,20 +187,20 @@ def test_a_drive_train_tick_is_both_axes_and_the_held_span_to_the_bit(
             _armed(ref_axis, v, ramp)
             if disarm:
                 emu_axis.axis_state = ref_axis.axis_state = 0  # IDLE: braked
-        held, span = None, 0.0
+        held, n_held = None, 0  # the span is counted in ticks: n_held·tick
         for _ in range(n):
             t = ticks * tick
             ref_r.step(t, tick)
             ref_l.step(t, tick)
             speeds = (ref_r.vel, ref_l.vel)
             if speeds != held:
-                if held is not None and span > 0:
-                    truth.advance(held[0] * (dr * k), held[1] * (dl * k), span)
-                held, span = speeds, 0.0
-            span += tick
+                if held is not None and n_held * tick > 0:
+                    truth.advance(held[0] * (dr * k), held[1] * (dl * k), n_held * tick)
+                held, n_held = speeds, 0
+            n_held += 1
             ticks += 1
-        if held is not None and span > 0:
-            truth.advance(held[0] * (dr * k), held[1] * (dl * k), span)
+        if held is not None and n_held * tick > 0:
+            truth.advance(held[0] * (dr * k), held[1] * (dl * k), n_held * tick)
         emu.advance(ticks * tick)
         for a, b in ((emu.right, ref_r), (emu.left, ref_l)):
             assert (bits(a.vel), bits(a.pos), a.axis_error) == (bits(b.vel), bits(b.pos), 0)
