@@ -269,7 +269,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="drives' current limit, A, sent with --vel-limit (the file's; else not sent)",
     )
     p.add_argument("--dtype", choices=("float64", "float32"), default="float64")
-    p.add_argument("--startup-timeout", type=float, default=5.0, help="s (5)")
+    p.add_argument(
+        "--startup-timeout",
+        type=float,
+        default=5.0,
+        help="s, for each start-up stage: heartbeats, closed loop, encoder stream (5)",
+    )
     p.add_argument(
         "--startup-retries",
         type=int,
