@@ -133,7 +133,7 @@ class TracedBus(can.BusABC):
         else:
             last = f"after {self.frames} frames, the last before the control loop started"
         buffered = "; frames in the writer's buffer then may be missing too" if self.frames else ""
-        return f"trace {self.path.name!r} cut {last} ({why}{buffered}); the run went on"
+        return f"trace {self.path.name!r} cut {last} ({why}{buffered}); the bus went on without it"
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         self.bus.send(msg, timeout)
