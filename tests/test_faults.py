@@ -921,7 +921,8 @@ def test_a_failing_side_task_never_keeps_the_axes_from_stopping(
                     )
                 writer.on_message_received = failing  # type: ignore[method-assign]
         elif task == "status":
-            status = Failing(lambda line: None, RuntimeError("console gone"), n=3)
+            # the first status line (at step 50) fails; no later one is asked for
+            status = Failing(lambda line: None, RuntimeError("console gone"), n=1)
         else:
             log = LineLog(tmp_path / "run.csv", LOG_COLUMNS)
             if case == "log-mid-run":
@@ -934,6 +935,8 @@ def test_a_failing_side_task_never_keeps_the_axes_from_stopping(
             log.close()
         assert_stopped(emu, s, fault)
     assert_zeroed_and_idle(rec)
+    if status is not None:
+        assert status.calls == 1
     said = " ".join((s.reason, *s.notes))
     assert words in said, (s.reason, s.notes)
     assert all(f"side task: {n}" in s.describe() for n in s.notes)
