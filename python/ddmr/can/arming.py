@@ -20,7 +20,7 @@ import can
 from ddmr.can.axis import Axis, AxisBus
 from ddmr.can.drivers import VelocityInput
 
-__all__ = ["Interrupted", "RunError", "StopRequest", "arm", "disarm"]
+__all__ = ["IDLE_TRIES", "IDLE_WAIT", "Interrupted", "RunError", "StopRequest", "arm", "disarm"]
 
 
 class RunError(RuntimeError):
@@ -108,6 +108,29 @@ def _idle_since(a: Axis, t: float) -> bool:
     return hb is not None and hb.t >= t and hb.idle
 
 
+class _Confirmed:
+    """Whether every axis has read back closed loop since ``t_req``.
+
+    Called after each frame received, it notes the moment each axis confirms
+    and clears that axis's :attr:`~ddmr.can.axis.Axis.alarm` then: what came
+    before (IDLE, the errors just cleared) was judged by this read-back, and
+    every heartbeat after it (while the other axis, or the encoder stream,
+    is still awaited) is left for the supervisor to judge.
+    """
+
+    def __init__(self, axes: Sequence[Axis], t_req: float):
+        self.axes = axes
+        self.t_req = t_req
+        self.done: set[int] = set()
+
+    def __call__(self) -> bool:
+        for a in self.axes:
+            if a.node not in self.done and _armed_since(a, self.t_req):
+                self.done.add(a.node)
+                a.alarm = None
+        return len(self.done) == len(self.axes)
+
+
 def arm(
     ab: AxisBus,
     axes: Sequence[Axis],
@@ -144,7 +167,7 @@ def arm(
         for a in axes:
             _send_all(ab, driver.arm(a.node, retry=attempt > 0), n)
             _ask_status(ab, a, n)
-        if _wait(ab, partial(_all, axes, _armed_since, t_req), per_try, stop, feed=axes):
+        if _wait(ab, _Confirmed(axes, t_req), per_try, stop, feed=axes):
             armed = True
             break
     if not armed:
@@ -163,17 +186,33 @@ def arm(
         raise RunError(f"no encoder estimates within {timeout} s from {quiet}")
 
 
+#: How long the stop waits for the heartbeats' word that the axes are IDLE
+#: (s), and how often it asks: at most IDLE_TRIES × IDLE_WAIT after the stop.
+IDLE_WAIT = 0.25
+IDLE_TRIES = 2
+
+
 def disarm(ab: AxisBus, axes: Sequence[Axis], tries: int) -> bool:
-    """Zero, the driver's disarm, then the statuses' word for it (asked for, 2 × 0.25 s)."""
-    for _ in range(2):
+    """Zero, the driver's disarm, then the statuses' word for it (asked for,
+    at most :data:`IDLE_TRIES` × :data:`IDLE_WAIT`); True if every axis confirmed.
+
+    Every axis is sent the stop; the wait is only for those heard from
+    before. An axis that never sent a heartbeat (absent, or on another bus)
+    cannot confirm, and waiting for it would only delay the report of a
+    failed start-up past ``--startup-timeout`` (by 0.5 s, measured before
+    this rule); the result is then False all the same."""
+    heard = [a for a in axes if a.heartbeat is not None]
+    for _ in range(IDLE_TRIES):
         for a in axes:
             _send(ab, partial(a.set_input_vel, 0.0), tries)
         for a in axes:
             _send_all(ab, ab.driver.disarm(a.node), tries)
+        if not heard:
+            return False
         t0 = ab.clock()
-        for a in axes:
+        for a in heard:
             _ask_status(ab, a, tries)
 
-        if ab.wait_for(partial(_all, axes, _idle_since, t0), 0.25):
-            return True
+        if ab.wait_for(partial(_all, heard, _idle_since, t0), IDLE_WAIT):
+            return len(heard) == len(axes)
     return False

@@ -98,18 +98,28 @@ def _name(a: Axis) -> str:
 
 
 class HeartbeatCheck:
-    """The drive's own verdict: an error bit, a state change, or silence."""
+    """The drive's own verdict: an error bit, a state change, or silence.
+
+    Every heartbeat received since the previous tick is judged, not only the
+    newest (:attr:`Axis.alarm` keeps the first bad one): a heartbeat with an
+    error that a good one follows within the tick (another node's, or a
+    drive that reported a fault and cleared it) still stops the run, as the
+    encoder path judges every estimate. Arming clears the alarms once it has
+    read back closed loop, so that heartbeats from then on (the wait for the
+    encoder stream included) are all judged here.
+    """
 
     def __init__(self, timeout: float):
         self.timeout = timeout
 
     def check(self, axes: Sequence[Axis], now: float) -> Trip | None:
         for a in axes:
-            hb = a.heartbeat
-            if hb is None or now - hb.t > self.timeout:
+            last = a.heartbeat
+            if last is None or now - last.t > self.timeout:
                 return Trip(
                     Fault.HEARTBEAT_LOST, f"heartbeat of {_name(a)} lost for > {self.timeout} s"
                 )
+            hb = a.alarm or last
             if hb.faults:
                 faults = a.driver.describe_faults(hb.faults)
                 return Trip(Fault.DRIVE_ERROR, f"{_name(a)} reports {faults}")
