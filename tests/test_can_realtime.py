@@ -11,6 +11,7 @@ import ctypes
 import gc
 import itertools
 import os
+import re
 import resource
 import subprocess
 import sys
@@ -172,7 +173,11 @@ def test_realtime_without_permission_is_one_line_and_the_run_goes_on(argv):
     ]
     assert "Traceback" not in r.stderr
     if argv[0] == "run":
-        assert "run finished after 50 steps" in r.stdout
+        # Every one of the 0.5 s run's 50 deadlines is stepped, or (on a
+        # loaded machine, a whole period late) skipped and counted.
+        steps = int(re.search(r"run finished after (\d+) steps", r.stdout)[1])
+        skipped = int(re.search(r"skipped (\d+);", r.stdout)[1])
+        assert steps + skipped == 50, r.stdout
 
 
 @linux_only
