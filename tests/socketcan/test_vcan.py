@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import signal
 import subprocess
 import time
 from pathlib import Path
@@ -12,7 +11,7 @@ import numpy as np
 import pytest
 
 from ddmr import Robot
-from ddmr.can.drivers.odrive.protocol import DBC_PATH, AxisError, AxisState
+from ddmr.can.drivers.odrive.protocol import DBC_PATH
 from ddmr.can.presets import preset
 
 from .helpers import (
@@ -114,55 +113,6 @@ def test_figure_eight_tracks_over_vcan_and_candump_sees_100_hz(
         # f32 rounding (nearest-even), bit for bit.
         sent = (np.asarray(run[f"w_{side}"]) / (2 * np.pi)).astype(np.float32)
         assert np.array_equal(vel[1:-1], sent)
-
-
-def test_killing_the_controller_lets_the_watchdog_stop_both_wheels(
-    tmp_path: Path, channel: str, report
-) -> None:
-    timeout = 0.2
-    gt_log = tmp_path / "truth.csv"
-    emu = ddmr(
-        "emulate", "--interface", "socketcan", "--channel", channel,
-        "--watchdog-timeout", str(timeout), "--log", str(gt_log), log=tmp_path / "emulate.out",
-    )  # fmt: skip
-    try:
-        wait_for_heartbeats(channel, (0, 1))
-        ctl = ddmr(
-            "run", "--interface", "socketcan", "--channel", channel, "--trajectory", "circle",
-            "--duration", "60", "--quiet", log=tmp_path / "run.out",
-        )  # fmt: skip
-        # Wait until the wheels turn (ground truth), then kill without warning.
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline:
-            time.sleep(0.2)
-            if gt_log.exists():
-                g = columns(gt_log)
-                if len(g.get("t", [])) and np.count_nonzero(g["w_left"][-50:]) == 50:
-                    break
-        t_kill = time.monotonic()
-        ctl.send_signal(signal.SIGKILL)
-        ctl.wait(10)
-        time.sleep(1.0)
-    finally:
-        stop(emu)
-    g = columns(gt_log)
-    before = g["t"] < t_kill
-    assert np.all(g["w_left"][before][-10:] != 0) and np.all(g["w_right"][before][-10:] != 0)
-    after = ~before
-    stopped = (g["w_left"] == 0) & (g["w_right"] == 0) & after
-    assert stopped.any(), "the wheels never stopped"
-    t_stop = g["t"][np.argmax(stopped)]
-    report("watchdog_vcan", stop_after_kill_s=float(t_stop - t_kill), timeout_s=timeout)
-    # The last frame was sent before the kill, so the axes disarm `timeout`
-    # after the emulator read it, plus one 10 ms log sample. When it read it
-    # is up to the host's scheduler (UML stalls processes under load), so the
-    # bound here is loose; the firing time to the tick, in the emulator's own
-    # time, is asserted on the virtual bus (test_can_virtual.py).
-    assert t_stop - t_kill <= timeout + 1.0
-    final = slice(-1, None)
-    for side in ("left", "right"):
-        assert g[f"state_{side}"][final][0] == AxisState.IDLE
-        assert int(g[f"error_{side}"][final][0]) & AxisError.WATCHDOG_TIMER_EXPIRED
 
 
 def test_cansend_moves_an_emulated_wheel(tmp_path: Path, channel: str, can_utils: None) -> None:

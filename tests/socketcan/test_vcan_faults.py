@@ -213,11 +213,19 @@ def test_a_killed_controller_is_stopped_by_the_drive_watchdog_over_vcan(
     finally:
         stop(emu)
     g = columns(gt_log)
-    stopped = (g["w_left"] == 0) & (g["w_right"] == 0) & (g["t"] > t_kill)
-    assert stopped.any()
+    before = g["t"] < t_kill
+    # The premise: both wheels were turning when the controller died.
+    assert np.all(g["w_left"][before][-10:] != 0) and np.all(g["w_right"][before][-10:] != 0)
+    stopped = (g["w_left"] == 0) & (g["w_right"] == 0) & ~before
+    assert stopped.any(), "the wheels never stopped"
     for side in ("left", "right"):
         assert g[f"state_{side}"][-1] == AxisState.IDLE
         assert int(g[f"error_{side}"][-1]) & AxisError.WATCHDOG_TIMER_EXPIRED
-    report(
-        "kill_vcan", kill_to_stop_s=float(g["t"][np.argmax(stopped)] - t_kill), timeout_s=timeout
-    )
+    t_stop = float(g["t"][np.argmax(stopped)])
+    report("kill_vcan", kill_to_stop_s=t_stop - t_kill, timeout_s=timeout)
+    # The last frame was sent before the kill, so the axes disarm `timeout`
+    # after the emulator read it, plus one 10 ms log sample. When it read it
+    # is up to the host's scheduler (UML stalls processes under load), so the
+    # bound here is loose; the firing time to the tick, in the emulator's own
+    # time, is asserted on the virtual bus (test_can_virtual.py).
+    assert t_stop - t_kill <= timeout + 1.0
