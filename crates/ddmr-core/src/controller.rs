@@ -3,11 +3,12 @@
 use crate::error::{positive, Error};
 use crate::kinematics::body_to_wheels;
 use crate::law::Law;
+use crate::math;
 use crate::real::Real;
 use crate::reference::Reference;
 use crate::robot::Robot;
 use crate::saturation::saturate;
-use crate::tracking::tracking_error;
+use crate::tracking::tracking_error_with;
 use crate::trajectory::{RefPoint, Trajectory};
 use crate::{BodySpeed, Pose, TrackingError, WheelSpeeds};
 
@@ -122,12 +123,20 @@ impl<T: Real, R: Reference<T>> Controller<T, R> {
     #[inline]
     pub fn step(&self, q: &Pose<T>, t: T) -> Result<Command<T>, Error> {
         let reference = self.trajectory.sample(t);
-        self.decide(q, t, reference)
+        self.decide(q, t, reference, None)
     }
 
-    /// The step's checks and arithmetic, given the reference at `t`.
+    /// The step's checks and arithmetic, given the reference at `t` and,
+    /// if the caller has them, (sin θ, cos θ) of `q`'s heading from
+    /// [`math::sin_cos`] (the same bits this would compute).
     #[inline]
-    fn decide(&self, q: &Pose<T>, t: T, reference: RefPoint<T>) -> Result<Command<T>, Error> {
+    fn decide(
+        &self,
+        q: &Pose<T>,
+        t: T,
+        reference: RefPoint<T>,
+        heading: Option<(T, T)>,
+    ) -> Result<Command<T>, Error> {
         if !(q[0].finite() && q[1].finite() && q[2].finite()) {
             return Err(Error::NonFinite {
                 what: "measured pose",
@@ -136,7 +145,11 @@ impl<T: Real, R: Reference<T>> Controller<T, R> {
         if !t.finite() {
             return Err(Error::NonFinite { what: "time" });
         }
-        let error = tracking_error(&reference.pose, q);
+        let sc = match heading {
+            Some(sc) => sc,
+            None => math::sin_cos(q[2]),
+        };
+        let error = tracking_error_with(&reference.pose, q, sc);
         let demand = self.law.command(&error, reference.v, reference.w);
         let (wheels, saturated) = saturate(
             &body_to_wheels(&self.robot, &demand),
@@ -174,7 +187,25 @@ impl<T: Real, R: Reference<T>> Controller<T, R> {
         if !t.is_finite() {
             return Err(Error::NonFinite { what: "time" });
         }
-        self.decide(q, T::of_f64(t), self.trajectory.sample_clock(t))
+        self.decide(q, T::of_f64(t), self.trajectory.sample_clock(t), None)
+    }
+
+    /// [`Controller::step_at`] given `(sin θ, cos θ)` of `q`'s heading as
+    /// [`math::sin_cos`] returns them: a simulation, which needs them again
+    /// for its plant's RK4, computes them once. The same bits as
+    /// [`Controller::step_at`] when `heading` is `math::sin_cos(q[2])`.
+    #[inline]
+    pub fn step_at_with(&self, q: &Pose<T>, k: u64, heading: (T, T)) -> Result<Command<T>, Error> {
+        let t = self.clock(k);
+        if !t.is_finite() {
+            return Err(Error::NonFinite { what: "time" });
+        }
+        self.decide(
+            q,
+            T::of_f64(t),
+            self.trajectory.sample_clock(t),
+            Some(heading),
+        )
     }
 }
 

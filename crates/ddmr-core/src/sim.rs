@@ -86,8 +86,16 @@ impl<T: Real, R: Reference<T>> Simulation<T, R> {
     /// advances.
     #[inline]
     pub fn step(&mut self) -> Result<StepRecord<T>, Error> {
+        // The controller sees the true pose: the tracking error's sine and
+        // cosine of θ are those of the RK4's first stage, computed once.
         let q = self.q;
-        self.step_measured(&q)
+        let heading = math::sin_cos(q[2]);
+        let t = self.controller.time_of(self.k);
+        let command = self.controller.step_at_with(&q, self.k, heading)?;
+        let u = wheels_to_body(&self.plant, &command.wheels);
+        self.q = unicycle_rk4_with(&q, heading, &u, self.controller.ts());
+        self.k += 1;
+        Ok(StepRecord { t, q, command, u })
     }
 
     /// As [`Simulation::step`], but the controller sees `measured` (an
@@ -126,6 +134,19 @@ impl<T: Real, R: Reference<T>> Simulation<T, R> {
 /// q + (((k1 + k2·2) + k3·2) + k4)·sixth elementwise.
 #[inline]
 pub fn unicycle_rk4<T: Real>(q: &Pose<T>, u: &BodySpeed<T>, h: T) -> Pose<T> {
+    unicycle_rk4_with(q, math::sin_cos(q[2]), u, h)
+}
+
+/// [`unicycle_rk4`] given `(sin θ, cos θ)` of the start heading θ = `q[2]`
+/// as [`math::sin_cos`] returns them (k1's), in the same operation order:
+/// a closed-loop step has just computed them for the tracking error.
+#[inline]
+pub fn unicycle_rk4_with<T: Real>(
+    q: &Pose<T>,
+    (s1, c1): (T, T),
+    u: &BodySpeed<T>,
+    h: T,
+) -> Pose<T> {
     let half = h * T::HALF;
     let sixth = h / T::of_f64(6.0);
     let (v, w) = (u[0], u[1]);
@@ -133,7 +154,7 @@ pub fn unicycle_rk4<T: Real>(q: &Pose<T>, u: &BodySpeed<T>, h: T) -> Pose<T> {
         let (s, c) = math::sin_cos(theta);
         Vector3::new(v * c, v * s, w)
     };
-    let k1 = f(q[2]);
+    let k1 = Vector3::new(v * c1, v * s1, w);
     // x + k1·half and x + k2·half have the same heading, since k1[2] = k2[2] = ω.
     let k2 = f(q[2] + w * half);
     let k3 = k2;
@@ -220,11 +241,14 @@ impl<T: Real, R: Reference<T>> ScoredRun<T, R> {
     /// the run is over (nothing advances).
     #[inline]
     pub fn step(&mut self) -> Result<Sample, Error> {
-        let measured = match &self.feedback {
-            Some(f) => f.pose(),
-            None => self.sim.pose(),
+        let r = match &self.feedback {
+            Some(f) => {
+                let measured = f.pose();
+                self.sim.step_measured(&measured)?
+            }
+            // The true pose: the step shares its heading's sine and cosine.
+            None => self.sim.step()?,
         };
-        let r = self.sim.step_measured(&measured)?;
         let c = &r.command;
         let e = match self.feedback {
             Some(_) => tracking_error(&c.reference.pose, &r.q),

@@ -32,10 +32,26 @@ pub fn wrap_angle<T: Real>(a: T) -> T {
 /// (to its left), e3 = wrap(θ_r − θ).
 #[inline]
 pub fn tracking_error<T: Real>(q_ref: &Pose<T>, q: &Pose<T>) -> TrackingError<T> {
+    // One argument reduction for both: the same bits as cos and sin.
+    tracking_error_with(q_ref, q, math::sin_cos(q[2]))
+}
+
+/// [`tracking_error`] given `(sin θ, cos θ)` of the robot's heading θ =
+/// `q[2]`, as [`math::sin_cos`] returns them.
+///
+/// Why: a simulation step needs the same sine and cosine again for its RK4
+/// plant's first stage ([`crate::sim::unicycle_rk4_with`]); passed in, they
+/// are computed once. Same operation order as [`tracking_error`]:
+/// Δ = q_r − q elementwise, e1 = c·Δx + s·Δy, e2 = c·Δy − s·Δx,
+/// e3 = wrap(Δθ).
+#[inline]
+pub fn tracking_error_with<T: Real>(
+    q_ref: &Pose<T>,
+    q: &Pose<T>,
+    (s, c): (T, T),
+) -> TrackingError<T> {
     let dx = q_ref[0] - q[0];
     let dy = q_ref[1] - q[1];
     let dth = q_ref[2] - q[2];
-    // One argument reduction for both: the same bits as cos and sin.
-    let (s, c) = math::sin_cos(q[2]);
     TrackingError::new(c * dx + s * dy, c * dy - s * dx, wrap_angle(dth))
 }

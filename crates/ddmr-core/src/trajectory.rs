@@ -111,6 +111,27 @@ fn from_derivatives<T: Real>(x: T, y: T, dx: T, dy: T, ddx: T, ddy: T) -> RefPoi
     }
 }
 
+/// `fmod(t, p)` for a period `p` > 0, bit for bit, with the clock's common
+/// cases done without libm's general loop.
+///
+/// Why it is exact: fmod returns the exact remainder t − n·p, n = trunc(t/p)
+/// (always representable, so never rounded). For 0 ≤ t < p, n = 0 and the
+/// remainder is t itself (−0 included, which fmod also returns as is). For
+/// p ≤ t < 2p, n = 1 and the remainder is t − p, which the subtraction gives
+/// exactly by Sterbenz's lemma (p/2 ≤ t ≤ 2p); at t = p it is +0, as fmod's.
+/// Anything else (t ≥ 2p, negative, non-finite, or p not finite) goes to
+/// libm. `tests` checks the two against each other bit for bit.
+#[inline]
+pub fn reduce_clock(t: f64, p: f64) -> f64 {
+    if t >= 0.0 && t < p {
+        t
+    } else if t >= p && t < p * 2.0 && p.is_finite() {
+        t - p
+    } else {
+        libm::fmod(t, p)
+    }
+}
+
 impl<T: Real> Trajectory<T> {
     /// Constant (v_r, ω_r) from `start`.
     pub fn constant(v: T, w: T, start: Pose<T>) -> Result<Self, Error> {
@@ -289,7 +310,7 @@ impl<T: Real> Trajectory<T> {
     /// once t passes a cycle (the tracking error wraps its e3 anyway).
     pub fn sample_clock(&self, t: f64) -> RefPoint<T> {
         let t = match self.cycle() {
-            Some(p) => libm::fmod(t, p),
+            Some(p) => reduce_clock(t, p),
             None => t,
         };
         self.sample(T::of_f64(t))
@@ -440,6 +461,70 @@ impl<T: Real> Describe<T> for Trajectory<T> {
                 let a = Args::new(values, 3)?;
                 let [cx, cy] = a.pair(2, "center")?;
                 Trajectory::lemniscate(a.scalar(0, "a")?, a.scalar(1, "period")?, cx, cy)
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+
+    use super::reduce_clock;
+
+    fn same(a: f64, b: f64) -> bool {
+        a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan())
+    }
+
+    /// The fast paths return libm's `fmod` bits: on the clock k·Ts of every
+    /// trajectory period a loop meets, around the branch edges (0, p, 2p and
+    /// their neighbours), on random t of every magnitude below 3p and random
+    /// periods, and on the inputs libm alone handles.
+    #[test]
+    fn reduce_clock_is_fmod_bit_for_bit() {
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let unit = |r: u64| (r >> 11) as f64 / (1u64 << 53) as f64;
+        let mut periods = std::vec![
+            30.0,
+            60.0,
+            core::f64::consts::TAU / 0.3,
+            core::f64::consts::TAU * 1.5 / 0.22,
+            1e-300,
+            f64::MIN_POSITIVE,
+            5e-324,
+            1e300,
+            f64::MAX,
+            f64::INFINITY,
+        ];
+        for _ in 0..200 {
+            periods.push(1e-3 + unit(next()) * 1e4);
+            periods.push(f64::from_bits(next() >> 1)); // any positive, NaN and inf among them
+        }
+        for &p in &periods {
+            let mut ts = std::vec![0.0, -0.0, 5e-324, -5e-324, f64::NAN, f64::INFINITY];
+            ts.extend([f64::NEG_INFINITY, f64::MAX, -f64::MAX, -p, p * 3.0]);
+            for edge in [p, p * 2.0] {
+                let b = edge.to_bits();
+                for d in 0..4u64 {
+                    ts.push(f64::from_bits(b.wrapping_add(d)));
+                    ts.push(f64::from_bits(b.wrapping_sub(d)));
+                }
+            }
+            for k in 0..20_000u64 {
+                ts.push(k as f64 * 0.01);
+                ts.push(unit(next()) * p * 3.0);
+            }
+            for &t in &ts {
+                assert!(
+                    same(reduce_clock(t, p), libm::fmod(t, p)),
+                    "fmod({t:e}, {p:e})"
+                );
             }
         }
     }
