@@ -7,6 +7,7 @@ arguments, the binding fills a :class:`SimResult` (or raises
 
 from __future__ import annotations
 
+import math
 import numbers
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -204,8 +205,13 @@ def simulate(
     check_kinds(trajectory=trajectory, gains=law, robot=robot, plant=plant, gains_name="law")
     robot = Robot.turtlebot3_burger() if robot is None else robot
     duration, dt, steps = step_count(duration, dt)
-    q0 = finite_tuple("q0", q0, 3)
-    radians("q0[2] (heading)", q0[2])
+    # A tuple of three finite floats, the common case, without finite_tuple's
+    # general conversion (some µs, a fifth of a short run's call); anything
+    # else gets it, and its message.
+    if not (type(q0) is tuple and len(q0) == 3 and all(_finite_float(v) for v in q0)):
+        q0 = finite_tuple("q0", q0, 3)
+    if abs(q0[2]) > 2 * math.pi:
+        radians("q0[2] (heading)", q0[2])
     d = dtype_name(dtype)
     # The binding raises SimulationError (and sets a KeyboardInterrupt's
     # .result) itself, with the samples recorded before the stop.
