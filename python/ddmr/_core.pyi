@@ -53,6 +53,7 @@ __all__ = [
     "saturate",
     "simulate",
     "simulate_batch",
+    "simulate_starts",
     "tracking_error",
     "tracking_error_one",
     "trajectory_kinds",
@@ -235,6 +236,15 @@ class RunSpec:
 
 def simulate_batch(
     runs: list[RunSpec],
+    samples: int,
+    dt: float,
+    dtype: _DType,
+    settle_frac: float = 0.02,
+    settle_floor: float = 1e-9,
+) -> dict[str, Any]: ...
+def simulate_starts(
+    template: RunSpec,
+    starts: _Array,
     samples: int,
     dt: float,
     dtype: _DType,

@@ -132,12 +132,13 @@ fn groups(specs: &[&Spec], size: usize) -> Vec<std::ops::Range<usize>> {
 /// group's shared reference.
 fn build_run<'s, T: crate::sampled::Pick>(
     s: &Spec,
+    q0: &[f64; 3],
     shared: &'s SharedReference<T>,
     dt: f64,
 ) -> Result<ScoredRun<T, &'s SharedReference<T>>, ddmr_core::Error> {
     let robot = s.robot.cast::<T>()?;
     let ctl = Controller::with_period(robot, s.law.cast::<T>()?, shared, dt)?;
-    let q0 = Pose::new(T::of_f64(s.q0[0]), T::of_f64(s.q0[1]), T::of_f64(s.q0[2]));
+    let q0 = Pose::new(T::of_f64(q0[0]), T::of_f64(q0[1]), T::of_f64(q0[2]));
     let feedback = match s.encoders {
         Some(e) => Some(EncoderFeedback::new(e.encoder, e.seed, robot, q0)?),
         None => None,
@@ -149,9 +150,10 @@ fn build_run<'s, T: crate::sampled::Pick>(
 /// Simulates and scores the runs of one group in lockstep: at each sample
 /// the trajectory is sampled once (`sample_clock(k·dt)`, the bits each
 /// run's controller would compute) and every live run takes its step.
-/// Gives up early once `stop` is set.
+/// Gives up early once `stop` is set. Run `i` starts from `q0s[i]`.
 fn score_group<T: crate::sampled::Pick>(
     specs: &[&Spec],
+    q0s: &[[f64; 3]],
     samples: usize,
     dt: f64,
     band: Band,
@@ -167,9 +169,9 @@ fn score_group<T: crate::sampled::Pick>(
     let source = traj.source();
     let mut out: Vec<Result<Score, String>> = Vec::with_capacity(specs.len());
     let mut runs = Vec::with_capacity(specs.len());
-    for (s, sig) in specs.iter().zip(signals.iter_mut()) {
+    for ((s, q0), sig) in specs.iter().zip(q0s).zip(signals.iter_mut()) {
         sig.clear();
-        match build_run::<T>(s, &shared, dt) {
+        match build_run::<T>(s, q0, &shared, dt) {
             Ok(r) => {
                 runs.push(Some(r));
                 out.push(Ok(Score::default()));
@@ -211,9 +213,10 @@ fn score_group<T: crate::sampled::Pick>(
 /// takes fewer. The calling (main) thread only waits, and looks at pending
 /// signals while it does: Python runs signal handlers on its main thread
 /// alone, so the workers watch a flag that it sets when a handler raised,
-/// and that exception is returned.
+/// and that exception is returned. Run `i` is `specs[i]` from `q0s[i]`.
 fn score_all<T: crate::sampled::Pick>(
     specs: &[&Spec],
+    q0s: &[[f64; 3]],
     samples: usize,
     dt: f64,
     band: Band,
@@ -235,8 +238,8 @@ fn score_all<T: crate::sampled::Pick>(
                     loop {
                         let g = next.fetch_add(1, Ordering::Relaxed);
                         let Some(range) = parts.get(g) else { break };
-                        let part = &specs[range.clone()];
-                        let res = score_group::<T>(part, samples, dt, band, signals, stop);
+                        let (part, q0s) = (&specs[range.clone()], &q0s[range.clone()]);
+                        let res = score_group::<T>(part, q0s, samples, dt, band, signals, stop);
                         done.push((range.start, res));
                     }
                     main.unpark();
@@ -347,10 +350,24 @@ fn simulate_batch<'py>(
         held.push(spec);
     }
     let specs: Vec<&Spec> = held.iter().map(|b| &b.get().0).collect();
+    let q0s: Vec<[f64; 3]> = specs.iter().map(|s| s.q0).collect();
     let band = Band {
         frac: settle_frac,
         floor: settle_floor,
     };
+    score_dtype(py, &specs, &q0s, samples, dt, dtype, band)
+}
+
+/// Scores `specs[i]` from `q0s[i]` for every i in `dtype`, on all cores.
+fn score_dtype<'py>(
+    py: Python<'py>,
+    specs: &[&Spec],
+    q0s: &[[f64; 3]],
+    samples: usize,
+    dt: f64,
+    dtype: &str,
+    band: Band,
+) -> PyResult<Bound<'py, PyDict>> {
     let threads = std::thread::available_parallelism()
         .map_or(1, |n| n.get())
         .min(specs.len().max(1));
@@ -359,8 +376,8 @@ fn simulate_batch<'py>(
         .map(|_| (0..size).map(|_| Signals::try_new(samples)).collect())
         .collect::<PyResult<Vec<Vec<_>>>>()?;
     let scores = match dtype {
-        "float64" => py.detach(|| score_all::<f64>(&specs, samples, dt, band, scratch))?,
-        "float32" => py.detach(|| score_all::<f32>(&specs, samples, dt, band, scratch))?,
+        "float64" => py.detach(|| score_all::<f64>(specs, q0s, samples, dt, band, scratch))?,
+        "float32" => py.detach(|| score_all::<f32>(specs, q0s, samples, dt, band, scratch))?,
         other => {
             return Err(crate::errors::parameter(
                 format!("dtype must be 'float64' or 'float32', got {other:?}"),
@@ -372,6 +389,51 @@ fn simulate_batch<'py>(
         }
     };
     scores_dict(py, &scores)
+}
+
+/// `simulate_batch` of one run template from each row of `starts`, an
+/// (N, 3) float64 array of finite start poses: one call and one parallel
+/// region for the whole batch, the template converted once (the runs share
+/// it, and one reference sample a step in groups), no `RunSpec` a run.
+/// The template's own `q0` is not used.
+#[pyfunction]
+#[pyo3(signature = (template, starts, samples, dt, dtype, settle_frac=0.02, settle_floor=1e-9))]
+#[allow(clippy::too_many_arguments)]
+fn simulate_starts<'py>(
+    py: Python<'py>,
+    template: PyRef<'py, RunSpec>,
+    starts: &Bound<'py, PyAny>,
+    samples: usize,
+    dt: f64,
+    dtype: &str,
+    settle_frac: f64,
+    settle_floor: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let rows = read_rows::<f64, 3>(starts, "starts")?;
+    let mut q0s = Vec::with_capacity(rows.len());
+    for (i, r) in rows.iter().enumerate() {
+        if !r.iter().all(|x| x.is_finite()) {
+            return Err(crate::errors::parameter(
+                format!("starts[{i}] must be finite, got a NaN or infinite element"),
+                "starts",
+                "finite",
+                None,
+                Some(i),
+            ));
+        }
+        q0s.push([r[0], r[1], r[2]]);
+    }
+    if q0s.is_empty() {
+        return Err(pyo3::exceptions::PyValueError::new_err(
+            "starts must hold at least one row",
+        ));
+    }
+    let specs: Vec<&Spec> = vec![&template.0; q0s.len()];
+    let band = Band {
+        frac: settle_frac,
+        floor: settle_floor,
+    };
+    score_dtype(py, &specs, &q0s, samples, dt, dtype, band)
 }
 
 fn run_metrics_t<'py, T: Real + numpy::Element>(
@@ -439,6 +501,7 @@ fn run_metrics<'py>(
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_starts, m)?)?;
     m.add_function(wrap_pyfunction!(run_metrics, m)?)?;
     Ok(())
 }

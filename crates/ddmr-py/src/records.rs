@@ -101,7 +101,7 @@ impl<T: Real + Element> Columns<T> {
             q.truncate(3 * n);
             d.set_item("q", to_array2(py, q, 3)?)?;
         }
-        let mut cut = |mut v: Vec<T>, k: usize| {
+        let cut = |mut v: Vec<T>, k: usize| {
             v.truncate(k * n);
             v
         };

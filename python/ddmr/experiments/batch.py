@@ -16,7 +16,7 @@ from ddmr.experiments import extras
 from ddmr.metrics import METRIC_NAMES, Metrics, settle_band
 from ddmr.simulation import check_runs
 
-__all__ = ["Encoders", "Run", "run_batch"]
+__all__ = ["Encoders", "Run", "run_batch", "run_starts"]
 
 
 @dataclass(frozen=True)
@@ -122,6 +122,47 @@ def run_batch(
         cols = [p[name] for p in parts]
         out[name] = [e for c in cols for e in c] if name == "error" else np.concatenate(cols)
     return out
+
+
+def run_starts(
+    template: Run,
+    starts: object,
+    duration: float,
+    dt: float = _core.DEFAULT_TS,
+    dtype: object = np.float64,
+    settle_frac: float = 0.02,
+    settle_floor: float = 1e-9,
+) -> dict[str, Any]:
+    """:func:`run_batch` of one run ``template`` from each row of ``starts``.
+
+    ``starts`` is an ``(N, 3)`` array of finite start poses (x, y, θ); the
+    template's own ``q0`` is not used. The result is :func:`run_batch`'s for
+    ``[dataclasses.replace(template, q0=tuple(s)) for s in starts]``, bit for
+    bit, at a fraction of its per-run cost: the template is converted once,
+    no ``Run`` or ``RunSpec`` is made per start, and the whole batch is one
+    call into the core, one parallel region on all cores (no chunks, so no
+    progress bar). Raises ``ValueError`` naming ``starts`` for another shape,
+    no rows, or a NaN or infinite element.
+    """
+    check_runs([template])
+    try:
+        a = None if isinstance(starts, (str, bytes)) else np.asarray(starts, dtype=np.float64)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.ndim != 2 or a.shape[1] != 3 or a.shape[0] < 1:
+        got = f"shape {a.shape}" if a is not None else type(starts).__name__
+        raise ValueError(f"starts must be an (N, 3) array of numbers with N >= 1, got {got}")
+    bad = ~np.isfinite(a).all(axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"starts[{i}] must be finite, got {a[i].tolist()}")
+    duration, dt, steps = step_count(duration, dt)
+    settle_frac, settle_floor = settle_band(settle_frac, settle_floor)
+    d = dtype_name(dtype)
+    a = np.ascontiguousarray(a)
+    return dict(
+        _core.simulate_starts(template.spec(), a, steps + 1, dt, d, settle_frac, settle_floor)
+    )
 
 
 def row(table: dict[str, Any], i: int) -> Metrics:
