@@ -11,7 +11,7 @@
 use crate::errors::{overflow, parameter, parameter_obj};
 use pyo3::exceptions::{PyOverflowError, PyTypeError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBool, PyByteArray, PyBytes, PyString};
+use pyo3::types::{PyBool, PyByteArray, PyBytes, PyFloat, PyString, PyTuple};
 
 fn kind(obj: &Bound<'_, PyAny>) -> String {
     obj.get_type()
@@ -67,6 +67,28 @@ pub fn finite(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<f64> {
 /// `N` finite real numbers from a sequence (a tuple, list or array; not a
 /// string).
 pub fn finite_n<const N: usize>(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<[f64; N]> {
+    // The common case, a tuple of N finite Python floats (a pose a loop
+    // passes every step), read without the general path's list of items and
+    // per-item type checks; anything else, non-finite values included, takes
+    // the general path and its message.
+    if let Ok(t) = obj.cast_exact::<PyTuple>() {
+        if t.len() == N {
+            let mut out = [0.0; N];
+            let mut ok = true;
+            for (o, item) in out.iter_mut().zip(t.iter()) {
+                match item.cast_exact::<PyFloat>() {
+                    Ok(f) if f.value().is_finite() => *o = f.value(),
+                    _ => {
+                        ok = false;
+                        break;
+                    }
+                }
+            }
+            if ok {
+                return Ok(out);
+            }
+        }
+    }
     let refused = || {
         let allowed = format!("a sequence of {N} finite numbers");
         parameter_obj(
