@@ -1,9 +1,14 @@
 #!/usr/bin/env bash
-# Instructions per step of ddmr-core on this CPU, counted by callgrind
-# (repeatable, unlike time): the difference between 2000 and 1000 steps,
-# over 1000 (and over the group's 16 runs for a batch run-step).
-#   step_cost:  one control step + RK4 plant step (ddmr.simulate's loop)
-#   batch_cost: one run-step of a batch group (run_batch's loop, scored)
+# Instructions per step, counted by callgrind (repeatable, unlike time).
+#   step_cost:  one control step + RK4 plant step of the core (ddmr.simulate's
+#               loop): the difference between 2000 and 1000 steps, over 1000
+#   batch_cost: one run-step of a batch group (run_batch's loop, scored),
+#               over the group's 16 runs too
+#   --python [ddmr numba jax]: also the whole ddmr.simulate call from Python,
+#               and the Numba and JAX loops of benches/peers.py (needs the
+#               bench extra), or only those named: 10 calls of 6 000 steps
+#               (peers.py's loop) less 10 calls of 3 000, over 30 000, so
+#               that start-up, imports and JIT compilation cancel
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p ddmr-core --example step_cost --example batch_cost
@@ -21,3 +26,14 @@ for t in f64 f32; do
   b=$(count target/release/examples/batch_cost "$t" 2000)
   echo "$t: $(( (b - a) / 16000 )) instructions per batch run-step"
 done
+if [ "${1:-}" = --python ]; then
+  shift
+  py="${PYTHON:-.venv/bin/python}"
+  whos=("$@")
+  [ ${#whos[@]} -gt 0 ] || whos=(ddmr numba jax)
+  for who in "${whos[@]}"; do
+    a=$(count "$py" benches/peers.py --once "$who" --steps 3000 --calls 10)
+    b=$(count "$py" benches/peers.py --once "$who" --steps 6000 --calls 10)
+    echo "$who (Python call): $(( (b - a) / 30000 )) instructions per step"
+  done
+fi
