@@ -162,7 +162,7 @@ impl<T: Pick> Parts<T> {
 /// A batch's columns and its last command.
 type Stepped<T> = (Columns<T>, Option<Command<T>>);
 
-fn step_rows<T: Real + numpy::Element + crate::guard::Zeroed, R: Reference<T>>(
+fn step_rows<T: Real + numpy::Element, R: Reference<T>>(
     ctl: &CoreController<T, R>,
     q: &[[f64; 3]],
     t: &[f64],

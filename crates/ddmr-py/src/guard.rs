@@ -28,48 +28,6 @@ pub fn try_vec<T>(n: usize, what: &str) -> PyResult<Vec<T>> {
     Ok(v)
 }
 
-/// Types whose all-zero bit pattern is a valid value (0.0, false), so that
-/// memory from the allocator's zeroed pages is a vector of them.
-///
-/// # Safety
-/// Only for types where every byte being 0 is a valid value.
-pub unsafe trait Zeroed: Copy {}
-// SAFETY: +0.0 is all zero bits; `false` is the byte 0.
-unsafe impl Zeroed for f64 {}
-// SAFETY: as for f64.
-unsafe impl Zeroed for f32 {}
-// SAFETY: as for f64.
-unsafe impl Zeroed for bool {}
-
-/// A vector of `n` zeros, or `MemoryError`.
-///
-/// Why not `try_vec` and `resize`: that writes every byte once before the
-/// loop writes it again (a `memset` of the whole result, a sixth of a
-/// `ddmr.simulate` step's instructions); the allocator's zeroed memory
-/// (`calloc`, fresh pages for a large result) costs nothing until touched.
-pub fn try_zeros<T: Zeroed>(n: usize, what: &str) -> PyResult<Vec<T>> {
-    let refused = || {
-        PyMemoryError::new_err(format!(
-            "cannot allocate {what}: {n} elements of {} bytes",
-            core::mem::size_of::<T>()
-        ))
-    };
-    if n == 0 || core::mem::size_of::<T>() == 0 {
-        return Ok(Vec::new());
-    }
-    let layout = std::alloc::Layout::array::<T>(n).map_err(|_| refused())?;
-    // SAFETY: `layout` has a non-zero size (n > 0, T not zero-sized).
-    let ptr = unsafe { std::alloc::alloc_zeroed(layout) }.cast::<T>();
-    if ptr.is_null() {
-        return Err(refused());
-    }
-    // SAFETY: `ptr` was allocated by the global allocator with T's alignment
-    // and room for exactly `n` T (the layout a Vec<T> of capacity n has),
-    // and its n elements are initialised: all-zero bytes are a valid T
-    // (`Zeroed`).
-    Ok(unsafe { Vec::from_raw_parts(ptr, n, n) })
-}
-
 /// `n·k` elements, or `MemoryError` if the count itself overflows.
 pub fn count(n: usize, k: usize, what: &str) -> PyResult<usize> {
     n.checked_mul(k)

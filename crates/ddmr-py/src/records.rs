@@ -3,7 +3,7 @@
 //! two dicts have the same keys, order and dtypes by construction.
 
 use crate::arrays::to_array2;
-use crate::guard::{count, try_zeros, Zeroed};
+use crate::guard::{count, try_vec};
 use ddmr_core::{BodySpeed, Command, Pose, Real};
 use numpy::{Element, PyArray1};
 use pyo3::prelude::*;
@@ -32,9 +32,11 @@ pub struct Columns<T> {
     saturated: Vec<bool>,
 }
 
-/// `n` zeros, or `MemoryError`: see [`crate::guard::try_zeros`].
-fn zeros<T: Zeroed>(n: usize, what: &str) -> PyResult<Vec<T>> {
-    try_zeros(n, what)
+/// `n` zeros, or `MemoryError`.
+fn zeros<T: Clone>(n: usize, zero: T, what: &str) -> PyResult<Vec<T>> {
+    let mut v = try_vec(n, what)?;
+    v.resize(n, zero);
+    Ok(v)
 }
 
 /// Row `k` of a flat column of rows of `N`.
@@ -43,26 +45,27 @@ fn put<T: Copy, const N: usize>(col: &mut [T], k: usize, row: &[T]) {
     col[k * N..k * N + N].copy_from_slice(&row[..N]);
 }
 
-impl<T: Real + Element + Zeroed> Columns<T> {
+impl<T: Real + Element> Columns<T> {
     /// Room for `n` samples (with the pose column if `with_pose`), or
     /// `MemoryError`: `n` is the user's duration/dt.
     pub fn try_with_capacity(n: usize, with_pose: bool) -> PyResult<Self> {
         let (n2, n3) = (count(n, 2, "samples")?, count(n, 3, "samples")?);
+        let z = T::ZERO;
         Ok(Self {
             len: 0,
-            t: zeros(n, "t")?,
+            t: zeros(n, z, "t")?,
             q: if with_pose {
-                Some(zeros(n3, "q")?)
+                Some(zeros(n3, z, "q")?)
             } else {
                 None
             },
-            q_ref: zeros(n3, "q_ref")?,
-            u_ref: zeros(n2, "u_ref")?,
-            e: zeros(n3, "e")?,
-            u_cmd: zeros(n2, "u_cmd")?,
-            wheel: zeros(n2, "wheel")?,
-            u: zeros(n2, "u")?,
-            saturated: zeros(n, "saturated")?,
+            q_ref: zeros(n3, z, "q_ref")?,
+            u_ref: zeros(n2, z, "u_ref")?,
+            e: zeros(n3, z, "e")?,
+            u_cmd: zeros(n2, z, "u_cmd")?,
+            wheel: zeros(n2, z, "wheel")?,
+            u: zeros(n2, z, "u")?,
+            saturated: zeros(n, false, "saturated")?,
         })
     }
 

@@ -64,7 +64,7 @@ impl Samples {
 }
 
 /// The columns of one scalar type.
-pub trait Pick: Real + crate::guard::Zeroed {
+pub trait Pick: Real {
     fn pick(s: &Samples) -> &Columns<Self>;
 }
 impl Pick for f64 {

@@ -23,7 +23,7 @@ enum Stop {
 
 /// Runs up to `samples` steps into columns with room for them; on a core
 /// error or a signal keeps what was recorded and says why it stopped.
-fn run<T: Real + Element + crate::guard::Zeroed, R: ddmr_core::reference::Reference<T>>(
+fn run<T: Real + Element, R: ddmr_core::reference::Reference<T>>(
     b: &mut Columns<T>,
     mut sim: Simulation<T, R>,
     samples: usize,
