@@ -6,9 +6,10 @@
 #               over the group's 16 runs too
 #   --python [ddmr numba jax]: also the whole ddmr.simulate call from Python,
 #               and the Numba and JAX loops of benches/peers.py (needs the
-#               bench extra), or only those named: 10 calls of 6 000 steps
-#               (peers.py's loop) less 10 calls of 3 000, over 30 000, so
-#               that start-up, imports and JIT compilation cancel
+#               bench extra), or only those named: 20 calls of peers.py's
+#               6 000-step loop less 10 calls, over 60 010 steps, so that
+#               start-up, imports and JIT compilation cancel (each call's
+#               fixed cost stays in, a 6000th of it a step)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p ddmr-core --example step_cost --example batch_cost
@@ -32,8 +33,8 @@ if [ "${1:-}" = --python ]; then
   whos=("$@")
   [ ${#whos[@]} -gt 0 ] || whos=(ddmr numba jax)
   for who in "${whos[@]}"; do
-    a=$(count "$py" benches/peers.py --once "$who" --steps 3000 --calls 10)
-    b=$(count "$py" benches/peers.py --once "$who" --steps 6000 --calls 10)
-    echo "$who (Python call): $(( (b - a) / 30000 )) instructions per step"
+    a=$(count "$py" benches/peers.py --once "$who" --steps 6000 --calls 10)
+    b=$(count "$py" benches/peers.py --once "$who" --steps 6000 --calls 20)
+    echo "$who (Python call): $(( (b - a) / 60010 )) instructions per step"
   done
 fi

@@ -12,13 +12,19 @@ use pyo3::types::PyDict;
 /// Flat, row-major columns in the run's scalar type; the binding owns the
 /// memory so that the core never allocates.
 ///
-/// Sized for every sample up front and written by index: a `Vec::push` per
-/// column and sample checked the capacity and moved a length nine times a
-/// step; here one counter moves, and [`Columns::into_dict`] cuts the columns
-/// to the samples written (a run that stopped early).
+/// Reserved for every sample up front and written by index into the
+/// reserved room: a `Vec::push` per column and sample checked the capacity
+/// and moved a length nine times a step, and zeroing the columns first
+/// (`resize`, `calloc`) wrote the whole result once more than the loop does
+/// (a `memset` of a sixth of a step's instructions). Here one counter moves,
+/// and [`Columns::into_dict`] gives each column the length of the samples
+/// written (fewer if a run stopped early).
 pub struct Columns<T> {
-    /// Samples written so far.
+    /// Samples written so far: rows `0..len` of every column are written,
+    /// nothing beyond.
     len: usize,
+    /// The samples the columns have room for.
+    cap: usize,
     t: Vec<T>,
     /// The true pose, for a simulated run; `None` where the caller gave the
     /// poses (step_many), which are not repeated back.
@@ -32,17 +38,29 @@ pub struct Columns<T> {
     saturated: Vec<bool>,
 }
 
-/// `n` zeros, or `MemoryError`.
-fn zeros<T: Clone>(n: usize, zero: T, what: &str) -> PyResult<Vec<T>> {
-    let mut v = try_vec(n, what)?;
-    v.resize(n, zero);
-    Ok(v)
+/// Writes row `k` of a flat column of rows of `N` into its reserved room
+/// (the vector's length stays 0 until [`filled`]).
+///
+/// # Safety
+/// `col` must have capacity for at least `(k + 1)·N` elements.
+#[inline(always)]
+unsafe fn put<T: Copy, const N: usize>(col: &mut Vec<T>, k: usize, row: &[T; N]) {
+    let p = col.as_mut_ptr();
+    for (i, &v) in row.iter().enumerate() {
+        // SAFETY: k·N + i < (k + 1)·N <= capacity (the caller's promise).
+        unsafe { p.add(k * N + i).write(v) };
+    }
 }
 
-/// Row `k` of a flat column of rows of `N`.
-#[inline]
-fn put<T: Copy, const N: usize>(col: &mut [T], k: usize, row: &[T]) {
-    col[k * N..k * N + N].copy_from_slice(&row[..N]);
+/// The column with its first `n` rows of `N`, which `put` wrote.
+fn filled<T: Copy, const N: usize>(mut col: Vec<T>, n: usize) -> Vec<T> {
+    assert!(n * N <= col.capacity());
+    // SAFETY: `Columns::push` wrote elements 0..n·N of this column (every
+    // row k < n, all N of its elements, through `put`) within the reserved
+    // capacity checked above; the vector's length was 0 until here, and a
+    // `T: Copy` needs no drop.
+    unsafe { col.set_len(n * N) };
+    col
 }
 
 impl<T: Real + Element> Columns<T> {
@@ -50,22 +68,22 @@ impl<T: Real + Element> Columns<T> {
     /// `MemoryError`: `n` is the user's duration/dt.
     pub fn try_with_capacity(n: usize, with_pose: bool) -> PyResult<Self> {
         let (n2, n3) = (count(n, 2, "samples")?, count(n, 3, "samples")?);
-        let z = T::ZERO;
         Ok(Self {
             len: 0,
-            t: zeros(n, z, "t")?,
+            cap: n,
+            t: try_vec(n, "t")?,
             q: if with_pose {
-                Some(zeros(n3, z, "q")?)
+                Some(try_vec(n3, "q")?)
             } else {
                 None
             },
-            q_ref: zeros(n3, z, "q_ref")?,
-            u_ref: zeros(n2, z, "u_ref")?,
-            e: zeros(n3, z, "e")?,
-            u_cmd: zeros(n2, z, "u_cmd")?,
-            wheel: zeros(n2, z, "wheel")?,
-            u: zeros(n2, z, "u")?,
-            saturated: zeros(n, false, "saturated")?,
+            q_ref: try_vec(n3, "q_ref")?,
+            u_ref: try_vec(n2, "u_ref")?,
+            e: try_vec(n3, "e")?,
+            u_cmd: try_vec(n2, "u_cmd")?,
+            wheel: try_vec(n2, "wheel")?,
+            u: try_vec(n2, "u")?,
+            saturated: try_vec(n, "saturated")?,
         })
     }
 
@@ -75,43 +93,43 @@ impl<T: Real + Element> Columns<T> {
     #[inline]
     pub fn push(&mut self, t: T, q: &Pose<T>, c: &Command<T>, u: &BodySpeed<T>) {
         let k = self.len;
-        self.t[k] = t;
-        if let Some(col) = self.q.as_mut() {
-            put::<T, 3>(col, k, q.as_slice());
+        assert!(k < self.cap, "more samples than the columns were made for");
+        let r = &c.reference;
+        // SAFETY: every column was reserved for `cap` rows of its width
+        // (`try_with_capacity`), and k < cap.
+        unsafe {
+            put(&mut self.t, k, &[t]);
+            if let Some(col) = self.q.as_mut() {
+                put(col, k, &[q[0], q[1], q[2]]);
+            }
+            put(&mut self.q_ref, k, &[r.pose[0], r.pose[1], r.pose[2]]);
+            put(&mut self.u_ref, k, &[r.v, r.w]);
+            put(&mut self.e, k, &[c.error[0], c.error[1], c.error[2]]);
+            put(&mut self.u_cmd, k, &[c.demand[0], c.demand[1]]);
+            put(&mut self.wheel, k, &[c.wheels[0], c.wheels[1]]);
+            put(&mut self.u, k, &[u[0], u[1]]);
+            put(&mut self.saturated, k, &[c.saturated]);
         }
-        put::<T, 3>(&mut self.q_ref, k, c.reference.pose.as_slice());
-        put::<T, 2>(&mut self.u_ref, k, &[c.reference.v, c.reference.w]);
-        put::<T, 3>(&mut self.e, k, c.error.as_slice());
-        put::<T, 2>(&mut self.u_cmd, k, c.demand.as_slice());
-        put::<T, 2>(&mut self.wheel, k, c.wheels.as_slice());
-        put::<T, 2>(&mut self.u, k, u.as_slice());
-        self.saturated[k] = c.saturated;
         self.len = k + 1;
     }
 
     /// The columns as a dict of NumPy arrays named as `ddmr.SimResult`'s
     /// fields (no copy: the arrays take the buffers).
-    pub fn into_dict(mut self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    pub fn into_dict(self, py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
         let n = self.len;
         let d = PyDict::new(py);
-        self.t.truncate(n);
-        self.saturated.truncate(n);
-        d.set_item("t", PyArray1::from_vec(py, self.t))?;
-        if let Some(mut q) = self.q {
-            q.truncate(3 * n);
-            d.set_item("q", to_array2(py, q, 3)?)?;
+        d.set_item("t", PyArray1::from_vec(py, filled::<T, 1>(self.t, n)))?;
+        if let Some(q) = self.q {
+            d.set_item("q", to_array2(py, filled::<T, 3>(q, n), 3)?)?;
         }
-        let cut = |mut v: Vec<T>, k: usize| {
-            v.truncate(k * n);
-            v
-        };
-        d.set_item("q_ref", to_array2(py, cut(self.q_ref, 3), 3)?)?;
-        d.set_item("u_ref", to_array2(py, cut(self.u_ref, 2), 2)?)?;
-        d.set_item("e", to_array2(py, cut(self.e, 3), 3)?)?;
-        d.set_item("u_cmd", to_array2(py, cut(self.u_cmd, 2), 2)?)?;
-        d.set_item("wheel", to_array2(py, cut(self.wheel, 2), 2)?)?;
-        d.set_item("u", to_array2(py, cut(self.u, 2), 2)?)?;
-        d.set_item("saturated", PyArray1::from_vec(py, self.saturated))?;
+        d.set_item("q_ref", to_array2(py, filled::<T, 3>(self.q_ref, n), 3)?)?;
+        d.set_item("u_ref", to_array2(py, filled::<T, 2>(self.u_ref, n), 2)?)?;
+        d.set_item("e", to_array2(py, filled::<T, 3>(self.e, n), 3)?)?;
+        d.set_item("u_cmd", to_array2(py, filled::<T, 2>(self.u_cmd, n), 2)?)?;
+        d.set_item("wheel", to_array2(py, filled::<T, 2>(self.wheel, n), 2)?)?;
+        d.set_item("u", to_array2(py, filled::<T, 2>(self.u, n), 2)?)?;
+        let sat = filled::<bool, 1>(self.saturated, n);
+        d.set_item("saturated", PyArray1::from_vec(py, sat))?;
         Ok(d)
     }
 }
