@@ -107,7 +107,7 @@ impl<T: Real> Gains<T> {
     /// Operation order (mirrored by the reference): 2ζω_n = (2·ζ)·ω_n;
     /// pole placement k2 = (ω_n·ω_n − ω_r·ω_r)/max(|v_r|, v_min);
     /// scheduled ω_n = sqrt(ω_r·ω_r + g·(v_r·v_r)), k2 = g·|v_r|.
-    #[inline]
+    #[inline(always)]
     pub fn at(&self, v_r: T, w_r: T) -> GainSet<T> {
         match *self {
             Gains::Explicit(k) => k,

@@ -145,7 +145,7 @@ impl<T: Real> Law<T> {
 
     /// The body-speed command (before saturation) for tracking error `e`
     /// against a reference moving at (v_r, ω_r).
-    #[inline]
+    #[inline(always)]
     pub fn command(&self, e: &TrackingError<T>, v_r: T, w_r: T) -> BodySpeed<T> {
         match self {
             Law::Linear(g) => linear_feedback(e, v_r, w_r, &g.at(v_r, w_r)),
