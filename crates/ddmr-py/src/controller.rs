@@ -150,6 +150,11 @@ struct Parts<T> {
     trajectory: Prepared<T>,
     /// The period exactly as given: the clock k·dt is counted in `f64`.
     period: f64,
+    /// For an analytic trajectory (nothing to borrow), the controller built
+    /// once: assembling one copies the law (some kB with the LTV law's
+    /// table), which was most of a `step` call's cost. The same core
+    /// controller as [`Parts::controller`]'s, so the same bits.
+    ready: Option<CoreController<T, ddmr_core::Trajectory<T>>>,
 }
 
 impl<T: Pick> Parts<T> {
@@ -249,13 +254,18 @@ fn build<T: Pick>(
     traj: &Trajectory,
     dt: f64,
 ) -> PyResult<Parts<T>> {
-    let parts = Parts {
+    let mut parts = Parts {
         robot: robot.0.cast::<T>().py()?,
         law: law.cast::<T>().py()?,
         trajectory: traj.0.prepare::<T>()?,
         period: dt,
+        ready: None,
     };
     parts.controller()?; // validates dt in the run's type
+    if let Prepared::Analytic(a) = &parts.trajectory {
+        parts.ready =
+            Some(CoreController::with_period(parts.robot, parts.law, *a, parts.period).py()?);
+    }
     Ok(parts)
 }
 
@@ -267,13 +277,23 @@ impl Controller {
             t: Option<f64>,
             k: u64,
         ) -> PyResult<ControlStep> {
-            let c = parts.controller()?;
             let q = Pose::new(T::of_f64(pose.0), T::of_f64(pose.1), T::of_f64(pose.2));
+            match &parts.ready {
+                Some(c) => one(c, &q, t, k),
+                None => one(&parts.controller()?, &q, t, k),
+            }
+        }
+        fn one<T: Pick, R: Reference<T>>(
+            c: &CoreController<T, R>,
+            q: &Pose<T>,
+            t: Option<f64>,
+            k: u64,
+        ) -> PyResult<ControlStep> {
             // Its own clock is the core's step_at: the reference at the f64
             // clock k·dt, as ddmr.simulate and a firmware sample it.
             let (t, cmd) = match t {
-                Some(t) => (T::of_f64(t), c.step_clock(&q, t).py()?),
-                None => (c.time_of(k), c.step_at(&q, k).py()?),
+                Some(t) => (T::of_f64(t), c.step_clock(q, t).py()?),
+                None => (c.time_of(k), c.step_at(q, k).py()?),
             };
             Ok(record(c.robot(), t, &cmd))
         }
