@@ -370,6 +370,56 @@ mod tests {
         }
     }
 
+    /// `Simulation::step` (sin/cos θ computed once, shared by the tracking
+    /// error and RK4's k1) gives the bits of `step_measured` with the true
+    /// pose (each computes its own), record for record, in f64 and f32.
+    #[test]
+    fn step_with_the_shared_heading_is_step_measured_bit_for_bit() {
+        use crate::{Controller, Gains, Law, Robot};
+        fn run<T: Real>() {
+            let c = T::of_f64;
+            let laws: [Law<T>; 3] = [
+                Gains::scheduled(c(0.9), c(85.0)).unwrap().into(),
+                Law::kanayama(c(2.0), c(30.0), c(5.0)).unwrap(),
+                Law::ramsete(c(2.0), c(0.7)).unwrap(),
+            ];
+            let trajs = [
+                Trajectory::klancar_figure_eight(),
+                Trajectory::circle(c(0.5), c(0.15), c(0.2), c(-0.1), c(0.3), true).unwrap(),
+            ];
+            for law in laws {
+                for traj in trajs {
+                    let ctl = Controller::new(Robot::turtlebot3_burger(), law, traj, c(0.01));
+                    let q0 = Pose::new(c(1.3), c(0.6), c(-2.5));
+                    let mut a = Simulation::new(ctl.unwrap(), q0).unwrap();
+                    let mut b = a;
+                    // 10 000 steps: past two cycles of the figure-eight's clock.
+                    for _ in 0..10_000 {
+                        let ra = a.step().unwrap();
+                        let q = b.pose();
+                        let rb = b.step_measured(&q).unwrap();
+                        let bits = |r: &StepRecord<T>| {
+                            let c = &r.command;
+                            let mut v = std::vec![r.t];
+                            v.extend(r.q.iter().chain(c.reference.pose.iter()));
+                            v.extend([c.reference.v, c.reference.w]);
+                            v.extend(c.error.iter().chain(c.demand.iter()));
+                            v.extend(c.wheels.iter().chain(r.u.iter()));
+                            v.iter()
+                                .map(|x| x.widen().to_bits())
+                                .collect::<std::vec::Vec<_>>()
+                        };
+                        assert_eq!(bits(&ra), bits(&rb));
+                        assert_eq!(ra.command.saturated, rb.command.saturated);
+                    }
+                    assert_eq!(a.pose()[2].widen().to_bits(), b.pose()[2].widen().to_bits());
+                }
+            }
+        }
+        run::<f64>();
+        run::<f32>();
+    }
+
     #[test]
     fn unicycle_rk4_keeps_non_finite_inputs_as_the_generic_rk4() {
         for (v, w) in [(f64::NAN, 1.0), (1.0, f64::INFINITY), (f64::INFINITY, 0.0)] {
