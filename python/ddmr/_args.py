@@ -65,6 +65,10 @@ def dtype_name(dtype: object) -> DTypeName:
 def real(name: str, value: object) -> float:
     """``value`` as a float: an int or float (Python or NumPy), not a bool,
     string or None; may be NaN or infinite (see :func:`finite`)."""
+    if type(value) is float:
+        # The common case, without the ABC check below (a microsecond a
+        # call: every entry point's duration, dt and gains come through here).
+        return value
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
     try:
