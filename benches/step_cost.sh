@@ -4,12 +4,18 @@
 #               loop): the difference between 2000 and 1000 steps, over 1000
 #   batch_cost: one run-step of a batch group (run_batch's loop, scored),
 #               over the group's 16 runs too
-#   --python [ddmr numba jax]: also the whole ddmr.simulate call from Python,
-#               and the Numba and JAX loops of benches/peers.py (needs the
-#               bench extra), or only those named: 20 calls of peers.py's
-#               6 000-step loop less 10 calls, over 60 010 steps, so that
-#               start-up, imports and JIT compilation cancel (each call's
-#               fixed cost stays in, a 6000th of it a step)
+#   --python [ddmr numba jax step fixed]: also, from Python, the whole
+#               ddmr.simulate call and the Numba and JAX loops of
+#               benches/peers.py (needs the bench extra), per step of its
+#               6 000-step call: 50 calls less 10, over 40·6001 steps, so
+#               that start-up, imports and JIT compilation cancel (each
+#               call's fixed cost stays in, a 6001st of it a step); and
+#               `step`, one Controller.step call with a tuple pose (10 loops
+#               of 10 000 calls less 10 of 1 000); and `fixed`, a one-step
+#               ddmr.simulate call (5 000 calls less 1 000), its fixed
+#               cost. PYTHONHASHSEED=0 keeps
+#               start-up alike between two runs (to a few million
+#               instructions: ±20 a step here).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p ddmr-core --example step_cost --example batch_cost
@@ -30,11 +36,24 @@ done
 if [ "${1:-}" = --python ]; then
   shift
   py="${PYTHON:-.venv/bin/python}"
+  export PYTHONHASHSEED=0
   whos=("$@")
-  [ ${#whos[@]} -gt 0 ] || whos=(ddmr numba jax)
+  [ ${#whos[@]} -gt 0 ] || whos=(ddmr numba jax step fixed)
   for who in "${whos[@]}"; do
+    if [ "$who" = step ]; then
+      a=$(count "$py" benches/peers.py --once step --steps 1000 --calls 10)
+      b=$(count "$py" benches/peers.py --once step --steps 10000 --calls 10)
+      echo "Controller.step (Python call): $(( (b - a) / 90000 )) instructions per call"
+      continue
+    fi
+    if [ "$who" = fixed ]; then
+      a=$(count "$py" benches/peers.py --once ddmr --steps 1 --calls 1000)
+      b=$(count "$py" benches/peers.py --once ddmr --steps 1 --calls 5000)
+      echo "ddmr.simulate, one step (Python call): $(( (b - a) / 4000 )) instructions per call"
+      continue
+    fi
     a=$(count "$py" benches/peers.py --once "$who" --steps 6000 --calls 10)
-    b=$(count "$py" benches/peers.py --once "$who" --steps 6000 --calls 20)
-    echo "$who (Python call): $(( (b - a) / 60010 )) instructions per step"
+    b=$(count "$py" benches/peers.py --once "$who" --steps 6000 --calls 50)
+    echo "$who (Python call): $(( (b - a) / 240040 )) instructions per step"
   done
 fi
