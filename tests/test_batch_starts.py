@@ -49,7 +49,7 @@ def test_run_starts_is_run_batch_bit_for_bit(name, dtype):
     runs = [dataclasses.replace(template, q0=tuple(float(x) for x in s)) for s in starts]
     want = run_batch(runs, DURATION, dtype=dtype, chunk=20)
     got = run_starts(template, starts, DURATION, dtype=dtype)
-    assert set(got) == set(want)
+    assert list(got) == list(want)
     for field in METRIC_NAMES:
         a, b = np.asarray(got[field]), np.asarray(want[field])
         assert a.dtype == b.dtype and a.shape == b.shape, field

@@ -24,6 +24,7 @@ from ddmr import Gains, Robot, trajectories
 from ddmr.cli import main
 from ddmr.experiments import montecarlo as mc
 from ddmr.experiments.batch import Encoders, Run, row, run_batch
+from ddmr.metrics import METRIC_NAMES
 
 ROBOT = Robot(0.033, 0.080)
 CIRCLE = trajectories.circle(1.0, 0.2)
@@ -337,3 +338,37 @@ def test_the_benchmark_still_runs_and_finds_dask_and_local_identical(tmp_path):
     assert r.returncode == 0, r.stdout + r.stderr
     assert "first 90 runs of the Dask sweep vs a local sweep of 90: 27/27 columns equal" in r.stdout
     assert "all 300 runs, Dask vs this process: 27/27 columns equal" in r.stdout
+
+
+@pytest.mark.parametrize(
+    "spreads",
+    [mc.Spreads(), mc.Spreads(offset_position=0.1, offset_heading=0.3)],
+    ids=["nominal", "start offsets"],
+)
+def test_start_only_sweeps_through_run_starts_are_run_batch_bit_for_bit(spreads):
+    """Where only the start pose is drawn, ``score`` goes through ``run_starts``,
+    one call a gain point; its table is ``run_batch``'s over ``build_runs``,
+    column for column, bit for bit (rows not starting at a draw's first gain
+    point included)."""
+    sw = _sweep(7, spreads=spreads)
+    start, stop = 2, 7 * len(GAINS) - 1
+    got = mc.score(sw, start, stop)
+    g = len(GAINS)
+    first, last = start // g, (stop - 1) // g + 1
+    d = mc.draw(sw.seed, first, last, sw.spreads)
+    assert mc.score_starts(sw, d, first, start, stop) is not None
+    want = run_batch(mc.build_runs(sw, d, first, start, stop), sw.duration, sw.dt)
+    for name in (*METRIC_NAMES, "error"):
+        a, b = got[name], want[name]
+        if name == "error":
+            assert list(a) == list(b)
+        else:
+            assert a.dtype == b.dtype and a.shape == b.shape, name
+            assert a.tobytes() == b.tobytes(), name
+
+
+def test_sweeps_that_draw_the_plant_or_encoders_do_not_take_run_starts():
+    for spreads in (mc.Spreads(radius_error=0.01), mc.Spreads(encoder_cpr=4096.0)):
+        sw = _sweep(2, spreads=spreads)
+        d = mc.draw(sw.seed, 0, 2, sw.spreads)
+        assert mc.score_starts(sw, d, 0, 0, 2 * len(GAINS)) is None

@@ -160,9 +160,9 @@ def run_starts(
     settle_frac, settle_floor = settle_band(settle_frac, settle_floor)
     d = dtype_name(dtype)
     a = np.ascontiguousarray(a)
-    return dict(
-        _core.simulate_starts(template.spec(), a, steps + 1, dt, d, settle_frac, settle_floor)
-    )
+    t = _core.simulate_starts(template.spec(), a, steps + 1, dt, d, settle_frac, settle_floor)
+    # run_batch's columns in run_batch's order (a CSV of either reads alike).
+    return {name: t[name] for name in (*METRIC_NAMES, "error")}
 
 
 def row(table: dict[str, Any], i: int) -> Metrics:

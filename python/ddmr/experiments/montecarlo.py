@@ -35,7 +35,7 @@ from ddmr import _core
 from ddmr._args import real
 from ddmr._core import Gains, Robot, Trajectory
 from ddmr.experiments import extras
-from ddmr.experiments.batch import Encoders, Run, run_batch
+from ddmr.experiments.batch import Encoders, Run, run_batch, run_starts
 
 __all__ = [
     "MAX_RUNS",
@@ -232,6 +232,48 @@ def build_runs(
     return out
 
 
+def score_starts(
+    sw: Sweep, d: dict[str, np.ndarray], first_draw: int, start: int, stop: int
+) -> dict[str, Any] | None:
+    """:func:`run_batch` of :func:`build_runs`'s runs through :func:`run_starts`,
+    one call a gain point, where only the start pose is drawn; else None.
+
+    With no radius, separation or encoder spread every run of a gain point
+    is the nominal robot and plant (a scale of exactly 1.0) from its own
+    start, which is what ``run_starts`` takes: one template and an array of
+    starts instead of a ``Run`` a draw. The starts are the same IEEE sums as
+    :func:`build_runs`', so the table has its bits.
+    """
+    s = sw.spreads
+    if s.radius_error != 0.0 or s.separation_error != 0.0 or s.encoder_cpr is not None:
+        return None
+    g_count = len(sw.gains)
+    j = np.arange(start, stop)
+    k, g = j // g_count - first_draw, j % g_count
+    x0, y0, th0 = sw.q0
+    starts = np.column_stack((x0 + d["dx0"][k], y0 + d["dy0"][k], th0 + d["dtheta0"][k]))
+    r = sw.robot
+    plant = Robot(r.wheel_radius * 1.0, r.half_track * 1.0, r.max_wheel_speed)
+    out: dict[str, Any] = {}
+    errors: list[str | None] = [None] * len(j)
+    for gi in range(g_count):
+        rows = np.flatnonzero(g == gi)
+        if rows.size == 0:
+            continue
+        template = Run(sw.trajectory, sw.gains[gi], r, sw.q0, plant)
+        part = run_starts(template, starts[rows], sw.duration, sw.dt)
+        for name, col in part.items():
+            if name == "error":
+                for i, e in zip(rows, col):
+                    errors[i] = e
+                continue
+            if name not in out:
+                out[name] = np.empty((len(j), *col.shape[1:]), dtype=col.dtype)
+            out[name][rows] = col
+    out["error"] = errors
+    return out
+
+
 def score(sw: Sweep, start: int, stop: int) -> dict[str, Any]:
     """Runs ``start .. stop-1`` of ``sw``, drawn from the seed and scored in one batch.
 
@@ -242,8 +284,10 @@ def score(sw: Sweep, start: int, stop: int) -> dict[str, Any]:
     g_count = len(sw.gains)
     first, last = start // g_count, (stop - 1) // g_count + 1
     d = draw(sw.seed, first, last, sw.spreads)
-    runs = build_runs(sw, d, first, start, stop)
-    table = run_batch(runs, sw.duration, sw.dt, chunk=len(runs))
+    table = score_starts(sw, d, first, start, stop)
+    if table is None:
+        runs = build_runs(sw, d, first, start, stop)
+        table = run_batch(runs, sw.duration, sw.dt, chunk=len(runs))
     j = np.arange(start, stop)
     out: dict[str, Any] = {"run": j, "gain": j % g_count}
     out.update({k: v[j // g_count - first] for k, v in d.items()})
