@@ -1,9 +1,21 @@
 #!/usr/bin/env bash
-# Instructions per step of ddmr-core on this CPU, counted by callgrind
-# (repeatable, unlike time): the difference between 2000 and 1000 steps,
-# over 1000 (and over the group's 16 runs for a batch run-step).
-#   step_cost:  one control step + RK4 plant step (ddmr.simulate's loop)
-#   batch_cost: one run-step of a batch group (run_batch's loop, scored)
+# Instructions per step, counted by callgrind (repeatable, unlike time).
+#   step_cost:  one control step + RK4 plant step of the core (ddmr.simulate's
+#               loop): the difference between 2000 and 1000 steps, over 1000
+#   batch_cost: one run-step of a batch group (run_batch's loop, scored),
+#               over the group's 16 runs too
+#   --python [ddmr numba jax step fixed]: also, from Python, the whole
+#               ddmr.simulate call and the Numba and JAX loops of
+#               benches/peers.py (needs the bench extra), per step of its
+#               6 000-step call: 50 calls less 10, over 40·6001 steps, so
+#               that start-up, imports and JIT compilation cancel (each
+#               call's fixed cost stays in, a 6001st of it a step); and
+#               `step`, one Controller.step call with a tuple pose (10 loops
+#               of 10 000 calls less 10 of 1 000); and `fixed`, a one-step
+#               ddmr.simulate call (5 000 calls less 1 000), its fixed
+#               cost. PYTHONHASHSEED=0 keeps
+#               start-up alike between two runs (to a few million
+#               instructions: ±20 a step here).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release -q -p ddmr-core --example step_cost --example batch_cost
@@ -21,3 +33,27 @@ for t in f64 f32; do
   b=$(count target/release/examples/batch_cost "$t" 2000)
   echo "$t: $(( (b - a) / 16000 )) instructions per batch run-step"
 done
+if [ "${1:-}" = --python ]; then
+  shift
+  py="${PYTHON:-.venv/bin/python}"
+  export PYTHONHASHSEED=0
+  whos=("$@")
+  [ ${#whos[@]} -gt 0 ] || whos=(ddmr numba jax step fixed)
+  for who in "${whos[@]}"; do
+    if [ "$who" = step ]; then
+      a=$(count "$py" benches/peers.py --once step --steps 1000 --calls 10)
+      b=$(count "$py" benches/peers.py --once step --steps 10000 --calls 10)
+      echo "Controller.step (Python call): $(( (b - a) / 90000 )) instructions per call"
+      continue
+    fi
+    if [ "$who" = fixed ]; then
+      a=$(count "$py" benches/peers.py --once ddmr --steps 1 --calls 1000)
+      b=$(count "$py" benches/peers.py --once ddmr --steps 1 --calls 5000)
+      echo "ddmr.simulate, one step (Python call): $(( (b - a) / 4000 )) instructions per call"
+      continue
+    fi
+    a=$(count "$py" benches/peers.py --once "$who" --steps 6000 --calls 10)
+    b=$(count "$py" benches/peers.py --once "$who" --steps 6000 --calls 50)
+    echo "$who (Python call): $(( (b - a) / 240040 )) instructions per step"
+  done
+fi

@@ -86,8 +86,16 @@ impl<T: Real, R: Reference<T>> Simulation<T, R> {
     /// advances.
     #[inline]
     pub fn step(&mut self) -> Result<StepRecord<T>, Error> {
+        // The controller sees the true pose: the tracking error's sine and
+        // cosine of θ are those of the RK4's first stage, computed once.
         let q = self.q;
-        self.step_measured(&q)
+        let heading = math::sin_cos(q[2]);
+        let t = self.controller.time_of(self.k);
+        let command = self.controller.step_at_with(&q, self.k, heading)?;
+        let u = wheels_to_body(&self.plant, &command.wheels);
+        self.q = unicycle_rk4_with(&q, heading, &u, self.controller.ts());
+        self.k += 1;
+        Ok(StepRecord { t, q, command, u })
     }
 
     /// As [`Simulation::step`], but the controller sees `measured` (an
@@ -126,6 +134,19 @@ impl<T: Real, R: Reference<T>> Simulation<T, R> {
 /// q + (((k1 + k2·2) + k3·2) + k4)·sixth elementwise.
 #[inline]
 pub fn unicycle_rk4<T: Real>(q: &Pose<T>, u: &BodySpeed<T>, h: T) -> Pose<T> {
+    unicycle_rk4_with(q, math::sin_cos(q[2]), u, h)
+}
+
+/// [`unicycle_rk4`] given `(sin θ, cos θ)` of the start heading θ = `q[2]`
+/// as [`math::sin_cos`] returns them (k1's), in the same operation order:
+/// a closed-loop step has just computed them for the tracking error.
+#[inline]
+pub fn unicycle_rk4_with<T: Real>(
+    q: &Pose<T>,
+    (s1, c1): (T, T),
+    u: &BodySpeed<T>,
+    h: T,
+) -> Pose<T> {
     let half = h * T::HALF;
     let sixth = h / T::of_f64(6.0);
     let (v, w) = (u[0], u[1]);
@@ -133,7 +154,7 @@ pub fn unicycle_rk4<T: Real>(q: &Pose<T>, u: &BodySpeed<T>, h: T) -> Pose<T> {
         let (s, c) = math::sin_cos(theta);
         Vector3::new(v * c, v * s, w)
     };
-    let k1 = f(q[2]);
+    let k1 = Vector3::new(v * c1, v * s1, w);
     // x + k1·half and x + k2·half have the same heading, since k1[2] = k2[2] = ω.
     let k2 = f(q[2] + w * half);
     let k3 = k2;
@@ -220,11 +241,14 @@ impl<T: Real, R: Reference<T>> ScoredRun<T, R> {
     /// the run is over (nothing advances).
     #[inline]
     pub fn step(&mut self) -> Result<Sample, Error> {
-        let measured = match &self.feedback {
-            Some(f) => f.pose(),
-            None => self.sim.pose(),
+        let r = match &self.feedback {
+            Some(f) => {
+                let measured = f.pose();
+                self.sim.step_measured(&measured)?
+            }
+            // The true pose: the step shares its heading's sine and cosine.
+            None => self.sim.step()?,
         };
-        let r = self.sim.step_measured(&measured)?;
         let c = &r.command;
         let e = match self.feedback {
             Some(_) => tracking_error(&c.reference.pose, &r.q),
@@ -344,6 +368,56 @@ mod tests {
             }
             b += stride;
         }
+    }
+
+    /// `Simulation::step` (sin/cos θ computed once, shared by the tracking
+    /// error and RK4's k1) gives the bits of `step_measured` with the true
+    /// pose (each computes its own), record for record, in f64 and f32.
+    #[test]
+    fn step_with_the_shared_heading_is_step_measured_bit_for_bit() {
+        use crate::{Controller, Gains, Law, Robot};
+        fn run<T: Real>() {
+            let c = T::of_f64;
+            let laws: [Law<T>; 3] = [
+                Gains::scheduled(c(0.9), c(85.0)).unwrap().into(),
+                Law::kanayama(c(2.0), c(30.0), c(5.0)).unwrap(),
+                Law::ramsete(c(2.0), c(0.7)).unwrap(),
+            ];
+            let trajs = [
+                Trajectory::klancar_figure_eight(),
+                Trajectory::circle(c(0.5), c(0.15), c(0.2), c(-0.1), c(0.3), true).unwrap(),
+            ];
+            for law in laws {
+                for traj in trajs {
+                    let ctl = Controller::new(Robot::turtlebot3_burger(), law, traj, c(0.01));
+                    let q0 = Pose::new(c(1.3), c(0.6), c(-2.5));
+                    let mut a = Simulation::new(ctl.unwrap(), q0).unwrap();
+                    let mut b = a;
+                    // 10 000 steps: past two cycles of the figure-eight's clock.
+                    for _ in 0..10_000 {
+                        let ra = a.step().unwrap();
+                        let q = b.pose();
+                        let rb = b.step_measured(&q).unwrap();
+                        let bits = |r: &StepRecord<T>| {
+                            let c = &r.command;
+                            let mut v = std::vec![r.t];
+                            v.extend(r.q.iter().chain(c.reference.pose.iter()));
+                            v.extend([c.reference.v, c.reference.w]);
+                            v.extend(c.error.iter().chain(c.demand.iter()));
+                            v.extend(c.wheels.iter().chain(r.u.iter()));
+                            v.iter()
+                                .map(|x| x.widen().to_bits())
+                                .collect::<std::vec::Vec<_>>()
+                        };
+                        assert_eq!(bits(&ra), bits(&rb));
+                        assert_eq!(ra.command.saturated, rb.command.saturated);
+                    }
+                    assert_eq!(a.pose()[2].widen().to_bits(), b.pose()[2].widen().to_bits());
+                }
+            }
+        }
+        run::<f64>();
+        run::<f32>();
     }
 
     #[test]
