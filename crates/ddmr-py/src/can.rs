@@ -10,9 +10,9 @@ use ddmr_core::drivers::odrive::signals::{Kind, Signal, Value, MAX_SIGNALS};
 use ddmr_core::drivers::odrive::{enums, CmdId, Message, MAX_NODE_ID};
 use ddmr_core::Real;
 use pyo3::create_exception;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyOverflowError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict};
+use pyo3::types::{PyBool, PyBytes, PyDict};
 
 create_exception!(
     _core,
@@ -25,11 +25,32 @@ fn codec(e: CodecError) -> PyErr {
     CanCodecError::new_err(e.to_string())
 }
 
-fn node_id(node: i64) -> PyResult<u8> {
-    match u8::try_from(node) {
-        Ok(n) if n <= MAX_NODE_ID => Ok(n),
+/// A Python int (anything with `__index__` but a bool) as a `T`, or the
+/// codec's error naming `name` and its range. Taken as any object, not as a
+/// fixed-width int: pyo3 would raise `OverflowError` for an int beyond `i64`
+/// (`node=2**70`) or a negative one for a `u32` before the range could be
+/// checked and named.
+fn int_arg<T: TryFrom<i128>>(v: &Bound<'_, PyAny>, name: &str, range: &str) -> PyResult<T> {
+    let out = || CanCodecError::new_err(format!("{name} must be in {range}, got {v}"));
+    let n: i128 = match v.extract() {
+        Ok(n) if !v.is_instance_of::<PyBool>() => n,
+        Err(e) if e.is_instance_of::<PyOverflowError>(v.py()) => return Err(out()),
+        _ => {
+            return Err(PyTypeError::new_err(format!(
+                "{name} must be an integer in {range}, got {}",
+                v.repr()?
+            )))
+        }
+    };
+    T::try_from(n).map_err(|_| out())
+}
+
+fn node_id(node: &Bound<'_, PyAny>) -> PyResult<u8> {
+    let range = format!("0..={MAX_NODE_ID}");
+    match int_arg::<u8>(node, "node_id", &range)? {
+        n if n <= MAX_NODE_ID => Ok(n),
         _ => Err(CanCodecError::new_err(format!(
-            "node_id must be in 0..={MAX_NODE_ID}, got {node}"
+            "node_id must be in {range}, got {node}"
         ))),
     }
 }
@@ -138,7 +159,7 @@ fn wire<'py>(py: Python<'py>, m: &Message, node: u8) -> PyResult<Wire<'py>> {
 fn can_encode<'py>(
     py: Python<'py>,
     name: &str,
-    node: i64,
+    node: &Bound<'py, PyAny>,
     fields: Option<&Bound<'py, PyDict>>,
     rtr: bool,
 ) -> PyResult<Wire<'py>> {
@@ -160,7 +181,7 @@ fn set_input_vel_t<T: Real>(wheel_rad_s: f64, torque_ff: f64) -> PyResult<Messag
 #[pyo3(signature = (node, wheel_rad_s, torque_ff=0.0, dtype="float64"))]
 fn can_set_input_vel<'py>(
     py: Python<'py>,
-    node: i64,
+    node: &Bound<'py, PyAny>,
     wheel_rad_s: f64,
     torque_ff: f64,
     dtype: &str,
@@ -176,11 +197,12 @@ fn can_set_input_vel<'py>(
 #[pyo3(signature = (arbitration_id, data, is_remote, is_extended=false))]
 fn can_decode<'py>(
     py: Python<'py>,
-    arbitration_id: u32,
+    arbitration_id: &Bound<'py, PyAny>,
     data: &[u8],
     is_remote: bool,
     is_extended: bool,
 ) -> PyResult<(u8, &'static str, bool, Bound<'py, PyDict>)> {
+    let arbitration_id: u32 = int_arg(arbitration_id, "arbitration_id", "0..=0xFFFFFFFF")?;
     let (node, m) =
         Message::decode_raw(arbitration_id, is_extended, data, is_remote).map_err(codec)?;
     let rtr = matches!(m, Message::Request(_));
