@@ -30,6 +30,8 @@ format, key by key, is in ``docs/robots.md``.
 from __future__ import annotations
 
 import math
+import os
+import stat
 import sys
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
@@ -229,7 +231,7 @@ def _parse(data: dict[str, Any], source: str, overrides: Overrides | None = None
             raise c.fail(
                 "drives", f"{side}.node must be an integer in 0..=63, got {n!r}", f"{side}.node"
             )
-        if d not in (1, -1) or isinstance(d, bool):
+        if isinstance(d, bool) or not isinstance(d, int) or d not in (1, -1):  # not -1.0
             raise c.fail(
                 "drives", f"{side}.direction must be 1 or -1, got {d!r}", f"{side}.direction"
             )
@@ -308,6 +310,80 @@ def _parse(data: dict[str, Any], source: str, overrides: Overrides | None = None
     )
 
 
+#: The largest robot file read (bytes). The shipped ones are under 2 KiB; the
+#: bound keeps ``--robot /dev/zero`` or a mistyped multi-gigabyte path from
+#: being read into memory at all.
+MAX_FILE_BYTES = 1 << 20
+
+
+def _read(p: Path) -> str:
+    """The text of robot file ``p``, refused before reading unless it is a
+    regular file of at most :data:`MAX_FILE_BYTES`: a FIFO without a writer
+    would block forever, a device (``/dev/zero``) never ends. Opened
+    non-blocking and checked with ``fstat`` on the opened file, so that what
+    is checked is what is read."""
+    try:
+        fd = os.open(p, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError as e:
+        raise ValueError(f"cannot read robot file {str(p)!r}: {e.strerror or e}") from None
+    with os.fdopen(fd, "rb") as f:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode):
+            raise ValueError(f"robot file {str(p)!r} is not a regular file")
+        if st.st_size > MAX_FILE_BYTES:
+            raise ValueError(
+                f"robot file {str(p)!r} must be at most {MAX_FILE_BYTES} bytes, got {st.st_size}"
+            )
+        try:
+            raw = f.read(MAX_FILE_BYTES + 1)
+        except OSError as e:
+            raise ValueError(f"cannot read robot file {str(p)!r}: {e.strerror or e}") from None
+    if len(raw) > MAX_FILE_BYTES:  # grew since fstat
+        raise ValueError(f"robot file {str(p)!r} must be at most {MAX_FILE_BYTES} bytes")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise ValueError(f"{p.name}: not UTF-8 text ({e.reason} at byte {e.start})") from None
+
+
+def _toml(text: str, source: str) -> dict[str, Any]:
+    """``text`` parsed; every way tomllib fails is one line. Nesting deep
+    enough to exhaust Python's stack (``a = [[[[...]]]]``) raises
+    ``RecursionError`` in the parser, not ``TOMLDecodeError``."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"{source}: not valid TOML: {e}") from None
+    except ValueError as e:  # int() refusing more than sys.get_int_max_str_digits()
+        raise ValueError(f"{source}: not a robot file: {e}") from None
+    except RecursionError:
+        raise ValueError(f"{source}: not a robot file: arrays or tables nested too deep") from None
+    _check_numbers(data, source)
+    return data
+
+
+def _check_numbers(data: dict[str, Any], source: str) -> None:
+    """Refuses an integer no float can hold (``wheel_radius = 1`` and 400
+    zeros; TOML's integers are unbounded), naming its dotted key: every
+    check after this one may then take any number as a float. A loop, not
+    recursion: whatever nesting the parser accepted is walked."""
+    todo: list[tuple[str, object]] = [(str(k), v) for k, v in data.items()]
+    while todo:
+        key, value = todo.pop()
+        if isinstance(value, dict):
+            todo += [(f"{key}.{k}", v) for k, v in value.items()]
+        elif isinstance(value, list):
+            todo += [(f"{key}[{i}]", v) for i, v in enumerate(value)]
+        elif isinstance(value, int) and not isinstance(value, bool):
+            try:
+                float(value)
+            except OverflowError:
+                raise ValueError(
+                    f"{source}: {key} must be a number a float can hold (|x| < 1.8e308), "
+                    f"got an integer of {value.bit_length()} bits"
+                ) from None
+
+
 def load(path: str | Path, overrides: Overrides | None = None) -> RobotFile:
     """The robot file at ``path`` (or a preset's name), with ``overrides`` set
     over its keys; a ValueError says what is wrong, in one line."""
@@ -316,15 +392,7 @@ def load(path: str | Path, overrides: Overrides | None = None) -> RobotFile:
     p = Path(path)
     if not p.suffix and not p.exists():  # meant as a preset's name
         return preset(str(path), overrides)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as e:
-        raise ValueError(f"cannot read robot file {str(p)!r}: {e.strerror or e}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"{p.name}: not valid TOML: {e}") from None
-    return _parse(data, p.name, overrides)
+    return _parse(_toml(_read(p), p.name), p.name, overrides)
 
 
 def preset(name: str, overrides: Overrides | None = None) -> RobotFile:
@@ -333,4 +401,4 @@ def preset(name: str, overrides: Overrides | None = None) -> RobotFile:
     if key not in PRESETS:
         raise ValueError(f"robot preset must be one of {', '.join(PRESETS)}, got {name!r}")
     text = resources.files("ddmr.robots").joinpath(PRESETS[key]).read_text(encoding="utf-8")
-    return _parse(tomllib.loads(text), key, overrides)
+    return _parse(_toml(text, key), key, overrides)
