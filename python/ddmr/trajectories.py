@@ -25,6 +25,7 @@ from ddmr._prose import phrase
 from ddmr._typing import FloatArray
 
 __all__ = [
+    "CSV_COLUMNS",
     "FAMILIES",
     "Family",
     "circle",
@@ -32,6 +33,7 @@ __all__ = [
     "describe",
     "figure_eight",
     "from_csv",
+    "is_path_file",
     "klancar_figure_eight",
     "lemniscate",
     "line",
@@ -180,6 +182,7 @@ def through_waypoints(
     spacing = positive("spacing", spacing)
     if not np.all(np.isfinite(pts)):
         raise ValueError("points must be finite")
+    _check_no_turning_back(pts)
     length = float(np.sum(np.hypot(*np.diff(pts, axis=0).T)))
     samples = max(3, math.ceil(length / spacing) + 1)
     if samples > MAX_PATH_SAMPLES:
@@ -200,30 +203,130 @@ def through_waypoints(
     return _core.sampled_path(d["t"], d["x"], d["y"], d["theta"], d["v"], d["w"])
 
 
+def _check_no_turning_back(pts: FloatArray) -> None:
+    """Refuses waypoints that go there and back along one line (``a → b → a``,
+    or on to any point behind ``b``): the spline through them stops and
+    reverses at ``b``, where the path has no heading and its curvature is
+    infinite, so no wheel speeds follow it. Named by their indices, as the
+    ``points`` array numbers them."""
+    a, b = np.diff(pts, axis=0)[:-1], np.diff(pts, axis=0)[1:]
+    cross = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+    dot = np.sum(a * b, axis=1)
+    scale = np.hypot(*a.T) * np.hypot(*b.T)
+    back = np.flatnonzero((dot < 0) & (np.abs(cross) <= 1e-9 * scale))
+    if len(back):
+        i = int(back[0]) + 1
+        p = ", ".join(f"{j} {tuple(float(c) for c in pts[j])}" for j in (i - 1, i, i + 1))
+        raise ValueError(
+            f"points must not turn back along their own line: points {p} go there and "
+            f"back, and the path has no heading at point {i} (add a point beside the line "
+            "to turn around on, or split the path there)"
+        )
+
+
 #: Upper bound on a planned path's samples (16 MB of float64 columns a million).
 MAX_PATH_SAMPLES = 10_000_000
 
 
+#: The columns a path file may have, in their units: s, m, m, rad, m/s, rad/s.
+CSV_COLUMNS = ("t", "x", "y", "theta", "v", "w")
+#: Of them, the ones a path file must have.
+CSV_REQUIRED = ("t", "x", "y")
+
+
+def is_path_file(text: str) -> bool:
+    """Whether ``--trajectory TEXT`` names a path file rather than a preset:
+    it ends in ``.csv`` (any case) or is an existing file. ``ddmr run`` and
+    ``ddmr sweep`` both decide by this, so a file is never taken for a name."""
+    return text.lower().endswith(".csv") or os.path.isfile(text)
+
+
 def from_csv(path: str | os.PathLike[str]) -> Trajectory:
     """A :func:`sampled` reference from a CSV file with a header row:
-    columns ``t, x, y`` and optionally ``theta, v, w`` (s, m, m, rad, m/s, rad/s)."""
+    columns ``t, x, y`` and optionally ``theta, v, w`` (s, m, m, rad, m/s, rad/s).
+
+    The header must name known columns, each once (a ``thetaa`` or a second
+    ``x`` is a typo, never ignored); a UTF-8 byte-order mark (as spreadsheets
+    write) is allowed. A ``theta`` column in degrees is refused
+    (:func:`check_heading_units`).
+    """
+    where = f"trajectory file {os.fspath(path)!r}"
     try:
-        # names=True: a structured array, one field per header column.
-        data: np.ndarray[Any, np.dtype[np.void]] = np.genfromtxt(
-            path, delimiter=",", names=True, dtype=np.float64
+        with open(path, encoding="utf-8-sig", newline="") as f:
+            text = f.read()
+    except (OSError, UnicodeDecodeError) as e:
+        why = e.strerror if isinstance(e, OSError) and e.strerror else str(e)
+        raise ValueError(f"{where}: cannot read it ({why})") from None
+    lines = [(i, ln) for i, ln in enumerate(text.splitlines(), 1) if ln.strip()]
+    if not lines:
+        raise ValueError(f"{where} is empty: it needs a header t,x,y[,theta,v,w] and rows")
+    head_line, header = lines[0]
+    names = [c.strip() for c in header.split(",")]
+    unknown = [c for c in names if c not in CSV_COLUMNS]
+    if unknown:
+        raise ValueError(
+            f"{where}: unknown column {', '.join(map(repr, unknown))} in the header "
+            f"(line {head_line}; known: {', '.join(CSV_COLUMNS)})"
         )
-    except (OSError, ValueError) as e:
-        raise ValueError(f"trajectory file {os.fspath(path)!r}: {e}") from None
-    names = data.dtype.names or ()
-    missing = [c for c in ("t", "x", "y") if c not in names]
+    twice = sorted({c for c in names if names.count(c) > 1}, key=names.index)
+    if twice:
+        raise ValueError(f"{where}: column {', '.join(twice)} given more than once")
+    missing = [c for c in CSV_REQUIRED if c not in names]
     if missing:
         raise ValueError(
-            f"trajectory file {os.fspath(path)!r} needs columns t, x, y[, theta, v, w]; "
-            f"missing {', '.join(missing)}"
+            f"{where} needs columns t, x, y[, theta, v, w]; missing {', '.join(missing)}"
         )
-    data = np.atleast_1d(data)
-    opt = {c: data[c] for c in ("theta", "v", "w") if c in names}
-    return sampled(data["t"], data["x"], data["y"], **opt)
+    if len(lines) < 3:
+        raise ValueError(f"{where}: needs at least 2 rows under the header, got {len(lines) - 1}")
+    try:
+        data = np.genfromtxt([ln for _, ln in lines[1:]], delimiter=",", dtype=np.float64, ndmin=2)
+    except ValueError as e:  # a row with too many or too few fields
+        raise ValueError(f"{where}: {e}".replace("\n", " ").strip()) from None
+    cols = {c: np.ascontiguousarray(data[:, i]) for i, c in enumerate(names)}
+    if "theta" in cols:
+        check_heading_units(cols["x"], cols["y"], cols["theta"], where)
+    opt = {c: cols[c] for c in ("theta", "v", "w") if c in cols}
+    return sampled(cols["t"], cols["x"], cols["y"], **opt)
+
+
+#: Heading mismatches of :func:`check_heading_units` (rad, median over the
+#: moving samples): below the first, a reading of θ explains the path's
+#: direction of travel; above the second, it does not.
+HEADING_EXPLAINS, HEADING_CONTRADICTS = 0.1, 0.3
+
+
+def check_heading_units(x: FloatArray, y: FloatArray, theta: FloatArray, where: str) -> None:
+    """Refuses a θ column that is in degrees.
+
+    A wheeled robot's heading is its direction of travel (or the opposite,
+    backing up): atan2 of the path's velocity, here from central differences
+    of x and y over the samples that move. The check reads θ both ways: if
+    θ·π/180 matches that direction (median mismatch below
+    :data:`HEADING_EXPLAINS`, or π off all along: backing up) and θ itself does
+    not (above
+    :data:`HEADING_CONTRADICTS`), the column is in degrees. A path whose θ
+    matches neither reading is left alone (a reference may ask for a heading
+    of its own), as is one that never moves (nothing to compare with).
+    """
+    dx, dy = np.gradient(x), np.gradient(y)
+    moving = np.hypot(dx, dy) > 1e-9 * max(1.0, float(np.max(np.abs(np.r_[x, y]), initial=0.0)))
+    good = moving & np.isfinite(theta) & np.isfinite(dx) & np.isfinite(dy)
+    if not np.any(good):
+        return
+    travel = np.arctan2(dy[good], dx[good])
+
+    def mismatch(th: FloatArray) -> float:
+        d = np.abs(np.remainder(th - travel + np.pi, 2 * np.pi) - np.pi)  # in [0, π]
+        return float(min(np.median(d), np.median(np.pi - d)))  # or backing up all along
+
+    as_rad = mismatch(theta[good])
+    as_deg = mismatch(np.deg2rad(theta[good]))
+    if as_deg < HEADING_EXPLAINS and as_rad > HEADING_CONTRADICTS:
+        raise ValueError(
+            f"{where}: column theta looks like degrees (as degrees it is the path's "
+            f"direction of travel within {as_deg:.2g} rad, as radians it is off by "
+            f"{as_rad:.2g} rad): give theta in radians (degrees × π/180)"
+        )
 
 
 # --- one entry per kind of the core: instances for parity, tests and prose --------------

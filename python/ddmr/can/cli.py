@@ -50,10 +50,10 @@ def main(args: argparse.Namespace) -> int:
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
     from ddmr.can.signals import stop_signals
     from ddmr.can.supervision import Fault
-    from ddmr.trajectories import from_csv
+    from ddmr.trajectories import from_csv, is_path_file
 
     period: float | None
-    if args.trajectory.endswith(".csv"):  # a path file: t,x,y[,theta,v,w]
+    if is_path_file(args.trajectory):  # a path file: t,x,y[,theta,v,w]
         if args.period is not None:
             raise ValueError("period applies to the periodic presets, not to a path file")
         traj = from_csv(args.trajectory)
@@ -182,8 +182,9 @@ def _start_emulator(stack: ExitStack, args: argparse.Namespace, rf: RobotFile) -
 def _trajectory_name(text: str) -> str:
     """A preset's name in either spelling (figure-eight, figure_eight), or a path file."""
     from ddmr.cli import name
+    from ddmr.trajectories import is_path_file
 
-    return text if text.lower().endswith(".csv") else name(text)
+    return text if is_path_file(text) else name(text)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
