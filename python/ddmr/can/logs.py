@@ -8,19 +8,30 @@ reader never sees a torn record, and the error says how many rows were kept.
 
 A log is never truncated by accident: :class:`LogSpec` checks its path before
 anything moves and refuses an existing file unless told to overwrite it.
+
+A run's log (``atomic=True``, as :class:`LogSpec` opens it) grows under
+``FILE.part`` beside ``FILE`` (:func:`ddmr.outputs.partial_path`) and takes
+its own name when it is closed, at the end of the run however it ended: a
+file named ``FILE`` is always a finished log, and an existing ``FILE`` under
+``--overwrite`` is replaced only then. A process killed outright (SIGKILL,
+power) leaves its rows, every one complete, in ``FILE.part``.
 """
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import io
 import json
 import math
 import os
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, BinaryIO
+
+from ddmr import outputs
 
 __all__ = [
     "FORMATS",
@@ -69,8 +80,11 @@ class LineLog:
     """Writes rows of ``columns`` to ``path`` as CSV (with a header) or JSON lines.
 
     ``overwrite=False`` creates the file exclusively (an existing one is an
-    error, never truncated). ``file`` replaces the opened file by any binary
-    file object (tests use one that fills up like a disk).
+    error, never truncated). ``atomic=True`` writes ``FILE.part`` (created
+    exclusively: another run writing it, or a killed one's rows, is never
+    truncated) and renames it to ``FILE`` on :meth:`close`. ``file``
+    replaces the opened file by any binary file object (tests use one that
+    fills up like a disk).
     """
 
     def __init__(
@@ -80,6 +94,7 @@ class LineLog:
         fmt: str | None = None,
         *,
         overwrite: bool = True,
+        atomic: bool = False,
         file: BinaryIO | None = None,
     ):
         self.path = Path(path)
@@ -87,9 +102,18 @@ class LineLog:
         self.format = log_format(path, fmt)
         self.rows = 0  #: complete rows written
         self._good = 0  #: bytes of complete lines in the file
+        self._overwrite = overwrite
+        if atomic:  # a symlink's target; a device or FIFO in place
+            self.path = outputs.target(self.path)
+            atomic = outputs.is_replaceable(self.path)
+        #: Where the rows go until close (``path`` itself unless atomic).
+        self.writing = outputs.partial_path(self.path) if atomic else self.path
         self._file: BinaryIO = (
-            file if file is not None else open(self.path, "wb" if overwrite else "xb", buffering=0)
+            file
+            if file is not None
+            else open(self.writing, "xb" if atomic or not overwrite else "wb", buffering=0)
         )
+        self._closed = False
         if self.format == "csv":
             try:
                 self._put(self._csv_line(self.columns), header=True)
@@ -144,10 +168,32 @@ class LineLog:
             pass
 
     def close(self) -> None:
+        """Closes the file and, for an atomic log, gives it its name. Never
+        raises (it runs on the stop path): a log that cannot be renamed stays
+        in ``FILE.part``, and a warning says so."""
+        if self._closed:
+            return
+        self._closed = True
         try:
             self._file.close()
         except OSError:
             pass  # every complete row is already on disk
+        if self.writing != self.path and self.format == "csv" and self._good == 0:
+            # Not even the header was written (a full disk at the start):
+            # there is no log to give a name, only an empty temporary.
+            with contextlib.suppress(OSError):
+                os.unlink(self.writing)
+        elif self.writing != self.path:
+            try:
+                outputs.publish(self.writing, self.path, overwrite=self._overwrite)
+            except OSError as e:
+                why = "it exists" if isinstance(e, FileExistsError) else (e.strerror or str(e))
+                warnings.warn(
+                    f"log {self.path}: the {self.rows} rows stay in {self.writing} "
+                    f"(cannot take the name: {why})",
+                    RuntimeWarning,
+                    stacklevel=2,
+                )
 
     def __enter__(self) -> LineLog:
         return self
@@ -177,6 +223,12 @@ class LogSpec:
         parent = p.parent if str(p.parent) else Path(".")
         if p.is_dir():
             raise LogPathError(f"log {p} is a directory")
+        part = outputs.partial_path(outputs.target(p))
+        if outputs.is_replaceable(p) and (part.exists() or part.is_symlink()):
+            raise LogPathError(
+                f"log {part} exists: another run is writing {p.name}, or a killed one "
+                "left its rows there (move it away first)"
+            )
         if p.exists() or p.is_symlink():
             if not self.overwrite:
                 raise LogPathError(f"log {p} exists (give --overwrite to replace it)")
@@ -191,9 +243,10 @@ class LogSpec:
     def open(self) -> LineLog:
         """The log, created now; raises :class:`LogPathError` if that fails."""
         try:
-            return LineLog(self.path, self.columns, self.fmt, overwrite=self.overwrite)
+            return LineLog(self.path, self.columns, self.fmt, overwrite=self.overwrite, atomic=True)
         except FileExistsError:
-            raise LogPathError(f"log {self.path} exists (give --overwrite to replace it)") from None
+            part = outputs.partial_path(self.path)
+            raise LogPathError(f"log {part} exists: another run is writing it") from None
         except LogWriteError as e:
             raise LogPathError(e.strerror) from None
         except OSError as e:

@@ -12,7 +12,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-from ddmr import closed_loop_poles, desired_poles, simulate, trajectories
+from ddmr import closed_loop_poles, desired_poles, outputs, simulate, trajectories
 from ddmr._args import step_count
 from ddmr._core import Gains, Robot, Trajectory
 from ddmr.cli import name, output_file, positive_int
@@ -76,7 +76,8 @@ def _write_markdown(path: Path, title: str, body: list[str], figs: list[tuple[st
     for caption, fig in figs:
         md += [f"### {caption}", "", f"![{caption}]({os.path.relpath(fig, path.parent)})", ""]
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(md))
+    with outputs.writing(path, "w") as f:
+        f.write("\n".join(md))
     print(f"wrote {path}")
 
 

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from ddmr import _core
+from ddmr import _core, outputs
 from ddmr._args import real
 from ddmr._core import Gains, Robot, Trajectory
 from ddmr.experiments import extras
@@ -359,12 +359,15 @@ def write(path: str | os.PathLike[str], table: dict[str, Any]) -> None:
     cols = columns(table)
     if path.suffix == ".npz":
         arrays: dict[str, Any] = cols
-        np.savez_compressed(path, **arrays)
+        # Under a temporary name until complete: an interrupted or full-disk
+        # write leaves no file that np.load would fail on (ddmr.outputs).
+        with outputs.replacing(path) as tmp:
+            np.savez_compressed(tmp, **arrays)
         return
     if path.suffix != ".csv":
         raise ValueError(f"output must end in .csv or .npz, got {str(path)!r}")
     names = list(cols)
-    with path.open("w", newline="") as f:
+    with outputs.writing(path, "w", newline="") as f:
         w = csv.writer(f)
         w.writerow(names)
         w.writerows(zip(*(cols[n].tolist() for n in names)))

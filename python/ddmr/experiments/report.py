@@ -9,6 +9,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from ddmr import outputs
+
 
 def fmt(v: Any, spec: str = ".3g") -> str:
     """A number for a table; infinity prints as "never" (a signal that did not settle)."""
@@ -43,7 +45,7 @@ def write_csv(path: str | Path, records: Sequence[dict[str, Any]]) -> None:
     """One row a record; tuple values are spread over columns name_0, name_1, ..."""
     flat = [_flatten(r) for r in records]
     keys = list(dict.fromkeys(k for r in flat for k in r))
-    with open(path, "w", newline="") as f:
+    with outputs.writing(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys)
         w.writeheader()
         w.writerows(flat)
@@ -51,7 +53,7 @@ def write_csv(path: str | Path, records: Sequence[dict[str, Any]]) -> None:
 
 def write_json(path: str | Path, records: Sequence[dict[str, Any]], meta: dict[str, Any]) -> None:
     """Records and the settings that produced them (infinities as null)."""
-    with open(path, "w") as f:
+    with outputs.writing(path, "w") as f:
         json.dump({"meta": meta, "records": _jsonable(list(records))}, f, indent=1)
 
 

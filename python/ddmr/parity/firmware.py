@@ -16,7 +16,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from ddmr import laws
+from ddmr import laws, outputs
 from ddmr.parity.standard import MISMATCH, standard_laws, standard_trajectories
 
 #: Where the firmware includes it, from the repository's root.
@@ -95,7 +95,8 @@ def main(argv: list[str] | None = None) -> int:
     """Writes ``matrix.rs`` under the repository root given (default: the current folder)."""
     args = sys.argv[1:] if argv is None else argv
     path = Path(args[0] if args else ".") / MATRIX_RS
-    path.write_text(rust_matrix())
+    with outputs.writing(path, "w") as f:  # a build never reads half a matrix
+        f.write(rust_matrix())
     print(f"wrote {path}")
     return 0
 
