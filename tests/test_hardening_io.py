@@ -216,7 +216,7 @@ def test_theta_in_degrees_is_refused_naming_the_column_and_radians_pass(scale, s
     x, y = c * x - s * y, s * x + c * y
     heading = ang + turn + (math.pi if reverse else 0.0)
     t = np.arange(float(n))
-    with pytest.raises(ValueError, match="column theta looks like degrees.*give theta in radians"):
+    with pytest.raises(ValueError, match=r"column theta looks like degrees.*give theta in radians"):
         trajectories.check_heading_units(x, y, np.rad2deg(heading), "f")
     trajectories.check_heading_units(x, y, heading, "f")  # radians: no complaint
     trajectories.sampled(t, x, y, theta=heading)
@@ -372,12 +372,16 @@ def test_frames_that_are_not_can_simple_say_what_they_are(tmp_path):
     assert "Get_Encoder_Estimates request (RTR)" in request
     # The protocol's own word agrees: the codec refuses the RTR of a command.
     with pytest.raises(CanCodecError, match="cannot be requested"):
-        protocol.decode(can.Message(arbitration_id=0x00D, is_extended_id=False, is_remote_frame=True))
+        protocol.decode(
+            can.Message(arbitration_id=0x00D, is_extended_id=False, is_remote_frame=True)
+        )
 
 
 # --- 13: the codec's integers ---------------------------------------------------------------
 
-HUGE = st.integers(min_value=2**63, max_value=2**200) | st.integers(max_value=-(2**63), min_value=-(2**200))
+HUGE = st.integers(min_value=2**63, max_value=2**200) | st.integers(
+    max_value=-(2**63), min_value=-(2**200)
+)
 
 
 @given(node=HUGE | st.integers(64, 2**62) | st.integers(-(2**62), -1))
