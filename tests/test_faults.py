@@ -33,7 +33,7 @@ import can
 import numpy as np
 import pytest
 
-from ddmr import Gains
+from ddmr import Gains, outputs
 from ddmr.can import runner as runner_module
 from ddmr.can.drivers.odrive.protocol import (
     AxisError,
@@ -716,10 +716,16 @@ def test_a_file_size_limit_mid_run_is_exit_9_with_complete_rows(tmp_path: Path) 
     assert f"log: {len(lines) - 1} complete rows" in r.stdout
 
 
+def _log_files(path: Path) -> tuple[Path, Path]:
+    return outputs.partial_path(path), path
+
+
 def wait_for_rows(path: Path, n: int, timeout: float = 30.0) -> None:
+    """Until the run's log has ``n`` rows: while the run goes on, it grows as
+    ``path.part`` (ddmr.outputs), and takes the name ``path`` at the end."""
     end = time.monotonic() + timeout
     while time.monotonic() < end:
-        if path.exists() and path.read_text().count("\n") > n:
+        if any(p.exists() and p.read_text().count("\n") > n for p in _log_files(path)):
             return
         time.sleep(0.05)
     raise AssertionError(f"{path} never got {n} rows")

@@ -20,6 +20,7 @@ import can
 import numpy as np
 import pytest
 
+from ddmr import outputs
 from ddmr.can.drivers.odrive.protocol import AxisError, AxisState, decode
 from ddmr.can.supervision import Fault
 from firmware_sim import Emulator, make_config
@@ -85,9 +86,12 @@ def emulator_here(
 
 
 def wait_rows(path: Path, n: int, proc, out: Path, timeout: float = 60.0) -> None:
+    """Until the run's log has ``n`` rows: while the run goes on, it grows as
+    ``path.part`` (ddmr.outputs), and takes the name ``path`` at the end."""
     end = time.monotonic() + timeout
+    live = (outputs.partial_path(path), path)
     while time.monotonic() < end and proc.poll() is None:
-        if path.exists() and path.read_text().count("\n") > n:
+        if any(p.exists() and p.read_text().count("\n") > n for p in live):
             return
         time.sleep(0.05)
     raise AssertionError(f"{path} never reached {n} rows: {out.read_text()}")
