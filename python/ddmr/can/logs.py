@@ -234,7 +234,10 @@ class LogSpec:
                 raise LogPathError(f"log {p} exists (give --overwrite to replace it)")
             if not os.access(p, os.W_OK):
                 raise LogPathError(f"log {p} is not writable")
-            return
+            if not outputs.is_replaceable(p):
+                return  # a device or FIFO, written in place
+            # Replaced by renaming FILE.part onto it: the folder must take that.
+            parent = outputs.target(p).parent
         if not parent.is_dir():
             raise LogPathError(f"log directory {parent} does not exist")
         if not os.access(parent, os.W_OK | os.X_OK):
