@@ -41,6 +41,23 @@ SPREADS = mc.Spreads(
     encoder_cpr=8192,
     encoder_noise=2.0,
 )
+
+
+def _sweep(draws: int, duration: float) -> mc.Sweep:
+    """Two gain points on a circle, every spread on: ``draws`` runs of each."""
+    return mc.Sweep(
+        trajectory=trajectories.circle(1.0, 0.2),
+        gains=(Gains.pole_placement(0.7, 2.0), Gains.scheduled(0.9, 85.0)),
+        robot=Robot(0.033, 0.080),
+        q0=(1.05, -0.1, 1.8),
+        spreads=SPREADS,
+        seed=11,
+        draws=draws,
+        duration=duration,
+        dt=0.01,
+    )
+
+
 ENV = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}  # no .pyc written under the limit
 
 
@@ -235,18 +252,7 @@ def test_an_interrupt_while_writing_the_output_leaves_no_file(tmp_path, monkeypa
     """Ctrl-C lands while ``mc.write`` is writing rows (the issue's header-only CSV)."""
     import csv
 
-    sw = mc.Sweep(
-        trajectory=trajectories.circle(1.0, 0.2),
-        gains=(Gains.pole_placement(0.7, 2.0),),
-        robot=Robot(0.033, 0.080),
-        q0=(1.05, -0.1, 1.8),
-        spreads=SPREADS,
-        seed=3,
-        draws=50,
-        duration=1.0,
-        dt=0.01,
-    )
-    table = mc.sweep(sw)
+    table = mc.sweep(_sweep(draws=50, duration=1.0))
     real_writer = csv.writer
 
     class Interrupted:
@@ -297,26 +303,12 @@ def test_a_log_takes_its_name_when_closed_and_not_before(tmp_path):
 # --- Dask: lost workers and Ctrl-C ----------------------------------------------------------
 
 
-def _sweep() -> mc.Sweep:
-    return mc.Sweep(
-        trajectory=trajectories.circle(1.0, 0.2),
-        gains=(Gains.pole_placement(0.7, 2.0), Gains.scheduled(0.9, 85.0)),
-        robot=Robot(0.033, 0.080),
-        q0=(1.05, -0.1, 1.8),
-        spreads=SPREADS,
-        seed=11,
-        draws=3000,
-        duration=4.0,
-        dt=0.01,
-    )
-
-
 @pytest.mark.slow
 def test_a_sweep_survives_two_workers_killed_under_it_and_is_bit_identical():
     pytest.importorskip("distributed")
     from ddmr.experiments import cluster
 
-    sw = _sweep()
+    sw = _sweep(draws=3000, duration=4.0)
     here = mc.sweep(sw, chunk=100_000)
     killed: list[int] = []
     busy_when_killed: list[int] = []
