@@ -18,8 +18,8 @@ A local cluster's worker processes never take SIGINT (they start with it
 ignored, :func:`client`): a Ctrl-C at the terminal reaches
 the whole process group, and the workers' own ``KeyboardInterrupt``
 tracebacks would bury the one line that matters. The sweep's process takes
-the interrupt, and closing the cluster (at most :data:`CLOSE_TIMEOUT` of
-grace) ends them.
+the interrupt, kills the workers (their results are not wanted) and closes
+the cluster.
 """
 
 from __future__ import annotations
@@ -60,8 +60,8 @@ def require(feature: str) -> None:
 #: workers died under it) before the sweep fails.
 RESUBMITS = 5
 
-#: How long closing a local cluster after an interrupt waits for its
-#: workers to finish gracefully before they are killed (s).
+#: How long closing a local cluster after an interrupt (its workers killed)
+#: may take before it is given up (s).
 CLOSE_TIMEOUT = 2.0
 
 
@@ -128,14 +128,11 @@ def _interrupt_deferred() -> Iterator[None]:
 
 
 def _close_now(local: Any) -> None:
-    """Closes ``local`` within about :data:`CLOSE_TIMEOUT`: its workers may
-    finish the block at hand that long, then they are killed (a close left
-    to time out would be retried by distributed at exit, for 10 s more)."""
-    try:
-        local.close(timeout=CLOSE_TIMEOUT)
-        return
-    except Exception:
-        pass
+    """Closes ``local`` at once, after an interrupt or a failure: its
+    workers' results are not wanted, so they are killed rather than left to
+    finish the block at hand (seconds, for a large one), then the cluster is
+    closed within :data:`CLOSE_TIMEOUT` (a close left to time out would be
+    retried by distributed at exit, for 10 s more)."""
     for nanny in list(getattr(local, "workers", {}).values()):
         pid = getattr(getattr(nanny, "process", None), "pid", None)
         if isinstance(pid, int):
@@ -176,6 +173,9 @@ def client(scheduler: str | None = None, workers: int | None = None) -> Iterator
                         threads_per_worker=1,
                         processes=True,
                         dashboard_address=None,
+                        # Its HTTP server (health checks) on a free port, not
+                        # on 8787 with a warning when another cluster has it.
+                        scheduler_kwargs={"dashboard_address": ":0"},
                         preload=[__name__],
                         # The workers' warnings: a worker the scheduler restarts
                         # or a task cancelled at close is the sweep's business.
@@ -185,10 +185,11 @@ def client(scheduler: str | None = None, workers: int | None = None) -> Iterator
                     yield c
             except BaseException:
                 # Interrupted or failed: the workers' results are not wanted,
-                # so they get CLOSE_TIMEOUT to finish, not the default wait,
-                # and the scheduler (in this process) does not log each result
-                # it can no longer hand over: the one line is ddmr's.
-                logging.getLogger("distributed").setLevel(logging.CRITICAL + 1)
+                # so they are killed, not waited for, and the scheduler (in
+                # this process) does not log each result it can no longer
+                # hand over: the one line is ddmr's.
+                for name in ("distributed", "tornado"):  # tornado: distributed's callbacks
+                    logging.getLogger(name).setLevel(logging.CRITICAL + 1)
                 if local is not None:
                     _close_now(local)
                 raise
