@@ -7,6 +7,7 @@ import signal
 import sys
 from collections.abc import Sequence
 from contextlib import ExitStack
+from pathlib import Path
 
 __all__ = ["main", "register"]
 
@@ -73,7 +74,7 @@ def run(args: argparse.Namespace) -> int:
     """Bad arguments raise ``ValueError`` and a bus that cannot open ``OSError``:
     ``ddmr.cli.run_command`` reports either as one line, exit status 2."""
     from ddmr.can.bus import open_bus
-    from ddmr.can.logs import LineLog, log_format
+    from ddmr.can.logs import LineLog, LogSpec
     from ddmr.can.realtime import GcPause, use_realtime
     from ddmr.can.robot_args import load_robot
     from ddmr.can.trace import TracedBus
@@ -102,14 +103,20 @@ def run(args: argparse.Namespace) -> int:
     GroundTruth(cfg.robot, cfg.start, cfg.radius_scale)  # its checks, before any bus is open
     if args.duration is not None and not args.duration > 0:
         raise ValueError(f"duration must be > 0 s, got {args.duration!r}")
-    if args.log:
-        log_format(args.log, args.log_format)
+    # The ground-truth log is written as FILE.part and renamed to FILE when
+    # the emulator stops, as ddmr run's log is: a file named FILE is always
+    # complete. An existing FILE is replaced, as before.
+    spec = (
+        LogSpec(Path(args.log), LOG_COLUMNS, args.log_format, overwrite=True) if args.log else None
+    )
+    if spec is not None:
+        spec.check()
     with ExitStack() as stack:
         bus = open_bus(args.interface, args.channel, trace=args.trace)
         stack.callback(bus.shutdown)
-        log = None
-        if args.log:
-            log = LineLog(args.log, LOG_COLUMNS, args.log_format)
+        log: LineLog | None = None
+        if spec is not None:
+            log = spec.open()
             stack.callback(log.close)
         emu = Emulator(bus, cfg, log)
 

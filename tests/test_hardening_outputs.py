@@ -300,6 +300,27 @@ def test_a_log_takes_its_name_when_closed_and_not_before(tmp_path):
     assert listing(tmp_path) == {"run.csv": b"t,x\n0.0,1.0\n"}
 
 
+def test_the_emulators_log_is_complete_under_its_name_or_refused_before_the_bus(tmp_path):
+    """``ddmr emulate --log``: rows go to FILE.part and FILE appears only when
+    the emulator stops (replacing an old FILE); a FILE.part already there (a
+    killed emulator's rows) is refused in one line before any bus opens."""
+    argv = ["emulate", "--interface", "virtual", "--channel", "emu-log", "--duration", "0.3"]
+    (tmp_path / "truth.csv").write_text("an old log\n")
+    done = ddmr(*argv, "--log", "truth.csv", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    files = listing(tmp_path)
+    assert set(files) == {"truth.csv"}
+    lines = files["truth.csv"].decode().splitlines()
+    assert lines[0].startswith("t,") and len(lines) > 10
+    assert all(line.count(",") == lines[0].count(",") for line in lines)
+
+    (tmp_path / "truth.csv.part").write_text("t,x\n0.0,1.0\n")
+    refused = ddmr(*argv, "--log", "truth.csv", cwd=tmp_path)
+    assert refused.returncode == 2
+    assert refused.stderr.count("\n") == 1 and "truth.csv.part exists" in refused.stderr
+    assert (tmp_path / "truth.csv.part").read_text() == "t,x\n0.0,1.0\n"
+
+
 # --- Dask: lost workers and Ctrl-C ----------------------------------------------------------
 
 
