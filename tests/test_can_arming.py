@@ -127,7 +127,7 @@ class OneDriveBus:
 
 
 def test_a_missing_drive_is_reported_within_the_startup_timeout():
-    """Finding 14: with one drive absent the start-up gives up at
+    """With one drive absent the start-up gives up at
     ``startup_timeout`` on the simulated clock; the stop after it is sent to
     both axes but waits only for the one that answers, which confirms IDLE
     at once (the absent one would have added 2 × 0.25 s)."""

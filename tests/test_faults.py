@@ -785,7 +785,7 @@ def test_help_and_docs_list_every_exit_status(tmp_path: Path) -> None:
         assert f"| {f.value} | {name.replace('_', ' ')} |" in table, name
 
 
-# Issue 22: nothing moves before every check passed; side tasks never block the stop --
+# Nothing moves before every check passed; side tasks never block the stop --
 
 
 class Recorder:

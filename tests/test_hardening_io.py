@@ -1,4 +1,4 @@
-"""Bad input files and values, the way a user's worst day brings them (issue 22).
+"""Bad input files and values, the way a user's worst day brings them.
 
 Robot files that are not regular files, too big, nested without end, or
 hold integers no float can hold; trajectory files that are empty, carry a
@@ -53,7 +53,7 @@ def burger_text() -> str:
     return resources.files("ddmr.robots").joinpath(BURGER).read_text(encoding="utf-8")
 
 
-# --- 9: robot files ----------------------------------------------------------------------
+# --- robot files ----------------------------------------------------------------------
 
 
 def test_a_robot_file_that_is_a_fifo_or_a_device_is_refused_before_reading(tmp_path):
@@ -149,9 +149,9 @@ def test_bad_robot_files_from_the_command_line_are_one_line_exit_2(tmp_path):
         one_line(r, text)
 
 
-# --- 10 and 4: trajectory files and waypoints --------------------------------------------
+# --- trajectory files and waypoints --------------------------------------------
 
-#: An arc of radius 0.5 m in steps of 22.5°, as the issue's deg.csv: sample
+#: An arc of radius 0.5 m in steps of 22.5°, as a path file in degrees would hold: sample
 #: i at polar angle 22.5°·i, heading along the arc.
 ARC_T = np.arange(7.0)
 ARC_ANGLE = np.deg2rad(22.5 * np.arange(7))
@@ -275,7 +275,7 @@ def test_waypoints_that_turn_sharply_but_not_back_still_plan():
     assert np.all(np.isfinite(path.sample(np.linspace(0, path.params["t"][-1], 200))))
 
 
-# --- 11 and 8: ddmr decode -----------------------------------------------------------------
+# --- ddmr decode -----------------------------------------------------------------
 
 
 @pytest.fixture(scope="module")
@@ -377,7 +377,7 @@ def test_frames_that_are_not_can_simple_say_what_they_are(tmp_path):
         )
 
 
-# --- 13: the codec's integers ---------------------------------------------------------------
+# --- the codec's integers ---------------------------------------------------------------
 
 HUGE = st.integers(min_value=2**63, max_value=2**200) | st.integers(
     max_value=-(2**63), min_value=-(2**200)

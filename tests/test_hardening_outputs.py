@@ -1,4 +1,4 @@
-"""Every output complete or absent, and sweeps that outlive their workers (issue 22).
+"""Every output complete or absent, and sweeps that outlive their workers.
 
 A file the user asked for (``--output``, ``--csv``, ``--json``,
 ``--markdown``, ``--plots``, ``--log``, the firmware's matrix) is written
@@ -249,7 +249,7 @@ def test_the_firmware_matrix_is_never_half_written(tmp_path):
 
 
 def test_an_interrupt_while_writing_the_output_leaves_no_file(tmp_path, monkeypatch):
-    """Ctrl-C lands while ``mc.write`` is writing rows (the issue's header-only CSV)."""
+    """Ctrl-C lands while ``mc.write`` is writing rows (where a header-only CSV used to be left)."""
     import csv
 
     table = mc.sweep(_sweep(draws=50, duration=1.0))
