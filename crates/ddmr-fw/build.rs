@@ -1,0 +1,7 @@
+//! Puts `memory.x` (the board's memory map, read by cortex-m-rt's `link.x`)
+//! where the linker finds it.
+fn main() {
+    let dir = std::env::var("CARGO_MANIFEST_DIR").unwrap();
+    println!("cargo:rustc-link-search={dir}");
+    println!("cargo:rerun-if-changed=memory.x");
+}
