@@ -1,7 +1,18 @@
-//! Puts `memory.x` (the board's memory map, read by cortex-m-rt's `link.x`)
-//! where the linker finds it.
+//! Gives cortex-m-rt's `link.x` the board's memory map as `memory.x`:
+//! `memory-stm32f446.x` with the `stm32f446` feature, else `memory.x`
+//! (QEMU's mps2-an386).
+use std::path::PathBuf;
+
 fn main() {
-    let dir = std::env::var("CARGO_MANIFEST_DIR").unwrap();
-    println!("cargo:rustc-link-search={dir}");
+    let dir = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap());
+    let out = PathBuf::from(std::env::var("OUT_DIR").unwrap());
+    let map = if std::env::var_os("CARGO_FEATURE_STM32F446").is_some() {
+        "memory-stm32f446.x"
+    } else {
+        "memory.x"
+    };
+    std::fs::copy(dir.join(map), out.join("memory.x")).unwrap();
+    println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rerun-if-changed=memory.x");
+    println!("cargo:rerun-if-changed=memory-stm32f446.x");
 }

@@ -263,14 +263,30 @@ impl WheelLoop {
     }
 
     /// Sends `frames` on `can`, counting them; a refused send is an error.
+    /// `can` may use any frame type of `embedded_can`: a peripheral's own
+    /// (bxCAN's) or the core's (SLCAN's).
     pub fn send<C>(&mut self, can: &mut C, frames: &[Frame]) -> Result<(), C::Error>
     where
-        C: embedded_can::nb::Can<Frame = Frame>,
+        C: embedded_can::nb::Can,
     {
         for f in frames {
-            nb::block!(can.transmit(f))?;
-            self.counters.tx += 1;
+            // Every core frame has a valid id and at most 8 bytes, so it
+            // converts to any embedded_can frame.
+            if let Some(out) = convert::<_, C::Frame>(f) {
+                nb::block!(can.transmit(&out))?;
+                self.counters.tx += 1;
+            }
         }
         Ok(())
+    }
+}
+
+/// The same frame in another `embedded_can` frame type (`None` only when the
+/// target cannot hold it).
+pub fn convert<A: embedded_can::Frame, B: embedded_can::Frame>(f: &A) -> Option<B> {
+    if f.is_remote_frame() {
+        B::new_remote(f.id(), f.dlc())
+    } else {
+        B::new(f.id(), f.data())
     }
 }
