@@ -33,7 +33,10 @@ import can
 import pytest
 from test_can_robot import final_error_bound
 
+from ddmr import Controller
 from ddmr.can.drivers.odrive.protocol import AxisState, decode, encode
+from ddmr.can.gearing import Gearing
+from ddmr.can.odometry import Odometry
 from ddmr.can.presets import START, preset
 from ddmr.can.supervision import Fault
 from ddmr.robotfile import RobotFile, load
@@ -90,6 +93,9 @@ class Run:
     returncode: int
     #: every frame the firmware sent after arming, with the step it answered
     frames: list[tuple[int, can.Message]] = field(default_factory=list)
+    #: each step's (right, left) Set_Input_Vel payloads from the host's core
+    #: in f32 on the same feedback (the firmware's twin)
+    host: list[tuple[bytes, bytes]] = field(default_factory=list)
     final_truth: float = math.nan
     max_truth: float = math.nan
 
@@ -184,6 +190,14 @@ def run_in_loop(elf: Path, rf: RobotFile, inject: Inject = _healthy) -> Run:
             for reply in emu.axes[node].on_message(d, emu.sim_t):
                 fw.bus.send(reply)
 
+        # The host's twin: ddmr's odometry (f64) and controller (f32, as the
+        # M4F runs it), each wheel geared as ddmr.can's axes gear it.
+        ctl = Controller(rf.robot, rf.law(), traj, dt, "float32")
+        odo = Odometry(rf.robot, START)
+        gears = (Gearing(rf.gear_ratio, rf.right.direction),
+                 Gearing(rf.gear_ratio, rf.left.direction))  # fmt: skip
+        host: list[tuple[bytes, bytes]] = []
+        last = [math.nan, math.nan]  # the positions (motor rev) last sent
         emu.start_clock(0.0)
         for _ in range(6):  # Clear_Errors, Set_Controller_Mode, Set_Axis_State a side
             apply(fw.recv())
@@ -202,9 +216,18 @@ def run_in_loop(elf: Path, rf: RobotFile, inject: Inject = _healthy) -> Run:
             if heartbeats and k % round(emu.config.heartbeat_period / dt) == 0:
                 for ax in (emu.right, emu.left):
                     fw.bus.send(ax.heartbeat())
-            for ax, send in ((emu.right, right), (emu.left, left)):
+            for i, (ax, send) in enumerate(((emu.right, right), (emu.left, left))):
                 if send:
-                    fw.bus.send(ax.encoder_estimates())
+                    est = ax.encoder_estimates()
+                    last[i] = decode(est).fields["pos"]
+                    fw.bus.send(est)
+            q = odo.update(*(g.wheel_turns(p) for g, p in zip(gears, last)))
+            w = ctl.step(q, t).wheel
+            r_cmd, l_cmd = (
+                encode("Set_Input_Vel", n, vel=g.motor_vel(wi, "float32"), torque_ff=0.0)
+                for g, n, wi in zip(gears, (rf.right.node, rf.left.node), w)
+            )
+            host.append((bytes(r_cmd.data), bytes(l_cmd.data)))
             fw.bus.send(TICK)
             # Two Set_Input_Vel a step; a stop sends zero and IDLE a side.
             vel_nodes: set[int] = set()
@@ -234,6 +257,7 @@ def run_in_loop(elf: Path, rf: RobotFile, inject: Inject = _healthy) -> Run:
             frames=frames,
             final_truth=e_t,
             max_truth=max_t,
+            host=host,
         )
         return run
     finally:
@@ -281,6 +305,17 @@ def test_the_firmware_runs_the_robot_file_it_says(elf: Path, geared: RobotFile) 
     assert c["left"] == f"{rf.left.node}/{rf.left.direction}"
     assert float(c["rate"]) == rf.rate
     assert tuple(float(v) for v in c["start"].split(",")) == START
+    law = rf.law()
+    assert law.kind == "scheduled"
+    assert tuple(float(v) for v in c["law"].split(":")[1].split(",")) == (
+        law.params["zeta"], law.params["g"],
+    )  # fmt: skip
+    ref = preset("figure-eight")
+    assert ref.kind == "figure_eight"
+    p = ref.params
+    assert tuple(float(v) for v in c["figure_eight"].split(",")) == (
+        *p["center"], *p["amplitude"], p["period"],
+    )  # fmt: skip
 
 
 @pytest.mark.slow
@@ -300,6 +335,10 @@ def test_the_firmware_tracks_the_figure_eight_on_the_geared_robot(
     assert run.final_truth <= final_error_bound(geared, steps / geared.rate)
     per_step = [k for k, m in run.frames if decode(m).name == "Set_Input_Vel"]
     assert per_step[: 2 * steps] == [k for k in range(steps) for _ in range(2)]
+    # Every command, bit for bit, is the host core's in f32 on the same feedback.
+    fw = [bytes(m.data) for _, m in run.frames if decode(m).name == "Set_Input_Vel"]
+    host = [p for pair in run.host[:steps] for p in pair]
+    assert fw[: 2 * steps] == host
     _stops_both_axes(run, geared)
     assert 0 < run.end["stack"] < 64 * 1024
 

@@ -1,8 +1,8 @@
 //! The robot, law and reference this firmware runs.
 //!
 //! They are those of `examples/geared_robot.toml` (its `[robot]`, `[drives]`
-//! and `[controller]` tables) with Klančar's figure-eight (`ddmr run`'s
-//! `--trajectory figure-eight`). The firmware prints them over semihosting
+//! and `[controller]` tables) with `ddmr run`'s `--trajectory figure-eight`
+//! (Klančar's figure-eight slowed to a 60 s period). The firmware prints them over semihosting
 //! when it starts, and the QEMU test compares that line with the robot file,
 //! so the two cannot drift apart unnoticed. (Generating this module from the
 //! robot file at build time, `ddmr firmware build`, is not done yet.)
@@ -25,7 +25,9 @@ pub const LEFT: (u8, i8) = (0, -1);
 pub const RATE: f64 = 100.0;
 /// The scheduled law's damping ζ and gain g.
 pub const SCHEDULED: (f64, f64) = (0.9, 85.0);
-/// How long the run lasts (s): two periods of the figure-eight.
+/// The figure-eight's centre (m), half-extents (m) and period (s).
+pub const FIGURE_EIGHT: ((f64, f64), (f64, f64), f64) = ((1.1, 0.9), (0.7, 0.7), 60.0);
+/// How long the run lasts (s): one period of the figure-eight.
 pub const DURATION: f64 = 60.0;
 /// Ticks in a row without a new encoder estimate from an axis that stop the
 /// run (`ddmr run --stale-ticks`' default).
@@ -76,8 +78,9 @@ pub fn law() -> Result<Law<f32>, Error> {
 }
 
 /// The reference.
-pub fn trajectory() -> Trajectory<f32> {
-    Trajectory::klancar_figure_eight()
+pub fn trajectory() -> Result<Trajectory<f32>, Error> {
+    let ((cx, cy), (ax, ay), period) = FIGURE_EIGHT;
+    Trajectory::figure_eight(cx as f32, cy as f32, ax as f32, ay as f32, period as f32)
 }
 
 /// Where the robot stands when the run starts (x m, y m, θ rad): `ddmr run`'s

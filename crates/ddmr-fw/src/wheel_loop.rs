@@ -118,7 +118,7 @@ impl WheelLoop {
         let controller = Controller::with_period(
             config::robot()?,
             config::law()?,
-            config::trajectory(),
+            config::trajectory()?,
             config::period(),
         )?;
         Ok(WheelLoop {

@@ -138,7 +138,7 @@ mod app {
         let (x, y, th) = config::START;
         let wheel_loop = WheelLoop::new(Pose::new(x, y, th)).expect("the configuration is valid");
         hprintln!(
-            "ddmr-fw config wheel_radius={} wheel_separation={} max_wheel_speed={} gear_ratio={} right={}/{} left={}/{} rate={} steps={} start={},{},{}",
+            "ddmr-fw config wheel_radius={} wheel_separation={} max_wheel_speed={} gear_ratio={} right={}/{} left={}/{} rate={} steps={} start={},{},{} law=scheduled:{},{} figure_eight={},{},{},{},{}",
             config::WHEEL_RADIUS,
             config::WHEEL_SEPARATION,
             config::MAX_WHEEL_SPEED,
@@ -151,7 +151,14 @@ mod app {
             config::steps(),
             x,
             y,
-            th
+            th,
+            config::SCHEDULED.0,
+            config::SCHEDULED.1,
+            config::FIGURE_EIGHT.0 .0,
+            config::FIGURE_EIGHT.0 .1,
+            config::FIGURE_EIGHT.1 .0,
+            config::FIGURE_EIGHT.1 .1,
+            config::FIGURE_EIGHT.2
         );
         (
             Shared {},
