@@ -30,11 +30,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import can
+import numpy as np
 import pytest
 from test_can_robot import final_error_bound
 
 from ddmr import Controller
-from ddmr.can.drivers.odrive.protocol import AxisState, decode, encode
+from ddmr.can.drivers.odrive.protocol import AxisError, AxisState, decode, encode
 from ddmr.can.gearing import Gearing
 from ddmr.can.odometry import Odometry
 from ddmr.can.presets import START, preset
@@ -267,6 +268,16 @@ def run_in_loop(elf: Path, rf: RobotFile, inject: Inject = _healthy) -> Run:
         emu_bus.shutdown()
 
 
+def _every_command_is_the_hosts(run: Run, steps: int) -> None:
+    """Two Set_Input_Vel a step, each, bit for bit, the host core's in f32 on
+    the same feedback."""
+    per_step = [k for k, m in run.frames if decode(m).name == "Set_Input_Vel"]
+    assert per_step[: 2 * steps] == [k for k in range(steps) for _ in range(2)]
+    fw = [bytes(m.data) for _, m in run.frames if decode(m).name == "Set_Input_Vel"]
+    host = [p for pair in run.host[:steps] for p in pair]
+    assert fw[: 2 * steps] == host
+
+
 def _stops_both_axes(run: Run, rf: RobotFile) -> None:
     """The last four frames: each axis commanded to zero, then to IDLE."""
     last = [decode(m) for _, m in run.frames[-4:]]
@@ -333,21 +344,29 @@ def test_the_firmware_tracks_the_figure_eight_on_the_geared_robot(
     assert run.end["malformed"] == 0
     assert run.max_truth > 0.1  # it did start 10 cm off
     assert run.final_truth <= final_error_bound(geared, steps / geared.rate)
-    per_step = [k for k, m in run.frames if decode(m).name == "Set_Input_Vel"]
-    assert per_step[: 2 * steps] == [k for k in range(steps) for _ in range(2)]
-    # Every command, bit for bit, is the host core's in f32 on the same feedback.
-    fw = [bytes(m.data) for _, m in run.frames if decode(m).name == "Set_Input_Vel"]
-    host = [p for pair in run.host[:steps] for p in pair]
-    assert fw[: 2 * steps] == host
+    _every_command_is_the_hosts(run, steps)
     _stops_both_axes(run, geared)
     assert 0 < run.end["stack"] < 64 * 1024
 
 
-def test_an_estop_stops_both_axes(elf: Path, geared: RobotFile) -> None:
-    """The estopped axis's next heartbeat (a 100 ms stream) carries
-    ESTOP_REQUESTED; at that tick the firmware commands both axes to zero
-    and IDLE and ends with the drive-error status."""
-    run = run_in_loop(elf, geared, _estop_at(205))
+def _axis_error_at(step: int) -> Inject:
+    def inject(k: int, emu: Emulator) -> tuple[bool, bool, bool]:
+        if k == step:  # the left drive faults on its own (a gate driver fault)
+            emu.left.disarm(AxisError.DRV_FAULT, emu.sim_t)
+        return True, True, True
+
+    return inject
+
+
+@pytest.mark.parametrize("inject", [_estop_at, _axis_error_at], ids=["estop", "axis error"])
+def test_a_drive_error_stops_both_axes(
+    elf: Path, geared: RobotFile, inject: Callable[[int], Inject]
+) -> None:
+    """An Estop to the right axis, or the left drive's own fault: the axis's
+    next heartbeat (a 100 ms stream) carries the error; at that tick the
+    firmware commands both axes to zero and IDLE and ends with the
+    drive-error status."""
+    run = run_in_loop(elf, geared, inject(205))
     assert run.end["fault"] == Fault.DRIVE_ERROR and run.returncode == 1
     assert run.end["ticks"] == 211  # the heartbeat at step 210 reports it
     _stops_both_axes(run, geared)
@@ -369,3 +388,20 @@ def test_lost_heartbeats_stop_both_axes(elf: Path, geared: RobotFile) -> None:
     assert run.end["fault"] == Fault.HEARTBEAT_LOST and run.returncode == 1
     assert run.end["ticks"] == 101 + HEARTBEAT_TICKS
     _stops_both_axes(run, geared)
+
+
+@pytest.mark.slow
+def test_dropped_estimates_neither_stop_nor_change_the_loop(elf: Path, geared: RobotFile) -> None:
+    """A third of the encoder estimates lost (each drawn independently,
+    seeded): the firmware holds each axis's last position as the host does,
+    so every command is still the host core's, bit for bit; no axis misses
+    the stale-ticks limit in a row, so the run finishes."""
+    rng = np.random.default_rng(18)
+    drops = rng.random((int(geared.rate * 60) + 1, 2)) < 1 / 3
+    assert drops.any(axis=0).all()
+    run = run_in_loop(
+        elf, geared, lambda k, emu: (True, not drops[k, 0] or k == 0, not drops[k, 1] or k == 0)
+    )
+    steps = int(run.config["steps"])
+    assert run.end["fault"] == Fault.FINISHED and run.returncode == 0
+    _every_command_is_the_hosts(run, steps)
