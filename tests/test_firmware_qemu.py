@@ -111,6 +111,10 @@ class Firmware:
             [
                 "qemu-system-arm", "-machine", "mps2-an386", "-cpu", "cortex-m4",
                 "-nographic", "-monitor", "none",
+                # Virtual time counts instructions (1 ns each, shift=0), so
+                # the firmware's SysTick times its compute section exactly;
+                # sleep=off lets an idle guest's clock jump ahead.
+                "-icount", "shift=0,sleep=off",
                 "-semihosting-config", "enable=on,target=native",
                 "-chardev",
                 f"socket,id=s0,host=127.0.0.1,port={self.port},server=on,wait=on,nodelay=on",
@@ -347,6 +351,15 @@ def test_the_firmware_tracks_the_figure_eight_on_the_geared_robot(
     _every_command_is_the_hosts(run, steps)
     _stops_both_axes(run, geared)
     assert 0 < run.end["stack"] < 64 * 1024
+    # The firmware's own figures (BENCHMARKS.md; `pytest -s` shows them).
+    e = run.end
+    ns = 1e9 / e["systick_hz"]  # one SysTick count in ns, = instructions at icount shift=0
+    print(
+        f"\nfirmware figures: {e['ticks']} ticks, compute per tick mean "
+        f"{e['step_systick_sum'] / e['ticks'] * ns:.0f} max {e['step_systick_max'] * ns:.0f} "
+        f"instructions (±{ns:.0f}), stack high-water {e['stack']} B, "
+        f"final error {run.final_truth * 1e3:.3f} mm"
+    )
 
 
 def _axis_error_at(step: int) -> Inject:

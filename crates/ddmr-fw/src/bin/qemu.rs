@@ -95,6 +95,9 @@ impl embedded_hal_nb::serial::Write<u8> for Uart {
     }
 }
 
+/// SysTick's clock on mps2-an386: the 25 MHz system clock.
+const SYSTICK_HZ: u32 = 25_000_000;
+
 /// Bytes of stack ever used: cortex-m-rt's `paint-stack` filled it with
 /// 0xCCCC_CCCC at reset; the lowest word changed since is the high-water mark.
 fn stack_high_water() -> usize {
@@ -116,7 +119,9 @@ fn stack_high_water() -> usize {
 
 #[rtic::app(device = crate::mps2, peripherals = false)]
 mod app {
-    use super::{stack_high_water, Uart};
+    use super::{stack_high_water, Uart, SYSTICK_HZ};
+    use cortex_m::peripheral::syst::SystClkSource;
+    use cortex_m::peripheral::SYST;
     use cortex_m_semihosting::{debug, hprintln};
     use ddmr_core::Pose;
     use ddmr_fw::config;
@@ -134,7 +139,13 @@ mod app {
     }
 
     #[init]
-    fn init(_: init::Context) -> (Shared, Local) {
+    fn init(cx: init::Context) -> (Shared, Local) {
+        // SysTick free-running on the core clock: the compute time of a tick.
+        let mut syst = cx.core.SYST;
+        syst.set_clock_source(SystClkSource::Core);
+        syst.set_reload(0x00FF_FFFF);
+        syst.clear_current();
+        syst.enable_counter();
         let (x, y, th) = config::START;
         let wheel_loop = WheelLoop::new(Pose::new(x, y, th)).expect("the configuration is valid");
         hprintln!(
@@ -176,6 +187,7 @@ mod app {
         let (lp, can) = (cx.local.wheel_loop, cx.local.can);
         let arm = lp.arm().expect("the arm frames encode");
         let _ = lp.send(can, &arm);
+        let (mut ticks_sum, mut ticks_max) = (0u64, 0u32);
         let fault = loop {
             let frame = match can.receive() {
                 Ok(f) => f,
@@ -189,7 +201,13 @@ mod app {
                 lp.on_frame(&frame);
                 continue;
             }
-            match lp.tick() {
+            let t0 = SYST::get_current();
+            let decision = lp.tick();
+            // SysTick counts down, 24 bits; a tick lasts far less than a wrap.
+            let spent = t0.wrapping_sub(SYST::get_current()) & 0x00FF_FFFF;
+            ticks_sum += spent as u64;
+            ticks_max = ticks_max.max(spent);
+            match decision {
                 Ok(Decision::Run(cmds)) => {
                     let _ = lp.send(can, &cmds);
                 }
@@ -202,13 +220,16 @@ mod app {
         };
         let c = lp.counters;
         hprintln!(
-            "ddmr-fw end fault={} ticks={} rx={} tx={} malformed={} stack={}",
+            "ddmr-fw end fault={} ticks={} rx={} tx={} malformed={} stack={} step_systick_sum={} step_systick_max={} systick_hz={}",
             fault as u8,
             c.ticks,
             c.rx,
             c.tx,
             c.malformed,
-            stack_high_water()
+            stack_high_water(),
+            ticks_sum,
+            ticks_max,
+            SYSTICK_HZ
         );
         debug::exit(if fault == Fault::Finished {
             debug::EXIT_SUCCESS
