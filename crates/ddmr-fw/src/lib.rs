@@ -24,9 +24,8 @@
 //! to a timer (or, in lockstep, to the bus) with a static priority; RTIC
 //! gives that with compile-time checked resource sharing (the stack resource
 //! policy), no heap, no executor and no async runtime to size, which is all
-//! this loop needs. embassy's strengths (many concurrent async drivers) are
-//! not needed here, and its idle WFE stalls QEMU's virtual clock under
-//! `-icount`.
+//! this loop needs. embassy's strengths (many concurrent async drivers
+//! sharing an executor) are not needed by one periodic task.
 #![no_std]
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
