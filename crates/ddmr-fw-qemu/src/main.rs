@@ -11,14 +11,15 @@
 //! digests with the host's (`tests/test_parity_cortex_m4.py`) compares every
 //! bit of every step. Output goes through Arm semihosting to QEMU's stdout.
 //!
-//! No runtime crate: a vector table, a reset handler that enables the FPU
-//! (CPACR) and leaves FPSCR at its reset value (round to nearest, no
-//! flush-to-zero), and the two semihosting calls used.
+//! Start-up is cortex-m-rt's (vector table, reset, RAM initialisation, the
+//! FPU enabled), output and exit cortex-m-semihosting's: the same start-up
+//! crates as the firmware, `crates/ddmr-fw`.
 #![no_std]
 #![no_main]
 
-use core::arch::asm;
 use core::fmt::Write;
+use cortex_m_rt::{entry, exception, ExceptionFrame};
+use cortex_m_semihosting::{debug, hio};
 use ddmr_core::descriptor::{Describe, KindName, Value, MAX_PARAMS};
 use ddmr_core::{
     Controller, Error, Gains, Law, Pose, Real, Robot, Simulation, StepRecord, Trajectory,
@@ -226,7 +227,7 @@ fn main() -> u32 {
 
 // --- semihosting output -------------------------------------------------------
 
-/// Buffered text written with SYS_WRITE0 (one trap per 2 KiB, not per line).
+/// Buffered text for semihosting's stdout (one trap per 2 KiB, not per line).
 struct Out {
     buf: [u8; 2048],
     len: usize,
@@ -241,9 +242,10 @@ impl Out {
     }
     fn flush(&mut self) {
         if self.len > 0 {
-            self.buf[self.len] = 0;
-            // SAFETY: a NUL-terminated buffer that outlives the call.
-            unsafe { semihost(SYS_WRITE0, self.buf.as_ptr() as usize) };
+            let ok = hio::hstdout().and_then(|mut h| h.write_all(&self.buf[..self.len]));
+            if ok.is_err() {
+                fail()
+            }
             self.len = 0;
         }
     }
@@ -252,7 +254,7 @@ impl Out {
 impl Write for Out {
     fn write_str(&mut self, s: &str) -> core::fmt::Result {
         for &b in s.as_bytes() {
-            if self.len + 1 >= self.buf.len() {
+            if self.len >= self.buf.len() {
                 self.flush();
             }
             self.buf[self.len] = b;
@@ -262,88 +264,38 @@ impl Write for Out {
     }
 }
 
-const SYS_WRITE0: u32 = 0x04;
-const SYS_EXIT: u32 = 0x18;
-const ADP_STOPPED_APPLICATION_EXIT: usize = 0x20026;
-const ADP_STOPPED_RUN_TIME_ERROR: usize = 0x20023;
-
-/// An Arm semihosting call (`bkpt 0xab` on M-profile).
-///
-/// # Safety
-/// `arg` must be what operation `op` expects.
-unsafe fn semihost(op: u32, arg: usize) -> u32 {
-    let r: u32;
-    // SAFETY: the debugger (QEMU) services the breakpoint and returns in r0.
-    unsafe { asm!("bkpt #0xab", inout("r0") op => r, in("r1") arg, options(nostack)) };
-    r
-}
-
-fn exit(reason: usize) -> ! {
-    loop {
-        // SAFETY: SYS_EXIT takes the reason code itself on AArch32.
-        unsafe { semihost(SYS_EXIT, reason) };
-    }
-}
-
 fn fail() -> ! {
-    exit(ADP_STOPPED_RUN_TIME_ERROR)
+    exit(debug::EXIT_FAILURE)
+}
+
+/// Ends the QEMU run (semihosting SYS_EXIT); without a debugger it would
+/// return, so the core then sleeps.
+fn exit(status: debug::ExitStatus) -> ! {
+    debug::exit(status);
+    loop {
+        cortex_m::asm::wfi();
+    }
 }
 
 // --- start-up -----------------------------------------------------------------
 
-/// Reset: enable the FPU (CP10/CP11 full access), then run `main`.
-///
-/// # Safety
-/// Only the hardware calls it, through the vector table, once.
-#[no_mangle]
-pub unsafe extern "C" fn reset() -> ! {
-    const CPACR: *mut u32 = 0xE000_ED88 as *mut u32;
-    // SAFETY: CPACR is a System Control Block register, always mapped.
-    unsafe {
-        CPACR.write_volatile(CPACR.read_volatile() | (0xF << 20));
-        asm!("dsb", "isb");
-    }
-    let code = run_main();
+/// cortex-m-rt's reset handler has initialised RAM and, on this hard-float
+/// target, enabled the FPU (CPACR) before it calls this; FPSCR keeps its reset
+/// value (round to nearest, no flush-to-zero).
+#[entry]
+fn start() -> ! {
+    let code = main();
     exit(if code == 0 {
-        ADP_STOPPED_APPLICATION_EXIT
+        debug::EXIT_SUCCESS
     } else {
-        ADP_STOPPED_RUN_TIME_ERROR
+        debug::EXIT_FAILURE
     })
 }
 
-/// Kept out of line so that no FP instruction is scheduled before the FPU is on.
-#[inline(never)]
-fn run_main() -> u32 {
-    main()
-}
-
-unsafe extern "C" fn fault() -> ! {
+#[exception]
+unsafe fn HardFault(_: &ExceptionFrame) -> ! {
     fail()
 }
-
-type Handler = unsafe extern "C" fn() -> !;
-
-/// Reset, NMI, HardFault, MemManage, BusFault, UsageFault, 4 reserved,
-/// SVCall, DebugMon, reserved, PendSV, SysTick (after the initial SP).
-#[link_section = ".vector_table"]
-#[used]
-static VECTORS: [Option<Handler>; 15] = [
-    Some(reset),
-    Some(fault),
-    Some(fault),
-    Some(fault),
-    Some(fault),
-    Some(fault),
-    None,
-    None,
-    None,
-    None,
-    Some(fault),
-    Some(fault),
-    None,
-    Some(fault),
-    Some(fault),
-];
 
 #[panic_handler]
 fn panic(_: &core::panic::PanicInfo) -> ! {
