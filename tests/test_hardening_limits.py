@@ -161,13 +161,18 @@ def interrupt_inside(func, call):
         return f is not None and f.f_code is func.__code__ and call in linecache.getline(
             f.f_code.co_filename, f.f_lineno)
 
+    done = threading.Event()  # set by the caller once its call is over
+
     def run():
-        while not (inside() and (time.sleep(0.05) or inside())):
+        while not done.is_set():
+            if inside() and (time.sleep(0.05) or inside()) and not done.is_set():
+                FIRED.append(time.monotonic())
+                signal.raise_signal(signal.SIGINT)
+                return
             time.sleep(0.01)
-        FIRED.append(time.monotonic())
-        signal.raise_signal(signal.SIGINT)
 
     threading.Thread(target=run, daemon=True).start()
+    return done
 """
 
 SIMULATE_CHILD = """
@@ -179,14 +184,16 @@ ref = ddmr.trajectories.figure_eight(period=45.0)
 gains = ddmr.Gains.pole_placement(0.6, 2.0)
 kw = dict(q0=(1.1, 0.8, 0.0), dt=0.01, dtype=DTYPE)
 for attempt in range(5):
-    interrupt_inside(simulation.simulate, "_core.simulate(")
+    done = interrupt_inside(simulation.simulate, "_core.simulate(")
     t0 = time.monotonic()
     try:
         ddmr.simulate(ref, gains, duration=2e5, **kw)
+        done.set()
         if raised_during(t0, time.monotonic()) or attempt == 4:
             print("finished", raised_during(t0, time.monotonic()), INHERITED)
             break
     except KeyboardInterrupt as e:
+        done.set()
         r = getattr(e, "result", None)
         if r is None:
             continue
@@ -223,10 +230,11 @@ ref = ddmr.trajectories.figure_eight(period=45.0)
 run = batch.Run(ref, ddmr.Gains.pole_placement(0.6, 2.0), ddmr.Robot.turtlebot3_burger(),
                 (1.1, 0.8, 0.0))
 for attempt in range(5):
-    interrupt_inside(batch.run_batch, "_core.simulate_batch(")
+    done = interrupt_inside(batch.run_batch, "_core.simulate_batch(")
     t0 = time.monotonic()
     try:
         batch.run_batch([run] * 4, duration=4e5, dt=0.01)
+        done.set()
         if raised_during(t0, time.monotonic()) or attempt == 4:
             print("finished", raised_during(t0, time.monotonic()), INHERITED)
             break
