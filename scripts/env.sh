@@ -20,13 +20,32 @@ source "$VENV/bin/activate"
 
 unlocked() { [ "${DDMR_UNLOCKED:-0}" = 1 ]; }
 
-# The build tool (and, for tests, every test dependency) before the build.
+# The build tool before the build. For tests, every locked test dependency
+# too: the locked maturin first, then the rest in the background while the
+# wheel compiles (pip's install is mostly one core's work, and the build has
+# long stretches on one core); wait_deps waits for it.
+deps_pid=""
 install_tools() {
   local mode="${1:-}"
   if [ "$mode" = test ] && ! unlocked; then
-    python -m pip install -q --disable-pip-version-check -r "$LOCK"
+    python -m pip install -q --disable-pip-version-check "$(grep -i '^maturin==' "$LOCK")"
+    deps_out="$(mktemp)"
+    python -m pip install -q --disable-pip-version-check -r "$LOCK" >"$deps_out" 2>&1 &
+    deps_pid=$!
   else
     python -m pip install -q --disable-pip-version-check --upgrade "maturin>=1.7,<2"
+  fi
+}
+wait_deps() {
+  [ -n "$deps_pid" ] || return 0
+  local rc=0
+  wait "$deps_pid" || rc=$?
+  deps_pid=""
+  cat "$deps_out" >&2
+  rm -f "$deps_out"
+  if [ "$rc" != 0 ]; then
+    echo "ddmr: installing requirements/test.lock failed (pip's output above)" >&2
+    return "$rc"
   fi
 }
 
@@ -49,7 +68,11 @@ build_and_install() {
   install_tools "$mode"
   rm -rf "$ROOT/dist"
   [ "$mode" = test ] || echo "ddmr: building the ddmr wheel (Rust, release); cargo's progress follows" >&2
-  (cd "$ROOT" && maturin build --release ${quiet[@]+"${quiet[@]}"} --out dist)
+  if ! (cd "$ROOT" && maturin build --release ${quiet[@]+"${quiet[@]}"} --out dist); then
+    wait_deps || true
+    return 1
+  fi
+  wait_deps
   [ "$mode" = test ] || echo "ddmr: installing the wheel and its dependencies" >&2
   local wheel
   wheel="$(ls "$ROOT"/dist/ddmr-*.whl)"
