@@ -693,17 +693,22 @@ def test_dev_full_with_overwrite_is_one_line_exit_2_and_nothing_moved(tmp_path: 
     one_line_error(r, 2, "No space left on device")
 
 
+def file_size_limit(limit: int) -> Callable[[], None]:
+    """A child's pre-exec hook: RLIMIT_FSIZE of ``limit`` bytes."""
+
+    def set_limit() -> None:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
+
+    return set_limit
+
+
 def test_a_file_size_limit_mid_run_is_exit_9_with_complete_rows(tmp_path: Path) -> None:
     """A real kernel limit (RLIMIT_FSIZE: write(2) lands in part, then EFBIG;
     Python ignores SIGXFSZ) instead of a full disk."""
     limit = 30_000
-
-    def limit_file_size() -> None:
-        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
-
     r = ddmr_run(
         "--channel", "fsize", "--emulate", "--quiet", "--duration", "5", "--log", "run.csv",
-        cwd=tmp_path, preexec_fn=limit_file_size,
+        cwd=tmp_path, preexec_fn=file_size_limit(limit),
         env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"},
     )  # fmt: skip
     assert r.returncode == 9, r.stderr
@@ -1057,13 +1062,9 @@ def test_a_trace_cut_by_a_file_size_limit_is_one_line_and_in_the_summary(tmp_pat
     """RLIMIT_FSIZE (write(2) lands in part, then EFBIG) on the trace alone:
     the run goes on to its end, exit 0, and says where the trace stops."""
     limit = 40_000
-
-    def limit_file_size() -> None:
-        resource.setrlimit(resource.RLIMIT_FSIZE, (limit, limit))
-
     r = ddmr_run(
         "--channel", "fsize-trace", "--emulate", "--quiet", "--duration", "3", "--trace", "t.log",
-        cwd=tmp_path, preexec_fn=limit_file_size,
+        cwd=tmp_path, preexec_fn=file_size_limit(limit),
         env={**os.environ, "PYTHONDONTWRITEBYTECODE": "1"},
     )  # fmt: skip
     assert r.returncode == 0, r.stderr

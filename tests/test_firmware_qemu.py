@@ -20,7 +20,6 @@ from __future__ import annotations
 import math
 import os
 import re
-import shutil
 import socket
 import subprocess
 import tempfile
@@ -32,6 +31,7 @@ from pathlib import Path
 import can
 import numpy as np
 import pytest
+from firmware_build import build_or_skip
 from test_can_robot import final_error_bound
 
 from ddmr import Controller
@@ -60,22 +60,9 @@ HEARTBEAT_TICKS = 50
 REPLY_TIMEOUT = 20.0
 
 
-def _have_thumb_target() -> bool:
-    if shutil.which("rustup") is None:
-        return shutil.which("cargo") is not None
-    out = subprocess.run(
-        ["rustup", "target", "list", "--installed"], capture_output=True, text=True
-    )
-    return "thumbv7em-none-eabihf" in out.stdout
-
-
 @pytest.fixture(scope="module")
 def elf() -> Path:
-    if shutil.which("qemu-system-arm") is None:
-        pytest.skip("qemu-system-arm is not installed (apt-get install qemu-system-arm)")
-    if not _have_thumb_target():
-        pytest.skip("the thumbv7em-none-eabihf Rust target is not installed")
-    subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=CRATE, check=True, timeout=900)
+    build_or_skip(CRATE)
     return ELF
 
 

@@ -12,12 +12,12 @@ Rust target; skipped, with the reason, where either is missing.
 
 from __future__ import annotations
 
-import shutil
 import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
+from firmware_build import build_or_skip
 
 from ddmr import parity, reference
 
@@ -38,15 +38,6 @@ QEMU = [
 ]
 
 
-def _have_thumb_target() -> bool:
-    if shutil.which("rustup") is None:
-        return shutil.which("cargo") is not None  # a toolchain without rustup: try
-    out = subprocess.run(
-        ["rustup", "target", "list", "--installed"], capture_output=True, text=True
-    )
-    return "thumbv7em-none-eabihf" in out.stdout
-
-
 def _parse(text: str) -> dict[tuple[str, str], tuple[np.ndarray, str]]:
     """{(dtype, run name): (digests, end status)} from the firmware's output."""
     runs = {}
@@ -65,11 +56,7 @@ def _parse(text: str) -> dict[tuple[str, str], tuple[np.ndarray, str]]:
 
 @pytest.fixture(scope="module")
 def firmware_output() -> str:
-    if shutil.which("qemu-system-arm") is None:
-        pytest.skip("qemu-system-arm is not installed (apt-get install qemu-system-arm)")
-    if not _have_thumb_target():
-        pytest.skip("the thumbv7em-none-eabihf Rust target is not installed")
-    subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=CRATE, check=True, timeout=900)
+    build_or_skip(CRATE)
     done = subprocess.run([*QEMU, str(ELF)], capture_output=True, text=True, timeout=900)
     assert done.returncode == 0, done.stderr[-2000:]
     # QEMU writes semihosting output to stderr with target=native.
