@@ -12,7 +12,7 @@ from ddmr.can.runner import RunConfig
 from ddmr.reference import simulate as ref_simulate
 from ddmr.reference.sim import Run
 
-TRAJ = ddmr.trajectories.line(0.1)
+TRAJ = ddmr.trajectories.line(0.1, 0.0, start=(1.1, 0.8))  # where RunConfig starts a line
 LAW = ddmr.Gains.pole_placement(0.6, 2.0)
 
 

@@ -16,7 +16,9 @@ and an unknown one is an error, so a typo cannot pass silently):
   neither (one Set_Limits frame carries both): without them a drive's own
   configuration is left alone;
 - ``[controller]``: ``rate`` (Hz), ``law`` (a name of :data:`ddmr.laws.LAWS`)
-  and that law's parameters;
+  and that law's parameters, and ``max_start_error`` (m, optional): how far
+  from the path's first position ``ddmr run`` may find the robot at start-up;
+
 - ``[emulator]`` (optional): the emulated drives' velocity loop
   (:class:`firmware_sim.drive.DriveConfig`'s fields); without it they follow
   their command at once.
@@ -100,6 +102,9 @@ class RobotFile:
     current_limit: float | None = None  #: A, sent only when set (with vel_limit)
     emulator: dict[str, float] = field(default_factory=dict)
     source: str = ""
+    #: m: ``ddmr run`` refuses a start farther than this from the path's
+    #: first position (None: :class:`~ddmr.can.runner.RunConfig`'s default)
+    max_start_error: float | None = None
 
     @property
     def wheel_separation(self) -> float:
@@ -267,6 +272,10 @@ def _parse(data: dict[str, Any], source: str, overrides: Overrides | None = None
         else 100.0
     )
     ctl.pop("rate", None)
+    max_start_error = c.number(
+        "controller", ctl, "max_start_error", "finite and > 0 m (optional)", lambda v: v > 0
+    )
+    ctl.pop("max_start_error", None)
     law_name = ctl.pop("law", "scheduled")
     if not isinstance(law_name, str):
         raise c.fail("controller", f"law must be a name, got {law_name!r}")
@@ -307,6 +316,7 @@ def _parse(data: dict[str, Any], source: str, overrides: Overrides | None = None
         current_limit=current_limit,
         emulator={k: float(v) for k, v in emu.items()},
         source=source,
+        max_start_error=max_start_error,
     )
 
 

@@ -86,7 +86,11 @@ def add_bus_arguments(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_robot_arguments(p: argparse.ArgumentParser, start_help: str) -> None:
+def add_robot_arguments(
+    p: argparse.ArgumentParser,
+    start_help: str,
+    default: tuple[float, float, float] | None = START,
+) -> None:
     """The wheels' node ids and the start pose: both commands must agree on them.
 
     The node ids override the robot file's (:mod:`ddmr.can.robot_args`)."""
@@ -101,6 +105,6 @@ def add_robot_arguments(p: argparse.ArgumentParser, start_help: str) -> None:
         type=float,
         nargs=3,
         metavar=("X", "Y", "THETA"),
-        default=START,
-        help=f"{start_help} (m, m, rad); default %(default)s",
+        default=default,
+        help=f"{start_help} (m, m, rad)" + ("" if default is None else "; default %(default)s"),
     )

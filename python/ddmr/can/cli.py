@@ -49,7 +49,7 @@ def main(args: argparse.Namespace) -> int:
     from ddmr.can.presets import preset
     from ddmr.can.realtime import use_realtime
     from ddmr.can.robot_args import load_robot
-    from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
+    from ddmr.can.runner import LOG_COLUMNS, MAX_START_ERROR, RunConfig, RunError, run
     from ddmr.can.signals import stop_signals
     from ddmr.can.supervision import Fault
     from ddmr.can.trace import TracedBus, check_trace_path
@@ -71,7 +71,8 @@ def main(args: argparse.Namespace) -> int:
         law=_law(args, rf),
         robot=rf.robot,
         duration=duration,
-        start=tuple(args.start),
+        start=cast("tuple[float, float, float]", None if args.start is None else tuple(args.start)),
+        max_start_error=MAX_START_ERROR if rf.max_start_error is None else rf.max_start_error,
         rate=rf.rate,
         left_node=rf.left.node,
         right_node=rf.right.node,
@@ -115,7 +116,7 @@ def main(args: argparse.Namespace) -> int:
             stack.callback(bus.shutdown)
             emu = None
             if args.emulate:
-                emu = _start_emulator(stack, args, rf)
+                emu = _start_emulator(stack, args, rf, cfg.start)
             show = None
             shown = []  # whether a status line waits for its newline
             if not args.quiet:
@@ -179,9 +180,11 @@ def _law(args: argparse.Namespace, rf: RobotFile) -> Any:
     return build_law(rf.law_name, {**rf.law_params, **tuned}, dt)
 
 
-def _start_emulator(stack: ExitStack, args: argparse.Namespace, rf: RobotFile) -> Emulated:
-    """The emulator of robot ``rf`` on its own handle of the virtual bus,
-    stopped when ``stack`` closes.
+def _start_emulator(
+    stack: ExitStack, args: argparse.Namespace, rf: RobotFile, pose: tuple[float, float, float]
+) -> Emulated:
+    """The emulator of robot ``rf``, standing at ``pose`` (the run's start),
+    on its own handle of the virtual bus, stopped when ``stack`` closes.
 
     Found through the ``ddmr.emulators`` entry point (:mod:`ddmr.plugins`):
     ddmr does not import the emulator's package by name.
@@ -192,7 +195,7 @@ def _start_emulator(stack: ExitStack, args: argparse.Namespace, rf: RobotFile) -
     start = plugins.emulator("odrive")
     emu_bus = open_bus("virtual", args.channel)
     stack.callback(emu_bus.shutdown)
-    emu: Emulated = start(emu_bus, start=args.start, robot=rf, dynamics=args.drive_dynamics)
+    emu: Emulated = start(emu_bus, start=pose, robot=rf, dynamics=args.drive_dynamics)
     stack.callback(emu.stop)
     return emu
 
@@ -206,11 +209,12 @@ def _trajectory_name(text: str) -> str:
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from ddmr.can.bus import add_bus_arguments, add_robot_arguments
+    from ddmr.can.bus import START, add_bus_arguments, add_robot_arguments
     from ddmr.can.drivers import DRIVERS
     from ddmr.can.presets import PRESETS
     from ddmr.can.realtime import add_realtime_argument
     from ddmr.can.robot_args import add_dynamics_argument, add_robot_file_arguments
+    from ddmr.can.runner import MAX_START_ERROR
     from ddmr.can.supervision import EXIT_STATUS_HELP
     from ddmr.cli import output_file
     from ddmr.laws import LAWS
@@ -239,8 +243,21 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--period", type=float, default=None, help="period of a periodic trajectory, s")
     p.add_argument("--duration", type=float, default=None, help="s (default: one period, or 30)")
     p.add_argument("--rate", type=float, default=None, help="loop rate, Hz (the robot file's)")
-    add_robot_arguments(p, "where the robot stands at start-up")
+    add_robot_arguments(
+        p,
+        "where the robot stands at start-up (default: a path file's first pose; "
+        f"{START} for a preset, where ddmr emulate puts the robot)",
+        default=None,
+    )
     add_robot_file_arguments(p)
+    p.add_argument(
+        "--max-start-error",
+        type=float,
+        default=None,
+        metavar="M",
+        help="refuse to arm when the start is farther than M m from the path's first position "
+        f"(the robot file's; else {MAX_START_ERROR:g}); a larger M to drive the robot there",
+    )
     p.add_argument("--zeta", type=float, default=None, help="scheduled gains' ζ (the file's)")
     p.add_argument("--g", type=float, default=None, help="scheduled gains' g (the file's)")
     p.add_argument(

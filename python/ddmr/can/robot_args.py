@@ -33,6 +33,7 @@ _RUN_KEYS = {
     "rate": "controller.rate",
     "vel_limit": "drives.vel_limit",
     "current_limit": "drives.current_limit",
+    "max_start_error": "controller.max_start_error",
 }
 
 

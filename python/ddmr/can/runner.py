@@ -42,7 +42,7 @@ from ddmr.can.supervision import Fault, Supervisor, SupervisorLimits, Trip
 from ddmr.can.timing import FixedRateLoop, TimingStats
 from ddmr.can.trace import TracedBus
 
-__all__ = ["LOG_COLUMNS", "RunConfig", "RunError", "RunSummary", "run"]
+__all__ = ["LOG_COLUMNS", "MAX_START_ERROR", "RunConfig", "RunError", "RunSummary", "run"]
 
 #: Controller log columns: loop time, monotonic time, odometry pose,
 #: reference pose, tracking error, wheel commands (rad/s), encoder positions
@@ -71,6 +71,10 @@ LOG_COLUMNS = (
 )
 
 
+#: RunConfig's default bound on the start's distance from the path (m).
+MAX_START_ERROR = 0.25
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """What to track, how, and when to give up. Lengths in m, angles in rad,
@@ -88,7 +92,18 @@ class RunConfig:
     law: Gains | Law = None  # type: ignore[assignment]  # required: checked in __post_init__
     robot: Robot = field(default_factory=Robot.turtlebot3_burger)
     duration: float = 60.0
-    start: tuple[float, float, float] = START  #: where the robot stands
+    #: Where the robot stands (m, m, rad). None: the reference's own first
+    #: pose for a path from data (kind ``sampled``: a CSV, waypoints), so the
+    #: run begins on the path; :data:`~ddmr.can.bus.START`, where ``ddmr
+    #: emulate`` puts the robot, for the analytic trajectories.
+    start: tuple[float, float, float] = None  # type: ignore[assignment]  # resolved in __post_init__
+    #: Refuse to arm when ``start`` is farther than this (m) from the
+    #: reference's position at t = 0: the controller would first drive the
+    #: robot that far, at full wheel speed, to reach the path. 0.25 m is
+    #: about a second of a TurtleBot3 Burger at its top speed (0.22 m/s) and
+    #: leaves room for the presets' own start offsets (≤ 0.1 m from START).
+    #: A larger value (``inf``: no bound) is the user asking for it.
+    max_start_error: float = MAX_START_ERROR
     rate: float = 100.0  #: loop rate, Hz
     left_node: int = 0
     right_node: int = 1
@@ -195,6 +210,15 @@ class RunConfig:
         need("jump_margin", _real(self.jump_margin) and 1 <= self.jump_margin <= 100, "in [1, 100]")
         count("send_error_limit", 1, 100000)
         positive("send_error_window", "s")
+        need(
+            "max_start_error",
+            _real(self.max_start_error) and self.max_start_error > 0,
+            "> 0 m (inf: no bound)",
+        )
+        first_pose = self._first_pose()
+        if self.start is None:
+            default = first_pose if self.trajectory.kind == "sampled" else START
+            object.__setattr__(self, "start", default)
         object.__setattr__(self, "start", finite_tuple("start", self.start, 3))
         radians("start[2] (heading)", self.start[2], stacklevel=4)
         object.__setattr__(self, "dtype", dtype_name(self.dtype))
@@ -206,7 +230,28 @@ class RunConfig:
         need("follow_time", math.isfinite(window), f"{ticks}, with the VEL_RAMP ramp time")
         need("send_error_window", math.isfinite(self.send_error_window * self.rate), ticks)
         first = self._preflight()
+        self._check_start_distance(first_pose)
         self._prove_encodable(first)
+
+    def _first_pose(self) -> tuple[float, float, float]:
+        """The reference's pose at t = 0 (m, m, rad)."""
+        x, y, theta = (float(c) for c in self.trajectory.sample(0.0)[:3])
+        return x, y, theta
+
+    def _check_start_distance(self, first: tuple[float, float, float]) -> None:
+        """Refuses a start farther than ``max_start_error`` from the path's
+        first position: a robot placed away from its path (or a path whose
+        coordinates are not the robot's) would otherwise lunge toward it the
+        moment it is armed. Checked here, before any bus is opened."""
+        d = math.hypot(self.start[0] - first[0], self.start[1] - first[1])
+        if not d <= self.max_start_error:  # a NaN distance is refused too
+            raise ValueError(
+                f"start ({self.start[0]:g}, {self.start[1]:g}) is {d:.3g} m from the "
+                f"reference's first position ({first[0]:g}, {first[1]:g}), more than "
+                f"max_start_error = {self.max_start_error:g} m: the robot would lunge "
+                "toward its path; give the start where the robot stands, or a larger "
+                "max_start_error to drive it there"
+            )
 
     def _preflight(self) -> tuple[float, float]:
         """One controller step from the start pose, before anything moves:
