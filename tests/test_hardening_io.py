@@ -16,6 +16,7 @@ import os
 import re
 import subprocess
 import sys
+import warnings
 from pathlib import Path
 
 import can
@@ -24,7 +25,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ddmr import _core, robotfile, trajectories
+from ddmr import _core, pathfile, robotfile, trajectories
 from ddmr.can.drivers.odrive import protocol
 from ddmr.can.drivers.odrive.protocol import CanCodecError
 
@@ -217,8 +218,10 @@ def test_theta_in_degrees_is_refused_naming_the_column_and_radians_pass(scale, s
     heading = ang + turn + (math.pi if reverse else 0.0)
     t = np.arange(float(n))
     with pytest.raises(ValueError, match=r"column theta looks like degrees.*give theta in radians"):
-        trajectories.check_heading_units(x, y, np.rad2deg(heading), "f")
-    trajectories.check_heading_units(x, y, heading, "f")  # radians: no complaint
+        pathfile.check_heading_units(x, y, np.rad2deg(heading), "f")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # radians, confirmed by the path: no complaint
+        pathfile.check_heading_units(x, y, heading, "f")
     trajectories.sampled(t, x, y, theta=heading)
 
 
@@ -228,13 +231,18 @@ def test_theta_in_degrees_from_the_command_line_is_one_line(tmp_path):
     one_line(r, "deg.csv': column theta looks like degrees")
 
 
-def test_a_path_that_never_moves_or_a_heading_of_its_own_is_left_alone():
+def test_a_path_that_never_moves_or_a_heading_of_its_own_is_not_refused():
     t = np.arange(5.0)
     still = np.zeros(5)
-    trajectories.check_heading_units(still, still, np.full(5, 90.0), "f")  # turning in place
+    # Turning in place: nothing to compare with, so not refused; but 90 rad
+    # is far more often 90°, so it is warned about.
+    with pytest.warns(UserWarning, match=r"theta may be in degrees \(\|theta\| reaches 90"):
+        pathfile.check_heading_units(still, still, np.full(5, 90.0), "f")
     # θ that matches neither reading (a reference may ask for a heading of its
-    # own): north at 0.5 rad, or 0.5°.
-    trajectories.check_heading_units(still, t, np.full(5, 0.5), "f")
+    # own): north at 0.5 rad, or 0.5°: neither refused nor warned about.
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        pathfile.check_heading_units(still, t, np.full(5, 0.5), "f")
 
 
 def test_run_and_sweep_read_an_existing_file_whatever_its_name(tmp_path):
@@ -265,13 +273,14 @@ def test_run_and_sweep_read_an_existing_file_whatever_its_name(tmp_path):
 )
 def test_waypoints_that_go_there_and_back_are_named(points, named):
     with pytest.raises(ValueError, match="go there and back") as e:
-        trajectories.through_waypoints(points, 0.2, 0.3)
+        trajectories.through_waypoints(points, 0.2, 0.3, _core.Robot.turtlebot3_burger())
     assert named in str(e.value)
     assert "must be finite" not in str(e.value)
 
 
 def test_waypoints_that_turn_sharply_but_not_back_still_plan():
-    path = trajectories.through_waypoints([(0, 0), (1, 0), (0, 0.05)], 0.2, 0.3)
+    burger = _core.Robot.turtlebot3_burger()
+    path = trajectories.through_waypoints([(0, 0), (1, 0), (0, 0.05)], 0.2, 0.3, burger)
     assert np.all(np.isfinite(path.sample(np.linspace(0, path.params["t"][-1], 200))))
 
 

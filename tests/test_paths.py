@@ -14,6 +14,7 @@ from ddmr import _core, parity
 from ddmr.trajectories import from_csv, sampled, through_waypoints
 
 BURGER = ddmr.Robot.turtlebot3_burger()
+WP = {"robot": BURGER}
 PAPER = ddmr.Gains.pole_placement(0.6, 2.0)
 # Six segments and a hairpin (about 150°) at (2.6, 0.3).
 HAIRPIN = [(0.0, 0.0), (1.0, 0.0), (2.0, 0.0), (2.6, 0.3), (2.0, 0.6), (1.0, 0.7), (0.2, 1.2)]
@@ -49,7 +50,7 @@ def test_end_rules_and_interpolation() -> None:
 
 
 def test_sample_takes_arrays_of_times() -> None:
-    for traj in (ddmr.trajectories.figure_eight(), through_waypoints(HAIRPIN, 0.2, 0.3)):
+    for traj in (ddmr.trajectories.figure_eight(), through_waypoints(HAIRPIN, 0.2, 0.3, BURGER)):
         times = np.array([0.0, 1.0, 2.5])
         rows = traj.sample(times)
         assert rows.shape == (3, 5)
@@ -123,7 +124,7 @@ def test_a_hairpin_is_tracked_within_burger_limits() -> None:
 
 
 def test_the_controller_steps_a_sampled_path_as_simulate() -> None:
-    path = through_waypoints(HAIRPIN, 0.2, 0.3)
+    path = through_waypoints(HAIRPIN, 0.2, 0.3, BURGER)
     res = ddmr.simulate(path, PAPER, q0=(0.0, 0.05, 0.0), duration=10.0)
     out = ddmr.Controller(BURGER, PAPER, path).step_many(res.q, res.t)
     for f in ("q_ref", "u_ref", "e", "wheel", "saturated"):
@@ -134,7 +135,7 @@ def test_the_controller_steps_a_sampled_path_as_simulate() -> None:
 def test_runs_on_paths_are_bit_identical_to_the_reference(dtype: str) -> None:
     res = _recorded(10.0)
     paths = {
-        "waypoints": through_waypoints(HAIRPIN, 0.2, 0.3),
+        "waypoints": through_waypoints(HAIRPIN, 0.2, 0.3, BURGER),
         "recorded": sampled(res.t[::5], res.q[::5, 0], res.q[::5, 1]),
     }
     runs = [
@@ -169,12 +170,18 @@ def test_csv_paths(tmp_path) -> None:
         (lambda: sampled([0], [0], [0]), "t must be at least 2 samples"),
         (lambda: sampled([0, 1], [0, 1, 2], [0, 0]), "x must have as many samples as t"),
         (lambda: sampled([0, 1], [0, np.nan], [0, 0]), "x must be finite"),
-        (lambda: through_waypoints([(0, 0)], 0.2, 0.3), r"points must be an \(m, 2\) array"),
-        (lambda: through_waypoints([(0, 0), (0, 0)], 0.2, 0.3), "distinct consecutive"),
-        (lambda: through_waypoints(HAIRPIN, 0.0, 0.3), "max_speed must be finite and > 0"),
-        (lambda: through_waypoints(HAIRPIN, 0.2, -1), "max_accel must be finite and > 0"),
-        (lambda: through_waypoints(HAIRPIN, 0.2, 0.3, wheel_fraction=1.5), "wheel_fraction"),
-        (lambda: through_waypoints(HAIRPIN, 0.2, 0.3, spacing=0), "spacing must be"),
+        (
+            lambda: through_waypoints([(0, 0)], 0.2, 0.3, **WP),
+            r"points must be an \(m, 2\) array",
+        ),
+        (lambda: through_waypoints([(0, 0), (0, 0)], 0.2, 0.3, **WP), "distinct consecutive"),
+        (lambda: through_waypoints(HAIRPIN, 0.0, 0.3, BURGER), "max_speed must be finite and > 0"),
+        (lambda: through_waypoints(HAIRPIN, 0.2, -1, BURGER), "max_accel must be finite and > 0"),
+        (
+            lambda: through_waypoints(HAIRPIN, 0.2, 0.3, BURGER, wheel_fraction=1.5),
+            "wheel_fraction",
+        ),
+        (lambda: through_waypoints(HAIRPIN, 0.2, 0.3, BURGER, spacing=0), "spacing must be"),
     ],
 )
 def test_bad_input_names_the_argument(call, match: str) -> None:
@@ -184,7 +191,7 @@ def test_bad_input_names_the_argument(call, match: str) -> None:
 
 def _write_path(tmp_path, name: str = "path.csv"):
     pts = [(1.1, 0.8), (1.6, 0.8), (2.0, 1.1), (1.6, 1.4), (1.1, 1.4), (0.8, 1.1)]
-    p = through_waypoints(pts, 0.15, 0.3).params
+    p = through_waypoints(pts, 0.15, 0.3, BURGER).params
     f = tmp_path / name
     cols = np.column_stack([p[k] for k in ("t", "x", "y", "theta", "v", "w")])
     np.savetxt(f, cols, delimiter=",", header="t,x,y,theta,v,w", comments="")

@@ -18,14 +18,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ddmr import _core
+from ddmr import _core, pathfile
 from ddmr._args import finite_tuple, flag, positive, radians
 from ddmr._core import Robot, Trajectory
 from ddmr._prose import phrase
 from ddmr._typing import FloatArray
 
 __all__ = [
-    "CSV_COLUMNS",
     "FAMILIES",
     "Family",
     "circle",
@@ -40,6 +39,7 @@ __all__ = [
     "random_walk",
     "sampled",
     "through_waypoints",
+    "to_csv",
 ]
 
 
@@ -152,10 +152,16 @@ def sampled(
     return _core.sampled_path(tc, xc, yc, th, vc, wc)
 
 
+#: :func:`through_waypoints`' default acceleration: the top speed reached in
+#: this many seconds (s). One second is gentle for a small robot (a Burger's
+#: 0.22 m/s in 1 s is 0.022 g) and still leaves the path's timing to its turns.
+ACCEL_TIME = 1.0
+
+
 def through_waypoints(
     points: ArrayLike,
-    max_speed: float,
-    max_accel: float,
+    max_speed: float | None = None,
+    max_accel: float | None = None,
     robot: Robot | None = None,
     *,
     spacing: float = 0.01,
@@ -168,11 +174,29 @@ def through_waypoints(
     from rest to rest: at most ``max_speed`` (m/s), accelerating and braking
     at most ``max_accel`` (m/s²), and slow enough in curves that both
     wheels stay within ``wheel_fraction`` of ``robot.max_wheel_speed`` (the
-    rest is left to feedback). ``robot`` defaults to a TurtleBot3 Burger.
-    The result is a :func:`sampled` reference whose θ, v_r and ω_r = v_r·κ
-    are the spline's own.
+    rest is left to feedback). The result is a :func:`sampled` reference
+    whose θ, v_r and ω_r = v_r·κ are the spline's own.
+
+    ``robot`` is required: its wheels bound the profile, and no robot is
+    assumed for the user. ``max_speed`` defaults to ``wheel_fraction`` of
+    the robot's top speed (``max_wheel_speed × wheel_radius``; a robot
+    without a wheel limit needs it given), ``max_accel`` to that speed
+    reached in :data:`ACCEL_TIME`.
     """
-    robot = Robot.turtlebot3_burger() if robot is None else robot
+    if robot is None:
+        raise ValueError(
+            "robot is required: its wheel limits shape the path's speed profile "
+            "(e.g. robot=ddmr.Robot.turtlebot3_burger())"
+        )
+    if max_speed is None:
+        if robot.max_wheel_speed is None:
+            raise ValueError(
+                "max_speed is required for a robot without max_wheel_speed (m/s, finite and > 0)"
+            )
+        top = robot.max_wheel_speed * robot.wheel_radius
+        max_speed = float(wheel_fraction) * top
+    if max_accel is None:
+        max_accel = float(max_speed) / ACCEL_TIME
     try:
         pts = np.asarray(points, dtype=np.float64)
     except (TypeError, ValueError):
@@ -228,12 +252,6 @@ def _check_no_turning_back(pts: FloatArray) -> None:
 MAX_PATH_SAMPLES = 10_000_000
 
 
-#: The columns a path file may have, in their units: s, m, m, rad, m/s, rad/s.
-CSV_COLUMNS = ("t", "x", "y", "theta", "v", "w")
-#: Of them, the ones a path file must have.
-CSV_REQUIRED = ("t", "x", "y")
-
-
 def is_path_file(text: str) -> bool:
     """Whether ``--trajectory TEXT`` names a path file rather than a preset:
     it ends in ``.csv`` (any case) or is an existing file. ``ddmr run`` and
@@ -241,92 +259,69 @@ def is_path_file(text: str) -> bool:
     return text.lower().endswith(".csv") or os.path.isfile(text)
 
 
-def from_csv(path: str | os.PathLike[str]) -> Trajectory:
-    """A :func:`sampled` reference from a CSV file with a header row:
-    columns ``t, x, y`` and optionally ``theta, v, w`` (s, m, m, rad, m/s, rad/s).
+def from_csv(
+    path: str | os.PathLike[str],
+    robot: Robot | None = None,
+    *,
+    max_speed: float | None = None,
+    max_accel: float | None = None,
+) -> Trajectory:
+    """The path in the CSV file ``path`` (:mod:`ddmr.pathfile` says what it may hold).
 
-    The header must name known columns, each once (a ``thetaa`` or a second
-    ``x`` is a typo, never ignored); a UTF-8 byte-order mark (as spreadsheets
-    write) is allowed. A ``theta`` column in degrees is refused
-    (:func:`check_heading_units`).
+    A timed path (``t, x, y[, theta, v, w]``) is a :func:`sampled`
+    reference. Waypoints (``x, y`` only) are planned by
+    :func:`through_waypoints` with ``robot``'s wheel limits (required for
+    them) and ``max_speed``, ``max_accel`` (default: as that function's).
     """
-    where = f"trajectory file {os.fspath(path)!r}"
-    try:
-        with open(path, encoding="utf-8-sig", newline="") as f:
-            text = f.read()
-    except (OSError, UnicodeDecodeError) as e:
-        why = e.strerror if isinstance(e, OSError) and e.strerror else str(e)
-        raise ValueError(f"{where}: cannot read it ({why})") from None
-    lines = [(i, ln) for i, ln in enumerate(text.splitlines(), 1) if ln.strip()]
-    if not lines:
-        raise ValueError(f"{where} is empty: it needs a header t,x,y[,theta,v,w] and rows")
-    head_line, header = lines[0]
-    names = [c.strip() for c in header.split(",")]
-    unknown = [c for c in names if c not in CSV_COLUMNS]
-    if unknown:
+    table = pathfile.read(path)
+    cols = table.columns
+    if table.timed:
+        opt = {c: cols[c] for c in ("theta", "v", "w") if c in cols}
+        return sampled(cols["t"], cols["x"], cols["y"], **opt)
+    if robot is None:
         raise ValueError(
-            f"{where}: unknown column {', '.join(map(repr, unknown))} in the header "
-            f"(line {head_line}; known: {', '.join(CSV_COLUMNS)})"
+            f"trajectory file {os.fspath(path)!r} holds waypoints (x, y without t): planning "
+            "them into a timed path needs the robot whose wheel limits it must keep (robot=)"
         )
-    twice = sorted({c for c in names if names.count(c) > 1}, key=names.index)
-    if twice:
-        raise ValueError(f"{where}: column {', '.join(twice)} given more than once")
-    missing = [c for c in CSV_REQUIRED if c not in names]
-    if missing:
-        raise ValueError(
-            f"{where} needs columns t, x, y[, theta, v, w]; missing {', '.join(missing)}"
-        )
-    if len(lines) < 3:
-        raise ValueError(f"{where}: needs at least 2 rows under the header, got {len(lines) - 1}")
-    try:
-        data = np.genfromtxt([ln for _, ln in lines[1:]], delimiter=",", dtype=np.float64, ndmin=2)
-    except ValueError as e:  # a row with too many or too few fields
-        raise ValueError(f"{where}: {e}".replace("\n", " ").strip()) from None
-    cols = {c: np.ascontiguousarray(data[:, i]) for i, c in enumerate(names)}
-    if "theta" in cols:
-        check_heading_units(cols["x"], cols["y"], cols["theta"], where)
-    opt = {c: cols[c] for c in ("theta", "v", "w") if c in cols}
-    return sampled(cols["t"], cols["x"], cols["y"], **opt)
+    points = np.column_stack([cols["x"], cols["y"]])
+    return through_waypoints(points, max_speed, max_accel, robot)
 
 
-#: Heading mismatches of :func:`check_heading_units` (rad, median over the
-#: moving samples): below the first, a reading of θ explains the path's
-#: direction of travel; above the second, it does not.
-HEADING_EXPLAINS, HEADING_CONTRADICTS = 0.1, 0.3
+def to_csv(
+    traj: Trajectory,
+    path: str | os.PathLike[str],
+    *,
+    dt: float | None = None,
+    duration: float | None = None,
+    overwrite: bool = False,
+) -> None:
+    """``traj`` as a timed path file (``t, x, y, theta, v, w``) that
+    :func:`from_csv` reads back to the same reference.
 
+    A path from data (kind ``sampled``) is written sample for sample, every
+    bit kept. An analytic one is sampled every ``dt`` s from 0 to
+    ``duration`` s (both required for it); between its samples the file's
+    reference is linear, so choose ``dt`` small against the path's turns.
+    The file is complete or absent; an existing one needs ``overwrite``.
 
-def check_heading_units(x: FloatArray, y: FloatArray, theta: FloatArray, where: str) -> None:
-    """Refuses a θ column that is in degrees.
-
-    A wheeled robot's heading is its direction of travel (or the opposite,
-    backing up): atan2 of the path's velocity, here from central differences
-    of x and y over the samples that move. The check reads θ both ways: if
-    θ·π/180 matches that direction (median mismatch below
-    :data:`HEADING_EXPLAINS`, or π off all along: backing up) and θ itself does
-    not (above
-    :data:`HEADING_CONTRADICTS`), the column is in degrees. A path whose θ
-    matches neither reading is left alone (a reference may ask for a heading
-    of its own), as is one that never moves (nothing to compare with).
+    (A function rather than a ``Trajectory.to_csv`` method: ``Trajectory``
+    is the core's class, and the core does no I/O.)
     """
-    dx, dy = np.gradient(x), np.gradient(y)
-    moving = np.hypot(dx, dy) > 1e-9 * max(1.0, float(np.max(np.abs(np.r_[x, y]), initial=0.0)))
-    good = moving & np.isfinite(theta) & np.isfinite(dx) & np.isfinite(dy)
-    if not np.any(good):
-        return
-    travel = np.arctan2(dy[good], dx[good])
-
-    def mismatch(th: FloatArray) -> float:
-        d = np.abs(np.remainder(th - travel + np.pi, 2 * np.pi) - np.pi)  # in [0, π]
-        return float(min(np.median(d), np.median(np.pi - d)))  # or backing up all along
-
-    as_rad = mismatch(theta[good])
-    as_deg = mismatch(np.deg2rad(theta[good]))
-    if as_deg < HEADING_EXPLAINS and as_rad > HEADING_CONTRADICTS:
-        raise ValueError(
-            f"{where}: column theta looks like degrees (as degrees it is the path's "
-            f"direction of travel within {as_deg:.2g} rad, as radians it is off by "
-            f"{as_rad:.2g} rad): give theta in radians (degrees × π/180)"
-        )
+    if traj.kind == "sampled":
+        if dt is not None or duration is not None:
+            raise ValueError("dt and duration apply to analytic trajectories, not to a sampled one")
+        cols = {c: np.asarray(traj.params[c]) for c in pathfile.CSV_COLUMNS}
+    else:
+        if dt is None or duration is None:
+            raise ValueError(f"a {traj.kind} trajectory needs dt and duration (s) to be sampled")
+        step, length = positive("dt", dt), positive("duration", duration)
+        n = math.floor(length / step + 1e-9) + 1
+        if n < 2 or n > MAX_PATH_SAMPLES:
+            raise ValueError(f"duration / dt must give 2..={MAX_PATH_SAMPLES} samples, got {n}")
+        t = np.arange(n) * step
+        rows = traj.sample(t)
+        cols = {"t": t, **{c: rows[:, i] for i, c in enumerate(pathfile.CSV_COLUMNS[1:])}}
+    pathfile.write(cols, path, overwrite=overwrite)
 
 
 # --- one entry per kind of the core: instances for parity, tests and prose --------------
