@@ -13,15 +13,19 @@ __all__ = ["main", "register"]
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    from ddmr.can.bus import add_bus_arguments, add_robot_arguments
-    from ddmr.can.realtime import add_realtime_argument
-    from ddmr.can.robot_args import add_dynamics_argument, add_robot_file_arguments
-    from ddmr.cli import nonnegative_int, output_file
+    from ddmr.commands.can_options import (
+        add_bus_options,
+        add_dynamics_option,
+        add_realtime_option,
+        add_robot_options,
+        add_start_option,
+    )
+    from ddmr.commands.flags import nonnegative_int, output_file
 
-    add_bus_arguments(p)
-    add_robot_arguments(p, "the robot's true start pose")
-    add_robot_file_arguments(p)
-    add_dynamics_argument(p)
+    add_bus_options(p)
+    add_start_option(p, "the robot's true start pose")
+    add_robot_options(p)
+    add_dynamics_option(p)
     p.add_argument(
         "--cpr",
         "--encoder-cpr",
@@ -67,7 +71,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "--log", type=output_file, default=None, help="ground-truth log (.csv or .jsonl)"
     )
     p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
-    add_realtime_argument(p)
+    add_realtime_option(p)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -75,9 +79,9 @@ def run(args: argparse.Namespace) -> int:
     ``ddmr.cli.run_command`` reports either as one line, exit status 2."""
     from ddmr.can.bus import open_bus
     from ddmr.can.logs import LineLog, LogSpec
-    from ddmr.can.realtime import GcPause, use_realtime
-    from ddmr.can.robot_args import load_robot
+    from ddmr.can.realtime import GcPause
     from ddmr.can.trace import TracedBus
+    from ddmr.commands.can_options import load_robot, use_realtime
     from firmware_sim.emulator import LOG_COLUMNS, Emulator
     from firmware_sim.plant import GroundTruth
     from firmware_sim.robot import emulator_config

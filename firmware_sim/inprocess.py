@@ -1,8 +1,8 @@
 """The emulator in the controller's own process: ``ddmr run --emulate``.
 
-Registered with ddmr as the ``odrive`` entry point of ``ddmr.emulators``
-(pyproject.toml), so that ddmr finds it without importing this package by
-name.
+Each emulated driver's ``start`` (:class:`firmware_sim.drivers.EmulatedDriver`)
+comes here; ddmr reaches that driver through its registry
+(``ddmr.can.drivers``), not by importing this package.
 """
 
 from __future__ import annotations
@@ -44,6 +44,7 @@ def start(
     start: Sequence[float],
     robot: RobotFile | None = None,
     dynamics: bool | None = None,
+    driver: str = "odrive",
 ) -> InProcessEmulator:
     """Two emulated axes answering on ``bus`` from a background thread.
 
@@ -51,11 +52,12 @@ def start(
     (:func:`firmware_sim.robot.emulator_config`; ``dynamics`` as there), and
     ``left_node``/``right_node``, if given, must be the file's; without it,
     a TurtleBot3 Burger on nodes ``left_node`` and ``right_node``.
+    ``driver``: the emulated drives' protocol, by registry name.
     """
     if robot is None:
         if left_node is None or right_node is None:
             raise ValueError("left_node and right_node are needed without a robot")
-        cfg = make_config(left_node=left_node, right_node=right_node, start=start)
+        cfg = make_config(left_node=left_node, right_node=right_node, start=start, driver=driver)
     else:
         for name, given, own in (
             ("left_node", left_node, robot.left.node),
@@ -63,6 +65,6 @@ def start(
         ):
             if given is not None and given != own:
                 raise ValueError(f"{name} must be the robot's ({own}), got {given!r}")
-        cfg = emulator_config(robot, start=start, dynamics=dynamics)
+        cfg = emulator_config(robot, start=start, dynamics=dynamics, driver=driver)
     emu = Emulator(bus, cfg)
     return InProcessEmulator(emu, emu.run_in_thread())

@@ -16,13 +16,10 @@ from dataclasses import fields
 
 from ddmr.robotfile import RobotFile
 from firmware_sim.drive import DriveConfig
-from firmware_sim.drivers.odrive.axis import AxisConfig
+from firmware_sim.drivers import get_emulated
 from firmware_sim.emulator import DEFAULT_START, EmulatorConfig, make_config
 
 __all__ = ["drive_config", "emulator_config", "vel_limit"]
-
-#: An emulated drive's vel_limit (rev/s) when neither the file nor a flag sets it.
-_AXIS_DEFAULT_VEL_LIMIT = AxisConfig().vel_limit
 
 
 def drive_config(rf: RobotFile) -> DriveConfig:
@@ -39,7 +36,7 @@ def drive_config(rf: RobotFile) -> DriveConfig:
         raise ValueError(f"{rf.source}: [emulator] {e}") from None
 
 
-def vel_limit(rf: RobotFile) -> float:
+def vel_limit(rf: RobotFile, driver: str = "odrive") -> float:
     """The emulated drives' own vel_limit (rev/s), until a Set_Limits changes it.
 
     The file's ``vel_limit`` if it has one; else the emulator's default, 2,
@@ -49,8 +46,9 @@ def vel_limit(rf: RobotFile) -> float:
     """
     if rf.vel_limit is not None:
         return rf.vel_limit
+    own = float(get_emulated(driver).config_type().vel_limit)  # the emulated drive's default
     top = rf.motor_speed_limit()
-    return _AXIS_DEFAULT_VEL_LIMIT if top is None else max(_AXIS_DEFAULT_VEL_LIMIT, 1.5 * top)
+    return own if top is None else max(own, 1.5 * top)
 
 
 def emulator_config(
@@ -69,7 +67,7 @@ def emulator_config(
     on = bool(rf.emulator) if dynamics is None else dynamics
     settings: dict[str, object] = {
         "cpr": rf.encoder_cpr,
-        "vel_limit": vel_limit(rf),
+        "vel_limit": vel_limit(rf, str(kw.get("driver", "odrive"))),
         "drive": drive_config(rf) if on else None,
         "robot": rf.robot,
         "gear_ratio": rf.gear_ratio,

@@ -84,7 +84,9 @@ def test_package_names_resolve_after_the_cli_is_built() -> None:
     import ddmr.can
 
     assert ddmr.can.run.__module__ == "ddmr.can.runner"
-    assert {"RunConfig", "encode", "decode", "Odometry"} <= set(dir(ddmr.can))
+    assert {"RunConfig", "get_driver", "Odometry"} <= set(dir(ddmr.can))
+    # A vendor's names are its package's, not the vendor-neutral one's.
+    assert not {"encode", "decode", "ODriveAxis", "AxisState"} & set(dir(ddmr.can))
 
 
 @pytest.mark.parametrize("command", ["run", "emulate"])

@@ -20,6 +20,7 @@ from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any, ClassVar
 
 import can
 import pytest
@@ -28,6 +29,7 @@ from ddmr import Gains
 from ddmr.can.axis import Axis
 from ddmr.can.drivers import (
     DRIVERS,
+    Backend,
     DriveFault,
     Encoder,
     FrameError,
@@ -41,7 +43,7 @@ from ddmr.can.drivers import (
 from ddmr.can.presets import preset
 from ddmr.can.runner import RunConfig, run
 from ddmr.can.supervision import Fault
-from firmware_sim.drivers import EMULATED, EmulatedAxis, EmulatedDriver, get_emulated
+from firmware_sim.drivers import EmulatedAxis, EmulatedDriver, get_emulated
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -130,8 +132,9 @@ class FakeAxis:
 class FakeNode:
     """Two Acme axes on a virtual bus, reporting every 10 ms (status every 50 ms)."""
 
-    def __init__(self, channel: str, nodes: Sequence[int]):
-        self.bus = can.Bus(interface="virtual", channel=channel)
+    def __init__(self, channel: str, nodes: Sequence[int], bus: can.BusABC | None = None):
+        self.bus = bus or can.Bus(interface="virtual", channel=channel)
+        self._own_bus = bus is None
         self.axes = {n: FakeAxis() for n in nodes}
         self.received: list[can.Message] = []
         self._stop = threading.Event()
@@ -186,7 +189,8 @@ class FakeNode:
     def __exit__(self, *exc: object) -> None:
         self._stop.set()
         self._thread.join(5)
-        self.bus.shutdown()
+        if self._own_bus:
+            self.bus.shutdown()
 
 
 _channels = itertools.count()
@@ -245,13 +249,18 @@ def test_a_second_protocol_drives_a_run_to_its_end() -> None:
 
 
 def test_every_vendor_folder_is_registered() -> None:
-    """A vendor folder left out of its registry is unreachable: caught here."""
-    for registry, folder in (
-        (DRIVERS, ROOT / "python" / "ddmr" / "can" / "drivers"),
-        (EMULATED, ROOT / "firmware_sim" / "drivers"),
+    """A vendor folder left out of the registry is unreachable: caught here.
+    The one registry names each driver's host package and its emulator's."""
+    for folder, ref in (
+        (ROOT / "python" / "ddmr" / "can" / "drivers", lambda b: b.driver),
+        (ROOT / "firmware_sim" / "drivers", lambda b: b.emulator),
     ):
         vendors = {p.name for p in folder.iterdir() if (p / "__init__.py").is_file()}
-        assert vendors == set(registry), folder
+        assert vendors == set(DRIVERS), folder
+        for name, backend in DRIVERS.items():
+            assert isinstance(backend, Backend)
+            package = ".".join(folder.relative_to(ROOT).parts).removeprefix("python.")
+            assert ref(backend).startswith(f"{package}.{name}:"), (name, ref(backend))
 
 
 @pytest.mark.parametrize("name", sorted(DRIVERS))
@@ -263,7 +272,7 @@ def test_registered_drivers_satisfy_the_seam(name: str) -> None:
     assert 0 < drv.encoder_period <= drv.status_period
 
 
-@pytest.mark.parametrize("name", sorted(EMULATED))
+@pytest.mark.parametrize("name", sorted(DRIVERS))
 def test_registered_emulated_drivers_satisfy_the_seam(name: str) -> None:
     import numpy as np
 
@@ -296,3 +305,61 @@ def test_frames_of_another_protocol_are_malformed_to_the_driver() -> None:
     report = odrive.read(odrive.velocity_command(1, 0.5))
     assert report == Other(1)
     assert not isinstance(report, (Status, Encoder, DriveFault))
+
+
+class EmulatedAcme:
+    """Acme's emulator as the registry names it: what ``ddmr run --emulate`` starts."""
+
+    name = "acme"
+    nodes: ClassVar[list[FakeNode]] = []
+
+    def start(self, bus: can.BusABC, *, start: object, robot: object, dynamics: object) -> Any:
+        node = FakeNode("", (robot.left.node, robot.right.node), bus=bus).__enter__()  # type: ignore[attr-defined]
+        self.nodes.append(node)
+
+        class Running:
+            pose = (0.0, 0.0, 0.0)
+
+            def stop(self) -> None:
+                node.__exit__()
+
+        return Running()
+
+
+ACME = AcmeDriver()
+EMULATED_ACME = EmulatedAcme()
+
+
+def test_emulate_starts_the_emulator_of_the_chosen_driver(monkeypatch, capsys) -> None:
+    """``ddmr run --driver acme --emulate``: Acme's emulator answers, not ODrive's.
+
+    Acme is registered as a vendor's own package would be, by one row naming
+    its driver and its emulator; the run then speaks only Acme's frames."""
+    from ddmr import cli
+    from ddmr.can import drivers
+
+    monkeypatch.setitem(
+        drivers.DRIVERS, "acme", Backend(f"{__name__}:ACME", f"{__name__}:EMULATED_ACME")
+    )
+    EmulatedAcme.nodes.clear()
+    channel = f"ddmr-acme-emulate-{next(_channels)}"
+    status = cli.main(
+        ["run", "--driver", "acme", "--emulate", "--interface", "virtual", "--channel", channel,
+         "--trajectory", "line", "--duration", "0.3", "--quiet"]
+    )  # fmt: skip
+    out = capsys.readouterr()
+    assert status == 0, out.err
+    (node,) = EmulatedAcme.nodes
+    assert node.received and all(parse(m)[1] in node.axes for m in node.received)
+    assert all(ax.moved and ax.state == IDLE for ax in node.axes.values())
+
+
+def test_a_driver_without_an_emulator_cannot_be_emulated(monkeypatch, capsys) -> None:
+    from ddmr import cli
+    from ddmr.can import drivers
+
+    monkeypatch.setitem(drivers.DRIVERS, "acme", Backend(f"{__name__}:ACME"))
+    with pytest.raises(SystemExit) as e:
+        cli.main(["run", "--driver", "acme", "--emulate", "--interface", "virtual"])
+    assert e.value.code == 2
+    assert "driver 'acme' has no emulator" in capsys.readouterr().err

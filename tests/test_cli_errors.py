@@ -16,8 +16,8 @@ from pathlib import Path
 import pytest
 
 from ddmr import cli
+from ddmr.commands.sweep import MAX_GRID, MAX_RANGE
 from ddmr.experiments import compare, extras
-from ddmr.experiments.commands import MAX_GRID, MAX_RANGE
 from ddmr.experiments.montecarlo import MAX_RUNS
 
 #: Both CAN commands on python-can's in-process bus: what is tested is the

@@ -112,9 +112,14 @@ def test_ddmr_never_imports_firmware_sim(module):
         )
 
 
-@pytest.mark.parametrize("module", [m for m in SOURCES if m.startswith("ddmr")])
+#: The driver registry names each driver's emulator, loaded only to emulate.
+REGISTRY = "ddmr.can.drivers"
+
+
+@pytest.mark.parametrize("module", [m for m in SOURCES if m.startswith("ddmr") and m != REGISTRY])
 def test_ddmr_names_no_firmware_sim_module_to_import_by_name(module):
-    """Nor by ``importlib`` with a string: commands come through entry points."""
+    """Nor by ``importlib`` with a string: commands come through entry points,
+    emulators through the driver registry."""
     tree = ast.parse(SOURCES[module].read_text())
     for node in ast.walk(tree):
         if isinstance(node, ast.Constant) and isinstance(node.value, str):

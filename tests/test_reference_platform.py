@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 
 from ddmr import _core, parity, reference
-from ddmr.parity_cli import PLATFORM_TOLERANCE
+from ddmr.commands.parity import PLATFORM_TOLERANCE
 from ddmr.reference import math
 
 DTYPES = ("float64", "float32")

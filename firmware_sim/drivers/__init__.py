@@ -4,13 +4,13 @@ The :class:`~firmware_sim.emulator.Emulator` owns the bus, the clock, the
 robot's physics and the frame faults (drop, delay); what a drive does with a
 frame, and what it sends on its own, is the vendor's :class:`EmulatedAxis`,
 made by its :class:`EmulatedDriver`. A vendor is one subpackage here
-(``firmware_sim.drivers.<vendor>``) listed in :data:`EMULATED`, the
-emulator's twin of the host's ``ddmr.can.drivers`` registry.
+(``firmware_sim.drivers.<vendor>``), found through the one driver registry,
+``ddmr.can.drivers``, whose row for the vendor names both its host driver
+and this emulated one.
 """
 
 from __future__ import annotations
 
-import importlib
 from typing import Any, Protocol
 
 import can
@@ -18,7 +18,7 @@ import numpy as np
 
 from firmware_sim.drive import VelocityLoop
 
-__all__ = ["EMULATED", "EmulatedAxis", "EmulatedDriver", "get_emulated"]
+__all__ = ["EmulatedAxis", "EmulatedDriver", "get_emulated"]
 
 
 class EmulatedAxis(Protocol):
@@ -77,17 +77,18 @@ class EmulatedDriver(Protocol):
         """(node, decoded frame); raises ValueError for a frame not of this protocol."""
         ...
 
-
-#: name → "module:attribute" of the emulated driver; one line per vendor.
-EMULATED: dict[str, str] = {
-    "odrive": "firmware_sim.drivers.odrive:EMULATED",
-}
+    def start(self, bus: can.BusABC, *, start: Any, robot: Any, dynamics: bool | None) -> Any:
+        """Two emulated axes of this vendor and robot ``robot`` (a
+        ``ddmr.robotfile.RobotFile``) answering on ``bus`` from a thread
+        (``ddmr run --emulate``): an object with ``.pose`` and ``.stop()``."""
+        ...
 
 
 def get_emulated(name: str = "odrive") -> EmulatedDriver:
-    """The emulated driver registered as ``name``."""
-    if name not in EMULATED:
-        raise ValueError(f"driver must be one of {', '.join(sorted(EMULATED))}, got {name!r}")
-    module, _, attr = EMULATED[name].partition(":")
-    found: EmulatedDriver = getattr(importlib.import_module(module), attr)
+    """The emulated driver of the driver registered as ``name`` (``ddmr.can.drivers``)."""
+    from ddmr.can.drivers import emulator
+
+    if not isinstance(name, str):
+        raise ValueError(f"driver must be a driver's name, got {name!r}")
+    found: EmulatedDriver = emulator(name)
     return found

@@ -1,14 +1,15 @@
 """The ``ddmr`` command line.
 
-Each subcommand lives in its own module, which exposes
-``register(subparsers)``; that function adds its parser and sets
-``func(args) -> int`` as the parser default. Modules are imported lazily by
+Each subcommand lives in its own module of :mod:`ddmr.commands`, named by
+the subcommand, which exposes ``register(subparsers)``; that function adds
+its parser and sets ``func(args) -> int`` as the parser default. This
+module only assembles them. Modules are imported lazily by
 name so that ``ddmr --help`` stays fast and a command's dependencies (CAN,
 matplotlib) load only when it runs.
 
 Every failure a user can cause ends the same way: one line on stderr,
 ``ddmr COMMAND: error: MESSAGE``, and exit status 2. Commands validate what
-is cheap to validate while parsing (argparse types below) and otherwise let
+is cheap to validate while parsing (:mod:`ddmr.commands.flags`) and otherwise let
 the API raise; :func:`run_command` turns the API's ``ValueError`` (which
 names the argument and its allowed range) and ``OSError`` into that line, so
 no command needs its own ``try``.
@@ -22,27 +23,13 @@ import os
 import sys
 import warnings
 from collections.abc import Callable, Sequence
-from pathlib import Path
 from typing import NoReturn, TextIO
 
-__all__ = [
-    "ArgumentParser",
-    "build_parser",
-    "main",
-    "name",
-    "nonnegative_int",
-    "output_file",
-    "positive_int",
-    "run_command",
-]
+__all__ = ["ArgumentParser", "build_parser", "main", "run_command"]
 
 #: Modules that each add one subcommand.
-COMMAND_MODULES = (
-    "ddmr.demo",
-    "ddmr.experiments.commands",
-    "ddmr.can.cli",
-    "ddmr.can.decode_cli",
-    "ddmr.parity_cli",
+COMMAND_MODULES = tuple(
+    f"ddmr.commands.{name}" for name in ("run", "decode", "parity", "sweep", "compare", "demo")
 )
 
 
@@ -62,48 +49,6 @@ class ArgumentParser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {_one_line(message)}\n")
-
-
-# --- argparse types shared by the subcommands --------------------------------------------
-
-
-def name(text: str) -> str:
-    """A trajectory, law or gain name: hyphens are the spelling, underscores are accepted."""
-    return text.strip().replace("_", "-")
-
-
-def _integer(text: str, low: int) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = None
-    if value is None or value < low:
-        raise argparse.ArgumentTypeError(f"must be an integer >= {low}, got {text!r}")
-    return value
-
-
-def positive_int(text: str) -> int:
-    """An integer >= 1 (a count of rows, runs, ...)."""
-    return _integer(text, 1)
-
-
-def nonnegative_int(text: str) -> int:
-    """An integer >= 0 (a seed, a count that may be zero)."""
-    return _integer(text, 0)
-
-
-def output_file(text: str) -> Path:
-    """A file to write: checked while parsing, so that a typo in its folder does
-    not cost the run that was to fill it."""
-    path = Path(text)
-    folder = path.parent
-    if path.is_dir():
-        raise argparse.ArgumentTypeError(f"{text!r} is a folder, not a file")
-    if not folder.is_dir():
-        raise argparse.ArgumentTypeError(f"no folder {str(folder)!r} to write {path.name!r} in")
-    if not os.access(folder, os.W_OK):
-        raise argparse.ArgumentTypeError(f"folder {str(folder)!r} is not writable")
-    return path
 
 
 # --- running a command -------------------------------------------------------------------

@@ -32,6 +32,11 @@ class EmulatedODrive:
         d = decode(msg)
         return d.node, d
 
+    def start(self, bus: can.BusABC, *, start: Any, robot: Any, dynamics: bool | None) -> Any:
+        from firmware_sim.inprocess import start as start_in_process
+
+        return start_in_process(bus, start=start, robot=robot, dynamics=dynamics, driver=self.name)
+
 
 #: The one instance the registry hands out.
 EMULATED = EmulatedODrive()

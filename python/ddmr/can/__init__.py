@@ -2,7 +2,8 @@
 
 - :mod:`ddmr.can.drivers`: the motor-driver seam and its registry; ODrive's
   CAN Simple in :mod:`ddmr.can.drivers.odrive` (frames through the core's
-  codec, ``ddmr_core::drivers::odrive``).
+  codec, ``ddmr_core::drivers::odrive``). A vendor's names are imported
+  from its own package, never from this vendor-neutral one.
 - :mod:`ddmr.can.odometry`: the pose from encoder positions (the core's exact arcs).
 - :mod:`ddmr.can.axis`: the host's view of the axes on a python-can bus.
 - :mod:`ddmr.can.timing`: a loop on absolute deadlines and its jitter statistics.
@@ -25,21 +26,11 @@ _EXPORTS = {
     "AxisBus": "ddmr.can.axis",
     "BusCounters": "ddmr.can.axis",
     "MotorDriver": "ddmr.can.drivers",
+    "backends": "ddmr.can.drivers",
     "get_driver": "ddmr.can.drivers",
-    "ODriveAxis": "ddmr.can.drivers.odrive",
     "open_bus": "ddmr.can.bus",
     "Odometry": "ddmr.can.odometry",
     "odometry_track": "ddmr.can.odometry",
-    "DBC_PATH": "ddmr.can.drivers.odrive.protocol",
-    "AxisError": "ddmr.can.drivers.odrive.protocol",
-    "AxisState": "ddmr.can.drivers.odrive.protocol",
-    "CanCodecError": "ddmr.can.drivers.odrive.protocol",
-    "ControlMode": "ddmr.can.drivers.odrive.protocol",
-    "Decoded": "ddmr.can.drivers.odrive.protocol",
-    "InputMode": "ddmr.can.drivers.odrive.protocol",
-    "decode": "ddmr.can.drivers.odrive.protocol",
-    "encode": "ddmr.can.drivers.odrive.protocol",
-    "set_input_vel": "ddmr.can.drivers.odrive.protocol",
     "RunConfig": "ddmr.can.runner",
     "RunError": "ddmr.can.runner",
     "RunSummary": "ddmr.can.runner",

@@ -3,7 +3,6 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -14,8 +13,6 @@ __all__ = [
     "INTERFACES",
     "START",
     "BusOpenError",
-    "add_bus_arguments",
-    "add_robot_arguments",
     "open_bus",
 ]
 
@@ -66,41 +63,3 @@ def open_bus(interface: str, channel: str, trace: Path | None = None, **kwargs: 
     except (OSError, ValueError):
         bus.shutdown()
         raise
-
-
-def add_bus_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--interface",
-        choices=INTERFACES,
-        default="socketcan",
-        help="python-can interface (socketcan)",
-    )
-    p.add_argument("--channel", default="can0", help="bus name, e.g. can0 or vcan0 (can0)")
-    from ddmr.cli import output_file
-
-    p.add_argument(
-        "--trace",
-        type=output_file,
-        metavar="FILE",
-        help="write every frame sent and received to FILE: .log (candump), .asc, .blf or .trc",
-    )
-
-
-def add_robot_arguments(p: argparse.ArgumentParser, start_help: str) -> None:
-    """The wheels' node ids and the start pose: both commands must agree on them.
-
-    The node ids override the robot file's (:mod:`ddmr.can.robot_args`)."""
-    p.add_argument(
-        "--left-node", type=int, default=None, help="node id of the left wheel (the robot file's)"
-    )
-    p.add_argument(
-        "--right-node", type=int, default=None, help="node id of the right wheel (the robot file's)"
-    )
-    p.add_argument(
-        "--start",
-        type=float,
-        nargs=3,
-        metavar=("X", "Y", "THETA"),
-        default=START,
-        help=f"{start_help} (m, m, rad); default %(default)s",
-    )

@@ -16,18 +16,17 @@ Why a real-time priority: on a loaded host the loop's thread waits behind
 other processes for a core when its deadline comes. ``SCHED_FIFO`` runs it
 before every normal task as soon as it is runnable. It needs privilege
 (root, ``CAP_SYS_NICE`` or an ``RLIMIT_RTPRIO`` allowance), so it is opt-in
-(``--realtime``), and where it is refused the run goes on at normal priority
+(``ddmr run --realtime``), and where it is refused the run goes on at normal priority
 after one line saying so.
 """
 
 from __future__ import annotations
 
-import argparse
 import gc
 import os
 import sys
 
-__all__ = ["PRIORITY", "GcPause", "add_realtime_argument", "request_realtime", "use_realtime"]
+__all__ = ["PRIORITY", "GcPause", "request_realtime"]
 
 #: SCHED_FIFO priority (1–99): above every normal task, below threaded
 #: interrupt handlers (50 on a PREEMPT_RT kernel) and the kernel's per-CPU
@@ -54,30 +53,6 @@ def request_realtime(priority: int = PRIORITY) -> str | None:
     except OSError as e:
         return e.strerror or str(e)
     return None
-
-
-def add_realtime_argument(p: argparse.ArgumentParser) -> None:
-    p.add_argument(
-        "--realtime",
-        action="store_true",
-        help=f"run under SCHED_FIFO priority {PRIORITY} (needs privilege; "
-        "one line and normal priority where not permitted)",
-    )
-
-
-def use_realtime(args: argparse.Namespace, prog: str) -> bool:
-    """``--realtime``: asks for the priority; one line on stderr if refused."""
-    if not getattr(args, "realtime", False):
-        return False
-    why = request_realtime()
-    if why is None:
-        return True
-    print(
-        f"{prog}: --realtime: SCHED_FIFO {why}; running at normal priority",
-        file=sys.stderr,
-        flush=True,
-    )
-    return False
 
 
 class GcPause:

@@ -23,18 +23,17 @@ import sys
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import InitVar, dataclass, field
+from dataclasses import dataclass, field
 
 import can
 import numpy as np
 
 from ddmr._args import dtype_name, finite_tuple, radians
 from ddmr._core import Controller, Gains, Law, Odometry, Robot, Trajectory
-from ddmr._deprecated import gains_alias, resolve_law
 from ddmr.can.arming import Interrupted, RunError, StopRequest, arm, disarm
 from ddmr.can.axis import AxisBus, BusCounters
 from ddmr.can.bus import START
-from ddmr.can.drivers import DRIVERS, MotorDriver, VelocityInput, get_driver
+from ddmr.can.drivers import MotorDriver, VelocityInput, backends, get_driver
 from ddmr.can.gearing import Gearing
 from ddmr.can.logs import LineLog, LogSpec, LogWriteError
 from ddmr.can.realtime import GcPause
@@ -43,6 +42,9 @@ from ddmr.can.timing import FixedRateLoop, TimingStats
 from ddmr.can.trace import TracedBus
 
 __all__ = ["LOG_COLUMNS", "RunConfig", "RunError", "RunSummary", "run"]
+
+#: The metadata of a field that is no option of ``ddmr run``.
+_NO_FLAG = {"flag": None}
 
 #: Controller log columns: loop time, monotonic time, odometry pose,
 #: reference pose, tracking error, wheel commands (rad/s), encoder positions
@@ -81,29 +83,48 @@ class RunConfig:
     go to the drives in one Set_Limits frame, so both or neither are given:
     without them the drives keep their own configuration.
 
-    ``gains`` is the deprecated alias of ``law`` (DeprecationWarning).
+    Each field's ``metadata`` says how ``ddmr run`` spells it
+    (:mod:`ddmr.commands.flags`): a field added here is an option there.
     """
 
-    trajectory: Trajectory
-    law: Gains | Law = None  # type: ignore[assignment]  # required: checked in __post_init__
-    robot: Robot = field(default_factory=Robot.turtlebot3_burger)
-    duration: float = 60.0
-    start: tuple[float, float, float] = START  #: where the robot stands
-    rate: float = 100.0  #: loop rate, Hz
-    left_node: int = 0
-    right_node: int = 1
+    #: Not options: the command line builds these from a name or a robot file.
+    trajectory: Trajectory = field(metadata=_NO_FLAG)
+    law: Gains | Law = field(metadata=_NO_FLAG)
+    robot: Robot = field(default_factory=Robot.turtlebot3_burger, metadata=_NO_FLAG)
+    duration: float = field(default=60.0, metadata={"help": "s"})
+    start: tuple[float, float, float] = field(
+        default=START,
+        metadata={"help": "where the robot stands, m, m, rad", "metavar": ("X", "Y", "THETA")},
+    )
+    rate: float = field(default=100.0, metadata=_NO_FLAG)  #: loop rate, Hz (the robot file's)
+    left_node: int = field(default=0, metadata=_NO_FLAG)
+    right_node: int = field(default=1, metadata=_NO_FLAG)
     #: PASSTHROUGH or VEL_RAMP (a driver's own enum member of that name is taken too)
-    input_mode: VelocityInput = VelocityInput.PASSTHROUGH
-    #: the motor driver's registry name (:data:`ddmr.can.drivers.DRIVERS`), or a driver
-    driver: str | MotorDriver = "odrive"
+    input_mode: VelocityInput = field(
+        default=VelocityInput.PASSTHROUGH,
+        metadata={"help": "how the drives follow a new velocity command"},
+    )
+    #: the motor driver's registry name (:func:`ddmr.can.drivers.backends`), or a driver
+    driver: str | MotorDriver = field(
+        default="odrive",
+        metadata={"help": "the drives' CAN protocol", "choices": lambda: sorted(backends())},
+    )
     #: motor turn/s sent to the drives (with current_limit); None: not sent
-    vel_limit: float | None = None
-    current_limit: float | None = None  #: A sent to the drives (with vel_limit)
-    gear_ratio: float = 1.0  #: motor turns per wheel turn
-    directions: tuple[int, int] = (1, 1)  #: (right, left): -1 for a mirrored motor
-    startup_timeout: float = 5.0
-    startup_retries: int = 3  #: sends of each configuration frame; arming attempts
-    heartbeat_timeout: float = 0.5  #: abort if an axis is silent this long
+    vel_limit: float | None = field(default=None, metadata=_NO_FLAG)
+    current_limit: float | None = field(default=None, metadata=_NO_FLAG)  #: A (with vel_limit)
+    gear_ratio: float = field(default=1.0, metadata=_NO_FLAG)  #: motor turns per wheel turn
+    #: (right, left): -1 for a mirrored motor
+    directions: tuple[int, int] = field(default=(1, 1), metadata=_NO_FLAG)
+    startup_timeout: float = field(
+        default=5.0,
+        metadata={"help": "s, for each start-up stage: heartbeats, closed loop, encoder stream"},
+    )
+    startup_retries: int = field(
+        default=3, metadata={"help": "sends of each configuration frame; arming attempts"}
+    )
+    heartbeat_timeout: float = field(
+        default=0.5, metadata={"help": "s an axis may be silent", "group": "supervision"}
+    )
     #: Abort after this many ticks in a row without a new encoder estimate
     #: from an axis. 20 at 100 Hz is 200 ms, the silence a drive's watchdog
     #: commonly tolerates from the host (≤ 44 mm of blind driving at a
@@ -111,30 +132,64 @@ class RunConfig:
     #: host leaves gaps of up to 136 ms between estimates (measured; see
     #: docs/fault-matrix.md); a real drive's firmware timer sends every 10 ms,
     #: so with real drives 5 is a sound choice.
-    stale_ticks: int = 20
+    stale_ticks: int = field(
+        default=20,
+        metadata={"help": "ticks in a row without a new encoder estimate", "group": "supervision"},
+    )
     #: |encoder velocity − command| (rev/s) above which a wheel is "not
     #: following"; None: a quarter of the drives' vel_limit.
-    follow_tolerance: float | None = None
+    follow_tolerance: float | None = field(
+        default=None,
+        metadata={
+            "help": "|encoder velocity - command|, rev/s",
+            "default_help": "a quarter of vel_limit",
+            "group": "supervision",
+        },
+    )
     #: …for this long (s). Half a second is 25 times the worst lag of a
     #: healthy drive in PASSTHROUGH (the command acts within the next encoder
     #: period, ≤ 2 ticks) and shorter than the time a stuck wheel needs to
     #: turn the robot visibly off its path.
-    follow_time: float = 0.5
+    follow_time: float = field(
+        default=0.5, metadata={"help": "...for this long, s", "group": "supervision"}
+    )
     #: The drives' VEL_RAMP rate (rev/s²), which CAN Simple cannot set: in
     #: VEL_RAMP mode a full reversal ramps for 2·vel_limit/vel_ramp_rate, and
     #: that time is added to follow_time. 1 rev/s² is ODrive's factory default
     #: (the slowest a drive ramps unless configured otherwise).
-    vel_ramp_rate: float = 1.0
+    vel_ramp_rate: float = field(
+        default=1.0,
+        metadata={
+            "help": "the drives' VEL_RAMP rate, rev/s^2: lengthens the follow time",
+            "group": "supervision",
+        },
+    )
     #: A position step (or velocity) beyond jump_margin × vel_limit is no
     #: wheel's: the drive itself faults at 1.2 × vel_limit.
-    jump_margin: float = 2.0
-    send_error_limit: int = 5  #: abort when this many sends are refused…
-    send_error_window: float = 0.5  #: …within this many seconds
-    dtype: str = "float64"  #: the controller's scalar (float32 as on a Cortex-M4F)
-    gains: InitVar[Gains | Law | None] = None
+    jump_margin: float = field(
+        default=2.0,
+        metadata={
+            "help": "implausible: a step or velocity beyond this x vel_limit",
+            "group": "supervision",
+        },
+    )
+    send_error_limit: int = field(
+        default=5, metadata={"help": "refused sends...", "group": "supervision"}
+    )  #: abort when this many sends are refused…
+    send_error_window: float = field(
+        default=0.5, metadata={"help": "...within s", "group": "supervision"}
+    )  #: …within this many seconds
+    dtype: str = field(
+        default="float64",
+        metadata={
+            "help": "the controller's scalar (float32 as on a Cortex-M4F)",
+            "choices": ("float64", "float32"),
+        },
+    )
 
-    def __post_init__(self, gains: Gains | Law | None) -> None:
-        object.__setattr__(self, "law", resolve_law("RunConfig", self.law, gains, stacklevel=4))
+    def __post_init__(self) -> None:
+        if not isinstance(self.law, (Gains, Law)):
+            raise TypeError(f"law must be a ddmr.Gains or a ddmr.Law, got {self.law!r}")
 
         def need(name: str, ok: bool, allowed: str) -> None:
             if not ok:
@@ -150,11 +205,12 @@ class RunConfig:
 
         need("duration", math.isfinite(self.duration) and self.duration > 0, "finite and > 0 s")
         need("rate", math.isfinite(self.rate) and 1 <= self.rate <= 1000, "in [1, 1000] Hz")
-        known = isinstance(self.driver, str) and self.driver in DRIVERS
+        names = sorted(backends())
+        known = isinstance(self.driver, str) and self.driver in names
         need(
             "driver",
             known or (not isinstance(self.driver, str) and hasattr(self.driver, "read")),
-            f"one of {', '.join(sorted(DRIVERS))} (or a MotorDriver)",
+            f"one of {', '.join(names)} (or a MotorDriver)",
         )
         drv = get_driver(self.driver)
         for n in ("left_node", "right_node"):
@@ -322,9 +378,6 @@ class RunConfig:
             send_error_ticks=max(1, round(self.send_error_window * self.rate)),
             heartbeat_timeout=self.heartbeat_timeout,
         )
-
-
-gains_alias(RunConfig, "RunConfig")
 
 
 def _real(v: object) -> bool:

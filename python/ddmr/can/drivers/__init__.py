@@ -4,9 +4,11 @@ The runner, the axis bus and the supervisor speak to a drive only through a
 :class:`MotorDriver`: the frame that commands a motor speed, what a received
 frame says (:data:`Report`, protocol-neutral), the frames that configure, arm
 and disarm an axis, and how often a healthy drive reports. A vendor is one
-subpackage here (``ddmr.can.drivers.<vendor>``) listed in :data:`DRIVERS`,
-mirroring the core's ``ddmr_core::drivers::<vendor>`` behind its
-``MotorDriver`` trait; nothing outside that subpackage knows its frames.
+subpackage here (``ddmr.can.drivers.<vendor>``, its frames through the
+core's codec ``ddmr_core::drivers::<vendor>``) and one row of
+:data:`DRIVERS`, which also names the vendor's emulator; a vendor's own
+package adds its row through the ``ddmr.drivers`` entry point instead.
+Nothing outside the vendor's subpackages knows its frames.
 
 Units: the seam speaks the motor's turns and turn/s (the gearbox is the host's
 concern, :mod:`ddmr.can.gearing`); a driver converts to its bus units itself.
@@ -21,7 +23,7 @@ import enum
 import importlib
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Protocol, Union
+from typing import TYPE_CHECKING, Any, Protocol, Union
 
 import can
 
@@ -30,6 +32,8 @@ if TYPE_CHECKING:
 
 __all__ = [
     "DRIVERS",
+    "ENTRY_POINTS",
+    "Backend",
     "DriveFault",
     "Encoder",
     "FrameError",
@@ -38,6 +42,8 @@ __all__ = [
     "Report",
     "Status",
     "VelocityInput",
+    "backends",
+    "emulator",
     "get_driver",
 ]
 
@@ -150,18 +156,75 @@ class MotorDriver(Protocol):
         ...
 
 
-#: name → "module:attribute" of the driver object; one line per vendor.
-DRIVERS: dict[str, str] = {
-    "odrive": "ddmr.can.drivers.odrive:DRIVER",
+@dataclass(frozen=True)
+class Backend:
+    """A motor driver and its emulator, each a ``"module:attribute"`` reference
+    loaded on first use (python-can's ``BACKENDS`` rows are the model).
+
+    ``driver`` is the host's :class:`MotorDriver`; ``emulator`` the emulated
+    drive of the same protocol (``firmware_sim.drivers.EmulatedDriver``:
+    what ``ddmr emulate`` and ``ddmr run --emulate`` start), or None when
+    there is none.
+    """
+
+    driver: str
+    emulator: str | None = None
+
+
+#: The built-in drivers, name → :class:`Backend`: one row per vendor. The
+#: one place ddmr names the emulator's package, loaded only to emulate.
+DRIVERS: dict[str, Backend] = {
+    "odrive": Backend("ddmr.can.drivers.odrive:DRIVER", "firmware_sim.drivers.odrive:EMULATED"),
 }
+
+#: The entry-point group through which another package adds a driver:
+#: ``NAME = "package.module:BACKEND"``, a :class:`Backend`.
+ENTRY_POINTS = "ddmr.drivers"
+
+
+def backends() -> dict[str, Backend]:
+    """Every driver: the built-in ones, then those installed by entry point
+    (a built-in name is not replaced)."""
+    from importlib import metadata
+
+    found = dict(DRIVERS)
+    for ep in sorted(metadata.entry_points(group=ENTRY_POINTS), key=lambda e: e.name):
+        if ep.name not in found:
+            found[ep.name] = ep.load()
+    return found
+
+
+def _backend(name: str) -> Backend:
+    known = backends()
+    if name not in known:
+        raise ValueError(f"driver must be one of {', '.join(sorted(known))}, got {name!r}")
+    return known[name]
+
+
+def _load(ref: str) -> Any:
+    module, _, attr = ref.partition(":")
+    return getattr(importlib.import_module(module), attr)
 
 
 def get_driver(driver: str | MotorDriver = "odrive") -> MotorDriver:
     """The driver registered as ``driver`` (or ``driver`` itself, if one)."""
     if not isinstance(driver, str):
         return driver
-    if driver not in DRIVERS:
-        raise ValueError(f"driver must be one of {', '.join(sorted(DRIVERS))}, got {driver!r}")
-    module, _, attr = DRIVERS[driver].partition(":")
-    found: MotorDriver = getattr(importlib.import_module(module), attr)
+    found: MotorDriver = _load(_backend(driver).driver)
     return found
+
+
+def emulator(name: str = "odrive") -> Any:
+    """The emulated drive of driver ``name`` (an ``EmulatedDriver``).
+
+    Raises ``ValueError`` naming the driver when it has none, or when its
+    package is not installed (a source tree on ``sys.path`` without
+    ``firmware_sim``).
+    """
+    ref = _backend(name).emulator
+    if ref is None:
+        raise ValueError(f"driver {name!r} has no emulator")
+    try:
+        return _load(ref)
+    except ModuleNotFoundError as e:
+        raise ValueError(f"the emulator of driver {name!r} is not installed ({e})") from None

@@ -1,4 +1,4 @@
-"""``ddmr sweep --monte-carlo N``: the options, their checks, and the summary printed.
+"""``ddmr sweep --monte-carlo N``: its options, their checks, and the summary printed.
 
 The gain grid, reference and limits are the grid sweep's own options; each
 gain point meets the same ``N`` draws. ``--cluster local`` or
@@ -15,7 +15,7 @@ from collections.abc import Callable
 from typing import Any
 
 from ddmr._core import Gains, Robot, Trajectory
-from ddmr.cli import nonnegative_int, output_file, positive_int
+from ddmr.commands.flags import nonnegative_int, output_file, positive_int
 from ddmr.experiments import montecarlo as mc
 from ddmr.experiments import report
 

@@ -34,7 +34,7 @@ def _runs(args: argparse.Namespace, duration: float) -> list[tuple[str, Run]]:
     """The standard runs whose name contains ``--only``; none is an error, not a pass."""
     from ddmr import parity
     from ddmr._args import step_count
-    from ddmr.cli import name
+    from ddmr.commands.flags import name
 
     step_count(duration, args.dt)  # before the first run, not inside it
     runs = [(name(n), r) for n, r in parity.standard_runs(duration, args.dt)]
@@ -125,7 +125,7 @@ def main(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from ddmr.cli import name, nonnegative_int
+    from ddmr.commands.flags import name, nonnegative_int
 
     p = sub.add_parser(
         "parity",

@@ -1,4 +1,10 @@
-"""``ddmr run``: the fixed-rate controller driving two axes over CAN (ODrive's by default)."""
+"""``ddmr run``: the fixed-rate controller driving two axes over CAN (ODrive's by default).
+
+Its options are :class:`~ddmr.can.runner.RunConfig`'s fields
+(:func:`ddmr.commands.flags.add_fields`), the robot file's flags
+(:mod:`ddmr.commands.can_options`) and the few that only a command line
+has (the trajectory by name, the log, the in-process emulator).
+"""
 
 from __future__ import annotations
 
@@ -8,6 +14,16 @@ import math
 import sys
 from contextlib import ExitStack
 from typing import TYPE_CHECKING, Any, Protocol, TextIO, cast
+
+from ddmr.commands.can_options import (
+    add_bus_options,
+    add_dynamics_option,
+    add_realtime_option,
+    add_robot_options,
+    load_robot,
+    use_realtime,
+)
+from ddmr.commands.flags import add_fields, field_values, name, output_file
 
 if TYPE_CHECKING:
     from ddmr.robotfile import RobotFile
@@ -44,11 +60,9 @@ def main(args: argparse.Namespace) -> int:
     reports either as one line, exit 2. Once the drives are involved, the
     exit status is the run's :class:`~ddmr.can.supervision.Fault`."""
     from ddmr.can.bus import open_bus
-    from ddmr.can.drivers import VelocityInput, get_driver
+    from ddmr.can.drivers import emulator, get_driver
     from ddmr.can.logs import LogSpec
     from ddmr.can.presets import preset
-    from ddmr.can.realtime import use_realtime
-    from ddmr.can.robot_args import load_robot
     from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
     from ddmr.can.signals import stop_signals
     from ddmr.can.supervision import Fault
@@ -70,28 +84,14 @@ def main(args: argparse.Namespace) -> int:
         trajectory=traj,
         law=_law(args, rf),
         robot=rf.robot,
-        duration=duration,
-        start=tuple(args.start),
         rate=rf.rate,
         left_node=rf.left.node,
         right_node=rf.right.node,
-        input_mode=VelocityInput(args.input_mode),
-        driver=args.driver,
         vel_limit=rf.vel_limit,
         current_limit=rf.current_limit,
         gear_ratio=rf.gear_ratio,
         directions=rf.directions,
-        startup_timeout=args.startup_timeout,
-        startup_retries=args.startup_retries,
-        heartbeat_timeout=args.heartbeat_timeout,
-        stale_ticks=args.stale_ticks,
-        follow_tolerance=args.follow_tolerance,
-        follow_time=args.follow_time,
-        vel_ramp_rate=args.vel_ramp_rate,
-        jump_margin=args.jump_margin,
-        send_error_limit=args.send_error_limit,
-        send_error_window=args.send_error_window,
-        dtype=args.dtype,
+        **{**field_values(args, RunConfig), "duration": duration},
     )
     log = None
     if args.log:
@@ -99,6 +99,8 @@ def main(args: argparse.Namespace) -> int:
         log.check()  # before anything moves; the file is created once armed
     if args.emulate and args.interface != "virtual":
         raise ValueError("--emulate needs --interface virtual")
+    if args.emulate:
+        emulator(args.driver)  # before any bus opens: --driver names one
     if args.drive_dynamics is not None and not args.emulate:
         raise ValueError("--drive-dynamics applies to the emulator: use it with --emulate")
     if args.trace is not None:
@@ -180,39 +182,36 @@ def _law(args: argparse.Namespace, rf: RobotFile) -> Any:
 
 
 def _start_emulator(stack: ExitStack, args: argparse.Namespace, rf: RobotFile) -> Emulated:
-    """The emulator of robot ``rf`` on its own handle of the virtual bus,
-    stopped when ``stack`` closes.
+    """The emulator of ``--driver``'s drives and robot ``rf`` on its own handle
+    of the virtual bus, stopped when ``stack`` closes.
 
-    Found through the ``ddmr.emulators`` entry point (:mod:`ddmr.plugins`):
-    ddmr does not import the emulator's package by name.
+    The driver registry names each driver's emulator
+    (:func:`ddmr.can.drivers.emulator`); ddmr does not import it otherwise.
     """
-    from ddmr import plugins
     from ddmr.can.bus import open_bus
+    from ddmr.can.drivers import emulator
 
-    start = plugins.emulator("odrive")
+    emulated = emulator(args.driver)
     emu_bus = open_bus("virtual", args.channel)
     stack.callback(emu_bus.shutdown)
-    emu: Emulated = start(emu_bus, start=args.start, robot=rf, dynamics=args.drive_dynamics)
+    emu: Emulated = emulated.start(
+        emu_bus, start=args.start, robot=rf, dynamics=args.drive_dynamics
+    )
     stack.callback(emu.stop)
     return emu
 
 
 def _trajectory_name(text: str) -> str:
     """A preset's name in either spelling (figure-eight, figure_eight), or a path file."""
-    from ddmr.cli import name
     from ddmr.trajectories import is_path_file
 
     return text if is_path_file(text) else name(text)
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from ddmr.can.bus import add_bus_arguments, add_robot_arguments
-    from ddmr.can.drivers import DRIVERS
     from ddmr.can.presets import PRESETS
-    from ddmr.can.realtime import add_realtime_argument
-    from ddmr.can.robot_args import add_dynamics_argument, add_robot_file_arguments
+    from ddmr.can.runner import RunConfig
     from ddmr.can.supervision import EXIT_STATUS_HELP
-    from ddmr.cli import output_file
     from ddmr.laws import LAWS
 
     p = sub.add_parser(
@@ -221,26 +220,30 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         epilog=EXIT_STATUS_HELP
         + "\n\nEvery stop (end, fault, signal) zeroes both axes and sets them IDLE; "
         "see docs/fault-matrix.md.",
-        help="track a trajectory with two ODrive motor drivers over CAN",
+        help="track a trajectory with two motor drivers (ODrive's by default) over CAN",
         description=(
             "The 100 Hz controller: waits for both drives' heartbeats, arms them in\n"
             "velocity control, tracks the trajectory from encoder odometry, then stops\n"
             "them (also on a supervised fault, SIGINT, SIGTERM or SIGHUP)."
         ),
     )
-    add_bus_arguments(p)
+    add_bus_options(p)
     p.add_argument(
         "--trajectory",
         type=_trajectory_name,
         default="figure-eight",
         help="; ".join(f"{k}: {v[0]}" for k, v in PRESETS.items())
-        + "; or FILE.csv, a path file with columns t,x,y[,theta,v,w]",
+        + "; or FILE.csv, a path file with columns t,x,y[,theta,v,w] (default: %(default)s)",
     )
     p.add_argument("--period", type=float, default=None, help="period of a periodic trajectory, s")
-    p.add_argument("--duration", type=float, default=None, help="s (default: one period, or 30)")
-    p.add_argument("--rate", type=float, default=None, help="loop rate, Hz (the robot file's)")
-    add_robot_arguments(p, "where the robot stands at start-up")
-    add_robot_file_arguments(p)
+    add_fields(
+        p,
+        RunConfig,
+        groups={"supervision": "supervision (each fault stops both axes; exit status below)"},
+        defaults={"duration": None},
+        helps={"duration": "s (default: one period of the trajectory, or 30)"},
+    )
+    add_robot_options(p, run=True)
     p.add_argument("--zeta", type=float, default=None, help="scheduled gains' ζ (the file's)")
     p.add_argument("--g", type=float, default=None, help="scheduled gains' g (the file's)")
     p.add_argument(
@@ -250,67 +253,6 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         + "; ".join(f"{n}: {spec.summary}" for n, spec in LAWS.items() if not spec.required)
         + "; default: the robot file's)",
     )
-    p.add_argument("--input-mode", choices=("passthrough", "vel-ramp"), default="passthrough")
-    p.add_argument(
-        "--driver",
-        choices=sorted(DRIVERS),
-        default="odrive",
-        help="the drives' CAN protocol (odrive: ODrive CAN Simple)",
-    )
-    p.add_argument(
-        "--vel-limit",
-        type=float,
-        default=None,
-        help="drives' vel_limit, motor rev/s, sent with --current-limit (the file's; else none)",
-    )
-    p.add_argument(
-        "--current-limit",
-        type=float,
-        default=None,
-        help="drives' current limit, A, sent with --vel-limit (the file's; else not sent)",
-    )
-    p.add_argument("--dtype", choices=("float64", "float32"), default="float64")
-    p.add_argument(
-        "--startup-timeout",
-        type=float,
-        default=5.0,
-        help="s, for each start-up stage: heartbeats, closed loop, encoder stream (5)",
-    )
-    p.add_argument(
-        "--startup-retries",
-        type=int,
-        default=3,
-        help="sends of each configuration frame, arming attempts (3)",
-    )
-    g = p.add_argument_group("supervision (each fault stops both axes; exit status below)")
-    g.add_argument("--heartbeat-timeout", type=float, default=0.5, help="s (0.5)")
-    g.add_argument(
-        "--stale-ticks",
-        type=int,
-        default=20,
-        help="ticks in a row without a new encoder estimate (20)",
-    )
-    g.add_argument(
-        "--follow-tolerance",
-        type=float,
-        default=None,
-        help="|encoder velocity - command|, rev/s (a quarter of vel_limit)",
-    )
-    g.add_argument("--follow-time", type=float, default=0.5, help="...for this long, s (0.5)")
-    g.add_argument(
-        "--vel-ramp-rate",
-        type=float,
-        default=1.0,
-        help="the drives' VEL_RAMP rate, rev/s^2: lengthens the follow time (1)",
-    )
-    g.add_argument(
-        "--jump-margin",
-        type=float,
-        default=2.0,
-        help="implausible: a step or velocity beyond this x vel_limit (2)",
-    )
-    g.add_argument("--send-error-limit", type=int, default=5, help="refused sends... (5)")
-    g.add_argument("--send-error-window", type=float, default=0.5, help="...within s (0.5)")
     p.add_argument("--log", type=output_file, default=None, help="per-step log (.csv or .jsonl)")
     p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
     p.add_argument("--overwrite", action="store_true", help="replace an existing --log file")
@@ -318,9 +260,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument(
         "--emulate",
         action="store_true",
-        help="also run the emulator in this process (with --interface virtual), "
+        help="also run --driver's emulator in this process (with --interface virtual), "
         "from the same robot file",
     )
-    add_dynamics_argument(p)
-    add_realtime_argument(p)
+    add_dynamics_option(p)
+    add_realtime_option(p)
     p.set_defaults(func=main)

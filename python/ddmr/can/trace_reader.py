@@ -1,4 +1,4 @@
-"""``ddmr decode``: a CAN trace, frame by frame, decoded with the DBC.
+"""Reading a CAN trace back, frame by frame, decoded with the DBC (``ddmr decode``).
 
 Reads any trace python-can reads (candump ``.log``, Vector ``.asc`` and
 ``.blf``, PEAK ``.trc``), from ``ddmr run --trace`` or from a capture of a
@@ -19,16 +19,14 @@ that cannot be read is an error naming its line (``.log``) or, in a
 
 from __future__ import annotations
 
-import argparse
 import io
 import os
-import sys
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-__all__ = ["TornRecord", "decode_trace", "register", "run"]
+__all__ = ["TornRecord", "decode_trace"]
 
 #: The direction column of a candump record without its ``R``/``T`` flag
 #: (``candump -l`` writes none): not known, rather than taken for rx.
@@ -214,40 +212,3 @@ def decode_trace(path: Path, dbc: Path | None = None) -> Iterator[str | TornReco
 
 def _value(v: object) -> str:
     return f"{v:.9g}" if isinstance(v, float) else str(v)
-
-
-def run(args: argparse.Namespace) -> int:
-    """Prints the trace; a torn last record is said on stderr after every
-    complete frame (exit 0: each frame there was has been decoded)."""
-    if not args.trace.is_file():
-        raise ValueError(f"trace {str(args.trace)!r} is not a file")
-    if args.dbc is not None and not args.dbc.is_file():
-        raise ValueError(f"dbc {str(args.dbc)!r} is not a file")
-    torn: TornRecord | None = None
-    for line in decode_trace(args.trace, args.dbc):
-        if isinstance(line, TornRecord):
-            torn = line
-        else:
-            print(line)
-    sys.stdout.flush()
-    if torn is not None:
-        print(
-            f"ddmr decode: trace {str(args.trace)!r} was cut while it was written: it ends "
-            f"in a torn record ({torn.where}: {torn.detail}), not decoded",
-            file=sys.stderr,
-        )
-    return 0
-
-
-def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    p = sub.add_parser(
-        "decode",
-        help="print a CAN trace (.log, .asc, .blf, .trc) decoded with the DBC",
-        description=(
-            "Prints a CAN trace frame by frame, decoded with ddmr's ODrive CAN Simple DBC "
-            "(or --dbc FILE): a trace of `ddmr run --trace`, or a capture from a real robot."
-        ),
-    )
-    p.add_argument("trace", type=Path, help="the trace file")
-    p.add_argument("--dbc", type=Path, help="decode with this DBC instead of ddmr's")
-    p.set_defaults(func=run)
