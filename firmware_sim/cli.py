@@ -27,7 +27,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     add_robot_options(p)
     add_dynamics_option(p)
     p.add_argument(
-        "--cpr",
         "--encoder-cpr",
         dest="cpr",
         type=int,

@@ -49,7 +49,7 @@ def test_help(command: str, tmp_path: Path) -> None:
         (["run", "--left-node", "70"], "left_node must be an integer in 0..=63, got 70"),
         (["run", "--trajectory", "line", "--period", "5"], "period applies to periodic"),
         (["run", "--log", "run.txt"], "log file must end in one of .csv"),
-        (["emulate", "--cpr", "0"], "cpr must be an integer >= 1, got 0"),
+        (["emulate", "--encoder-cpr", "0"], "cpr must be an integer >= 1, got 0"),
         (["emulate", "--drop", "1.5"], "drop must be in [0, 1), got 1.5"),
     ],
 )

@@ -41,9 +41,12 @@ CASES = [
     (["sweep", "--zeta", f"0.1:0.9:{MAX_RANGE + 1}"], "sweep", "argument --zeta"),
     (["sweep", "--omega-n", "-1"], "sweep", "omega_n must be finite and > 0, got -1"),
     (["sweep", "--omega-n", "0,1"], "sweep", "omega_n must be finite and > 0, got 0"),
-    (["sweep", "--gains", "scheduled", "--g", "0"], "sweep", "g must be finite and > 0, got 0"),
-    (["sweep", "--gains", "pole placement"], "sweep", "argument --gains: invalid choice"),
-    (["sweep", "--reference", "eight"], "sweep", "argument --reference: invalid choice"),
+    (["sweep", "--law", "scheduled", "--g", "0"], "sweep", "g must be finite and > 0, got 0"),
+    (["sweep", "--law", "pole placement"], "sweep", "argument --law: invalid choice"),
+    (["sweep", "--law", "ramsete"], "sweep", "argument --law: invalid choice"),
+    (["sweep", "--trajectory", "eight"], "sweep", "argument --trajectory: invalid choice: 'eight'"),
+    (["sweep", "--reference", "circle"], "sweep", "unrecognized arguments: --reference"),
+    (["sweep", "--gains", "scheduled"], "sweep", "unrecognized arguments: --gains"),
     (["sweep", "--limits", "turtle"], "sweep", "argument --limits: invalid choice"),
     (["sweep", "--duration", "-1"], "sweep", "duration must be finite and > 0, got -1.0"),
     (["sweep", "--duration", "0"], "sweep", "duration must be finite and > 0, got 0.0"),
@@ -189,7 +192,7 @@ CASES = [
     (["emulate", *VIRTUAL, "--wheel-radius", "inf"], "emulate", "wheel_radius must be finite"),
     (["emulate", *VIRTUAL, "--left-direction", "0"], "emulate", "argument --left-direction"),
     # ddmr emulate
-    (["emulate", *VIRTUAL, "--cpr", "0"], "emulate", "cpr must be an integer >= 1, got 0"),
+    (["emulate", *VIRTUAL, "--encoder-cpr", "0"], "emulate", "cpr must be an integer >= 1, got 0"),
     (["emulate", *VIRTUAL, "--watchdog-timeout", "-1"], "emulate", "watchdog_timeout must be"),
     (["emulate", *VIRTUAL, "--vel-limit", "0"], "emulate", "vel_limit must be finite and > 0"),
     (["emulate", *VIRTUAL, "--vel-ramp-rate", "-2"], "emulate", "vel_ramp_rate must be finite"),
@@ -259,7 +262,7 @@ def test_bad_invocation_from_a_shell(argv, sub, text, tmp_path):
 
 def test_python_m_firmware_sim_reports_the_same_way(tmp_path):
     r = subprocess.run(
-        [sys.executable, "-m", "firmware_sim", *VIRTUAL, "--cpr", "0"],
+        [sys.executable, "-m", "firmware_sim", *VIRTUAL, "--encoder-cpr", "0"],
         cwd=tmp_path,
         capture_output=True,
         text=True,
@@ -290,7 +293,7 @@ def _tables(out: str) -> list[str]:
 
 @pytest.mark.parametrize(
     ("option", "hyphen"),
-    [("--reference", "figure-eight"), ("--gains", "pole-placement")],
+    [("--trajectory", "figure-eight"), ("--law", "pole-placement")],
 )
 def test_sweep_takes_either_spelling(option, hyphen, capsys):
     base = ["sweep", "--zeta", "0.5,0.7", "--duration", "2", "--no-progress"]

@@ -260,7 +260,7 @@ MC_ARGS = [
     "30",
     "--zeta",
     "0.6,0.8",
-    "--reference",
+    "--trajectory",
     "circle",
     "--duration",
     "1",

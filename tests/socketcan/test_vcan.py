@@ -43,7 +43,7 @@ def test_figure_eight_tracks_over_vcan_and_candump_sees_100_hz(
     # the frames on the wire; on a loaded host UML can stall a process for a
     # few hundred ms, and the watchdog's own behaviour has its test below.
     emu = ddmr(
-        "emulate", "--interface", "socketcan", "--channel", channel, "--cpr", "8192",
+        "emulate", "--interface", "socketcan", "--channel", channel, "--encoder-cpr", "8192",
         "--watchdog-timeout", "1.0", "--log", str(gt_log), log=tmp_path / "emulate.out",
     )  # fmt: skip
     dump = candump(channel, "00D:7FF,02D:7FF", tmp_path / "set_vel.candump")

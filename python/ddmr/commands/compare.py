@@ -9,6 +9,7 @@ from typing import Any
 
 from ddmr import simulate
 from ddmr._core import Trajectory
+from ddmr.commands.flags import add_timing
 from ddmr.commands.reports import NO_PROGRESS, add_outputs, check, path_file, write, write_markdown
 from ddmr.experiments import compare as cmp
 from ddmr.experiments import compare_text, report
@@ -127,11 +128,13 @@ def _compare(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     c = sub.add_parser("compare", help="every tracking law on circle, figure-eight, lemniscate")
-    c.add_argument("--duration", type=float, default=60.0, help="seconds (default 60)")
-    c.add_argument("--dt", type=float, default=0.01, help="control period, s (default 0.01)")
+    add_timing(c, duration=60.0)
     c.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
     c.add_argument(
-        "--trajectory", default=None, help="a path file (CSV: t,x,y[,theta,v,w]) instead"
+        "--trajectory",
+        metavar="FILE",
+        default=None,
+        help="a path file (CSV: t,x,y[,theta,v,w]) instead of the standard references",
     )
     add_outputs(c)
     c.set_defaults(func=_compare)

@@ -36,6 +36,7 @@ from typing import Any, Union
 
 __all__ = [
     "add_fields",
+    "add_timing",
     "field_values",
     "name",
     "nonnegative_int",
@@ -82,6 +83,18 @@ def output_file(text: str) -> Path:
     if not os.access(folder, os.W_OK):
         raise argparse.ArgumentTypeError(f"folder {str(folder)!r} is not writable")
     return path
+
+
+def add_timing(p: argparse.ArgumentParser, duration: float | None, what: str = "") -> None:
+    """``--duration`` (s of robot time) and ``--dt`` (the control period, s):
+    the simulating commands' one spelling of a run's length and step."""
+    shown = f"{duration:g}" if duration is not None else what
+    p.add_argument(
+        "--duration", type=float, default=duration, help=f"s of robot time (default: {shown})"
+    )
+    p.add_argument(
+        "--dt", type=float, default=0.01, help="the control period, s (default: %(default)s)"
+    )
 
 
 # --- flags from field metadata ------------------------------------------------------------
@@ -168,6 +181,8 @@ def add_fields(
     defaults: Mapping[str, Any] | None = None,
     helps: Mapping[str, str] | None = None,
     skip: Iterable[str] = (),
+    unset: bool = False,
+    group: argparse._ArgumentGroup | None = None,
 ) -> list[str]:
     """One option per field of dataclass ``cls`` (save those with ``flag: None``
     and those in ``skip``); returns the fields added, in order.
@@ -175,7 +190,10 @@ def add_fields(
     ``defaults`` replaces a field's default on this command line (``ddmr run
     --duration`` defaults to the trajectory's period, not the field's 60 s),
     and ``helps`` the text then shown for it; ``groups`` titles the argument
-    groups the fields' ``group`` metadata names.
+    groups the fields' ``group`` metadata names, and ``group`` takes every
+    option otherwise. With ``unset``, every option defaults to None (so that
+    a command can tell what was given: ``--seed`` without ``--monte-carlo``
+    is an error) while its help still shows the field's default.
     """
     hints = typing.get_type_hints(cls)
     made: dict[str, argparse._ArgumentGroup] = {}
@@ -186,9 +204,11 @@ def add_fields(
             continue
         default = (defaults or {}).get(f.name, _default(f))
         names, kw = _option(f, hints[f.name], default)
+        if unset:
+            kw["default"] = None
         if helps and f.name in helps:
             kw["help"] = helps[f.name]
-        where: Any = parser
+        where: Any = group or parser
         key = f.metadata.get("group")
         if key is not None and groups and key in groups:
             where = made.get(key) or made.setdefault(key, parser.add_argument_group(groups[key]))
@@ -197,14 +217,19 @@ def add_fields(
     return added
 
 
-def field_values(args: argparse.Namespace, cls: type, skip: Iterable[str] = ()) -> dict[str, Any]:
+def field_values(
+    args: argparse.Namespace, cls: type, skip: Iterable[str] = (), unset: bool = False
+) -> dict[str, Any]:
     """The parsed values of ``cls``'s options (:func:`add_fields` with the same
     ``skip``), as ``cls``'s keywords: an enum field's string becomes its
-    member, a tuple field's list a tuple."""
+    member, a tuple field's list a tuple. With ``unset``, only the options
+    given (the dataclass's defaults fill in the rest)."""
     hints = typing.get_type_hints(cls)
     out: dict[str, Any] = {}
     for n in option_fields(cls, skip):
         v = getattr(args, n)
+        if unset and v is None:
+            continue
         inner, _ = _optional(hints[n])
         if v is not None and isinstance(inner, type) and issubclass(inner, enum.Enum):
             v = inner(v)

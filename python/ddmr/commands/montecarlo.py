@@ -15,22 +15,25 @@ from collections.abc import Callable
 from typing import Any
 
 from ddmr._core import Gains, Robot, Trajectory
-from ddmr.commands.flags import nonnegative_int, output_file, positive_int
+from ddmr.commands.flags import (
+    add_fields,
+    field_values,
+    nonnegative_int,
+    option_fields,
+    output_file,
+    positive_int,
+)
 from ddmr.experiments import montecarlo as mc
 from ddmr.experiments import report
 
 __all__ = ["add_arguments", "check", "command"]
 
-#: Monte-Carlo options → their default when --monte-carlo is given (None
-#: there: a default that depends on other options).
+#: The Monte-Carlo options that are not :class:`~ddmr.experiments.montecarlo.Spreads`
+#: fields → their default when --monte-carlo is given (None there: a default
+#: that depends on other options). Every one defaults to None while parsing,
+#: so that only options a user gave are told apart from those left out.
 DEFAULTS: dict[str, Any] = {
     "seed": 0,
-    "radius_error": 0.0,
-    "separation_error": 0.0,
-    "offset_position": 0.0,
-    "offset_heading": 0.0,
-    "encoder_cpr": None,
-    "encoder_noise": 0.0,
     "fail_above": 0.01,
     "chunk": 10_000,
     "cluster": None,
@@ -53,20 +56,19 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "N seeded draws of the uncertainties, scored for every gain point of the grid",
     )
     g.add_argument("--monte-carlo", type=positive_int, metavar="N", help="draws per gain point")
-    g.add_argument("--seed", type=nonnegative_int, help="seed of every draw (default 0)")
-    g.add_argument("--radius-error", type=float, metavar="σ", help="relative σ of wheel radius")
-    g.add_argument("--separation-error", type=float, metavar="σ", help="the same, of separation")
-    g.add_argument("--offset-position", type=float, metavar="M", help="σ of start x and y, m")
-    g.add_argument("--offset-heading", type=float, metavar="RAD", help="σ of start θ, rad")
+    g.add_argument("--seed", type=nonnegative_int, help="seed of every draw (default: 0)")
+    add_fields(p, mc.Spreads, unset=True, group=g)
     g.add_argument(
-        "--encoder-cpr", type=float, metavar="C", help="feedback through encoders: counts a turn"
-    )
-    g.add_argument("--encoder-noise", type=float, metavar="COUNTS", help="σ of each reading")
-    g.add_argument(
-        "--fail-above", type=float, metavar="M", help="a run fails beyond this final error (0.01)"
+        "--fail-above",
+        type=float,
+        metavar="M",
+        help="a run fails beyond this final error (default: 0.01)",
     )
     g.add_argument(
-        "--chunk", type=positive_int, metavar="RUNS", help="runs per batch (a Dask task; 10000)"
+        "--chunk",
+        type=positive_int,
+        metavar="RUNS",
+        help="runs per batch, a Dask task (default: 10000)",
     )
     g.add_argument("--cluster", choices=("local",), help="run the batches on a Dask LocalCluster")
     g.add_argument(
@@ -86,7 +88,8 @@ def check(args: argparse.Namespace) -> None:
     Fills in the Monte-Carlo defaults, so that only options a user gave
     are told apart from those left out.
     """
-    given = [d for d in DEFAULTS if getattr(args, d) is not None]
+    options = [*option_fields(mc.Spreads), *DEFAULTS]
+    given = [d for d in options if getattr(args, d) is not None]
     if args.monte_carlo is None:
         if given:
             raise ValueError(f"{_flag(given[0])} applies to --monte-carlo")
@@ -106,24 +109,13 @@ def check(args: argparse.Namespace) -> None:
         if getattr(args, d) is None:
             setattr(args, d, v)
     mc.fail_threshold(args.fail_above)
-    _spreads(args)
+    args.spreads = mc.Spreads(**field_values(args, mc.Spreads, unset=True))
     if args.cluster or args.scheduler:
         from ddmr.experiments import cluster
 
         cluster.require("--cluster" if args.cluster else "--scheduler")
     if args.cluster and args.workers is None:
         args.workers = os.cpu_count() or 1
-
-
-def _spreads(args: argparse.Namespace) -> mc.Spreads:
-    return mc.Spreads(
-        radius_error=args.radius_error,
-        separation_error=args.separation_error,
-        offset_position=args.offset_position,
-        offset_heading=args.offset_heading,
-        encoder_cpr=args.encoder_cpr,
-        encoder_noise=args.encoder_noise,
-    )
 
 
 def command(
@@ -141,7 +133,7 @@ def command(
         tuple(make(a, b) for a, b in gains),
         robot,
         q0,
-        _spreads(args),
+        args.spreads,
         args.seed,
         args.monte_carlo,
         args.duration,
@@ -167,7 +159,7 @@ def command(
     steps = round(args.duration / args.dt) + 1
     print(
         f"{sw.draws} draws × {len(sw.gains)} gain points = {sw.runs} runs × {steps} samples "
-        f"(seed {sw.seed}, reference {args.reference}, limits {args.limits}) on {where} "
+        f"(seed {sw.seed}, reference {args.trajectory}, limits {args.limits}) on {where} "
         f"in {elapsed:.2f} s ({sw.runs / elapsed:.0f} runs/s)"
     )
     rows = []
@@ -199,7 +191,7 @@ def gain_points(
 ) -> tuple[list[tuple[float, float]], Callable[[float, float], Gains], tuple[str, str]]:
     """The grid sweep's gain points, their constructor and the names of its two axes."""
     make: Callable[[float, float], Gains]
-    if args.gains == "pole-placement":
+    if args.law == "pole-placement":
         axes, make, names = (args.zeta, args.omega_n), Gains.pole_placement, ("zeta", "omega_n")
     else:
         axes, make, names = (args.zeta, args.g), Gains.scheduled, ("zeta", "g")

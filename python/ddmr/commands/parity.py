@@ -125,7 +125,7 @@ def main(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
-    from ddmr.commands.flags import name, nonnegative_int
+    from ddmr.commands.flags import add_timing, name, nonnegative_int
 
     p = sub.add_parser(
         "parity",
@@ -134,13 +134,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--dtype", choices=("float64", "float32", "both"), default="both")
-    p.add_argument(
-        "--duration",
-        type=float,
-        default=None,
-        help="seconds of robot time per run (default 600 = 60 000 steps; 60 with --math platform)",
-    )
-    p.add_argument("--dt", type=float, default=0.01, help="control period (s), default 0.01")
+    add_timing(p, None, "600 = 60 000 steps; 60 with --math platform")
     p.add_argument(
         "--math",
         choices=("libm", "platform"),

@@ -60,10 +60,13 @@ def cmdline() -> str:
     return "ddmr " + " ".join(sys.argv[1:])
 
 
-def path_file(args: argparse.Namespace) -> tuple[Trajectory, tuple[float, float, float]] | None:
-    """The ``--trajectory FILE.csv`` reference and its first pose, or None. A bad
-    file is a ValueError, which the CLI reports as one line (exit 2)."""
-    if not getattr(args, "trajectory", None):
+def path_file(
+    args: argparse.Namespace, names: tuple[str, ...] = ()
+) -> tuple[Trajectory, tuple[float, float, float]] | None:
+    """The ``--trajectory FILE.csv`` reference and its first pose, or None
+    (no ``--trajectory``, or one of ``names``). A bad file is a ValueError,
+    which the CLI reports as one line (exit 2)."""
+    if not getattr(args, "trajectory", None) or args.trajectory in names:
         return None
     from ddmr import trajectories
 

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import itertools
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
@@ -14,7 +13,7 @@ from ddmr import closed_loop_poles, desired_poles, simulate, trajectories
 from ddmr._args import step_count
 from ddmr._core import Gains, Robot, Trajectory
 from ddmr.commands import montecarlo
-from ddmr.commands.flags import name, positive_int
+from ddmr.commands.flags import add_timing, name, positive_int
 from ddmr.commands.reports import NO_PROGRESS, add_outputs, check, path_file, write, write_markdown
 from ddmr.experiments import paper, report
 from ddmr.experiments.batch import Run, run_batch
@@ -178,6 +177,10 @@ def paper_findings(records: list[dict[str, Any]], duration: float) -> str:
 # --- ddmr sweep (grid) ------------------------------------------------------------------
 
 
+#: ``--trajectory NAME``: the sweep's references, each with its start pose.
+REFERENCES = ("paper", "circle", "figure-eight", "lemniscate")
+
+
 def _reference(name: str) -> tuple[Trajectory, tuple[float, float, float]]:
     return {
         "paper": (trajectories.constant(paper.V_R, paper.W_R), paper.START),
@@ -187,30 +190,41 @@ def _reference(name: str) -> tuple[Trajectory, tuple[float, float, float]]:
     }[name]
 
 
+def _trajectory(text: str) -> str:
+    """A reference's name (either spelling), or a path file."""
+    if trajectories.is_path_file(text):
+        return text
+    if name(text) not in REFERENCES:
+        raise argparse.ArgumentTypeError(
+            f"invalid choice: {text!r} (choose from {', '.join(REFERENCES)}, or a path file)"
+        )
+    return name(text)
+
+
+def _chosen(
+    args: argparse.Namespace,
+) -> tuple[Trajectory, tuple[float, float, float]]:
+    return path_file(args, REFERENCES) or _reference(args.trajectory)
+
+
 def _sweep_grid(args: argparse.Namespace) -> int:
-    path = path_file(args)
-    ref, q0 = path if path else _reference(args.reference)
+    ref, q0 = _chosen(args)
     robot = _robot(args)
     check(args)
-    make: Callable[[float, float], Gains]
-    if args.gains == "pole-placement":
-        axes, make, names = (args.zeta, args.omega_n), Gains.pole_placement, ("zeta", "omega_n")
-    else:
-        axes, make, names = (args.zeta, args.g), Gains.scheduled, ("zeta", "g")
-    size = len(axes[0]) * len(axes[1])
-    if size > MAX_GRID:
+    sizes = (len(args.zeta), len(args.omega_n if args.law == "pole-placement" else args.g))
+    grid, make, names = montecarlo.gain_points(args)
+    if len(grid) > MAX_GRID:
         raise ValueError(
             f"the grid {names[0]} × {names[1]} must hold at most {MAX_GRID} runs, "
-            f"got {len(axes[0])} × {len(axes[1])} = {size}"
+            f"got {sizes[0]} × {sizes[1]} = {len(grid)}"
         )
-    grid = list(itertools.product(*axes))
     runs = [Run(ref, make(a, b), robot, q0) for a, b in grid]
     t0 = time.perf_counter()
     table = run_batch(runs, args.duration, args.dt, progress=not args.no_progress)
     elapsed = time.perf_counter() - t0
     steps = round(args.duration / args.dt) + 1
     print(
-        f"{len(runs)} runs × {steps} samples ({args.gains}, reference {args.reference}, "
+        f"{len(runs)} runs × {steps} samples ({args.law}, reference {args.trajectory}, "
         f"limits {args.limits}) in {elapsed:.2f} s"
     )
     records = []
@@ -230,7 +244,8 @@ def _sweep_grid(args: argparse.Namespace) -> int:
                 [(r[names[0]], r[names[1]], r[metric], *(r[k] for k in extra)) for r in best],
             )
         )
-    write(args, records, {"gains": args.gains, "reference": args.reference, "limits": args.limits})
+    meta = {"gains": args.law, "reference": args.trajectory, "limits": args.limits}
+    write(args, records, meta)
     return 0
 
 
@@ -246,7 +261,7 @@ def _sweep(args: argparse.Namespace) -> int:
     montecarlo.check(args)
     if args.monte_carlo is not None:
         step_count(args.duration, args.dt)
-        ref, q0 = path_file(args) or _reference(args.reference)
+        ref, q0 = _chosen(args)
         return montecarlo.command(args, ref, q0, _robot(args), *montecarlo.gain_points(args))
     return _sweep_paper(args) if args.paper else _sweep_grid(args)
 
@@ -255,27 +270,26 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser("sweep", help="reproduce the paper's tables, or sweep a gain grid")
     p.add_argument("--paper", action="store_true", help="reproduce Tables 1 and 2")
     p.add_argument(
-        "--gains",
+        "--law",
         type=name,
         choices=("pole-placement", "scheduled"),
         default="pole-placement",
-        help="eq. (17) from (ζ, ω_n), or Klančar's scheduled form from (ζ, g)",
+        help="the paper's law with eq. (17) gains from (ζ, ω_n), or Klančar's scheduled "
+        "gains from (ζ, g) (default: %(default)s)",
     )
     p.add_argument("--zeta", type=_range, default=_range("0.2:0.8:7"), help="a:b:n or list")
     p.add_argument("--omega-n", type=_range, default=_range("2"), help="a:b:n or list")
     p.add_argument("--g", type=_range, default=_range("1"), help="a:b:n or list")
     p.add_argument(
-        "--reference",
-        type=name,
-        choices=("paper", "circle", "figure-eight", "lemniscate"),
+        "--trajectory",
+        type=_trajectory,
+        metavar="NAME|FILE",
         default="paper",
-    )
-    p.add_argument(
-        "--trajectory", default=None, help="a path file (CSV: t,x,y[,theta,v,w]) as the reference"
+        help=f"one of {', '.join(REFERENCES)}, or a path file (CSV: t,x,y[,theta,v,w]) "
+        "(default: %(default)s)",
     )
     p.add_argument("--limits", choices=("none", "burger"), default="none")
-    p.add_argument("--duration", type=float, default=20.0, help="seconds (default 20)")
-    p.add_argument("--dt", type=float, default=0.01, help="control period, s (default 0.01)")
+    add_timing(p, duration=20.0)
     p.add_argument("--top", type=positive_int, default=5, help="rows in each best-of table")
     p.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)
     add_outputs(p)

@@ -25,7 +25,7 @@ import csv
 import math
 import os
 from collections.abc import Callable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -79,12 +79,29 @@ class Spreads:
     counts a reading.
     """
 
-    radius_error: float = 0.0
-    separation_error: float = 0.0
-    offset_position: float = 0.0
-    offset_heading: float = 0.0
-    encoder_cpr: float | None = None
-    encoder_noise: float = 0.0
+    radius_error: float = field(
+        default=0.0, metadata={"help": "relative σ of the wheel radius", "metavar": "σ"}
+    )
+    separation_error: float = field(
+        default=0.0, metadata={"help": "relative σ of the wheel separation", "metavar": "σ"}
+    )
+    offset_position: float = field(
+        default=0.0, metadata={"help": "σ of the start's x and y, m", "metavar": "M"}
+    )
+    offset_heading: float = field(
+        default=0.0, metadata={"help": "σ of the start's θ, rad", "metavar": "RAD"}
+    )
+    encoder_cpr: float | None = field(
+        default=None,
+        metadata={
+            "help": "feedback through encoders of this many counts a turn",
+            "default_help": "the true pose",
+            "metavar": "C",
+        },
+    )
+    encoder_noise: float = field(
+        default=0.0, metadata={"help": "σ of each encoder reading, counts", "metavar": "COUNTS"}
+    )
 
     def __post_init__(self) -> None:
         for name in ("radius_error", "separation_error"):
