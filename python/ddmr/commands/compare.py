@@ -10,7 +10,17 @@ from typing import Any
 from ddmr import simulate
 from ddmr._core import Trajectory
 from ddmr.commands.flags import add_timing
-from ddmr.commands.reports import NO_PROGRESS, add_outputs, check, path_file, write, write_markdown
+from ddmr.commands.reports import (
+    NO_PROGRESS,
+    SimRobot,
+    add_outputs,
+    add_robot,
+    check,
+    path_file,
+    sim_robot,
+    write,
+    write_markdown,
+)
 from ddmr.experiments import compare as cmp
 from ddmr.experiments import compare_text, report
 
@@ -44,7 +54,7 @@ def _compare_rows(records: list[dict[str, Any]]) -> list[list[Any]]:
 
 
 def _compare_plots(
-    args: argparse.Namespace, refs: dict[str, Trajectory] | None = None
+    args: argparse.Namespace, who: SimRobot, refs: dict[str, Trajectory] | None = None
 ) -> list[tuple[str, Path]]:
     from ddmr.experiments import plots
 
@@ -52,26 +62,26 @@ def _compare_plots(
     for ref_name, ref in (cmp.references() if refs is None else refs).items():
         q0 = cmp.offset_start(ref, cmp.OFFSETS[0])
         runs = {
-            name: simulate(ref, law, robot=cmp.BURGER, q0=q0, duration=args.duration, dt=args.dt)
+            name: simulate(ref, law, robot=who.robot, q0=q0, duration=args.duration, dt=args.dt)
             for name, law in cmp.laws(ref).items()
         }
         figs.append(
             (
-                f"{ref_name}, Burger limits: paths",
+                f"{ref_name}, {who.label} limits: paths",
                 plots.paths(runs, args.plots / f"compare-{ref_name}-paths.png"),
             )
         )
         figs.append(
             (
-                f"{ref_name}, Burger limits: errors",
+                f"{ref_name}, {who.label} limits: errors",
                 plots.errors(runs, args.plots / f"compare-{ref_name}-errors.png"),
             )
         )
         figs.append(
             (
-                f"{ref_name}, Burger limits: wheel speeds",
+                f"{ref_name}, {who.label} limits: wheel speeds",
                 plots.wheels(
-                    runs, args.plots / f"compare-{ref_name}-wheels.png", cmp.BURGER.max_wheel_speed
+                    runs, args.plots / f"compare-{ref_name}-wheels.png", who.robot.max_wheel_speed
                 ),
             )
         )
@@ -96,10 +106,24 @@ def _unconverged(records: list[dict[str, Any]], tol: float = 0.01) -> str:
 
 def _compare(args: argparse.Namespace) -> int:
     check(args)
-    path = path_file(args)
+    who = sim_robot(args)
+    if who.robot.max_wheel_speed is None:
+        raise ValueError(
+            f"robot {who.label!r} has no max_wheel_speed: the comparison's limited "
+            "conditions need a wheel limit"
+        )
+    path = path_file(args, who.robot)
     refs = {Path(args.trajectory).stem: path[0]} if path else None
+    print(who.summary())
     t0 = time.perf_counter()
-    records = cmp.run(args.duration, args.dt, progress=not args.no_progress, refs=refs)
+    records = cmp.run(
+        args.duration,
+        args.dt,
+        progress=not args.no_progress,
+        refs=refs,
+        robot=who.robot,
+        label=who.label,
+    )
     elapsed = time.perf_counter() - t0
     rows = _compare_rows(records)
     print(report.text_table(COMPARE_HEADERS, rows))
@@ -112,9 +136,10 @@ def _compare(args: argparse.Namespace) -> int:
             print(f"  {i}. {law:<18} rank {rank:4.2f}   median {report.fmt(med)}")
     meta = {"duration": args.duration, "dt": args.dt, "offsets": cmp.OFFSETS}
     write(args, records, meta)
-    figs = _compare_plots(args, refs) if args.plots else []
+    figs = _compare_plots(args, who, refs) if args.plots else []
     if args.markdown:
-        md = [compare_text.setup_markdown(), "", "## Rankings", ""]
+        setup = compare_text.setup_markdown(who.robot, who.label, who.phrase)
+        md = [setup, "", "## Rankings", ""]
         for m, ranked in rankings.items():
             places = (f"{i}. {law} ({rank:.2f})" for i, (law, rank, _) in enumerate(ranked, 1))
             md += [f"**{m}**: " + ", ".join(places), ""]
@@ -134,7 +159,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--trajectory",
         metavar="FILE",
         default=None,
-        help="a path file (CSV: t,x,y[,theta,v,w]) instead of the standard references",
+        help="a path file (CSV: t,x,y[,theta,v,w], or waypoints x,y planned for the robot) "
+        "instead of the standard references",
     )
+    add_robot(c, "the TurtleBot3 Burger")
     add_outputs(c)
     c.set_defaults(func=_compare)

@@ -1,6 +1,6 @@
 """``ddmr sweep --monte-carlo N``: its options, their checks, and the summary printed.
 
-The gain grid, reference and limits are the grid sweep's own options; each
+The gain grid, reference, robot and limits are the grid sweep's own options; each
 gain point meets the same ``N`` draws. ``--cluster local`` or
 ``--scheduler ADDRESS`` sends the batches to Dask instead of this process;
 the table is the same either way.
@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+import warnings
 from collections.abc import Callable
 from typing import Any
 
@@ -23,6 +24,7 @@ from ddmr.commands.flags import (
     output_file,
     positive_int,
 )
+from ddmr.commands.reports import robot_words
 from ddmr.experiments import montecarlo as mc
 from ddmr.experiments import report
 
@@ -53,7 +55,9 @@ def _flag(dest: str) -> str:
 def add_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group(
         "Monte-Carlo sweeps",
-        "N seeded draws of the uncertainties, scored for every gain point of the grid",
+        "N seeded draws of the uncertainties given below, scored for every gain point of "
+        "the grid. No spread is drawn by default: give at least one (e.g. --radius-error "
+        "0.02 --offset-position 0.05)",
     )
     g.add_argument("--monte-carlo", type=positive_int, metavar="N", help="draws per gain point")
     g.add_argument("--seed", type=nonnegative_int, help="seed of every draw (default: 0)")
@@ -80,6 +84,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument(
         "--output", type=output_file, metavar="FILE", help="every run's row as .csv or .npz"
     )
+
+
+#: The Spreads fields that are drawn at random (the encoders' resolution is not).
+_RANDOM = tuple(f for f in option_fields(mc.Spreads) if f != "encoder_cpr")
+
+
+def _draws_anything(spreads: mc.Spreads) -> bool:
+    """Whether any draw differs from the nominal run."""
+    return any(getattr(spreads, f) for f in _RANDOM)
 
 
 def check(args: argparse.Namespace) -> None:
@@ -156,10 +169,19 @@ def command(
         elapsed = time.perf_counter() - t0
     if args.output is not None:  # before printing: `ddmr sweep ... | head` must not lose it
         mc.write(args.output, table)
+    if args.monte_carlo > 1 and not _draws_anything(args.spreads):
+        # Said once the runs are done, so that a bad argument is the only line.
+        flags = ", ".join(_flag(f) for f in _RANDOM)
+        warnings.warn(
+            f"no spread is given, so all {args.monte_carlo} draws are the same run "
+            f"(give one of {flags})",
+            UserWarning,
+            stacklevel=2,
+        )
     steps = round(args.duration / args.dt) + 1
     print(
         f"{sw.draws} draws × {len(sw.gains)} gain points = {sw.runs} runs × {steps} samples "
-        f"(seed {sw.seed}, reference {args.trajectory}, limits {args.limits}) on {where} "
+        f"(seed {sw.seed}, reference {args.trajectory}, {robot_words(args, robot)}) on {where} "
         f"in {elapsed:.2f} s ({sw.runs / elapsed:.0f} runs/s)"
     )
     rows = []

@@ -5,16 +5,29 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 from ddmr import outputs
 from ddmr._args import step_count
-from ddmr._core import Trajectory
+from ddmr._core import Robot, Trajectory
 from ddmr.commands.flags import output_file
 from ddmr.experiments import extras, report
 
-__all__ = ["NO_PROGRESS", "add_outputs", "check", "cmdline", "path_file", "write", "write_markdown"]
+__all__ = [
+    "NO_PROGRESS",
+    "SimRobot",
+    "add_outputs",
+    "add_robot",
+    "check",
+    "cmdline",
+    "path_file",
+    "robot_words",
+    "sim_robot",
+    "write",
+    "write_markdown",
+]
 
 NO_PROGRESS = "no progress bar (there is none without tqdm)"
 
@@ -61,15 +74,76 @@ def cmdline() -> str:
 
 
 def path_file(
-    args: argparse.Namespace, names: tuple[str, ...] = ()
+    args: argparse.Namespace, robot: Robot, names: tuple[str, ...] = ()
 ) -> tuple[Trajectory, tuple[float, float, float]] | None:
-    """The ``--trajectory FILE.csv`` reference and its first pose, or None
-    (no ``--trajectory``, or one of ``names``). A bad file is a ValueError,
-    which the CLI reports as one line (exit 2)."""
+    """The ``--trajectory FILE.csv`` reference (waypoints planned for
+    ``robot``) and its first pose, or None (no ``--trajectory``, or one of
+    ``names``). A bad file is a ValueError, which the CLI reports as one
+    line (exit 2)."""
     if not getattr(args, "trajectory", None) or args.trajectory in names:
         return None
     from ddmr import trajectories
 
-    ref = trajectories.from_csv(args.trajectory)
+    ref = trajectories.from_csv(args.trajectory, robot)
     x, y, th, _, _ = ref.sample(float(ref.params["t"][0]))
     return ref, (x, y, th)
+
+
+def add_robot(p: argparse.ArgumentParser, default_help: str) -> None:
+    """``--robot FILE|PRESET``: the robot a simulating command runs, read as
+    ``ddmr run`` reads it (:mod:`ddmr.robotfile`)."""
+    from ddmr.robotfile import PRESETS
+
+    p.add_argument(
+        "--robot",
+        metavar="FILE|PRESET",
+        default=None,
+        help=f"a robot file (.toml) or a preset: {', '.join(PRESETS)} (default: {default_help})",
+    )
+
+
+@dataclass(frozen=True)
+class SimRobot:
+    """The robot a simulating command runs, and how its output names it."""
+
+    robot: Robot
+    label: str  #: short, in the conditions' names ("Burger limits")
+    phrase: str  #: in sentences ("a TurtleBot3 Burger")
+    given: bool  #: whether ``--robot`` chose it
+
+    def summary(self) -> str:
+        """One line saying which robot ran, in SI units."""
+        r = self.robot
+        limit = r.max_wheel_speed
+        wheels = (
+            "no wheel limit"
+            if limit is None
+            else f"wheel limit {limit:g} rad/s ({limit * r.wheel_radius:.3g} m/s)"
+        )
+        return (
+            f"robot: {self.label} (wheel radius {r.wheel_radius:g} m, wheel separation "
+            f"{r.wheel_separation:g} m, {wheels})"
+        )
+
+
+def sim_robot(args: argparse.Namespace, default: Robot | None = None) -> SimRobot:
+    """``--robot``'s robot, or ``default`` (the TurtleBot3 Burger)."""
+    from ddmr.robotfile import load
+
+    if getattr(args, "robot", None) is None:
+        robot = Robot.turtlebot3_burger() if default is None else default
+        return SimRobot(robot, "Burger", "a TurtleBot3 Burger", False)
+    rf = load(args.robot)
+    return SimRobot(rf.robot, rf.name, rf.name, True)
+
+
+def robot_words(args: argparse.Namespace, robot: Robot) -> str:
+    """Which robot ran, for the summary line: ``robot Mine (r 0.0625 m,
+    separation 0.33 m), wheel limit 8 rad/s``."""
+    who = sim_robot(args)
+    w = robot.max_wheel_speed
+    limit = "no wheel limit" if w is None else f"wheel limit {w:g} rad/s"
+    return (
+        f"robot {who.label} (r {robot.wheel_radius:g} m, separation "
+        f"{robot.wheel_separation:g} m), {limit}"
+    )

@@ -14,7 +14,17 @@ from ddmr._args import step_count
 from ddmr._core import Gains, Robot, Trajectory
 from ddmr.commands import montecarlo
 from ddmr.commands.flags import add_timing, name, positive_int
-from ddmr.commands.reports import NO_PROGRESS, add_outputs, check, path_file, write, write_markdown
+from ddmr.commands.reports import (
+    NO_PROGRESS,
+    add_outputs,
+    add_robot,
+    check,
+    path_file,
+    robot_words,
+    sim_robot,
+    write,
+    write_markdown,
+)
 from ddmr.experiments import paper, report
 from ddmr.experiments.batch import Run, run_batch
 
@@ -202,14 +212,14 @@ def _trajectory(text: str) -> str:
 
 
 def _chosen(
-    args: argparse.Namespace,
+    args: argparse.Namespace, robot: Robot
 ) -> tuple[Trajectory, tuple[float, float, float]]:
-    return path_file(args, REFERENCES) or _reference(args.trajectory)
+    return path_file(args, robot, REFERENCES) or _reference(args.trajectory)
 
 
 def _sweep_grid(args: argparse.Namespace) -> int:
-    ref, q0 = _chosen(args)
     robot = _robot(args)
+    ref, q0 = _chosen(args, robot)
     check(args)
     sizes = (len(args.zeta), len(args.omega_n if args.law == "pole-placement" else args.g))
     grid, make, names = montecarlo.gain_points(args)
@@ -225,7 +235,7 @@ def _sweep_grid(args: argparse.Namespace) -> int:
     steps = round(args.duration / args.dt) + 1
     print(
         f"{len(runs)} runs × {steps} samples ({args.law}, reference {args.trajectory}, "
-        f"limits {args.limits}) in {elapsed:.2f} s"
+        f"{robot_words(args, robot)}) in {elapsed:.2f} s"
     )
     records = []
     for i, (a, b) in enumerate(grid):
@@ -244,7 +254,8 @@ def _sweep_grid(args: argparse.Namespace) -> int:
                 [(r[names[0]], r[names[1]], r[metric], *(r[k] for k in extra)) for r in best],
             )
         )
-    meta = {"gains": args.law, "reference": args.trajectory, "limits": args.limits}
+    meta = {"gains": args.law, "reference": args.trajectory, "limits": _limits(args)}
+    meta["robot"] = sim_robot(args).label
     write(args, records, meta)
     return 0
 
@@ -253,16 +264,28 @@ def _key(v: Any) -> float:
     return float("inf") if v is None or (isinstance(v, float) and np.isnan(v)) else float(v)
 
 
+def _limits(args: argparse.Namespace) -> str:
+    """``--limits``; by default the robot's own when ``--robot`` names one,
+    else none (the paper's study: a Burger's geometry, no wheel limit)."""
+    if args.limits is not None:
+        return str(args.limits)
+    return "robot" if args.robot is not None else "none"
+
+
 def _robot(args: argparse.Namespace) -> Robot:
-    return Robot.turtlebot3_burger() if args.limits == "burger" else Robot(0.033, 0.080)
+    """The robot of ``--robot`` (default: the Burger), with its wheel limit
+    unless ``--limits none``."""
+    robot = sim_robot(args).robot
+    return robot if _limits(args) == "robot" else robot.unlimited()
 
 
 def _sweep(args: argparse.Namespace) -> int:
     montecarlo.check(args)
     if args.monte_carlo is not None:
         step_count(args.duration, args.dt)
-        ref, q0 = _chosen(args)
-        return montecarlo.command(args, ref, q0, _robot(args), *montecarlo.gain_points(args))
+        robot = _robot(args)
+        ref, q0 = _chosen(args, robot)
+        return montecarlo.command(args, ref, q0, robot, *montecarlo.gain_points(args))
     return _sweep_paper(args) if args.paper else _sweep_grid(args)
 
 
@@ -288,7 +311,14 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help=f"one of {', '.join(REFERENCES)}, or a path file (CSV: t,x,y[,theta,v,w]) "
         "(default: %(default)s)",
     )
-    p.add_argument("--limits", choices=("none", "burger"), default="none")
+    add_robot(p, "the TurtleBot3 Burger")
+    p.add_argument(
+        "--limits",
+        choices=("none", "robot"),
+        default=None,
+        help="the robot's wheel limit, or none (default: the robot's with --robot, else none, "
+        "as the paper)",
+    )
     add_timing(p, duration=20.0)
     p.add_argument("--top", type=positive_int, default=5, help="rows in each best-of table")
     p.add_argument("--no-progress", action="store_true", help=NO_PROGRESS)

@@ -122,10 +122,14 @@ def laws(reference: Trajectory) -> dict[str, Gains | Law]:
 class Condition:
     """One set of limits and disturbances the laws all run under."""
 
-    name: str
+    name: str  #: with ``{robot}`` for the robot's short name (:meth:`title`)
     limits: bool
     radius_scale: float = 1.0  #: plant wheel radius / the controller's assumed radius
     encoders: Encoders | None = None  #: feedback through noisy encoders and odometry
+
+    def title(self, robot: str = "Burger") -> str:
+        """The condition's name for a robot called ``robot`` ("Burger limits")."""
+        return self.name.format(robot=robot)
 
 
 #: Encoder feedback: 8192 counts a turn, 2 counts of noise a reading.
@@ -136,9 +140,9 @@ NOISY_ENCODERS = Encoders(cpr=8192.0, noise_counts=2.0, seed=2017)
 #: the odometry can see, and that drift would hide everything else.
 CONDITIONS = (
     Condition("unlimited", False),
-    Condition("Burger limits", True),
-    Condition("Burger + 3 % wheel radius", True, radius_scale=1.03),
-    Condition("Burger + encoder feedback", True, encoders=NOISY_ENCODERS),
+    Condition("{robot} limits", True),
+    Condition("{robot} + 3 % wheel radius", True, radius_scale=1.03),
+    Condition("{robot} + encoder feedback", True, encoders=NOISY_ENCODERS),
 )
 
 
@@ -153,24 +157,27 @@ def offset_start(reference: Trajectory, offset: Sequence[float]) -> tuple[float,
     )
 
 
-def cases(refs: dict[str, Trajectory] | None = None) -> list[dict[str, Any]]:
+def cases(
+    refs: dict[str, Trajectory] | None = None, robot: Robot = BURGER, label: str = "Burger"
+) -> list[dict[str, Any]]:
     """Every (reference, condition, offset, law) case with its Run (``refs``:
-    other references than :func:`references`, e.g. a path file's)."""
+    other references than :func:`references`, e.g. a path file's; ``robot``,
+    called ``label`` in the conditions' names: another robot than the Burger)."""
     out = []
     for ref_name, ref in (references() if refs is None else refs).items():
         for cond in CONDITIONS:
-            robot = BURGER if cond.limits else BURGER.unlimited()
-            plant = robot.with_wheel_radius(robot.wheel_radius * cond.radius_scale)
+            limited = robot if cond.limits else robot.unlimited()
+            plant = limited.with_wheel_radius(limited.wheel_radius * cond.radius_scale)
             for oi, off in enumerate(OFFSETS):
                 q0 = offset_start(ref, off)
                 for law_name, law in laws(ref).items():
                     out.append(
                         {
                             "reference": ref_name,
-                            "condition": cond.name,
+                            "condition": cond.title(label),
                             "offset": oi,
                             "law": law_name,
-                            "run": Run(ref, law, robot, q0, plant, cond.encoders),
+                            "run": Run(ref, law, limited, q0, plant, cond.encoders),
                         }
                     )
     return out
@@ -189,9 +196,11 @@ def run(
     dt: float = 0.01,
     progress: bool = False,
     refs: dict[str, Trajectory] | None = None,
+    robot: Robot = BURGER,
+    label: str = "Burger",
 ) -> list[dict[str, Any]]:
-    """Runs the comparison; one record a case."""
-    cs = cases(refs)
+    """Runs the comparison (of :func:`cases`); one record a case."""
+    cs = cases(refs, robot, label)
     table = run_batch(
         [c["run"] for c in cs],
         duration,

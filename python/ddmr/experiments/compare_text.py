@@ -16,7 +16,7 @@ import textwrap
 import numpy as np
 
 from ddmr import laws, trajectories
-from ddmr._core import Trajectory
+from ddmr._core import Robot, Trajectory
 from ddmr._prose import number
 from ddmr.experiments import compare as cmp
 from ddmr.primitives import body_to_wheels
@@ -30,31 +30,34 @@ def _series(items: list[str]) -> str:
     return items[0] if len(items) == 1 else "; ".join(items[:-1]) + "; and " + items[-1]
 
 
-def _peaks(ref: Trajectory) -> tuple[float, float]:
-    """Peak |v_r| (m/s) and peak wheel speed (rad/s) over one period of ``ref``."""
+def _peaks(ref: Trajectory, robot: Robot) -> tuple[float, float]:
+    """Peak |v_r| (m/s) and peak wheel speed of ``robot`` (rad/s) over one period of ``ref``."""
     period = float(ref.params.get("period", 0.0)) or 2 * np.pi * float(ref.params["radius"]) / abs(
         float(ref.params["speed"])
     )
     rows = ref.sample(np.linspace(0.0, period, PEAK_SAMPLES))
-    wheels = body_to_wheels(cmp.BURGER, rows[:, 3:5])
+    wheels = body_to_wheels(robot, rows[:, 3:5])
     return float(np.max(np.abs(rows[:, 3]))), float(np.max(np.abs(wheels)))
 
 
-def _burger_limit() -> float:
-    """The Burger's wheel-speed limit (rad/s); the comparison's robot has one."""
-    limit = cmp.BURGER.max_wheel_speed
+def _wheel_limit(robot: Robot) -> float:
+    """The robot's wheel-speed limit (rad/s); the comparison's robot has one."""
+    limit = robot.max_wheel_speed
     if limit is None:
         raise ValueError("the comparison's robot must have a wheel-speed limit")
     return limit
 
 
-def reference_text(ref: Trajectory) -> str:
-    """What ``ref`` is, its peak speed and how close it takes a Burger's wheels to their limit."""
-    v, wheel = _peaks(ref)
-    share = wheel / _burger_limit()
+def reference_text(
+    ref: Trajectory, robot: Robot = cmp.BURGER, name: str = "a TurtleBot3 Burger"
+) -> str:
+    """What ``ref`` is, its peak speed and how close it takes ``robot``'s
+    wheels (``name``, as a phrase) to their limit."""
+    v, wheel = _peaks(ref, robot)
+    share = wheel / _wheel_limit(robot)
     return (
         f"{trajectories.describe(ref)}: peak {v:.2g} m/s, wheels at {share * 100:.0f} % of "
-        "a TurtleBot3 Burger's limit"
+        f"{name}'s limit"
     )
 
 
@@ -63,11 +66,11 @@ def contender_text(c: cmp.Contender, ref: Trajectory) -> str:
     return c.how or laws.describe(c.build(ref))
 
 
-def condition_text(cond: cmp.Condition) -> str:
-    """What a condition changes, from its fields."""
+def condition_text(cond: cmp.Condition, robot: Robot = cmp.BURGER, label: str = "Burger") -> str:
+    """What a condition changes, from its fields (for ``robot``, called ``label``)."""
     if not cond.limits:
         return "no wheel limit"
-    parts = [f"the Burger's wheel limit ({number(round(_burger_limit(), 2))} rad/s)"]
+    parts = [f"the {label}'s wheel limit ({number(round(_wheel_limit(robot), 2))} rad/s)"]
     if cond.radius_scale != 1.0:
         parts.append(
             f"with wheels {number(round((cond.radius_scale - 1) * 100, 6))} % larger than the "
@@ -96,17 +99,20 @@ def _bullet(text: str) -> str:
     return wrapped.replace("\u00a0", " ")
 
 
-def setup_markdown() -> str:
-    """The report's setup section."""
+def setup_markdown(
+    robot: Robot = cmp.BURGER, label: str = "Burger", name: str = "a TurtleBot3 Burger"
+) -> str:
+    """The report's setup section (for ``robot``: ``label`` in the conditions'
+    names, ``name`` as a phrase)."""
     refs = cmp.references()
     first = next(iter(refs.values()))
     offsets = ", ".join(number(o) for o in cmp.OFFSETS)
     floor = cmp.SETTLE_FLOOR
     bullets = [
-        "References: " + _series([reference_text(r) for r in refs.values()]) + ".",
+        "References: " + _series([reference_text(r, robot, name) for r in refs.values()]) + ".",
         "Laws: " + _series([contender_text(c, first) for c in cmp.CONTENDERS]) + ".",
         "Conditions: "
-        + _series([condition_text(c) for c in cmp.CONDITIONS])
+        + _series([condition_text(c, robot, label) for c in cmp.CONDITIONS])
         + ". Every metric compares the true pose with the reference.",
         f"Initial offsets from the reference's start, in its frame (along, left, "
         f"heading): {offsets}.",
