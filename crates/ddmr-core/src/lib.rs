@@ -26,6 +26,9 @@
 //! - [`gains`]: explicit, pole-placement (eq. 17) and scheduled gains.
 //! - [`law`]: the feed-forward plus linear feedback law, eqs. (12)+(16).
 //! - [`ltv`]: the LTV unicycle law's interpolated LQR gain table.
+//! - [`lqr`]: that table's design: the error model discretised, Bryson's
+//!   weights, the gains; [`dare`] the Riccati equation it solves (doubling)
+//!   and [`linalg`] the fixed-order matrix arithmetic beneath both.
 //! - [`saturation`]: curvature-keeping wheel-speed limits.
 //! - [`trajectory`]: analytic reference trajectories.
 //! - [`sampled`]: references from data (borrowed sample buffers).
@@ -46,6 +49,7 @@
 
 pub mod can;
 pub mod controller;
+pub mod dare;
 pub mod descriptor;
 pub mod drive;
 pub mod drivers;
@@ -55,6 +59,8 @@ pub mod gains;
 pub mod integrate;
 pub mod kinematics;
 pub mod law;
+pub mod linalg;
+pub mod lqr;
 pub mod ltv;
 pub mod math;
 pub mod metrics;

@@ -2,10 +2,10 @@
 //! reference speeds, as WPILib's `LTVUnicycleController`.
 //!
 //! The gains come from a discrete algebraic Riccati equation on the error
-//! model eq. (15) linearised at (v_r, ω_r). Solving a Riccati equation on a
-//! microcontroller every tick is neither cheap nor deterministic enough to
-//! keep bit parity, so the solve happens offline (in Python, with SciPy) on
-//! a grid of reference speeds, and the loop only interpolates that table.
+//! model eq. (15) linearised at (v_r, ω_r). Solving a Riccati equation
+//! every tick would cost a control step tens of matrix solves, so the gains
+//! are solved once on a grid of reference speeds ([`crate::lqr::gain_table`],
+//! at start-up or on a host) and the loop only interpolates that table.
 //!
 //! The table lives inline ([`TABLE_CAPACITY`] gain matrices, fixed at
 //! compile time) so that the law stays a `Copy` value with no lifetime and
@@ -80,6 +80,7 @@ pub struct GainTable<T> {
     v: Axis<T>,
     w: Axis<T>,
     k: [Matrix2x3<T>; TABLE_CAPACITY],
+    dt: Option<T>,
 }
 
 /// a + (b − a)·f, entry by entry; `a` itself when f = 0.
@@ -119,7 +120,29 @@ impl<T: Real> GainTable<T> {
             }
             *slot = *m;
         }
-        Ok(Self { v, w, k: table })
+        Ok(Self {
+            v,
+            w,
+            k: table,
+            dt: None,
+        })
+    }
+
+    /// The same table, marked as designed for the control period `dt` (s,
+    /// finite and > 0): LQR gains are discrete-time gains, right only at the
+    /// period they were discretised for, and a caller that knows the loop's
+    /// period can compare it with [`GainTable::dt`].
+    pub fn with_dt(self, dt: T) -> Result<Self, Error> {
+        Ok(Self {
+            dt: Some(crate::error::positive("dt", dt)?),
+            ..self
+        })
+    }
+
+    /// The control period the gains were designed for, if known (a table
+    /// given as numbers, [`GainTable::new`], does not say).
+    pub fn dt(&self) -> Option<T> {
+        self.dt
     }
 
     /// The v_r axis.
@@ -174,6 +197,10 @@ impl<T: Real> GainTable<T> {
         for (dst, src) in k.iter_mut().zip(self.gains()) {
             *dst = src.map(c);
         }
-        GainTable::new(axis(self.v), axis(self.w), &k[..self.v.n * self.w.n])
+        let table = GainTable::new(axis(self.v), axis(self.w), &k[..self.v.n * self.w.n])?;
+        match self.dt {
+            Some(dt) => table.with_dt(c(dt)),
+            None => Ok(table),
+        }
     }
 }
