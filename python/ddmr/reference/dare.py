@@ -13,7 +13,8 @@ from typing import NamedTuple
 import numpy as np
 
 from ddmr._typing import FloatArray
-from ddmr.reference.linalg import mul, solve as lin_solve
+from ddmr.reference import linalg
+from ddmr.reference.linalg import mul
 from ddmr.reference.params import refuse
 
 __all__ = ["MAX_ITERATIONS", "TOLERANCE", "Solution", "solve"]
@@ -72,18 +73,20 @@ def solve(a: FloatArray, b: FloatArray, q: FloatArray, r: FloatArray) -> Solutio
         raise refuse("Q", "symmetric positive definite", q[0, 0])
     if not _positive_definite(r):
         raise refuse("R", "symmetric positive definite", r[0, 0])
-    rinv_bt = lin_solve(r, b.T)
+    rinv_bt = linalg.solve(r, b.T)
     if rinv_bt is None:
         raise _unstabilisable(float("nan"))
     n = a.shape[0]
     eye = np.eye(n)
-    ak, g, h = a, mul(b, rinv_bt), q
+    ak: FloatArray = a
+    g: FloatArray = mul(b, rinv_bt)
+    h: FloatArray = q
     tol2 = TOLERANCE * TOLERANCE
     change = float("nan")
     for iteration in range(1, MAX_ITERATIONS + 1):
         w = mul(g, h) + eye
-        v1 = lin_solve(w, ak)
-        v2 = lin_solve(w, g)
+        v1 = linalg.solve(w, ak)
+        v2 = linalg.solve(w, g)
         if v1 is None or v2 is None:
             raise _unstabilisable(change)
         g1 = g + mul(mul(ak, v2), ak.T)

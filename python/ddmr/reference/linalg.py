@@ -93,7 +93,7 @@ def expm(x: FloatArray) -> FloatArray | None:
         squarings += 1
     y = x * f
     eye = np.eye(n)
-    s = eye
+    s: FloatArray = eye
     for k in range(EXPM_TERMS, 0, -1):
         s = mul(y, s) / np.float64(k) + eye
     for _ in range(squarings):

@@ -68,13 +68,25 @@ def discretise(a: FloatArray, b: FloatArray, dt: float) -> tuple[FloatArray, Flo
 
 
 def _too_large(value: float) -> Exception:
-    return refuse("qelems, relems, dt", "such that the Riccati equation's solution is finite", value)
+    allowed = "such that the Riccati equation's solution is finite"
+    return refuse("qelems, relems, dt", allowed, value)
 
 
 def gain(
     v_r: float, w_r: float, qelems: Sequence[float], relems: Sequence[float], dt: float
 ) -> Lqr:
-    """``lqr::gain``: the LQR design at (v_r, ω_r) for period dt."""
+    """``lqr::gain``: the LQR design at (v_r, ω_r) for period dt.
+
+    Overflow on extreme weights or dt is the refusal below (as in the core),
+    not a NumPy warning.
+    """
+    with np.errstate(over="ignore", invalid="ignore", divide="ignore"):
+        return _gain(v_r, w_r, qelems, relems, dt)
+
+
+def _gain(
+    v_r: float, w_r: float, qelems: Sequence[float], relems: Sequence[float], dt: float
+) -> Lqr:
     v_r = float(finite("v_r", np.float64(v_r)))
     w_r = float(finite("w_r", np.float64(w_r)))
     dt = float(positive("dt", np.float64(dt)))
