@@ -44,7 +44,6 @@ COMMANDS = [
         "--scheduler needs dask.distributed, which is not installed: pip install 'ddmr[cluster]'",
     ),
     (["compare"], {0}, "the 'placed K' law needs python-control"),
-    (["compare"], {0}, "the 'LTV (LQR)' law needs SciPy"),
     (["compare", "--plots", "img"], {2}, INSTALL),
     (["parity", "--duration", "1", "--rows", "20"], {0}, ""),
     (["parity", "--math", "platform", "--duration", "1"], {0}, ""),
@@ -52,6 +51,15 @@ COMMANDS = [
     (["run", "--channel", "ddmrnone0"], {2}, "cannot open socketcan bus 'ddmrnone0'"),
     (
         ["run", "--interface", "virtual", "--channel", "bare", "--emulate", "--duration", "2"],
+        {0},
+        "",
+    ),
+    (
+        # The LTV law's Riccati solution is the core's: no SciPy needed.
+        [
+            *["run", "--interface", "virtual", "--channel", "bare", "--emulate"],
+            *["--duration", "2", "--law", "ltv:v_max=0.3"],
+        ],
         {0},
         "",
     ),
@@ -116,6 +124,23 @@ def test_installed_package_is_the_wheel_not_the_source_tree(bare, tmp_path):
 
 
 @pytest.mark.slow
+def test_the_ltv_law_is_built_without_scipy(bare, tmp_path):
+    """controllers.ltv() solves its Riccati equations in the core: in a venv
+    without SciPy it builds WPILib's table, and its gains stabilise."""
+    code = (
+        "import importlib.util, ddmr, numpy as np; "
+        "assert importlib.util.find_spec('scipy') is None; "
+        "law = ddmr.controllers.ltv(v_max=0.3); "
+        "res = ddmr.simulate(ddmr.trajectories.figure_eight(period=45.0), law, "
+        "q0=(1.1, 0.8, 0.0), duration=90.0); "
+        "print(law.kind, len(law.params['K']), law.params['dt'], res.position_error[-1000:].max())"
+    )
+    out = _check(["python", "-c", code], env=bare, cwd=tmp_path, timeout=120).stdout.split()
+    assert out[:3] == ["ltv", "60", "0.01"]
+    assert float(out[3]) < 0.01
+
+
+@pytest.mark.slow
 def test_the_demo_converges_in_the_paper_scenario(bare, tmp_path):
     out = _check(["ddmr", "demo"], env=bare, cwd=tmp_path, timeout=300).stdout
     assert "Paper scenario" in out
@@ -142,9 +167,9 @@ def test_every_command_works_or_names_the_extra(bare, args, statuses, text, tmp_
     if args[:1] == ["sweep"] and r.returncode == 0:
         assert r.stderr == ""  # progress bar asked for (the default), none without tqdm
     if args[:1] == ["compare"] and r.returncode == 0:
-        # One note per law left out, each once: python-control's placed K and
-        # the LTV law (its gains need SciPy's Riccati solver).
-        assert r.stderr.count("\n") == 2, r.stderr
-        assert "placed K" not in r.stdout and "LTV" not in r.stdout and "RAMSETE" in r.stdout
+        # One note for the one law left out: python-control's placed K. The
+        # LTV law's gains come from the core's Riccati solver: it runs.
+        assert r.stderr.count("\n") == 1, r.stderr
+        assert "placed K" not in r.stdout and "LTV (LQR)" in r.stdout and "RAMSETE" in r.stdout
     if "--plots" in args:
         assert not (tmp_path / "img").exists()

@@ -41,10 +41,12 @@ __all__ = [
     "law_command",
     "law_kinds",
     "law_ltv",
+    "law_ltv_lqr",
     "libm_atan2",
     "libm_cos",
     "libm_log",
     "libm_sin",
+    "ltv_lqr",
     "odometry_track",
     "plan_waypoints",
     "run_metrics",
@@ -217,6 +219,20 @@ def law_ltv(
     w_nodes: int,
     k: list[list[list[float]]],
 ) -> Law: ...
+def law_ltv_lqr(
+    qelems: Sequence[float],
+    relems: Sequence[float],
+    dt: float,
+    v_start: float,
+    v_step: float,
+    v_nodes: int,
+    w_start: float,
+    w_step: float,
+    w_nodes: int,
+) -> Law: ...
+def ltv_lqr(
+    v_r: float, w_r: float, qelems: Sequence[float], relems: Sequence[float], dt: float
+) -> dict[str, Any]: ...
 
 # Batches of scored runs: crates/ddmr-py/src/runspec.rs, batch.rs
 

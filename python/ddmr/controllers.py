@@ -111,25 +111,17 @@ def ltv_gain(
     A = [[0, ω_r, 0], [−ω_r, 0, v_r], [0, 0, 0]], B = [[1, 0], [0, 0], [0, 1]],
     discretised over ``dt`` with the matrix exponential (zero-order hold), Q
     and R by Bryson's rule (``diag(1/qelems²)``, ``diag(1/relems²)``), the
-    discrete Riccati equation solved by SciPy, K = (BᵀSB + R)⁻¹BᵀSA. As
+    discrete Riccati equation solved in the core (``ddmr_core::dare``,
+    structure-preserving doubling, no SciPy), K = (BᵀSB + R)⁻¹BᵀSA. As
     WPILib's ``LTVUnicycleController``, |v_r| < 1e-4 m/s is linearised at
     1e-4 (the Riccati equation is ill-conditioned as the robot stops) and
-    its model is the ω_r = 0 case.
+    its model is the ω_r = 0 case. ``_core.ltv_lqr`` gives P and the
+    discretised model too.
     """
-    from scipy.linalg import expm, solve_discrete_are  # ddmr[experiments]
-
     q = _positive_elems("qelems", qelems, 3)
     r = _positive_elems("relems", relems, 2)
-    v = 1e-4 if abs(v_r) < 1e-4 else float(v_r)
-    a = np.array([[0.0, float(w_r), 0.0], [-float(w_r), 0.0, v], [0.0, 0.0, 0.0]])
-    b = np.array([[1.0, 0.0], [0.0, 0.0], [0.0, 1.0]])
-    m = np.zeros((5, 5))
-    m[:3, :3], m[:3, 3:] = a, b
-    phi = expm(m * dt)
-    ad, bd = phi[:3, :3], phi[:3, 3:]
-    qm, rm = np.diag(1.0 / q**2), np.diag(1.0 / r**2)
-    s = solve_discrete_are(ad, bd, qm, rm)
-    return np.linalg.solve(bd.T @ s @ bd + rm, bd.T @ s @ ad)
+    d = _core.ltv_lqr(float(v_r), float(w_r), q.tolist(), r.tolist(), float(dt))
+    return np.array(d["K"])
 
 
 def _positive_elems(name: str, x: Sequence[float], n: int) -> FloatArray:
@@ -193,7 +185,6 @@ def ltv(
             f"v_step must be at least {2 * v_max / cap:.6g} m/s "
             f"(at most {LTV_TABLE_CAPACITY} gain matrices), got {v_step!r}"
         )
-    vs = [-v_max + i * v_step for i in range(v_nodes)]
-    ws = [w_axis[0] + j * w_axis[1] for j in range(w_axis[2])] if w_max is not None else [0.0]
-    k = [ltv_gain(v, w, qelems, relems, dt).tolist() for v in vs for w in ws]
-    return _core.law_ltv(-v_max, v_step, v_nodes, *w_axis, k)
+    q = _positive_elems("qelems", qelems, 3).tolist()
+    r = _positive_elems("relems", relems, 2).tolist()
+    return _core.law_ltv_lqr(q, r, dt, -v_max, v_step, v_nodes, *w_axis)

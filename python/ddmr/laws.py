@@ -220,7 +220,8 @@ def _random_ltv(rng: np.random.Generator) -> Any:
     """An LTV law over a random grid with random finite gains.
 
     Parity checks the interpolation's arithmetic, which does not care
-    whether K solves a Riccati equation, so no SciPy is needed here.
+    whether K solves a Riccati equation: random gains reach wider values
+    than any design would.
     """
     nv = int(rng.integers(1, 17))
     nw = int(rng.integers(1, 64 // nv + 1))
@@ -288,9 +289,9 @@ FAMILIES: dict[str, Family] = {
         lambda rng: controllers.matrix_gain(rng.uniform(-10.0, 10.0, (2, 3))),
         lambda: _st().builds(controllers.matrix_gain, _matrices()),
     ),
-    # Not in the parity matrix: a standard LTV table would be SciPy's
-    # Riccati solution, whose last bits are SciPy's and the CPU's, not ours.
-    # Random tables check the interpolation's arithmetic instead.
+    # Not in the parity matrix: random tables check the interpolation's
+    # arithmetic; the table's design (the core's Riccati solution) has its
+    # own parity test against ddmr.reference.lqr (tests/test_lqr.py).
     "ltv": Family(
         "ltv",
         "the LTV unicycle law",

@@ -76,8 +76,9 @@ def _placed(reference: Trajectory) -> Law:
 
 #: The laws compared, with gains from their authors' papers where given.
 #: "placed K" is a cross-check of eq. (17), not a law anyone runs on a
-#: robot; it and the LTV law are left out (with a warning) without their
-#: optional module. The LTV grid covers Klančar's 0.33 m/s peak.
+#: robot; it is left out (with a warning) without python-control. The LTV
+#: law's gains come from the core's own Riccati solver, so it always runs;
+#: its grid covers Klančar's 0.33 m/s peak.
 CONTENDERS = (
     Contender("paper, eq. (17)", lambda ref: Gains.pole_placement(0.7, 2.0)),
     Contender("paper, scheduled", lambda ref: Gains.scheduled(0.9, 85.0)),
@@ -94,7 +95,7 @@ CONTENDERS = (
     Contender(
         "LTV (LQR)",
         lambda ref: controllers.ltv(v_max=0.4),
-        "scipy",
+        None,
         "the LTV unicycle law (LQR gains scheduled on v_r, WPILib's Q and R)",
     ),
 )

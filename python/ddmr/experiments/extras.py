@@ -1,8 +1,8 @@
 """The optional packages of ``ddmr sweep`` and ``ddmr compare``.
 
-A plain ``pip install ddmr`` brings numpy and the CAN stack only; plots,
-python-control's pole placer, SciPy's Riccati solver (the LTV law's gains)
-and progress bars come with the
+A plain ``pip install ddmr`` brings numpy and the CAN stack only (every
+law, the LTV law's Riccati solution included, is computed in the core);
+plots, python-control's pole placer and progress bars come with the
 ``experiments`` extra. Each feature asks here before it starts, so a user
 learns which extra is missing before a long run rather than after it.
 """
@@ -20,7 +20,6 @@ INSTALL = "pip install 'ddmr[experiments]'"
 MODULES = {
     "matplotlib": "matplotlib",
     "control": "python-control",
-    "scipy": "SciPy",
     "tqdm": "tqdm",
 }
 
