@@ -1,7 +1,10 @@
-"""The LTV law's LQR design in the core: against SciPy and WPILib, and bit for
-bit against the NumPy reference."""
+"""The LTV law's LQR design in the core: against SciPy and WPILib, bit for bit
+against the NumPy reference, and the warning when a law runs at another dt.
+"""
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 import pytest
@@ -11,6 +14,7 @@ from scipy.linalg import expm, solve_discrete_are
 from wpimath.controller import LTVUnicycleController
 from wpimath.geometry import Pose2d, Rotation2d
 
+import ddmr
 from ddmr import _core
 from ddmr.controllers import WPILIB_QELEMS, WPILIB_RELEMS, ltv, ltv_gain
 from ddmr.errors import ParameterError
@@ -146,3 +150,41 @@ def test_core_and_reference_refuse_alike(args: tuple, name: str) -> None:
         reference.gain(*args)
     assert core.value.name == ref.value.name == name
     assert core.value.allowed == ref.value.allowed
+
+
+def test_a_law_run_at_another_period_warns_naming_both() -> None:
+    figure_eight = ddmr.trajectories.figure_eight(period=45.0)
+    law = ltv(dt=0.01)
+    with pytest.warns(UserWarning, match=r"designed for dt = 0\.01 s .* dt = 0\.02 s"):
+        ddmr.simulate(figure_eight, law, duration=0.1, dt=0.02)
+    robot = ddmr.Robot.turtlebot3_burger()
+    with pytest.warns(UserWarning, match=r"dt = 0\.01 s .* dt = 0\.005 s"):
+        ddmr.Controller(robot, law, figure_eight, 0.005)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ddmr.simulate(figure_eight, law, duration=0.1, dt=0.01)
+        ddmr.Controller(robot, ltv(dt=1 / 50), figure_eight, 1.0 / 50.0)
+        # A table given as numbers does not say its period: nothing to check.
+        hand = _core.law_ltv(-0.1, 0.1, 2, 0.0, 1.0, 1, [[[1.0, 0, 0], [0, 1.0, 1.0]]] * 2)
+        assert hand.params["dt"] is None
+        ddmr.simulate(figure_eight, hand, duration=0.1, dt=0.02)
+
+
+def test_the_warning_points_at_the_callers_line() -> None:
+    figure_eight = ddmr.trajectories.figure_eight(period=45.0)
+    with pytest.warns(UserWarning) as record:
+        ddmr.simulate(figure_eight, ltv(dt=0.01), duration=0.1, dt=0.02)
+    assert record[0].filename == __file__
+
+
+def test_a_batch_at_another_period_warns() -> None:
+    run = _core.RunSpec(
+        ddmr.trajectories.figure_eight(period=45.0),
+        ltv(dt=0.01),
+        ddmr.Robot.turtlebot3_burger(),
+        (1.1, 0.8, 0.0),
+    )
+    with pytest.warns(UserWarning, match=r"dt = 0\.01 s .* dt = 0\.02 s"):
+        _core.simulate_batch([run], 11, 0.02, "float64", 0.02, 1e-3)
+    with pytest.warns(UserWarning, match=r"dt = 0\.01 s .* dt = 0\.02 s"):
+        _core.simulate_starts(run, np.zeros((1, 3)), 11, 0.02, "float64", 0.02, 1e-3)

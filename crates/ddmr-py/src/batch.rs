@@ -351,6 +351,9 @@ fn simulate_batch<'py>(
     }
     let specs: Vec<&Spec> = held.iter().map(|b| &b.get().0).collect();
     let q0s: Vec<[f64; 3]> = specs.iter().map(|s| s.q0).collect();
+    for s in &specs {
+        crate::ltv::warn_period(py, &s.law, dt, 1)?;
+    }
     let band = Band {
         frac: settle_frac,
         floor: settle_floor,
@@ -428,6 +431,7 @@ fn simulate_starts<'py>(
             "starts must hold at least one row",
         ));
     }
+    crate::ltv::warn_period(py, &template.0.law, dt, 1)?;
     let specs: Vec<&Spec> = vec![&template.0; q0s.len()];
     let band = Band {
         frac: settle_frac,

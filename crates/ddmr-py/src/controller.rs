@@ -342,6 +342,7 @@ impl Controller {
             "float32" => Inner::F32(build::<f32>(&robot, core_law, traj, dt)?),
             _ => Inner::F64(build::<f64>(&robot, core_law, traj, dt)?),
         };
+        crate::ltv::warn_period(py, &core_law, dt, 1)?;
         Ok(Controller {
             inner,
             robot: *robot,

@@ -1,14 +1,17 @@
 //! The LTV unicycle law's gain table across the boundary: designed by the
 //! core's LQR solver (`ltv_lqr`, `law_ltv_lqr`) or given as numbers
-//! (`law_ltv`), read back as plain lists.
+//! (`law_ltv`), read back as plain lists; and the check that a table runs
+//! at the period it was designed for.
 
 use crate::classes::Law;
 use crate::errors::IntoPy;
 use ddmr_core::lqr::{self, Weights};
 use ddmr_core::ltv::{Axis, GainTable};
 use nalgebra::{Matrix2x3, SMatrix};
+use pyo3::exceptions::PyUserWarning;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::ffi::CString;
 
 /// The table's grid and gains as `Law.params` shows them.
 pub fn table_params(d: &Bound<'_, PyDict>, t: &GainTable<f64>) -> PyResult<()> {
@@ -32,6 +35,33 @@ pub fn table_params(d: &Bound<'_, PyDict>, t: &GainTable<f64>) -> PyResult<()> {
     d.set_item("K", k)?;
     d.set_item("dt", t.dt())?;
     Ok(())
+}
+
+/// A UserWarning (at `stacklevel`) when `law` is an LTV law designed for a
+/// period other than the loop's `dt`: its discrete-time gains are then
+/// those of another sampling, which can be far from right (or unstable).
+pub fn warn_period(
+    py: Python<'_>,
+    law: &ddmr_core::Law<f64>,
+    dt: f64,
+    stacklevel: i32,
+) -> PyResult<()> {
+    let ddmr_core::Law::Ltv(table) = law else {
+        return Ok(());
+    };
+    let Some(design) = table.dt() else {
+        return Ok(());
+    };
+    // Equal up to rounding (1/50 computed two ways): the same period.
+    if (design - dt).abs() <= 1e-9 * design.abs().max(dt.abs()) {
+        return Ok(());
+    }
+    let message = format!(
+        "the LTV law's gains were designed for dt = {design} s but the loop runs at \
+         dt = {dt} s: build it with ddmr.controllers.ltv(dt={dt})"
+    );
+    let message = CString::new(message).expect("no NUL in a formatted float");
+    PyErr::warn(py, &py.get_type::<PyUserWarning>(), &message, stacklevel)
 }
 
 fn rows<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Vec<Vec<f64>> {

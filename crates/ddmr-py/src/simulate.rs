@@ -108,6 +108,8 @@ fn simulate<'py>(
     plant: Option<PyRef<'py, Robot>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let law = extract_law(law)?;
+    // Level 2: the caller of ddmr.simulate, which calls this.
+    crate::ltv::warn_period(py, &law, dt, 2)?;
     let plant = plant.as_deref();
     dispatch!(
         dtype,
