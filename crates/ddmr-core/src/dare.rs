@@ -8,16 +8,16 @@
 //!
 //! Why doubling: the plain Riccati recursion P ← Q + AᵀPA − … converges
 //! linearly, at the square of the closed loop's slowest pole, and the LTV
-//! law's error model near v_r = 0 has a cross-track pole within 1e-6 of the
-//! unit circle: millions of steps. The doubling algorithm (Chu, Fan, Lin and
-//! Wang, 2004; the solver of WPILib's `frc::DARE`, which the LTV law is
-//! checked against) squares that rate every step, so it converges in a few
-//! tens of steps for any stabilisable pair, using only products and linear
-//! solves of N×N matrices (no eigenvectors, no square roots), which keeps
-//! it allocation-free and its bits reproducible by the NumPy reference
-//! (`python/ddmr/reference/dare.py`). Once Aₖ has decayed, Hₖ stops
-//! changing, so the stopping test is reached rather than hovering at
-//! rounding level.
+//! law's error model near v_r = 0 has a cross-track pole within 2e-5 of
+//! the unit circle (at dt = 0.01 s): about a million steps. The doubling
+//! algorithm (Chu, Fan, Lin and Wang, 2004; the solver of WPILib's
+//! `frc::DARE`, which the LTV law is checked against) squares that rate
+//! every step, so it converges in a few tens of steps for any stabilisable
+//! pair, using only products and linear solves of N×N matrices (no
+//! eigenvectors), which keeps it allocation-free and its bits reproducible
+//! by the NumPy reference (`python/ddmr/reference/dare.py`). Once Aₖ has
+//! decayed, Hₖ stops changing, so the stopping test is reached rather than
+//! hovering at rounding level.
 
 use crate::error::Error;
 use crate::linalg::{mul, solve as lin_solve};
