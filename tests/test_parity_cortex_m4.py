@@ -4,7 +4,8 @@
 6001 samples each) in f32 on the M4F's FPU and in f64 in software, on QEMU's
 ``mps2-an386`` board, and prints one digest per step (every bit of the
 step's 20 values, see ``parity.step_digests``). The host core and the NumPy
-reference must give the same digests at every step.
+reference must give the same digests at every step. It also designs the LTV
+law's gain tables (the Riccati solve), which must be the host's bit for bit.
 
 Needs ``qemu-system-arm`` (Debian package) and the ``thumbv7em-none-eabihf``
 Rust target; skipped, with the reason, where either is missing.
@@ -20,6 +21,8 @@ import pytest
 from firmware_build import build_or_skip
 
 from ddmr import parity, reference
+from ddmr.controllers import WPILIB_QELEMS, WPILIB_RELEMS, ltv
+from ddmr.reference import lqr
 
 pytestmark = pytest.mark.qemu
 
@@ -80,6 +83,27 @@ def test_cortex_m4f_matches_host_core_and_reference_at_every_step(firmware_outpu
         bad = np.flatnonzero(digests != host)
         assert bad.size == 0, f"{dtype} {name}: Cortex-M4F differs from the host from step {bad[0]}"
         assert np.array_equal(parity.step_digests(ref), digests), name
+
+
+def test_cortex_m4f_designs_the_ltv_tables_of_the_host(firmware_output):
+    """The Riccati solve in f64 on the M4F (software floating point) gives
+    the host's gain tables and the reference's, every bit of every gain."""
+    fw = {
+        line.split()[1]: line.split()[2:]
+        for line in firmware_output.splitlines()
+        if line.startswith("ltv ")
+    }
+    host = {"wpilib": ltv(v_max=0.4), "eq15": ltv(v_max=0.4, w_max=1.0, w_nodes=4)}
+    assert set(fw) == set(host)
+    for name, law in host.items():
+        p = law.params
+        assert fw[name] != ["error"], name
+        words = np.array([int(h, 16) for h in fw[name]], dtype=np.uint64)
+        k = np.array(p["K"], dtype=np.float64)
+        assert np.array_equal(words, k.reshape(-1).view(np.uint64)), name
+        axes = [(p[f"{a}_start"], p[f"{a}_step"], p[f"{a}_nodes"]) for a in ("v", "w")]
+        ref = lqr.gain_table(WPILIB_QELEMS, WPILIB_RELEMS, p["dt"], *axes)
+        assert np.array_equal(words, ref.reshape(-1).view(np.uint64)), name
 
 
 def test_digest_sees_a_single_bit():

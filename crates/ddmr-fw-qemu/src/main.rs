@@ -11,6 +11,11 @@
 //! digests with the host's (`tests/test_parity_cortex_m4.py`) compares every
 //! bit of every step. Output goes through Arm semihosting to QEMU's stdout.
 //!
+//! Before the runs it designs the LTV law's gain tables itself
+//! (`ddmr_core::lqr::gain_table`: the Riccati solve in f64, in software on
+//! this FPU) and prints every gain's bit pattern, which the host's table
+//! and the NumPy reference's must match.
+//!
 //! Start-up is cortex-m-rt's (vector table, reset, RAM initialisation, the
 //! FPU enabled), output and exit cortex-m-semihosting's: the same start-up
 //! crates as the firmware, `crates/ddmr-fw`.
@@ -21,6 +26,8 @@ use core::fmt::Write;
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hio};
 use ddmr_core::descriptor::{Describe, KindName, Value, MAX_PARAMS};
+use ddmr_core::lqr::{self, Weights};
+use ddmr_core::ltv::Axis;
 use ddmr_core::{
     Controller, Error, Gains, Law, Pose, Real, Robot, Simulation, StepRecord, Trajectory,
 };
@@ -192,8 +199,44 @@ fn run<T: Word>(out: &mut Out, name: (&str, &str), sim: Result<Simulation<T>, Er
     let _ = writeln!(out, "\nend ok {}", STEPS + 1);
 }
 
+/// A grid axis: first node, step, nodes.
+type Grid = (f64, f64, usize);
+
+/// The LTV tables `ddmr.controllers.ltv(v_max=0.4)` and
+/// `ltv(v_max=0.4, w_max=1.0, w_nodes=4)` build at 100 Hz (WPILib's
+/// weights): name, v axis, ω axis.
+const LTV_TABLES: [(&str, Grid, Grid); 2] = [
+    ("wpilib", (-0.4, 0.0125, 64), (0.0, 1.0, 1)),
+    ("eq15", (-0.4, 0.05, 16), (-1.0, 2.0 / 3.0, 4)),
+];
+
+/// One line per table: `ltv NAME` and the bit patterns of its gains (row
+/// by row of each 2×3 K, node by node), or `ltv NAME error`.
+fn ltv_tables(out: &mut Out) {
+    for (name, (v0, dv, nv), (w0, dw, nw)) in LTV_TABLES {
+        let axis = |start, step, n| Axis { start, step, n };
+        let _ = write!(out, "ltv {name}");
+        match lqr::gain_table(&Weights::WPILIB, DT, axis(v0, dv, nv), axis(w0, dw, nw)) {
+            Ok(table) => {
+                for k in table.gains() {
+                    for i in 0..2 {
+                        for j in 0..3 {
+                            let _ = write!(out, " {:016x}", k[(i, j)].to_bits());
+                        }
+                    }
+                }
+                let _ = writeln!(out);
+            }
+            Err(_) => {
+                let _ = writeln!(out, " error");
+            }
+        }
+    }
+}
+
 fn main() -> u32 {
     let mut out = Out::new();
+    ltv_tables(&mut out);
     let burger = Robot::<f64>::turtlebot3_burger();
     let Ok(mismatch) = burger.with_wheel_radius(burger.wheel_radius() * matrix::MISMATCH) else {
         fail()
