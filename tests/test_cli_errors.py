@@ -32,6 +32,14 @@ CASES = [
     (["frob"], "", "invalid choice: 'frob'"),
     # ddmr demo
     (["demo", "--fast"], "demo", "unrecognized arguments: --fast"),
+    # ddmr check, ddmr plan
+    (["check"], "check", "the following arguments are required: ROBOT"),
+    (["check", "nope.toml"], "check", "robot file 'nope.toml'"),
+    (["plan", "w.csv"], "plan", "the following arguments are required: -o/--output"),
+    (["plan", "nope.csv", "-o", "p.csv"], "plan", "trajectory file 'nope.csv': cannot read it"),
+    (["compare", "--robot", "nope.toml"], "compare", "robot file 'nope.toml'"),
+    (["sweep", "--robot", "nope.toml"], "sweep", "robot file 'nope.toml'"),
+    (["sweep", "--limits", "burger"], "sweep", "argument --limits: invalid choice"),
     # ddmr sweep
     (["sweep", "--zeta", "2"], "sweep", "zeta must be in (0, 1], got 2"),
     (["sweep", "--zeta", "0"], "sweep", "zeta must be in (0, 1], got 0"),

@@ -115,3 +115,27 @@ def test_an_existing_file_is_replaced_only_with_overwrite(tmp_path: Path) -> Non
     assert f.read_text() == "mine\n"
     trajectories.to_csv(path, f, overwrite=True)
     assert f.read_text().startswith("t,x,y,theta,v,w\n")
+
+
+def test_ddmr_plan_refuses_a_timed_path_and_an_existing_output(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from ddmr import cli
+
+    timed = write(tmp_path / "timed.csv", "t,x,y\n0,0,0\n1,1,0\n")
+    wp = write(tmp_path / "wp.csv", "x,y\n0,0\n1,0\n2,0.5\n")
+    out = write(tmp_path / "out.csv", "mine\n")
+    for argv, text in [
+        ([str(timed), "-o", str(tmp_path / "x.csv")], "is already a timed path"),
+        ([str(wp), "-o", str(out)], f"output {str(out)!r} exists: --overwrite replaces it"),
+    ]:
+        with pytest.raises(SystemExit) as e:
+            cli.main(["plan", *argv])
+        assert e.value.code == 2
+        assert text in capsys.readouterr().err
+    assert out.read_text() == "mine\n"
+    assert cli.main(["plan", str(wp), "-o", str(out), "--overwrite"]) == 0
+    back = trajectories.from_csv(out)
+    direct = trajectories.through_waypoints([(0, 0), (1, 0), (2, 0.5)], robot=BURGER)
+    for c in pathfile.CSV_COLUMNS:
+        np.testing.assert_array_equal(back.params[c], direct.params[c])

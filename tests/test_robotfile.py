@@ -127,3 +127,44 @@ def test_a_missing_file_or_preset():
         load("nope.toml")
     with pytest.raises(ValueError, match=r"^robot preset must be one of turtlebot3-burger"):
         preset("roomba")
+
+
+@pytest.mark.parametrize(
+    ("limit", "gear", "vel_limit", "refused"),
+    [
+        (8.0, 20.0, 25.0, True),  # 8 rad/s · 20 / 2π = 25.46 rev/s > 25
+        (8.0, 20.0, 25.5, False),
+        (2 * math.pi, 1.0, 1.0, False),  # exactly one motor turn a second: allowed
+        (2 * math.pi * 1.0001, 1.0, 1.0, True),
+    ],
+)
+def test_a_wheel_limit_the_drives_cannot_reach_is_refused_in_both_units(
+    limit, gear, vel_limit, refused, tmp_path
+):
+    text = GOOD.replace("[robot]", f"[robot]\nmax_wheel_speed = {limit!r}", 1).replace(
+        "[drives]",
+        f"[drives]\ngear_ratio = {gear!r}\nvel_limit = {vel_limit!r}\ncurrent_limit = 5.0",
+        1,
+    )
+    p = tmp_path / "fast.toml"
+    p.write_text(text)
+    if not refused:
+        assert load(p).vel_limit == vel_limit
+        return
+    with pytest.raises(ValueError) as e:
+        load(p)
+    motor = limit / (2 * math.pi) * gear
+    assert f"vel_limit {vel_limit:g} rev/s at the motor is below" in str(e.value)
+    assert f"{limit:g} rad/s at the wheel is {motor:.4g} rev/s at the motor" in str(e.value)
+    assert f"allows {vel_limit / gear * 2 * math.pi:.4g} rad/s at the wheel" in str(e.value)
+
+
+def test_check_describes_the_example_in_both_units(capsys):
+    from ddmr import cli
+
+    example = Path(__file__).resolve().parent.parent / "examples" / "geared_robot.toml"
+    assert cli.main(["check", str(example)]) == 0
+    out = capsys.readouterr().out
+    # 12 rad/s at the wheel through 10:1: 12/2π·10 = 19.1 rev/s at the motor.
+    assert "wheel limit: 12 rad/s at the wheel (0.96 m/s), 19.1 rev/s at the motor" in out
+    assert "vel_limit 25 rev/s at the motor (15.71 rad/s at the wheel), current_limit 20 A" in out

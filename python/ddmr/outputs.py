@@ -24,6 +24,7 @@ that every writer of ddmr and of the emulator uses the same one.
 from __future__ import annotations
 
 import contextlib
+import errno
 import os
 import secrets
 import signal
@@ -129,7 +130,8 @@ def publish(tmp: str | os.PathLike[str], path: str | os.PathLike[str], *, overwr
         try:
             os.link(tmp, path)
         except FileExistsError:
-            raise
+            # Named by the file that is there, not by the temporary one.
+            raise FileExistsError(errno.EEXIST, os.strerror(errno.EEXIST), str(path)) from None
         except OSError:  # a filesystem without hard links: check, then rename
             if path.exists():
                 raise FileExistsError(17, "File exists", str(path)) from None

@@ -124,6 +124,51 @@ class RobotFile:
         """The tracking law the file names, built for the file's loop rate."""
         return build_law(self.law_name, self.law_params, 1.0 / self.rate)
 
+    def describe(self) -> list[str]:
+        """What the file resolved to, a line each, limits at the wheel and at
+        the motor in both units (``ddmr check`` prints it)."""
+        r = self.robot
+        tau = math.tau
+
+        def speeds(wheel_rad_s: float) -> str:
+            motor = wheel_rad_s / tau * self.gear_ratio
+            return (
+                f"{wheel_rad_s:.4g} rad/s at the wheel ({wheel_rad_s * r.wheel_radius:.4g} m/s), "
+                f"{motor:.4g} rev/s at the motor ({motor * tau:.4g} rad/s)"
+            )
+
+        w = r.max_wheel_speed
+        lines = [
+            f"{self.name} ({self.source})",
+            f"wheels: radius {r.wheel_radius:g} m, separation {self.wheel_separation:g} m",
+            "wheel limit: " + ("none" if w is None else speeds(w)),
+            f"gear: {self.gear_ratio:g} motor turns per wheel turn; encoders {self.encoder_cpr} "
+            "counts per motor turn",
+            f"left: node {self.left.node}, direction {self.left.direction:+d}; "
+            f"right: node {self.right.node}, direction {self.right.direction:+d}",
+        ]
+        if self.vel_limit is None:
+            lines.append("drive limits: not sent (the drives keep their own)")
+        else:
+            wheel = self.vel_limit / self.gear_ratio * tau
+            lines.append(
+                f"drive limits: vel_limit {self.vel_limit:g} rev/s at the motor "
+                f"({wheel:.4g} rad/s at the wheel), current_limit {self.current_limit:g} A"
+            )
+        params = ", ".join(f"{k} = {v!r}" for k, v in self.law_params.items())
+        lines.append(
+            f"controller: {self.rate:g} Hz, law {self.law_name}"
+            + (f" ({params})" if params else "")
+            + f": {self.law()!r}"
+        )
+        if self.max_start_error is not None:
+            lines.append(f"max_start_error: {self.max_start_error:g} m")
+        if self.emulator:
+            lines.append(
+                "emulator: " + ", ".join(f"{k} = {v:g}" for k, v in sorted(self.emulator.items()))
+            )
+        return lines
+
 
 class _Checker:
     def __init__(self, source: str, labels: Mapping[str, str]):
@@ -265,6 +310,18 @@ def _parse(data: dict[str, Any], source: str, overrides: Overrides | None = None
             given,
         )
 
+    if vel_limit is not None and limit is not None:
+        motor_top = limit / math.tau * gear  # rev/s at the motor
+        if motor_top > vel_limit:
+            raise c.fail(
+                "drives",
+                f"vel_limit {vel_limit:g} rev/s at the motor is below what max_wheel_speed "
+                f"needs: {limit:g} rad/s at the wheel is {motor_top:.4g} rev/s at the motor "
+                f"through gear_ratio {gear:g} (vel_limit allows {vel_limit / gear * math.tau:.4g} "
+                "rad/s at the wheel); the drives would refuse the controller's fastest "
+                "commands: raise vel_limit or lower max_wheel_speed",
+                "vel_limit",
+            )
     ctl = dict(data.get("controller", {}))
     rate = (
         c.required("controller", ctl, "rate", "in [1, 1000] Hz", lambda v: 1 <= v <= 1000)
