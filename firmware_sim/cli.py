@@ -76,7 +76,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Bad arguments raise ``ValueError`` and a bus that cannot open ``OSError``:
     ``ddmr.cli.run_command`` reports either as one line, exit status 2."""
-    from ddmr.can.bus import open_bus
+    from ddmr.can.bus import VIRTUAL_IS_ONE_PROCESS, bus_config, open_bus
     from ddmr.can.logs import LineLog, LogSpec
     from ddmr.can.realtime import GcPause
     from ddmr.can.trace import TracedBus
@@ -114,8 +114,9 @@ def run(args: argparse.Namespace) -> int:
     )
     if spec is not None:
         spec.check()
+    where = bus_config(args.interface, args.channel, args.bitrate)
     with ExitStack() as stack:
-        bus = open_bus(args.interface, args.channel, trace=args.trace)
+        bus = open_bus(args.interface, args.channel, trace=args.trace, bitrate=args.bitrate)
         stack.callback(bus.shutdown)
         log: LineLog | None = None
         if spec is not None:
@@ -131,10 +132,14 @@ def run(args: argparse.Namespace) -> int:
         dyn = "with" if cfg.axis.drive is not None else "without"
         print(
             f"emulating {rf.name}: ODrive nodes {cfg.left_node} (left) and {cfg.right_node} "
-            f"(right) {dyn} drive dynamics on {args.interface}:{args.channel}; Ctrl-C stops",
+            f"(right) {dyn} drive dynamics on {where['interface']}"
+            + (f":{where['channel']}" if where.get("channel") else "")
+            + "; Ctrl-C stops",
             file=sys.stderr,
             flush=True,
         )
+        if where["interface"] == "virtual":
+            print(f"ddmr emulate: note: {VIRTUAL_IS_ONE_PROCESS}", file=sys.stderr, flush=True)
         use_realtime(args, "ddmr emulate")
         with GcPause():
             emu.run(args.duration)

@@ -169,7 +169,7 @@ CASES = [
     (["run", *VIRTUAL, "--log", f"{MISSING}/run.csv"], "run", "argument --log: no folder"),
     (["run", *VIRTUAL, "--log", "run.txt"], "run", "log file must end in one of .csv"),
     (["run", *VIRTUAL, "--log", "run.csv", "--log-format", "xml"], "run", "--log-format"),
-    (["run", "--interface", "pcan"], "run", "argument --interface: invalid choice"),
+    (["run", "--interface", "pcann"], "run", "argument --interface: invalid choice"),
     (["run", "--emulate"], "run", "--emulate needs --interface virtual"),
     # ddmr run and ddmr emulate: the robot, from a file or a preset, and the flags over it
     (["run", *VIRTUAL, "--robot", "nope.toml"], "run", "cannot read robot file 'nope.toml'"),

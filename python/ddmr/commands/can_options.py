@@ -14,7 +14,7 @@ import argparse
 import sys
 from typing import TYPE_CHECKING
 
-from ddmr.commands.flags import output_file
+from ddmr.commands.flags import output_file, positive_int
 
 if TYPE_CHECKING:
     from ddmr.robotfile import RobotFile
@@ -51,17 +51,33 @@ _RUN_KEYS = {
 
 
 def add_bus_options(p: argparse.ArgumentParser) -> None:
-    """``--interface``, ``--channel``, ``--trace``."""
+    """``--interface``, ``--channel``, ``--bitrate``, ``--trace``: python-can's
+    own choice where they are left out (:func:`ddmr.can.bus.bus_config`)."""
     from ddmr.can import bus
 
     p.add_argument(
         "--interface",
-        choices=bus.INTERFACES,
-        default="socketcan",
-        help="python-can interface (default: %(default)s)",
+        choices=bus.interfaces(),
+        default=None,
+        metavar="NAME",
+        help="any python-can interface: " + ", ".join(bus.interfaces()) + " (default: "
+        "python-can's configuration, CAN_INTERFACE or its config file, else socketcan). "
+        "virtual is one process's bus: "
+        "use it with --emulate, or udp_multicast for two processes",
     )
     p.add_argument(
-        "--channel", default="can0", help="bus name, e.g. can0 or vcan0 (default: %(default)s)"
+        "--channel",
+        default=None,
+        help="bus name, e.g. can0, vcan0, PCAN_USBBUS1, /dev/ttyACM0 (default: python-can's "
+        "configuration, CAN_CHANNEL, else can0 for socketcan and virtual)",
+    )
+    p.add_argument(
+        "--bitrate",
+        type=positive_int,
+        default=None,
+        metavar="BIT/S",
+        help="for interfaces that set the bus's rate, e.g. 500000 (default: python-can's "
+        "configuration, CAN_BITRATE; SocketCAN's rate is set with ip link)",
     )
     p.add_argument(
         "--trace",

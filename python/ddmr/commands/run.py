@@ -59,7 +59,7 @@ def main(args: argparse.Namespace) -> int:
     ``ValueError`` or ``OSError`` before anything is armed: ``ddmr.cli``
     reports either as one line, exit 2. Once the drives are involved, the
     exit status is the run's :class:`~ddmr.can.supervision.Fault`."""
-    from ddmr.can.bus import open_bus
+    from ddmr.can.bus import VIRTUAL_IS_ONE_PROCESS, bus_config, open_bus
     from ddmr.can.drivers import emulator, get_driver
     from ddmr.can.logs import LogSpec
     from ddmr.can.presets import preset
@@ -98,7 +98,7 @@ def main(args: argparse.Namespace) -> int:
     if args.log:
         log = LogSpec(args.log, LOG_COLUMNS, args.log_format, args.overwrite)
         log.check()  # before anything moves; the file is created once armed
-    if args.emulate and args.interface != "virtual":
+    if args.emulate and bus_config(args.interface, args.channel)["interface"] != "virtual":
         raise ValueError("--emulate needs --interface virtual")
     if args.emulate:
         emulator(args.driver)  # before any bus opens: --driver names one
@@ -114,7 +114,7 @@ def main(args: argparse.Namespace) -> int:
     # Signals are caught from before the bus opens until the report is out.
     with stop_signals() as stop:
         with ExitStack() as stack:
-            bus = open_bus(args.interface, args.channel, trace=args.trace)
+            bus = open_bus(args.interface, args.channel, trace=args.trace, bitrate=args.bitrate)
             stack.callback(bus.shutdown)
             emu = None
             if args.emulate:
@@ -137,7 +137,9 @@ def main(args: argparse.Namespace) -> int:
                 # the run, not of its arguments, hence 1 and not 2.
                 if shown:
                     _say("", sys.stderr)
-                _say(f"ddmr run: {e}", sys.stderr)
+                alone = bus_config(args.interface, args.channel)["interface"] == "virtual"
+                hint = f"; {VIRTUAL_IS_ONE_PROCESS}" if alone and not args.emulate else ""
+                _say(f"ddmr run: {e}{hint}", sys.stderr)
                 stack.close()
                 cut = bus.cut() if isinstance(bus, TracedBus) else None
                 if cut is not None:
