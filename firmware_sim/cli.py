@@ -23,6 +23,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from ddmr.commands.flags import nonnegative_int, output_file
 
     add_bus_options(p)
+    p.add_argument("--overwrite", action="store_true", help="replace an existing --trace file")
     add_start_option(p, "the robot's true start pose")
     add_robot_options(p)
     add_dynamics_option(p)
@@ -116,7 +117,13 @@ def run(args: argparse.Namespace) -> int:
         spec.check()
     where = bus_config(args.interface, args.channel, args.bitrate)
     with ExitStack() as stack:
-        bus = open_bus(args.interface, args.channel, trace=args.trace, bitrate=args.bitrate)
+        bus = open_bus(
+            args.interface,
+            args.channel,
+            trace=args.trace,
+            bitrate=args.bitrate,
+            overwrite=args.overwrite,
+        )
         stack.callback(bus.shutdown)
         log: LineLog | None = None
         if spec is not None:

@@ -198,3 +198,20 @@ def test_a_blf_writer_that_refuses_the_channel_cuts_the_trace_not_the_run(tmp_pa
     assert "struct.error" in r.stderr, r.stderr
     assert "both axes zeroed and IDLE (confirmed by their heartbeats)" in r.stdout
     assert "side task: trace 't.blf' cut" in r.stdout
+
+
+def test_an_existing_trace_is_refused_unless_overwrite(tmp_path):
+    """As --log: the file a user already has is kept, and --overwrite replaces it."""
+    import subprocess
+    import sys
+
+    trace = tmp_path / "run.log"
+    trace.write_text("mine\n")
+    base = [sys.executable, "-m", "ddmr", "run", "--interface", "virtual", "--emulate"]
+    base += ["--channel", "trace-overwrite", "--duration", "0.3", "--quiet", "--trace", str(trace)]
+    r = subprocess.run(base, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "exists already: --overwrite replaces it" in r.stderr
+    assert trace.read_text() == "mine\n"
+    r = subprocess.run([*base, "--overwrite"], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert trace.read_text().startswith("(")  # a candump log of this run

@@ -146,6 +146,18 @@ def _subcommands(parser: argparse.ArgumentParser) -> dict[str, argparse.Argument
     return {}
 
 
+def version_line() -> str:
+    """``ddmr 0.1.0 (core 0.1.0, _core.abi3.so for x86_64)``: the package, and the
+    compiled core it runs (its own version and file, which say which build)."""
+    import platform
+    from pathlib import Path
+
+    from ddmr import __version__, _core
+
+    core = Path(_core.__file__ or "_core").name
+    return f"ddmr {__version__} (core {_core.__version__}, {core} for {platform.machine()})"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args, unknown = parser.parse_known_args(argv)
@@ -155,9 +167,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         where = commands[args.command] if args.command else parser
         where.error(f"unrecognized arguments: {' '.join(unknown)}")
     if args.version:
-        from ddmr import __version__
-
-        print(__version__)
+        print(version_line())
         return 0
     if args.command is None:
         parser.error(f"a command is required: one of {', '.join(commands)} (ddmr --help says more)")

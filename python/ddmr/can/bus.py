@@ -90,20 +90,21 @@ def open_bus(
     trace: Path | None = None,
     *,
     bitrate: int | None = None,
+    overwrite: bool = False,
     **kwargs: Any,
 ) -> can.BusABC:
     """A python-can bus (:func:`bus_config` says which); classic CAN with
     11-bit ids is all CAN Simple needs.
 
     With ``trace``, every frame sent and received is also written there
-    (:class:`ddmr.can.trace.TracedBus`).
+    (:class:`ddmr.can.trace.TracedBus`); an existing file only with ``overwrite``.
     """
     import can
 
     if trace is not None:
         from ddmr.can.trace import check_trace_path
 
-        check_trace_path(trace)
+        check_trace_path(trace, overwrite=overwrite)
     if channel == "":
         raise ValueError("channel must be a non-empty name (e.g. can0, vcan0)")
     config = bus_config(interface, channel, bitrate)

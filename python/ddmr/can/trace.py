@@ -37,8 +37,9 @@ TRACE_SUFFIXES = (".log", ".asc", ".blf", ".trc")
 COMPLETE_SUFFIXES = (".log", ".asc", ".blf")
 
 
-def check_trace_path(path: Path, sends_requests: bool = False) -> Path:
-    """A trace file to create: a known extension, and no file there already.
+def check_trace_path(path: Path, sends_requests: bool = False, overwrite: bool = False) -> Path:
+    """A trace file to create: a known extension, and no file there already
+    unless ``overwrite`` (the user's ``--overwrite``) says to replace it.
 
     ``sends_requests``: the command sends remote frames (status requests), so
     only a format in :data:`COMPLETE_SUFFIXES` can record it whole.
@@ -55,8 +56,12 @@ def check_trace_path(path: Path, sends_requests: bool = False) -> Path:
             f"trace {path.name!r}: python-can's {suffix} writer drops remote (RTR) frames, "
             f"and this run sends status requests: use one of {', '.join(COMPLETE_SUFFIXES)}"
         )
-    if path.exists():
-        raise ValueError(f"trace {str(path)!r} exists already: remove it or choose another name")
+    if path.exists() and not overwrite:
+        raise ValueError(
+            f"trace {str(path)!r} exists already: --overwrite replaces it (or choose another name)"
+        )
+    if path.is_dir():
+        raise ValueError(f"trace {str(path)!r} is a folder, not a file")
     return path
 
 

@@ -193,7 +193,7 @@ def command(
         )  # fmt: skip
     headers = (
         *names,
-        f"failed (final > {args.fail_above:g} m)",
+        f"share failed (final > {args.fail_above:g} m)",
         "final pos mean [m]",
         "p50",
         "p95",

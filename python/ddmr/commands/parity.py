@@ -130,7 +130,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p = sub.add_parser(
         "parity",
         help="check that the Rust core computes exactly what the NumPy reference says",
-        description=__doc__,
+        # The module's docstring without its reST markup: what a terminal shows.
+        description=(__doc__ or "").replace("``", ""),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument("--dtype", choices=("float64", "float32", "both"), default="both")

@@ -107,14 +107,20 @@ def main(args: argparse.Namespace) -> int:
     if args.trace is not None:
         # Start-up and shutdown ask for statuses with remote frames.
         asks = get_driver(cfg.driver).status_request(cfg.right_node) is not None
-        check_trace_path(args.trace, sends_requests=asks)
+        check_trace_path(args.trace, sends_requests=asks, overwrite=args.overwrite)
 
     # Before the emulator's thread starts, which inherits the priority.
     use_realtime(args, "ddmr run")
     # Signals are caught from before the bus opens until the report is out.
     with stop_signals() as stop:
         with ExitStack() as stack:
-            bus = open_bus(args.interface, args.channel, trace=args.trace, bitrate=args.bitrate)
+            bus = open_bus(
+                args.interface,
+                args.channel,
+                trace=args.trace,
+                bitrate=args.bitrate,
+                overwrite=args.overwrite,
+            )
             stack.callback(bus.shutdown)
             emu = None
             if args.emulate:
@@ -226,9 +232,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "see docs/fault-matrix.md.",
         help="track a trajectory with two motor drivers (ODrive's by default) over CAN",
         description=(
-            "The 100 Hz controller: waits for both drives' heartbeats, arms them in\n"
-            "velocity control, tracks the trajectory from encoder odometry, then stops\n"
-            "them (also on a supervised fault, SIGINT, SIGTERM or SIGHUP)."
+            "The fixed-rate controller (at the robot file's rate; 100 Hz for the presets):\n"
+            "waits for both drives' heartbeats, arms them in velocity control, tracks the\n"
+            "trajectory from encoder odometry, then stops them (also on a supervised fault,\n"
+            "SIGINT, SIGTERM or SIGHUP)."
         ),
     )
     add_bus_options(p)
@@ -259,7 +266,9 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("--log", type=output_file, default=None, help="per-step log (.csv or .jsonl)")
     p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
-    p.add_argument("--overwrite", action="store_true", help="replace an existing --log file")
+    p.add_argument(
+        "--overwrite", action="store_true", help="replace an existing --log or --trace file"
+    )
     p.add_argument("--quiet", action="store_true", help="no live status line")
     p.add_argument(
         "--emulate",
