@@ -215,3 +215,18 @@ def test_an_existing_trace_is_refused_unless_overwrite(tmp_path):
     r = subprocess.run([*base, "--overwrite"], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr
     assert trace.read_text().startswith("(")  # a candump log of this run
+
+
+def test_at_a_terminal_a_long_frame_breaks_between_signals():
+    from ddmr.commands.decode import _fit
+
+    line = (
+        "    0.000061 rx 001 node  0 Axis0_Heartbeat Axis_Error=0, Axis_State=IDLE, "
+        "Procedure_Result=SUCCESS, Trajectory_Done_Flag=1"
+    )
+    for width in (60, 80, 100):
+        parts = _fit(line, width).split("\n")
+        assert all(len(p) <= width for p in parts)
+        assert " ".join(p.strip() for p in parts) == " ".join(line.split())
+        assert all("=" in p.split()[-1] for p in parts)  # never inside a signal
+    assert _fit(line, 200) == line

@@ -5,6 +5,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 
 import ddmr
 from ddmr import Gains, Robot, controllers, trajectories
@@ -302,3 +304,31 @@ def test_encoder_feedback_sees_odometry_not_the_truth():
         ValueError, match=r"runs\[0\]\.encoders\.noise_counts must be finite and >= 0"
     ):
         run_batch([Run(line, gains, UNLIMITED, (0, 0, 0), encoders=Encoders(8192, -1.0))], 1.0)
+
+
+@given(
+    n_cols=st.integers(1, 14),
+    n_rows=st.integers(0, 6),
+    keys=st.integers(0, 3),
+    cell=st.text(alphabet="abc0123456789.-", min_size=1, max_size=18),
+)
+def test_a_wide_table_wraps_into_blocks_that_fit_and_keep_every_cell(n_cols, n_rows, keys, cell):
+    from ddmr.experiments import report
+
+    headers = [f"col{i}" for i in range(n_cols)]
+    rows = [[f"{cell}{r}{i}" for i in range(n_cols)] for r in range(n_rows)]
+    text = report.text_table(headers, rows, keys=keys)
+    blocks = text.split("\n\n")
+    lead = headers[: min(keys, n_cols)]
+    seen: list[str] = []
+    for b in blocks:
+        lines = b.split("\n")
+        assert len(lines) == n_rows + 2
+        names = lines[0].split()
+        assert names[: len(lead)] == lead  # each block led by the key columns
+        seen += [h for h in names if h not in lead]
+        width = max(len(line) for line in lines)
+        if len(names) > len(lead) + 1:  # a block of one column may be wider than any limit
+            assert width <= report.TABLE_WIDTH
+    assert lead + seen == headers  # every column once, in order
+    assert report.text_table(headers, rows, keys=keys, width=0).count("\n\n") == 0

@@ -126,7 +126,7 @@ def _compare(args: argparse.Namespace) -> int:
     )
     elapsed = time.perf_counter() - t0
     rows = _compare_rows(records)
-    print(report.text_table(COMPARE_HEADERS, rows))
+    print(report.text_table(COMPARE_HEADERS, rows, keys=4))
     print(f"\n{len(records)} runs of {args.duration:g} s in {elapsed:.2f} s")
     rankings = {m: cmp.ranking(records, m) for m in cmp.RANKED}
     for m, ranked in rankings.items():

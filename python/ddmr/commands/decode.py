@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
+import textwrap
 from pathlib import Path
 
 __all__ = ["register", "run"]
@@ -18,12 +20,15 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"dbc {str(args.dbc)!r} is not a file")
     from ddmr.can.trace_reader import TornRecord, decode_trace
 
+    # One line a frame into a pipe or a file (for grep and wc -l); at a
+    # terminal, lines that fit it, unless --wide.
+    width = None if args.wide or not sys.stdout.isatty() else _terminal_width()
     torn: TornRecord | None = None
     for line in decode_trace(args.trace, args.dbc):
         if isinstance(line, TornRecord):
             torn = line
         else:
-            print(line)
+            print(line if width is None else _fit(line, width))
     sys.stdout.flush()
     if torn is not None:
         print(
@@ -32,6 +37,30 @@ def run(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
     return 0
+
+
+#: Where a frame's signals start in a line (after time, direction, id and
+#: node): a continuation line is indented to there.
+_INDENT = " " * 30
+
+
+def _terminal_width() -> int:
+    """The terminal's width, at least wide enough for a frame's head and a signal."""
+    return max(60, shutil.get_terminal_size((100, 24)).columns)
+
+
+def _fit(line: str, width: int) -> str:
+    """``line`` in lines of at most ``width``, broken between signals
+    (``A=1, B=2``), never inside one."""
+    if len(line) <= width:
+        return line
+    return textwrap.fill(
+        line,
+        width,
+        subsequent_indent=_INDENT,
+        break_long_words=False,
+        break_on_hyphens=False,
+    )
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
@@ -45,4 +74,10 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     )
     p.add_argument("trace", type=Path, help="the trace file")
     p.add_argument("--dbc", type=Path, help="decode with this DBC instead of ddmr's")
+    p.add_argument(
+        "--wide",
+        action="store_true",
+        help="one line a frame at a terminal too, however long (default there: lines that "
+        "fit it; into a pipe or a file, always one line a frame)",
+    )
     p.set_defaults(func=run)

@@ -202,7 +202,7 @@ def command(
         "rms pos mean [m]",
         "p95",
     )
-    print(report.text_table(headers, rows))
+    print(report.text_table(headers, rows, keys=2))
     if args.output is not None:
         print(f"wrote {args.output}")
     return 0

@@ -134,7 +134,7 @@ def _sweep_paper(args: argparse.Namespace) -> int:
     for k, v in paper.INTERPRETATION.items():
         print(f"  - {k}: {v}")
     print()
-    print(report.text_table(PAPER_HEADERS, rows))
+    print(report.text_table(PAPER_HEADERS, rows, keys=4))
     print(f"\n{len(records)} runs in {elapsed:.2f} s")
     meta = {"interpretation": paper.INTERPRETATION, "duration": args.duration, "dt": args.dt}
     write(args, records, meta)

@@ -25,13 +25,41 @@ def fmt(v: Any, spec: str = ".3g") -> str:
     return str(v)
 
 
-def text_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
-    """Aligned plain-text columns."""
+#: The widest line a table is printed in (characters): a terminal's width.
+TABLE_WIDTH = 100
+
+
+def text_table(
+    headers: Sequence[str], rows: Sequence[Sequence[Any]], keys: int = 0, width: int | None = None
+) -> str:
+    """Aligned plain-text columns, at most ``width`` characters a line
+    (:data:`TABLE_WIDTH`; ``width=0``: one block, however wide).
+
+    A table wider than that is printed in blocks of columns one after the
+    other, as pandas wraps a wide frame, each block led by the first ``keys``
+    columns (the ones that name a row), so that every value is shown and
+    every line still reads against its row's name.
+    """
+    limit = TABLE_WIDTH if width is None else width
     cells = [[str(h) for h in headers]] + [[fmt(v) for v in r] for r in rows]
     widths = [max(len(row[i]) for row in cells) for i in range(len(headers))]
-    lines = ["  ".join(c.rjust(w) for c, w in zip(row, widths)) for row in cells]
-    lines.insert(1, "  ".join("-" * w for w in widths))
-    return "\n".join(lines)
+
+    def block(cols: list[int]) -> list[str]:
+        lines = ["  ".join(row[i].rjust(widths[i]) for i in cols) for row in cells]
+        lines.insert(1, "  ".join("-" * widths[i] for i in cols))
+        return lines
+
+    lead = list(range(min(keys, len(headers))))
+    blocks: list[list[int]] = []
+    cols = list(lead)
+    for i in range(len(lead), len(headers)):
+        used = sum(widths[j] + 2 for j in cols) - 2
+        if cols != lead and limit and used + 2 + widths[i] > limit:
+            blocks.append(cols)
+            cols = [*lead]
+        cols.append(i)
+    blocks.append(cols)
+    return "\n\n".join("\n".join(block(b)) for b in blocks)
 
 
 def markdown_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
