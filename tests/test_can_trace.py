@@ -227,6 +227,7 @@ def test_at_a_terminal_a_long_frame_breaks_between_signals():
     for width in (60, 80, 100):
         parts = _fit(line, width).split("\n")
         assert all(len(p) <= width for p in parts)
-        assert " ".join(p.strip() for p in parts) == " ".join(line.split())
+        assert parts[0] == line[: len(parts[0])]  # the head as it was
+        assert " ".join(p.strip() for p in parts) == line.strip()
         assert all("=" in p.split()[-1] for p in parts)  # never inside a signal
     assert _fit(line, 200) == line

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import shutil
 import sys
-import textwrap
 from pathlib import Path
 
 __all__ = ["register", "run"]
@@ -50,17 +49,19 @@ def _terminal_width() -> int:
 
 
 def _fit(line: str, width: int) -> str:
-    """``line`` in lines of at most ``width``, broken between signals
-    (``A=1, B=2``), never inside one."""
+    """``line`` in lines of at most ``width`` where it can be, broken only
+    between signals (after ``A=1,``), never inside one, its head untouched."""
     if len(line) <= width:
         return line
-    return textwrap.fill(
-        line,
-        width,
-        subsequent_indent=_INDENT,
-        break_long_words=False,
-        break_on_hyphens=False,
-    )
+    pieces = line.split(", ")
+    out, cur = [], pieces[0]
+    for p in pieces[1:]:
+        if len(cur) + 2 + len(p) <= width:
+            cur += ", " + p
+        else:
+            out.append(cur + ",")
+            cur = _INDENT + p
+    return "\n".join([*out, cur])
 
 
 def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
