@@ -1,8 +1,6 @@
-"""One name for a law: ``law=`` everywhere, ``gains=`` a deprecated alias."""
+"""One name for a law: ``law`` in every call and record, and no other."""
 
 from __future__ import annotations
-
-import warnings
 
 import numpy as np
 import pytest
@@ -16,37 +14,24 @@ TRAJ = ddmr.trajectories.line(0.1, 0.0, start=(1.1, 0.8))  # where RunConfig sta
 LAW = ddmr.Gains.pole_placement(0.6, 2.0)
 
 
-def test_simulate_takes_law_and_the_alias_warns_with_the_same_result() -> None:
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        new = ddmr.simulate(TRAJ, law=LAW, q0=(0, 0.1, 0), duration=1.0)
-        positional = ddmr.simulate(TRAJ, LAW, q0=(0, 0.1, 0), duration=1.0)
-    with pytest.warns(DeprecationWarning, match="'gains' is deprecated"):
-        old = ddmr.simulate(TRAJ, gains=LAW, q0=(0, 0.1, 0), duration=1.0)
-    np.testing.assert_array_equal(new.q, old.q)
+def test_simulate_takes_the_law_by_keyword_or_position() -> None:
+    new = ddmr.simulate(TRAJ, law=LAW, q0=(0, 0.1, 0), duration=1.0)
+    positional = ddmr.simulate(TRAJ, LAW, q0=(0, 0.1, 0), duration=1.0)
+    ref = ref_simulate(TRAJ, law=LAW, q0=(0, 0.1, 0), duration=1.0)
     np.testing.assert_array_equal(new.q, positional.q)
-    with pytest.warns(DeprecationWarning):
-        ref = ref_simulate(TRAJ, gains=LAW, q0=(0, 0.1, 0), duration=1.0)
     np.testing.assert_array_equal(new.q, ref.q)
 
 
-def test_both_or_neither_is_a_type_error() -> None:
-    with pytest.raises(TypeError, match="not both"), pytest.warns(DeprecationWarning):
-        ddmr.simulate(TRAJ, LAW, gains=LAW)
-    with pytest.raises(TypeError, match="the tracking law is missing"):
-        ddmr.simulate(TRAJ)
+@pytest.mark.parametrize("call", [ddmr.simulate, ref_simulate, Run, RunConfig])
+def test_gains_is_no_name_of_the_law(call) -> None:
+    with pytest.raises(TypeError, match="gains"):
+        call(trajectory=TRAJ, gains=LAW)
+    with pytest.raises(TypeError, match="law"):
+        call(trajectory=TRAJ)
 
 
 @pytest.mark.parametrize("cls", [Run, RunConfig])
-def test_records_store_law_and_read_gains_with_a_warning(cls: type) -> None:
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")
-        rec = cls(trajectory=TRAJ, law=LAW)
+def test_records_store_the_law(cls: type) -> None:
+    rec = cls(trajectory=TRAJ, law=LAW)
     assert rec.law == LAW
-    with pytest.warns(DeprecationWarning, match=f"{cls.__name__}: 'gains' is deprecated"):
-        old = cls(trajectory=TRAJ, gains=LAW)
-    assert old == rec
-    with pytest.warns(DeprecationWarning):
-        assert rec.gains == LAW
-    with pytest.raises(TypeError, match="the tracking law is missing"):
-        cls(trajectory=TRAJ)
+    assert not hasattr(rec, "gains")

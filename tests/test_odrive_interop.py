@@ -243,7 +243,7 @@ class MockAxes:
 def test_the_runner_drives_two_odrive_can_mocks_end_to_end(channel: str) -> None:
     cfg = RunConfig(
         trajectory=preset("figure-eight"),
-        gains=Gains.scheduled(0.9, 85.0),
+        law=Gains.scheduled(0.9, 85.0),
         duration=3.0,
         left_node=0,
         right_node=1,

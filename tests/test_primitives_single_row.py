@@ -10,7 +10,7 @@ itself checked bit for bit against the NumPy reference
 from __future__ import annotations
 
 import math
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 import pytest

@@ -1,6 +1,6 @@
 """The rules of docs/parity.md, checked on the reference's source and constants.
 
-The reference may call the core only for sin, cos and atan2; it may not use
+The reference may call the core only for sin, cos, atan2 and log; it may not use
 operations whose rounding NumPy does not pin down (BLAS products, pairwise
 sums, hypot, powers).
 """

@@ -7,7 +7,7 @@ parameter would say nothing about its elements.
 
 from __future__ import annotations
 
-from typing import Any, Literal, Union
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -18,7 +18,7 @@ FloatArray = NDArray[np.floating[Any]]
 BoolArray = NDArray[np.bool_]
 #: One value of the run's dtype, or one per run of a batch (a parameter
 #: record of the NumPy reference holds either).
-Values = Union[FloatArray, np.floating[Any]]
+Values = FloatArray | np.floating[Any]
 #: The parameters of a law or a trajectory as the core reports them: each
 #: kind has its own fields (floats, pairs, a 2×3 matrix, sample columns).
 Params = dict[str, Any]

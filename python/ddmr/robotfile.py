@@ -34,7 +34,7 @@ from __future__ import annotations
 import math
 import os
 import stat
-import sys
+import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
@@ -43,11 +43,6 @@ from typing import Any
 
 from ddmr._core import Robot
 from ddmr.laws import build_law
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # the same parser, before it joined the standard library
-    import tomli as tomllib
 
 __all__ = ["DEFAULT", "PRESETS", "RobotFile", "WheelDrive", "load", "preset"]
 

@@ -18,7 +18,6 @@ import numpy as np
 from ddmr import _core
 from ddmr._args import MAX_STEPS, dtype_name, finite_tuple, radians, real, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
-from ddmr._deprecated import resolve_law
 from ddmr._typing import FloatArray
 from ddmr.errors import SimulationError
 
@@ -101,21 +100,18 @@ class SimResult:
 def check_kinds(
     *,
     trajectory: object,
-    gains: object,
+    law: object,
     robot: object = None,
     plant: object = None,
     prefix: str = "",
-    gains_name: str = "gains",
 ) -> None:
     """TypeError naming the first argument that is not the ddmr class it must be."""
     if not isinstance(trajectory, Trajectory):
         raise TypeError(
             f"{prefix}trajectory must be a ddmr.Trajectory, got {type(trajectory).__name__}"
         )
-    if not isinstance(gains, (Gains, Law)):
-        raise TypeError(
-            f"{prefix}{gains_name} must be a ddmr.Gains or a ddmr.Law, got {type(gains).__name__}"
-        )
+    if not isinstance(law, (Gains, Law)):
+        raise TypeError(f"{prefix}law must be a ddmr.Gains or a ddmr.Law, got {type(law).__name__}")
     for name, r in (("robot", robot), ("plant", plant)):
         if r is not None and not isinstance(r, Robot):
             raise TypeError(f"{prefix}{name} must be a ddmr.Robot or None, got {type(r).__name__}")
@@ -136,9 +132,7 @@ def check_runs(runs: object) -> None:
         at = f"runs[{i}]"
         if not all(hasattr(r, f) for f in fields):
             raise TypeError(f"{at} must be a ddmr.experiments.batch.Run, got {type(r).__name__}")
-        check_kinds(
-            trajectory=r.trajectory, gains=r.law, plant=r.plant, prefix=f"{at}.", gains_name="law"
-        )
+        check_kinds(trajectory=r.trajectory, law=r.law, plant=r.plant, prefix=f"{at}.")
         if not isinstance(r.robot, Robot):
             raise TypeError(f"{at}.robot must be a ddmr.Robot, got {type(r.robot).__name__}")
         q0 = r.q0
@@ -161,7 +155,7 @@ def check_runs(runs: object) -> None:
 
 def simulate(
     trajectory: Trajectory,
-    law: Gains | Law | None = None,
+    law: Gains | Law,
     robot: Robot | None = None,
     q0: Sequence[float] = (0.0, 0.0, 0.0),
     duration: float = 10.0,
@@ -169,7 +163,6 @@ def simulate(
     *,
     plant: Robot | None = None,
     dtype: object = np.float64,
-    gains: Gains | Law | None = None,
 ) -> SimResult:
     """Simulates the closed loop from ``q0`` for ``duration`` seconds.
 
@@ -186,7 +179,6 @@ def simulate(
         plant: the robot the wheels really belong to, if it differs from
             ``robot`` (e.g. a wheel-radius mismatch).
         dtype: ``np.float64`` or ``np.float32`` (the microcontroller's type).
-        gains: deprecated alias of ``law`` (DeprecationWarning).
 
     Raises:
         TypeError, ValueError: an argument is of the wrong kind or out of
@@ -201,8 +193,7 @@ def simulate(
             ``KeyboardInterrupt``, not a ``SimulationError``, so that
             ``except ValueError`` cannot swallow a user's Ctrl-C.
     """
-    law = resolve_law("simulate", law, gains)
-    check_kinds(trajectory=trajectory, gains=law, robot=robot, plant=plant, gains_name="law")
+    check_kinds(trajectory=trajectory, law=law, robot=robot, plant=plant)
     robot = Robot.turtlebot3_burger() if robot is None else robot
     duration, dt, steps = step_count(duration, dt)
     # A tuple of three finite floats, the common case, without finite_tuple's

@@ -23,6 +23,7 @@
 
 use crate::error::Error;
 use crate::kinematics::rad_to_rev;
+use crate::math;
 use crate::odometry::Odometry;
 use crate::real::Real;
 use crate::robot::Robot;
@@ -58,7 +59,7 @@ impl Noise {
         let b = self.rng.next_u64();
         let u1 = ((a >> 11) + 1) as f64 * EPS53;
         let u2 = (b >> 11) as f64 * EPS53;
-        libm::sqrt(-2.0 * libm::log(u1)) * libm::cos(core::f64::consts::TAU * u2)
+        math::sqrt(-2.0 * math::ln(u1)) * math::cos(core::f64::consts::TAU * u2)
     }
 }
 

@@ -38,6 +38,14 @@ pub fn sqrt<T: Real>(x: T) -> T {
     x.libm_sqrt()
 }
 
+/// Natural logarithm of an `f64`, from the pinned `libm`: only the encoder
+/// noise's Box–Muller transform takes one, and it draws in `f64` whatever
+/// the run's scalar.
+#[inline]
+pub fn ln(x: f64) -> f64 {
+    libm::log(x)
+}
+
 /// Largest integer not above `x` (exact).
 #[inline]
 pub fn floor<T: Real>(x: T) -> T {

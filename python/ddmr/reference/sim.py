@@ -16,13 +16,12 @@ those it has alone.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import InitVar, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from ddmr import _args
-from ddmr._deprecated import gains_alias, resolve_law
 from ddmr._typing import BoolArray, FloatArray, Values
 from ddmr.errors import SimulationError
 from ddmr.reference import controller, integrate, kinematics, ltv, trajectory
@@ -51,22 +50,15 @@ DEFAULT_TS = 0.01
 
 @dataclass(frozen=True)
 class Run:
-    """The arguments of one ``ddmr.simulate`` call (``gains``: deprecated alias of ``law``)."""
+    """The arguments of one ``ddmr.simulate`` call."""
 
     trajectory: Any
-    law: Any = None
+    law: Any
     robot: Any = None
     q0: Sequence[float] = (0.0, 0.0, 0.0)
     duration: float = 10.0
     dt: float = DEFAULT_TS
     plant: Any = None
-    gains: InitVar[Any] = None
-
-    def __post_init__(self, gains: Any) -> None:
-        object.__setattr__(self, "law", resolve_law("Run", self.law, gains, stacklevel=4))
-
-
-gains_alias(Run, "Run")
 
 
 @dataclass(frozen=True)
@@ -210,7 +202,7 @@ def _flat_ref(r: RefPoint) -> tuple[Values, ...]:
 
 def simulate(
     trajectory: Any,
-    law: Any = None,
+    law: Any,
     robot: Any = None,
     q0: Sequence[float] = (0.0, 0.0, 0.0),
     duration: float = 10.0,
@@ -218,7 +210,6 @@ def simulate(
     *,
     plant: Any = None,
     dtype: object = np.float64,
-    gains: Any = None,
     math: str = "libm",
 ) -> SimResult:
     """``ddmr.simulate`` in NumPy: same arguments, same :class:`~ddmr.SimResult`.
@@ -231,7 +222,7 @@ def simulate(
         SimulationError: a step was refused; ``.result`` keeps the samples before it.
     """
     [(res, err)] = simulate_many(
-        [Run(trajectory, resolve_law("simulate", law, gains), robot, q0, duration, dt, plant)],
+        [Run(trajectory, law, robot, q0, duration, dt, plant)],
         dtype=dtype,
         math=math,
     )

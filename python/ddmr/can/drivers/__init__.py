@@ -23,7 +23,7 @@ import enum
 import importlib
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any, Protocol, Union
+from typing import TYPE_CHECKING, Any, Protocol
 
 import can
 
@@ -96,7 +96,7 @@ class Other:
 
 
 #: What one received frame says.
-Report = Union[Encoder, Status, DriveFault, Other]
+Report = Encoder | Status | DriveFault | Other
 
 
 class MotorDriver(Protocol):
