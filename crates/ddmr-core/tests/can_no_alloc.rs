@@ -3,7 +3,7 @@
 
 use ddmr_core::drivers::odrive::signals::{Kind, Value};
 use ddmr_core::drivers::odrive::{CmdId, Message, ODrive};
-use ddmr_core::drivers::{Feedback, MotorDriver};
+use ddmr_core::drivers::Feedback;
 mod common;
 use common::counting::{allocations_during, Counting};
 

@@ -9,7 +9,7 @@ use ddmr_core::drivers::odrive::signals::{Kind, Value};
 use ddmr_core::drivers::odrive::{
     arbitration_id, split_id, wheel_rad, CmdId, Message, ODrive, MAX_NODE_ID,
 };
-use ddmr_core::drivers::{Feedback, MotorDriver};
+use ddmr_core::drivers::Feedback;
 use proptest::prelude::*;
 
 fn std_id(raw: u16) -> StandardId {

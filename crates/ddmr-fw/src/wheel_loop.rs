@@ -3,7 +3,7 @@
 use crate::config;
 use ddmr_core::can::{CodecError, ExtendedId, Frame, Id};
 use ddmr_core::drivers::odrive::{Message, ODrive};
-use ddmr_core::drivers::{Feedback, MotorDriver};
+use ddmr_core::drivers::Feedback;
 use ddmr_core::kinematics::rad_to_rev;
 use ddmr_core::{Controller, Error, Odometry, Pose};
 

@@ -1,19 +1,19 @@
-//! Motor drivers behind one seam: what the wheel loop needs from a drive,
-//! whatever its vendor.
+//! Motor drivers' codecs: each vendor's frames, without allocation.
 //!
-//! The controller needs three things from a drive: a frame that commands a
-//! wheel speed, the wheel's angle and speed (and the drive's health) out of
-//! the frames it sends, and the frames that arm and disarm it. [`MotorDriver`]
-//! is exactly that; a vendor's module (one folder: ids, messages, enums,
-//! codec, driver) implements it, so a second vendor is one new folder.
+//! A vendor's module (one folder: ids, messages, enums, codec, driver) packs
+//! and reads its frames; the host (through the binding) and the firmware
+//! call it. The wheel loop's seam, what it needs from any drive, is one
+//! contract, the host's `ddmr.can.drivers.MotorDriver`; the firmware is
+//! built for one vendor and calls that vendor's methods directly, so the
+//! core holds no second trait that only its own tests would implement.
+//! [`Feedback`] and [`Sequence`] are the vendor-neutral shapes those
+//! methods return.
 //!
-//! Units: the seam speaks the core's rad and rad/s; each driver converts to
-//! its bus units itself.
+//! Units: the core's rad and rad/s; each vendor converts to its bus units.
 
 pub mod odrive;
 
 use crate::can::{CodecError, Frame};
-use crate::real::Real;
 
 /// The most frames an arm or disarm sequence holds.
 pub const MAX_SEQUENCE: usize = 4;
@@ -81,21 +81,4 @@ impl Default for Sequence {
     fn default() -> Self {
         Sequence::new()
     }
-}
-
-/// What a wheel loop needs from a motor driver.
-pub trait MotorDriver {
-    /// The frame that sets axis `node`'s wheel speed to `wheel_rad_s` (rad/s).
-    fn velocity_command<T: Real>(&self, node: u8, wheel_rad_s: T) -> Result<Frame, CodecError>;
-
-    /// What `frame` says about an axis; `Ok(None)` for a valid frame that
-    /// carries no feedback (a command, a request).
-    fn feedback<T: Real>(&self, frame: &Frame) -> Result<Option<Feedback<T>>, CodecError>;
-
-    /// The frames that take axis `node` from power-on (or a fault) to
-    /// velocity control, in order.
-    fn arm(&self, node: u8) -> Result<Sequence, CodecError>;
-
-    /// The frames that stop axis `node` and drop it out of closed loop.
-    fn disarm(&self, node: u8) -> Result<Sequence, CodecError>;
 }

@@ -1,10 +1,14 @@
-//! ODrive behind the [`MotorDriver`] seam: velocity control over CAN Simple.
+//! ODrive's wheel loop frames: velocity control over CAN Simple.
+//!
+//! Inherent methods, not a trait: the one motor-driver contract is the
+//! host's (`ddmr.can.drivers.MotorDriver` in Python), and the firmware,
+//! built for ODrive, calls these directly (CONTRIBUTING.md says why).
 
 use super::enums::{axis_state, control_mode, input_mode};
 use super::messages::Message;
 use super::wheel_rad;
 use crate::can::{CodecError, Frame};
-use crate::drivers::{Feedback, MotorDriver, Sequence};
+use crate::drivers::{Feedback, Sequence};
 use crate::real::Real;
 
 /// ODrive axes run in velocity control with this input mode.
@@ -23,12 +27,15 @@ impl Default for ODrive {
     }
 }
 
-impl MotorDriver for ODrive {
-    fn velocity_command<T: Real>(&self, node: u8, wheel_rad_s: T) -> Result<Frame, CodecError> {
+impl ODrive {
+    /// The frame that sets axis `node`'s wheel speed to `wheel_rad_s` (rad/s).
+    pub fn velocity_command<T: Real>(&self, node: u8, wheel_rad_s: T) -> Result<Frame, CodecError> {
         Message::set_input_vel_rad(wheel_rad_s, 0.0).encode(node)
     }
 
-    fn feedback<T: Real>(&self, frame: &Frame) -> Result<Option<Feedback<T>>, CodecError> {
+    /// What `frame` says about an axis; `Ok(None)` for a valid frame that
+    /// carries no feedback (a command, a request).
+    pub fn feedback<T: Real>(&self, frame: &Frame) -> Result<Option<Feedback<T>>, CodecError> {
         let (node, m) = Message::decode(frame)?;
         Ok(match m {
             Message::GetEncoderEstimates { pos, vel } => Some(Feedback::Wheel {
@@ -52,7 +59,7 @@ impl MotorDriver for ODrive {
     /// Clear_Errors, Set_Controller_Mode (velocity, [`ODrive::input_mode`]),
     /// then Set_Axis_State CLOSED_LOOP_CONTROL: a drive refuses to arm with
     /// errors latched, and must be in velocity control before it runs.
-    fn arm(&self, node: u8) -> Result<Sequence, CodecError> {
+    pub fn arm(&self, node: u8) -> Result<Sequence, CodecError> {
         let mut s = Sequence::new();
         s.push(Message::ClearErrors { identify: 0 }.encode(node)?)?;
         s.push(
@@ -73,7 +80,7 @@ impl MotorDriver for ODrive {
 
     /// A zero velocity, then IDLE: the wheel stops under control before the
     /// power stage lets go of it.
-    fn disarm(&self, node: u8) -> Result<Sequence, CodecError> {
+    pub fn disarm(&self, node: u8) -> Result<Sequence, CodecError> {
         let mut s = Sequence::new();
         s.push(
             Message::SetInputVel {

@@ -9,15 +9,13 @@
 //! Layout: classic CAN, 11-bit ids `node_id << 5 | cmd_id` ([`ids`]),
 //! little-endian, floats IEEE-754 binary32 in rev and rev/s; every message of
 //! ODrive's 0.6 DBC ([`messages`]), packed by [`signals`], read and written by
-//! [`codec`]; ODrive's enums in [`enums`]; the [`MotorDriver`] seam in
-//! [`driver`].
+//! [`codec`]; ODrive's enums in [`enums`]; the wheel loop's frames (velocity
+//! command, feedback, arm, disarm) in [`driver`].
 //!
 //! Units: the core works in rad and rad/s; [`Message::set_input_vel_rad`]
 //! and [`wheel_rad`] convert at the bus, through
 //! [`kinematics::rad_to_rev`](crate::kinematics::rad_to_rev) and its inverse,
 //! and the only rounding is the final one to f32 (nearest-even, Rust's `as`).
-//!
-//! [`MotorDriver`]: crate::drivers::MotorDriver
 
 pub mod codec;
 pub mod driver;
