@@ -12,19 +12,32 @@ from pathlib import Path
 __all__ = ["main", "register"]
 
 
+#: The option groups the configuration fields' metadata names.
+GROUPS = {"imperfections": "imperfections (off by default)"}
+
+
+def _axis_config() -> type:
+    """The emulated axes' settings (ODrive's: ``ddmr emulate`` emulates ODrive)."""
+    from firmware_sim.drivers import get_emulated
+
+    config: type = get_emulated("odrive").config_type
+    return config
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The bus, the robot and its file's flags, then :class:`EmulatorConfig`'s
+    and the axes' fields (:func:`ddmr.commands.flags.add_fields`)."""
     from ddmr.commands.can_options import (
         add_bus_options,
         add_dynamics_option,
         add_realtime_option,
         add_robot_options,
-        add_start_option,
     )
-    from ddmr.commands.flags import nonnegative_int, output_file
+    from ddmr.commands.flags import add_fields, output_file
+    from firmware_sim.emulator import EmulatorConfig
 
     add_bus_options(p)
     p.add_argument("--overwrite", action="store_true", help="replace an existing --trace file")
-    add_start_option(p, "the robot's true start pose")
     add_robot_options(p)
     add_dynamics_option(p)
     p.add_argument(
@@ -32,40 +45,17 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         dest="cpr",
         type=int,
         default=None,
-        help="encoder counts per motor turn (the robot file's)",
-    )
-    p.add_argument(
-        "--watchdog-timeout",
-        type=float,
-        default=0.2,
-        help="s without a frame before an armed axis disarms (0.2; 0 disables)",
+        help="encoder counts per motor turn (default: the robot file's)",
     )
     p.add_argument(
         "--vel-limit",
         type=float,
         default=None,
-        help="the drives' vel_limit until a Set_Limits, motor rev/s (the robot file's, "
-        "else 2 or 1.5 x the motors' top speed, whichever is more)",
+        help="the drives' vel_limit until a Set_Limits, motor rev/s (default: the robot "
+        "file's, else 2 or 1.5 x the motors' top speed, whichever is more)",
     )
-    p.add_argument("--vel-ramp-rate", type=float, default=10.0, help="VEL_RAMP rate, rev/s² (10)")
-    p.add_argument("--tick", type=float, default=0.001, help="control tick, s (0.001)")
-    p.add_argument("--heartbeat-period", type=float, default=0.1, help="s (0.1; 0 disables)")
-    p.add_argument("--encoder-period", type=float, default=0.01, help="s (0.01; 0 disables)")
-    g = p.add_argument_group("imperfections (off by default)")
-    g.add_argument(
-        "--radius-scale",
-        type=float,
-        nargs=2,
-        metavar=("RIGHT", "LEFT"),
-        default=(1.0, 1.0),
-        help="true wheel radius / nominal, per wheel (1 1)",
-    )
-    g.add_argument("--encoder-noise", type=float, default=0.0, help="position noise std, counts")
-    g.add_argument("--drop", type=float, default=0.0, help="probability a frame is lost")
-    g.add_argument("--delay", type=float, default=0.0, help="latency added to every frame, s")
-    g.add_argument(
-        "--seed", type=nonnegative_int, default=None, help="random seed for noise and drop"
-    )
+    add_fields(p, EmulatorConfig, groups=GROUPS)
+    add_fields(p, _axis_config(), groups=GROUPS)
     p.add_argument("--duration", type=float, default=None, help="stop after this many s")
     p.add_argument(
         "--log", type=output_file, default=None, help="ground-truth log (.csv or .jsonl)"
@@ -82,28 +72,18 @@ def run(args: argparse.Namespace) -> int:
     from ddmr.can.realtime import GcPause
     from ddmr.can.trace import TracedBus
     from ddmr.commands.can_options import load_robot, use_realtime
-    from firmware_sim.emulator import LOG_COLUMNS, Emulator
+    from ddmr.commands.flags import field_values
+    from firmware_sim.emulator import LOG_COLUMNS, Emulator, EmulatorConfig
     from firmware_sim.plant import GroundTruth
     from firmware_sim.robot import emulator_config
 
     rf = load_robot(args)
     given = {k: getattr(args, k) for k in ("cpr", "vel_limit") if getattr(args, k) is not None}
-    cfg = emulator_config(
-        rf,
-        start=args.start,
-        dynamics=args.drive_dynamics,
-        **given,
-        watchdog_timeout=args.watchdog_timeout,
-        vel_ramp_rate=args.vel_ramp_rate,
-        encoder_noise=args.encoder_noise,
-        tick=args.tick,
-        heartbeat_period=args.heartbeat_period,
-        encoder_period=args.encoder_period,
-        radius_scale=tuple(args.radius_scale),
-        drop=args.drop,
-        delay=args.delay,
-        seed=args.seed,
-    )
+    fields = {
+        **field_values(args, EmulatorConfig, skip=("start",)),
+        **field_values(args, _axis_config()),
+    }
+    cfg = emulator_config(rf, start=args.start, dynamics=args.drive_dynamics, **given, **fields)
     GroundTruth(cfg.robot, cfg.start, cfg.radius_scale)  # its checks, before any bus is open
     if args.duration is not None and not args.duration > 0:
         raise ValueError(f"duration must be > 0 s, got {args.duration!r}")

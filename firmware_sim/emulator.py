@@ -41,6 +41,11 @@ __all__ = ["DEFAULT_START", "LOG_COLUMNS", "Emulator", "EmulatorConfig"]
 #: default start too (Klančar's figure-eight start).
 DEFAULT_START = START
 
+#: The metadata of a field that is no option of ``ddmr emulate``.
+_NO_FLAG = {"flag": None}
+#: The option group of the imperfections (off by default).
+_FAULTS = "imperfections"
+
 #: Ground-truth log columns: monotonic time, true pose, wheel speeds (rad/s),
 #: true wheel positions (rev), axis states and error bits.
 LOG_COLUMNS = (
@@ -63,26 +68,55 @@ LOG_COLUMNS = (
 class EmulatorConfig:
     """Settings of the emulated drives and robot."""
 
-    left_node: int = 0
-    right_node: int = 1
-    #: the emulated driver's name (:data:`firmware_sim.drivers.EMULATED`)
-    driver: str = "odrive"
+    #: Not options of ``ddmr emulate`` (metadata ``flag: None``): these come
+    #: from the robot file, or are objects (:mod:`ddmr.commands.flags`).
+    left_node: int = field(default=0, metadata=_NO_FLAG)
+    right_node: int = field(default=1, metadata=_NO_FLAG)
+    #: the emulated driver's registry name (``ddmr.can.drivers.DRIVERS``)
+    driver: str = field(default="odrive", metadata=_NO_FLAG)
     #: the axes' settings: the driver's ``config_type`` (None: its defaults)
-    axis: Any = None
-    robot: ddmr.Robot = field(default_factory=ddmr.Robot.turtlebot3_burger)
-    start: tuple[float, float, float] = DEFAULT_START
-    tick: float = 0.001  #: control tick (s)
-    heartbeat_period: float = 0.1  #: s; 0 disables
-    encoder_period: float = 0.01  #: s; 0 disables
-    radius_scale: tuple[float, float] = (1.0, 1.0)  #: true/nominal radius (right, left)
+    axis: Any = field(default=None, metadata=_NO_FLAG)
+    robot: ddmr.Robot = field(default_factory=ddmr.Robot.turtlebot3_burger, metadata=_NO_FLAG)
+    start: tuple[float, float, float] = field(
+        default=DEFAULT_START,
+        metadata={"help": "the robot's true start pose, m, m, rad", "metavar": ("X", "Y", "THETA")},
+    )
+    tick: float = field(default=0.001, metadata={"help": "the emulator's time step, s"})
+    heartbeat_period: float = field(default=0.1, metadata={"help": "s; 0 disables"})
+    encoder_period: float = field(default=0.01, metadata={"help": "s; 0 disables"})
+    radius_scale: tuple[float, float] = field(
+        default=(1.0, 1.0),
+        metadata={
+            "help": "true wheel radius / nominal, per wheel",
+            "metavar": ("RIGHT", "LEFT"),
+            "group": _FAULTS,
+        },
+    )
     #: Motor turns per wheel turn: the axes report and take motor turns.
-    gear_ratio: float = 1.0
+    gear_ratio: float = field(default=1.0, metadata=_NO_FLAG)
     #: (right, left): +1, or −1 for a motor mounted mirrored, whose positive
     #: turns drive its wheel backwards.
-    directions: tuple[int, int] = (1, 1)
-    drop: float = 0.0  #: probability that a frame (either direction) is lost
-    delay: float = 0.0  #: s added to every frame (either direction)
-    seed: int | None = None  #: for noise and drop
+    directions: tuple[int, int] = field(default=(1, 1), metadata=_NO_FLAG)
+    drop: float = field(
+        default=0.0,
+        metadata={
+            "help": "probability that a frame (either way) is lost",
+            "group": "imperfections",
+        },
+    )
+    delay: float = field(
+        default=0.0,
+        metadata={"help": "latency added to every frame (either way), s", "group": _FAULTS},
+    )
+    seed: int | None = field(
+        default=None,
+        metadata={
+            "help": "random seed for noise and drop",
+            "default_help": "a fresh one",
+            "group": _FAULTS,
+            "min": 0,
+        },
+    )
 
     def __post_init__(self) -> None:
         drv = get_emulated(self.driver)

@@ -19,7 +19,7 @@ testable without a clock.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import can
 import numpy as np
@@ -79,24 +79,38 @@ def _check(name: str, value: float, allowed: str, ok: bool) -> float:
     return value
 
 
+#: The metadata of a field that is no option of ``ddmr emulate``.
+_NO_FLAG = {"flag": None}
+
+
 @dataclass(frozen=True)
 class AxisConfig:
     """Settings of an emulated axis (an ODrive's config, not set over CAN Simple)."""
 
-    cpr: int = 8192  #: encoder counts per turn
-    vel_limit: float = 2.0  #: rev/s, until Set_Limits changes it
-    current_limit: float = 10.0  #: A, until Set_Limits changes it
-    vel_ramp_rate: float = 10.0  #: rev/s² in VEL_RAMP input mode
-    watchdog_timeout: float = 0.2  #: s; 0 disables the watchdog
-    encoder_noise: float = 0.0  #: std of Gaussian noise on the position, in counts
-    bus_voltage: float = 24.0  #: V, reported by Get_Bus_Voltage_Current
-    idle_current: float = 0.05  #: A drawn from the DC bus while armed (no load)
-    fet_temperature: float = 35.0  #: °C, reported by Get_Temperature
-    motor_temperature: float = 30.0  #: °C, reported by Get_Temperature
-    serial_number: int = 0x3938_3736_3500  #: + node id, reported by Address
+    #: ``ddmr emulate`` options (:mod:`ddmr.commands.flags`): the three
+    #: whose metadata has a help; cpr and vel_limit come from the robot file.
+    cpr: int = field(default=8192, metadata=_NO_FLAG)  #: encoder counts per turn
+    vel_limit: float = field(default=2.0, metadata=_NO_FLAG)  #: rev/s, until Set_Limits
+    current_limit: float = field(default=10.0, metadata=_NO_FLAG)  #: A, until Set_Limits
+    vel_ramp_rate: float = field(default=10.0, metadata={"help": "rev/s² in VEL_RAMP input mode"})
+    watchdog_timeout: float = field(
+        default=0.2,
+        metadata={"help": "s without a frame before an armed axis disarms; 0 disables"},
+    )
+    encoder_noise: float = field(
+        default=0.0,
+        metadata={"help": "std of the position's noise, counts", "group": "imperfections"},
+    )
+    bus_voltage: float = field(default=24.0, metadata=_NO_FLAG)  #: V (Get_Bus_Voltage_Current)
+    #: A drawn from the DC bus while armed (no load)
+    idle_current: float = field(default=0.05, metadata=_NO_FLAG)
+    fet_temperature: float = field(default=35.0, metadata=_NO_FLAG)  #: °C (Get_Temperature)
+    motor_temperature: float = field(default=30.0, metadata=_NO_FLAG)  #: °C (Get_Temperature)
+    #: + node id, reported by Address
+    serial_number: int = field(default=0x3938_3736_3500, metadata=_NO_FLAG)
     #: The velocity loop and the inertia it moves (:mod:`firmware_sim.drive`);
     #: None: the shaft turns at the setpoint at once (no drive dynamics).
-    drive: DriveConfig | None = None
+    drive: DriveConfig | None = field(default=None, metadata=_NO_FLAG)
 
     def __post_init__(self) -> None:
         _check("cpr", self.cpr, "an integer >= 1", isinstance(self.cpr, int) and self.cpr >= 1)

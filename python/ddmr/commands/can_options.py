@@ -24,7 +24,6 @@ __all__ = [
     "add_dynamics_option",
     "add_realtime_option",
     "add_robot_options",
-    "add_start_option",
     "load_robot",
     "use_realtime",
 ]
@@ -84,20 +83,6 @@ def add_bus_options(p: argparse.ArgumentParser) -> None:
         type=output_file,
         metavar="FILE",
         help="write every frame sent and received to FILE: .log (candump), .asc, .blf or .trc",
-    )
-
-
-def add_start_option(p: argparse.ArgumentParser, what: str) -> None:
-    """``--start X Y THETA`` (``ddmr emulate``; ``ddmr run``'s comes from ``RunConfig``)."""
-    from ddmr.can.bus import START
-
-    p.add_argument(
-        "--start",
-        type=float,
-        nargs=3,
-        metavar=("X", "Y", "THETA"),
-        default=START,
-        help=f"{what} (m, m, rad; default: %(default)s)",
     )
 
 

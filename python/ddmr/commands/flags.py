@@ -13,6 +13,7 @@ field's ``metadata`` may hold:
 - ``choices``: the allowed strings, or a callable returning them (a registry
   read when the parser is built);
 - ``metavar``, ``type``: as argparse's, when the field's type does not say;
+- ``min``: for an integer, the least allowed (an argparse error below it);
 - ``default_help``: how the help names a ``None`` default (``"a quarter of
   vel_limit"``);
 - ``group``: the argument group's key (its title is the command's to give).
@@ -138,6 +139,10 @@ def _option(f: dataclasses.Field[Any], hint: Any, default: Any) -> tuple[list[st
     elif choices is not None:
         kw["choices"] = tuple(choices)
         kw["type"] = meta.get("type", str)
+    elif inner is int and "min" in meta:
+        low = meta["min"]
+        kw["type"] = lambda text: _integer(text, low)
+        kw.setdefault("metavar", f.name.upper())
     elif inner in (int, float, str):
         kw["type"] = meta.get("type", inner)
     elif "type" in meta:
@@ -171,6 +176,15 @@ def option_fields(cls: type, skip: Iterable[str] = ()) -> list[str]:
         for f in dataclasses.fields(cls)
         if f.init and f.name not in skipped and f.metadata.get("flag", "") is not None
     ]
+
+
+def _group(parser: argparse.ArgumentParser, title: str) -> argparse._ArgumentGroup:
+    """The parser's argument group of that title (one per title, whichever
+    dataclass's fields go in it)."""
+    for g in parser._action_groups:
+        if g.title == title:
+            return g
+    return parser.add_argument_group(title)
 
 
 def add_fields(
@@ -211,7 +225,7 @@ def add_fields(
         where: Any = group or parser
         key = f.metadata.get("group")
         if key is not None and groups and key in groups:
-            where = made.get(key) or made.setdefault(key, parser.add_argument_group(groups[key]))
+            where = made.get(key) or made.setdefault(key, _group(parser, groups[key]))
         where.add_argument(*names, **kw)
         added.append(f.name)
     return added
