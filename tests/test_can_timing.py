@@ -73,7 +73,7 @@ def test_jitter_and_lateness_statistics() -> None:
     assert "5 ticks at 100 Hz" in s.describe()
 
 
-@pytest.mark.parametrize("period", [0.0, -0.01, math.inf, math.nan])
-def test_bad_period(period: float) -> None:
-    with pytest.raises(ValueError, match="period must be finite and > 0"):
-        FixedRateLoop(period)
+@pytest.mark.parametrize("dt", [0.0, -0.01, math.inf, math.nan])
+def test_bad_dt(dt: float) -> None:
+    with pytest.raises(ValueError, match="dt must be finite and > 0"):
+        FixedRateLoop(dt)

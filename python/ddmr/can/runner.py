@@ -419,7 +419,7 @@ class RunConfig:
         vl = self.bus_vel_limit()
         tol = self.follow_tolerance if self.follow_tolerance is not None else 0.25 * vl
         return SupervisorLimits(
-            period=1.0 / self.rate,
+            dt=1.0 / self.rate,
             vel_limit=vl,
             stale_ticks=self.stale_ticks,
             follow_tolerance=tol,
@@ -525,7 +525,7 @@ def run(
     right = ab.axis(cfg.right_node, "right", g_right)
     axes = (right, left)
     loop = FixedRateLoop(1.0 / cfg.rate, ab.clock)
-    dt = loop.period
+    dt = loop.dt
     odo = Odometry(cfg.robot, cfg.start)
     sup: Supervisor | None = None
     sum_e2 = 0.0

@@ -82,7 +82,7 @@ class Trip:
 class SupervisorLimits:
     """The checks' limits (see :class:`ddmr.can.runner.RunConfig` for defaults)."""
 
-    period: float  #: loop period (s)
+    dt: float  #: the control period (s)
     vel_limit: float  #: the drives' vel_limit (rev/s)
     stale_ticks: int
     follow_tolerance: float  #: rev/s
@@ -302,7 +302,7 @@ class Supervisor:
         self.heartbeat = HeartbeatCheck(lim.heartbeat_timeout)
         self.stale = StaleCheck(axes, lim.stale_ticks)
         self.plausible = PlausibilityCheck(
-            axes, lim.vel_limit, lim.jump_margin, lim.stale_ticks * lim.period
+            axes, lim.vel_limit, lim.jump_margin, lim.stale_ticks * lim.dt
         )
         self.follow = FollowCheck(axes, lim.vel_limit, lim.follow_tolerance, lim.follow_ticks)
         self.send = SendCheck(lim.send_error_limit, lim.send_error_ticks, send_errors)

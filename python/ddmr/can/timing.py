@@ -1,6 +1,6 @@
 """A fixed-rate loop on absolute deadlines, with its timing statistics.
 
-Deadline k is ``t0 + k·period`` from a monotonic clock: a product, not a
+Deadline k is ``t0 + k·dt`` from a monotonic clock: a product, not a
 running sum, so the loop cannot drift however long it runs, and a late tick
 does not push the later ones back. A tick whose work ends after the next
 deadline is an overrun; the next tick then starts at once, and if the loop
@@ -119,7 +119,7 @@ class Series:
 class TimingStats:
     """How well a loop kept its deadlines. Times in seconds."""
 
-    period: float  #: nominal period
+    dt: float  #: the nominal period, the control period (s)
     ticks: int  #: ticks run
     overruns: int  #: ticks whose work ended after the next deadline
     skipped: int  #: deadlines skipped after falling a whole period behind
@@ -135,7 +135,7 @@ class TimingStats:
     def describe(self) -> str:
         us = 1e6
         return (
-            f"{self.ticks} ticks at {1 / self.period:g} Hz, overruns {self.overruns}, "
+            f"{self.ticks} ticks at {1 / self.dt:g} Hz, overruns {self.overruns}, "
             f"skipped {self.skipped}; period jitter p50 {self.jitter_p50 * us:.0f} µs, "
             f"p99 {self.jitter_p99 * us:.0f} µs, max {self.jitter_max * us:.0f} µs; "
             f"lateness p50 {self.lateness_p50 * us:.0f} µs, p99 {self.lateness_p99 * us:.0f} µs, "
@@ -144,14 +144,14 @@ class TimingStats:
 
 
 class FixedRateLoop:
-    """Deadlines ``t0 + k·period``; the caller waits for :attr:`deadline` itself
+    """Deadlines ``t0 + k·dt``; the caller waits for :attr:`deadline` itself
     (so it can receive frames meanwhile), then calls :meth:`begin` and :meth:`end`
     around each tick's work."""
 
-    def __init__(self, period: float, clock: Callable[[], float] = time.monotonic):
-        if not (math.isfinite(period) and period > 0):
-            raise ValueError(f"period must be finite and > 0, got {period!r}")
-        self.period = float(period)
+    def __init__(self, dt: float, clock: Callable[[], float] = time.monotonic):
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be finite and > 0 s, got {dt!r}")
+        self.dt = float(dt)
         self.clock = clock
         self.t0 = math.nan
         self.k = 0
@@ -170,12 +170,12 @@ class FixedRateLoop:
     @property
     def deadline(self) -> float:
         """The deadline of tick :attr:`k`."""
-        return self.t0 + self.k * self.period
+        return self.t0 + self.k * self.dt
 
     @property
     def t(self) -> float:
-        """Loop time of tick :attr:`k`, ``k·period`` (the controller's clock)."""
-        return self.k * self.period
+        """Loop time of tick :attr:`k`, ``k·dt`` (the controller's clock)."""
+        return self.k * self.dt
 
     def begin(self, now: float) -> None:
         """Records the start of tick :attr:`k` at ``now``."""
@@ -183,7 +183,7 @@ class FixedRateLoop:
         if math.isnan(self._last_begin):
             self._first_begin = now
         else:
-            self._jitter.add(abs(now - self._last_begin - self.period))
+            self._jitter.add(abs(now - self._last_begin - self.dt))
         self._last_begin = now
 
     @property
@@ -205,9 +205,9 @@ class FixedRateLoop:
         """Counts an overrun (and skipped deadlines) for the tick ending at
         ``now``; the next tick to run."""
         nxt = self.k + 1
-        if now > self.t0 + nxt * self.period:
+        if now > self.t0 + nxt * self.dt:
             self.overruns += 1
-            behind = math.floor((now - self.t0) / self.period)
+            behind = math.floor((now - self.t0) / self.dt)
             if behind > nxt:
                 self.skipped += behind - nxt
                 nxt = behind
@@ -222,7 +222,7 @@ class FixedRateLoop:
             return series.max if series.count else math.nan
 
         return TimingStats(
-            period=self.period,
+            dt=self.dt,
             ticks=lat.count,
             overruns=self.overruns,
             skipped=self.skipped,
