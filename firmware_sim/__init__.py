@@ -1,6 +1,7 @@
 """firmware_sim: an emulator of two motor drivers and the robot they move.
 
-Its drives' axis models sit behind a registry (:mod:`firmware_sim.drivers`);
+Its drives' axis models are found through ddmr's one driver registry
+(``ddmr.can.drivers.DRIVERS``, :func:`firmware_sim.drivers.get_emulated`);
 the one it has speaks ODrive's CAN Simple protocol on a python-can bus (SocketCAN
 ``vcan0`` or ``can0``, or python-can's in-process ``virtual`` bus), so the
 controller (``ddmr run``) can be driven exactly as it would drive two real
@@ -20,7 +21,6 @@ from typing import Any
 _EXPORTS = {
     "AxisConfig": "firmware_sim.drivers.odrive.axis",
     "AxisSim": "firmware_sim.drivers.odrive.axis",
-    "EMULATED": "firmware_sim.drivers",
     "get_emulated": "firmware_sim.drivers",
     "DEFAULT_START": "firmware_sim.emulator",
     "LOG_COLUMNS": "firmware_sim.emulator",

@@ -36,7 +36,7 @@ COMMANDS = [
     (["sweep", "--paper"], {0}, ""),
     (["sweep", "--plots", "img"], {2}, "--plots needs matplotlib, which is not installed: "),
     (["sweep", "--paper", "--plots", "img", "--markdown", "paper.md"], {2}, INSTALL),
-    (["sweep", "--monte-carlo", "20", "--duration", "1"], {0}, ""),
+    (["sweep", "--monte-carlo", "20", "--duration", "1", "--radius-error", "0.01"], {0}, ""),
     (["sweep", "--monte-carlo", "5", "--cluster", "local"], {2}, "pip install 'ddmr[cluster]'"),
     (
         ["sweep", "--monte-carlo", "5", "--scheduler", "tcp://127.0.0.1:8786"],
