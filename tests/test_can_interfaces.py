@@ -97,7 +97,10 @@ def test_two_processes_on_one_host_meet_on_udp_multicast(tmp_path: Path) -> None
         text=True,
     )
     try:
-        r = ddmr("run", *bus, "--duration", "1", "--quiet", cwd=tmp_path)
+        # Two processes on a loaded test machine: generous supervision, since
+        # this checks that they meet, not how promptly the host schedules them.
+        slack = ["--stale-ticks", "100", "--heartbeat-timeout", "2"]
+        r = ddmr("run", *bus, "--duration", "1", "--quiet", *slack, cwd=tmp_path)
     finally:
         emu.terminate()
         _, emu_err = emu.communicate(timeout=30)
