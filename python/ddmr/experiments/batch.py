@@ -76,6 +76,10 @@ def _specs(runs: Sequence[Run], start: int) -> list[_core.RunSpec]:
     return out
 
 
+#: Updates of run_batch's progress bar, at least (when there are as many runs).
+BAR_STEPS = 50
+
+
 def run_batch(
     runs: Sequence[Run],
     duration: float,
@@ -108,7 +112,11 @@ def run_batch(
     if progress and extras.installed("tqdm"):
         from tqdm import tqdm
 
-        bar = tqdm(total=len(runs), unit="run", leave=False)
+        # A bar that moves: at least BAR_STEPS updates, however few the runs
+        # (each chunk costs one call's dispatch, some µs); it stays when
+        # done, saying how many runs took how long.
+        chunk = min(chunk, max(1, -(-len(runs) // BAR_STEPS)))
+        bar = tqdm(total=len(runs), unit="run")
     parts = []
     for start in range(0, len(runs), chunk):
         part = _specs(runs[start : start + chunk], start)
