@@ -372,7 +372,7 @@ def test_an_optional_import_failing_late_still_names_the_extra(monkeypatch, caps
     def plots(_args):
         from ddmr.experiments import plots
 
-        return plots.paths({}, "never.png")
+        return plots.paths({}, "never.png", "never")
 
     with pytest.raises(SystemExit) as exc:
         cli.run_command(parser, plots, parser.parse_args([]))

@@ -7,7 +7,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ddmr import simulate
+from ddmr import simulate, trajectories
 from ddmr._core import Trajectory
 from ddmr.commands.flags import add_timing
 from ddmr.commands.reports import (
@@ -60,29 +60,26 @@ def _compare_plots(
 
     figs = []
     for ref_name, ref in (cmp.references() if refs is None else refs).items():
-        q0 = cmp.offset_start(ref, cmp.OFFSETS[0])
+        off = cmp.OFFSETS[0]
+        q0 = cmp.offset_start(ref, off)
         runs = {
             name: simulate(ref, law, robot=who.robot, q0=q0, duration=args.duration, dt=args.dt)
             for name, law in cmp.laws(ref).items()
         }
-        figs.append(
-            (
-                f"{ref_name}, {who.label} limits: paths",
-                plots.paths(runs, args.plots / f"compare-{ref_name}-paths.png"),
-            )
+        # What every figure shows: the reference, the robot and its limit, the start.
+        what = (
+            f"{trajectories.describe(ref)}\n{who.label} limits, start offset "
+            f"(along, left, heading) = ({off[0]:g} m, {off[1]:g} m, {off[2]:g} rad), "
+            f"{len(runs)} laws, {args.duration:g} s"
         )
+        caption = f"{ref_name}, {who.label} limits"
+        out = args.plots / f"compare-{ref_name}"
+        figs.append((f"{caption}: paths", plots.paths(runs, f"{out}-paths.png", what)))
+        figs.append((f"{caption}: errors", plots.errors(runs, f"{out}-errors.png", what)))
         figs.append(
             (
-                f"{ref_name}, {who.label} limits: errors",
-                plots.errors(runs, args.plots / f"compare-{ref_name}-errors.png"),
-            )
-        )
-        figs.append(
-            (
-                f"{ref_name}, {who.label} limits: wheel speeds",
-                plots.wheels(
-                    runs, args.plots / f"compare-{ref_name}-wheels.png", who.robot.max_wheel_speed
-                ),
+                f"{caption}: wheel speeds",
+                plots.wheels(runs, f"{out}-wheels.png", who.robot.max_wheel_speed, what),
             )
         )
     return figs

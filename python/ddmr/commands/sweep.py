@@ -105,12 +105,19 @@ def _paper_plots(args: argparse.Namespace) -> list[tuple[str, Path]]:
         k: simulate(ref, g, robot=robot, q0=paper.START, duration=args.duration, dt=args.dt)
         for k, g in variants.items()
     }
+    what = (
+        f"the paper's arc (v_r = {paper.V_R:g} m/s, ω_r = {paper.W_R:g} rad/s) from the "
+        f"origin, the robot starting at ({paper.START[0]:g} m, {paper.START[1]:g} m, "
+        f"{paper.START[2]:g} rad)\n"
+        f"r = 0.033 m, b = 0.08 m, no wheel limit, {args.duration:g} s; "
+        "the paper's gains beside eq. (17)'s and the scheduled ones (ζ = 0.6)"
+    )
     figs = [
-        ("x–y paths, ζ = 0.6, ω_n = 2", plots.paths(runs, out / "paper-paths.png")),
-        ("Tracking errors, ζ = 0.6, ω_n = 2", plots.errors(runs, out / "paper-errors.png")),
+        ("x–y paths, ζ = 0.6, ω_n = 2", plots.paths(runs, out / "paper-paths.png", what)),
+        ("Tracking errors, ζ = 0.6, ω_n = 2", plots.errors(runs, out / "paper-errors.png", what)),
         (
             "Wheel speeds (r = 0.033 m, b = 0.08 m)",
-            plots.wheels(runs, out / "paper-wheels.png", None),
+            plots.wheels(runs, out / "paper-wheels.png", None, what),
         ),
     ]
     sets = [(f"eq. (17), ζ = {r.zeta}", desired_poles(r.zeta, 2.0)) for r in paper.TABLE1[::2]]
@@ -120,7 +127,11 @@ def _paper_plots(args: argparse.Namespace) -> list[tuple[str, Path]]:
             closed_loop_poles(Gains.explicit(*row.k), paper.V_R, paper.W_R),
         )
     )
-    figs.append(("Closed-loop poles, ω_n = 2", plots.poles(sets, out / "paper-poles.png")))
+    title = (
+        f"closed-loop poles of the error model at (v_r, ω_r) = ({paper.V_R:g} m/s, "
+        f"{paper.W_R:g} rad/s), ω_n = 2 rad/s"
+    )
+    figs.append(("Closed-loop poles, ω_n = 2", plots.poles(sets, out / "paper-poles.png", title)))
     return figs
 
 
