@@ -60,7 +60,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--log", type=output_file, default=None, help="ground-truth log (.csv or .jsonl)"
     )
-    p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
+    p.add_argument(
+        "--log-format",
+        choices=("csv", "jsonl"),
+        default=None,
+        help="the log's format (default: from the --log file's name)",
+    )
     add_realtime_option(p)
 
 

@@ -134,7 +134,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         description=(__doc__ or "").replace("``", ""),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--dtype", choices=("float64", "float32", "both"), default="both")
+    p.add_argument(
+        "--dtype",
+        choices=("float64", "float32", "both"),
+        default="both",
+        help="the scalar the core and the reference compute in (default: %(default)s)",
+    )
     add_timing(p, None, "600 = 60 000 steps; 60 with --math platform")
     p.add_argument(
         "--math",

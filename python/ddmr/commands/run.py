@@ -265,7 +265,12 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         + "; default: the robot file's)",
     )
     p.add_argument("--log", type=output_file, default=None, help="per-step log (.csv or .jsonl)")
-    p.add_argument("--log-format", choices=("csv", "jsonl"), default=None)
+    p.add_argument(
+        "--log-format",
+        choices=("csv", "jsonl"),
+        default=None,
+        help="the log's format (default: from the --log file's name)",
+    )
     p.add_argument(
         "--overwrite", action="store_true", help="replace an existing --log or --trace file"
     )
