@@ -1,13 +1,15 @@
-//! What a law, a gain form or a trajectory is made of, as data: its kind
-//! and its parameters (name, value, allowed range).
+//! What a law, a gain form or a trajectory is made of, as data: its kind,
+//! the static description of the kind's parameters (name, shape, allowed
+//! range, default) and a value's parameters.
 //!
-//! Why: the binding's `kind`/`params`, the Python registries, the parity
-//! matrix and the firmware's generated matrix all need to walk every
-//! variant. Without a descriptor each of them repeats a `match` (or a list
-//! of names) that falls silently behind when a variant is added; with one,
-//! the compiler points at the two places a new variant must fill in
-//! ([`Describe::params`] and [`Describe::from_params`]) and everything else
-//! follows from the data.
+//! Why: the binding's generic constructors and `kind`/`params`, the Python
+//! tables (CLI names, defaults, the reference's validation, test
+//! strategies), the parity matrix and the firmware's generated matrix all
+//! need to walk every variant. Without a descriptor each of them repeats a
+//! `match` (or a list of names and ranges) that falls silently behind when
+//! a variant is added; with one, the compiler points at the three places a
+//! new variant must fill in ([`Describe::spec`], [`Describe::params`] and
+//! [`Describe::from_params`]) and everything else follows from the data.
 //!
 //! Allocation-free: the parameters come in a fixed-capacity [`Params`]
 //! that borrows the value it describes, so a firmware can walk them too.
@@ -66,6 +68,126 @@ impl Allowed {
     }
 }
 
+/// The shape of a parameter's value: which [`Value`] variant it takes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Shape {
+    /// [`Value::Scalar`].
+    Scalar,
+    /// [`Value::Pair`].
+    Pair,
+    /// [`Value::Triple`].
+    Triple,
+    /// [`Value::Flag`].
+    Flag,
+    /// [`Value::Matrix`].
+    Matrix,
+    /// [`Value::Gains`].
+    Gains,
+    /// [`Value::GainTable`].
+    GainTable,
+}
+
+impl Shape {
+    /// The shape's stable name, as the binding's description spells it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Shape::Scalar => "scalar",
+            Shape::Pair => "pair",
+            Shape::Triple => "triple",
+            Shape::Flag => "flag",
+            Shape::Matrix => "matrix",
+            Shape::Gains => "gains",
+            Shape::GainTable => "gain_table",
+        }
+    }
+}
+
+impl Allowed {
+    /// The range's stable name (`"positive"`), for code that checks or
+    /// draws values by range rather than printing it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Allowed::Finite => "finite",
+            Allowed::Positive => "positive",
+            Allowed::Damping => "damping",
+            Allowed::Flag => "flag",
+            Allowed::Gains => "gains",
+            Allowed::GainTable => "gain_table",
+        }
+    }
+}
+
+/// A parameter's default, in `f64` as a Python caller or a file gives it
+/// (rounded to the run's type, and validated there, like any value).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum DefaultValue {
+    /// One number.
+    Scalar(f64),
+    /// A pair.
+    Pair([f64; 2]),
+    /// A triple.
+    Triple([f64; 3]),
+    /// A yes/no choice.
+    Flag(bool),
+}
+
+impl DefaultValue {
+    /// The default as a [`Value`] of type `T` (each number rounded once).
+    pub fn value<T: Real>(self) -> Value<'static, T> {
+        let c = T::of_f64;
+        match self {
+            DefaultValue::Scalar(x) => Value::Scalar(c(x)),
+            DefaultValue::Pair([x, y]) => Value::Pair([c(x), c(y)]),
+            DefaultValue::Triple([x, y, z]) => Value::Triple([c(x), c(y), c(z)]),
+            DefaultValue::Flag(b) => Value::Flag(b),
+        }
+    }
+
+    /// The shape the default has.
+    pub const fn shape(self) -> Shape {
+        match self {
+            DefaultValue::Scalar(_) => Shape::Scalar,
+            DefaultValue::Pair(_) => Shape::Pair,
+            DefaultValue::Triple(_) => Shape::Triple,
+            DefaultValue::Flag(_) => Shape::Flag,
+        }
+    }
+}
+
+/// The static description of one parameter of a kind: what a caller may
+/// pass, known from the kind alone (no value needed).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamSpec {
+    /// The constructor's argument name.
+    pub name: &'static str,
+    /// The shape of its value.
+    pub shape: Shape,
+    /// Where the value must lie (what the kind's constructor enforces).
+    pub allowed: Allowed,
+    /// The value a caller who omits it gets, if the kind has one.
+    pub default: Option<DefaultValue>,
+}
+
+impl ParamSpec {
+    /// A parameter without a default.
+    pub const fn new(name: &'static str, shape: Shape, allowed: Allowed) -> Self {
+        ParamSpec {
+            name,
+            shape,
+            allowed,
+            default: None,
+        }
+    }
+
+    /// The same parameter with a default.
+    pub const fn or(self, default: DefaultValue) -> Self {
+        ParamSpec {
+            default: Some(default),
+            ..self
+        }
+    }
+}
+
 /// A parameter's value, in the shape the constructor takes it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Value<'a, T> {
@@ -83,6 +205,21 @@ pub enum Value<'a, T> {
     Gains(&'a Gains<T>),
     /// An LTV gain table.
     GainTable(&'a GainTable<T>),
+}
+
+impl<T> Value<'_, T> {
+    /// The value's shape.
+    pub const fn shape(&self) -> Shape {
+        match self {
+            Value::Scalar(_) => Shape::Scalar,
+            Value::Pair(_) => Shape::Pair,
+            Value::Triple(_) => Shape::Triple,
+            Value::Flag(_) => Shape::Flag,
+            Value::Matrix(_) => Shape::Matrix,
+            Value::Gains(_) => Shape::Gains,
+            Value::GainTable(_) => Shape::GainTable,
+        }
+    }
 }
 
 /// One parameter: its name (as the Python constructor spells it), its value
@@ -105,16 +242,23 @@ pub struct Params<'a, T> {
 }
 
 impl<'a, T: Copy> Params<'a, T> {
-    /// The parameters `items`, in order; at most [`MAX_PARAMS`] (a longer
-    /// list is a programming error caught by the core's tests).
-    pub fn of<const N: usize>(items: [Param<'a, T>; N]) -> Self {
+    /// The values of the parameters `spec` describes, in its order: each
+    /// value takes its name and range from the spec, so they are stated
+    /// once. At most [`MAX_PARAMS`]; a list whose length or shapes differ
+    /// from the spec's is a programming error caught by the core's tests.
+    pub fn of<const N: usize>(spec: &'static [ParamSpec], values: [Value<'a, T>; N]) -> Self {
         const { assert!(N <= MAX_PARAMS) };
+        debug_assert_eq!(spec.len(), N, "a value for each described parameter");
         let mut out = Params {
             items: [None; MAX_PARAMS],
             len: N,
         };
-        for (slot, p) in out.items.iter_mut().zip(items) {
-            *slot = Some(p);
+        for ((slot, v), s) in out.items.iter_mut().zip(values).zip(spec) {
+            *slot = Some(Param {
+                name: s.name,
+                value: v,
+                allowed: s.allowed,
+            });
         }
         out
     }
@@ -145,6 +289,10 @@ pub trait Describe<T: Real>: Sized {
     /// The family's kinds.
     type Kind: KindName;
 
+    /// The parameters every value of `kind` has, in the constructor's
+    /// argument order, with their shapes, ranges and defaults.
+    fn spec(kind: Self::Kind) -> &'static [ParamSpec];
+
     /// This value's kind.
     fn kind(&self) -> Self::Kind;
 
@@ -162,90 +310,90 @@ pub trait Describe<T: Real>: Sized {
 /// kind expects, or an error naming the parameter.
 pub(crate) struct Args<'s, 'a, T> {
     values: &'s [Option<Value<'a, T>>],
+    spec: &'static [ParamSpec],
 }
 
 impl<'s, 'a, T: Real> Args<'s, 'a, T> {
-    /// The values of a kind that takes `n` parameters; more or fewer is an
-    /// error (a list built for another kind).
-    pub(crate) fn new(values: &'s [Option<Value<'a, T>>], n: usize) -> Result<Self, Error> {
+    /// The values of a kind described by `spec`; more or fewer is an error
+    /// (a list built for another kind).
+    pub(crate) fn new(
+        values: &'s [Option<Value<'a, T>>],
+        spec: &'static [ParamSpec],
+    ) -> Result<Self, Error> {
         let given = values.iter().flatten().count();
-        if given != n {
+        if given != spec.len() {
             return Err(Error::invalid(
                 "params",
                 "as many as the kind's descriptor lists",
                 given as f64,
             ));
         }
-        Ok(Args { values })
+        Ok(Args { values, spec })
     }
 
     fn get(&self, i: usize) -> Option<Value<'a, T>> {
         self.values.get(i).copied().flatten()
     }
 
+    fn name(&self, i: usize) -> &'static str {
+        self.spec.get(i).map_or("params", |s| s.name)
+    }
+
     fn shape(name: &'static str, what: &'static str) -> Error {
         Error::invalid(name, what, f64::NAN)
     }
 
-    pub(crate) fn scalar(&self, i: usize, name: &'static str) -> Result<T, Error> {
+    pub(crate) fn scalar(&self, i: usize) -> Result<T, Error> {
         match self.get(i) {
             Some(Value::Scalar(x)) => Ok(x),
-            _ => Err(Self::shape(name, "a number")),
+            _ => Err(Self::shape(self.name(i), "a number")),
         }
     }
 
-    pub(crate) fn pair(&self, i: usize, name: &'static str) -> Result<[T; 2], Error> {
+    pub(crate) fn pair(&self, i: usize) -> Result<[T; 2], Error> {
         match self.get(i) {
             Some(Value::Pair(x)) => Ok(x),
-            _ => Err(Self::shape(name, "a pair of numbers")),
+            _ => Err(Self::shape(self.name(i), "a pair of numbers")),
         }
     }
 
-    pub(crate) fn triple(&self, i: usize, name: &'static str) -> Result<[T; 3], Error> {
+    pub(crate) fn triple(&self, i: usize) -> Result<[T; 3], Error> {
         match self.get(i) {
             Some(Value::Triple(x)) => Ok(x),
-            _ => Err(Self::shape(name, "three numbers")),
+            _ => Err(Self::shape(self.name(i), "three numbers")),
         }
     }
 
-    pub(crate) fn flag(&self, i: usize, name: &'static str) -> Result<bool, Error> {
+    pub(crate) fn flag(&self, i: usize) -> Result<bool, Error> {
         match self.get(i) {
             Some(Value::Flag(x)) => Ok(x),
-            _ => Err(Self::shape(name, "true or false")),
+            _ => Err(Self::shape(self.name(i), "true or false")),
         }
     }
 
-    pub(crate) fn matrix(&self, i: usize, name: &'static str) -> Result<Matrix2x3<T>, Error> {
+    pub(crate) fn matrix(&self, i: usize) -> Result<Matrix2x3<T>, Error> {
         match self.get(i) {
             Some(Value::Matrix(x)) => Ok(*x),
-            _ => Err(Self::shape(name, "a 2×3 matrix")),
+            _ => Err(Self::shape(self.name(i), "a 2×3 matrix")),
         }
     }
 
-    pub(crate) fn gains(&self, i: usize, name: &'static str) -> Result<Gains<T>, Error> {
+    pub(crate) fn gains(&self, i: usize) -> Result<Gains<T>, Error> {
         match self.get(i) {
             Some(Value::Gains(x)) => Ok(*x),
-            _ => Err(Self::shape(name, "a gain form")),
+            _ => Err(Self::shape(self.name(i), "a gain form")),
         }
     }
 
-    pub(crate) fn table(&self, i: usize, name: &'static str) -> Result<GainTable<T>, Error> {
+    pub(crate) fn table(&self, i: usize) -> Result<GainTable<T>, Error> {
         match self.get(i) {
             Some(Value::GainTable(x)) => Ok(*x),
-            _ => Err(Self::shape(name, "a gain table")),
+            _ => Err(Self::shape(self.name(i), "a gain table")),
         }
     }
 }
 
-/// Shorthand for a [`Param`].
-pub(crate) const fn param<'a, T>(
-    name: &'static str,
-    value: Value<'a, T>,
-    allowed: Allowed,
-) -> Param<'a, T> {
-    Param {
-        name,
-        value,
-        allowed,
-    }
+/// Shorthand for [`ParamSpec::new`], for the kinds' `spec` tables.
+pub(crate) const fn param(name: &'static str, shape: Shape, allowed: Allowed) -> ParamSpec {
+    ParamSpec::new(name, shape, allowed)
 }

@@ -6,7 +6,9 @@
 //! to (s + 2ζω_n)(s² + 2ζω_n s + ω_n²). It depends on the reference speeds,
 //! so the gains are recomputed at every step.
 
-use crate::descriptor::{param, Allowed, Args, Describe, KindName, Params, Value};
+use crate::descriptor::{
+    param, Allowed, Args, DefaultValue, Describe, KindName, ParamSpec, Params, Shape, Value,
+};
 use crate::error::{positive, Error};
 use crate::math;
 use crate::real::Real;
@@ -181,6 +183,43 @@ impl KindName for GainsKind {
 impl<T: Real> Describe<T> for Gains<T> {
     type Kind = GainsKind;
 
+    /// The defaults are the standard instances of the parity matrix and the
+    /// command line's: the paper's fixed gains, eq. (17) with ζ = 0.6,
+    /// ω_n = 2 rad/s, and Klančar's schedule with ζ = 0.9, g = 85.
+    fn spec(kind: GainsKind) -> &'static [ParamSpec] {
+        use Allowed::{Damping, Positive};
+        use DefaultValue::Scalar as Or;
+        use Shape::Scalar;
+        match kind {
+            GainsKind::Explicit => {
+                const {
+                    &[
+                        param("k1", Scalar, Positive).or(Or(2.4)),
+                        param("k2", Scalar, Positive).or(Or(0.8)),
+                        param("k3", Scalar, Positive).or(Or(2.4)),
+                    ]
+                }
+            }
+            GainsKind::PolePlacement => {
+                const {
+                    &[
+                        param("zeta", Scalar, Damping).or(Or(0.6)),
+                        param("omega_n", Scalar, Positive).or(Or(2.0)),
+                        param("v_min", Scalar, Positive).or(Or(DEFAULT_V_MIN)),
+                    ]
+                }
+            }
+            GainsKind::Scheduled => {
+                const {
+                    &[
+                        param("zeta", Scalar, Damping).or(Or(0.9)),
+                        param("g", Scalar, Positive).or(Or(85.0)),
+                    ]
+                }
+            }
+        }
+    }
+
     fn kind(&self) -> GainsKind {
         match self {
             Gains::Explicit(_) => GainsKind::Explicit,
@@ -190,47 +229,27 @@ impl<T: Real> Describe<T> for Gains<T> {
     }
 
     fn params(&self) -> Params<'_, T> {
-        use Allowed::{Damping, Positive};
         let s = Value::Scalar;
+        let spec = Self::spec(self.kind());
         match *self {
-            Gains::Explicit(k) => Params::of([
-                param("k1", s(k.k1), Positive),
-                param("k2", s(k.k2), Positive),
-                param("k3", s(k.k3), Positive),
-            ]),
+            Gains::Explicit(k) => Params::of(spec, [s(k.k1), s(k.k2), s(k.k3)]),
             Gains::PolePlacement {
                 zeta,
                 omega_n,
                 v_min,
-            } => Params::of([
-                param("zeta", s(zeta), Damping),
-                param("omega_n", s(omega_n), Positive),
-                param("v_min", s(v_min), Positive),
-            ]),
-            Gains::Scheduled { zeta, g } => {
-                Params::of([param("zeta", s(zeta), Damping), param("g", s(g), Positive)])
-            }
+            } => Params::of(spec, [s(zeta), s(omega_n), s(v_min)]),
+            Gains::Scheduled { zeta, g } => Params::of(spec, [s(zeta), s(g)]),
         }
     }
 
     fn from_params(kind: GainsKind, values: &[Option<Value<'_, T>>]) -> Result<Self, Error> {
+        let a = Args::new(values, Self::spec(kind))?;
         match kind {
-            GainsKind::Explicit => {
-                let a = Args::new(values, 3)?;
-                Gains::explicit(a.scalar(0, "k1")?, a.scalar(1, "k2")?, a.scalar(2, "k3")?)
-            }
+            GainsKind::Explicit => Gains::explicit(a.scalar(0)?, a.scalar(1)?, a.scalar(2)?),
             GainsKind::PolePlacement => {
-                let a = Args::new(values, 3)?;
-                Gains::pole_placement_with_guard(
-                    a.scalar(0, "zeta")?,
-                    a.scalar(1, "omega_n")?,
-                    a.scalar(2, "v_min")?,
-                )
+                Gains::pole_placement_with_guard(a.scalar(0)?, a.scalar(1)?, a.scalar(2)?)
             }
-            GainsKind::Scheduled => {
-                let a = Args::new(values, 2)?;
-                Gains::scheduled(a.scalar(0, "zeta")?, a.scalar(1, "g")?)
-            }
+            GainsKind::Scheduled => Gains::scheduled(a.scalar(0)?, a.scalar(1)?),
         }
     }
 }

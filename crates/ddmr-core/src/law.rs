@@ -6,7 +6,9 @@
 //! its RAMSETE form, and the linear law with any 2×3 gain matrix (for gains
 //! from a generic pole placer).
 
-use crate::descriptor::{param, Allowed, Args, Describe, KindName, Params, Value};
+use crate::descriptor::{
+    param, Allowed, Args, DefaultValue, Describe, KindName, ParamSpec, Params, Shape, Value,
+};
 use crate::error::{finite, positive, Error};
 use crate::gains::{GainSet, Gains};
 use crate::ltv::GainTable;
@@ -207,6 +209,36 @@ impl KindName for LawKind {
 impl<T: Real> Describe<T> for Law<T> {
     type Kind = LawKind;
 
+    fn spec(kind: LawKind) -> &'static [ParamSpec] {
+        use Allowed::{Damping, Finite, Positive};
+        use DefaultValue::Scalar as Or;
+        use Shape::Scalar;
+        match kind {
+            LawKind::Linear => const { &[param("gains", Shape::Gains, Allowed::Gains)] },
+            // Kanayama et al.'s values for v_r = 0.3 m/s.
+            LawKind::Kanayama => {
+                const {
+                    &[
+                        param("kx", Scalar, Positive).or(Or(10.0)),
+                        param("ky", Scalar, Positive).or(Or(64.0)),
+                        param("kth", Scalar, Positive).or(Or(16.0)),
+                    ]
+                }
+            }
+            // WPILib's defaults.
+            LawKind::Ramsete => {
+                const {
+                    &[
+                        param("b", Scalar, Positive).or(Or(2.0)),
+                        param("zeta", Scalar, Damping).or(Or(0.7)),
+                    ]
+                }
+            }
+            LawKind::MatrixGain => const { &[param("K", Shape::Matrix, Finite)] },
+            LawKind::Ltv => const { &[param("table", Shape::GainTable, Allowed::GainTable)] },
+        }
+    }
+
     fn kind(&self) -> LawKind {
         match self {
             Law::Linear(_) => LawKind::Linear,
@@ -218,37 +250,25 @@ impl<T: Real> Describe<T> for Law<T> {
     }
 
     fn params(&self) -> Params<'_, T> {
-        use Allowed::{Damping, Positive};
         let s = Value::Scalar;
+        let spec = Self::spec(self.kind());
         match self {
-            Law::Linear(g) => Params::of([param("gains", Value::Gains(g), Allowed::Gains)]),
-            Law::Kanayama { kx, ky, kth } => Params::of([
-                param("kx", s(*kx), Positive),
-                param("ky", s(*ky), Positive),
-                param("kth", s(*kth), Positive),
-            ]),
-            Law::Ramsete { b, zeta } => Params::of([
-                param("b", s(*b), Positive),
-                param("zeta", s(*zeta), Damping),
-            ]),
-            Law::MatrixGain(k) => Params::of([param("K", Value::Matrix(k), Allowed::Finite)]),
-            Law::Ltv(t) => Params::of([param("table", Value::GainTable(t), Allowed::GainTable)]),
+            Law::Linear(g) => Params::of(spec, [Value::Gains(g)]),
+            Law::Kanayama { kx, ky, kth } => Params::of(spec, [s(*kx), s(*ky), s(*kth)]),
+            Law::Ramsete { b, zeta } => Params::of(spec, [s(*b), s(*zeta)]),
+            Law::MatrixGain(k) => Params::of(spec, [Value::Matrix(k)]),
+            Law::Ltv(t) => Params::of(spec, [Value::GainTable(t)]),
         }
     }
 
     fn from_params(kind: LawKind, values: &[Option<Value<'_, T>>]) -> Result<Self, Error> {
+        let a = Args::new(values, Self::spec(kind))?;
         match kind {
-            LawKind::Linear => Ok(Law::Linear(Args::new(values, 1)?.gains(0, "gains")?)),
-            LawKind::Kanayama => {
-                let a = Args::new(values, 3)?;
-                Law::kanayama(a.scalar(0, "kx")?, a.scalar(1, "ky")?, a.scalar(2, "kth")?)
-            }
-            LawKind::Ramsete => {
-                let a = Args::new(values, 2)?;
-                Law::ramsete(a.scalar(0, "b")?, a.scalar(1, "zeta")?)
-            }
-            LawKind::MatrixGain => Law::matrix_gain(Args::new(values, 1)?.matrix(0, "K")?),
-            LawKind::Ltv => Ok(Law::Ltv(Args::new(values, 1)?.table(0, "table")?)),
+            LawKind::Linear => Ok(Law::Linear(a.gains(0)?)),
+            LawKind::Kanayama => Law::kanayama(a.scalar(0)?, a.scalar(1)?, a.scalar(2)?),
+            LawKind::Ramsete => Law::ramsete(a.scalar(0)?, a.scalar(1)?),
+            LawKind::MatrixGain => Law::matrix_gain(a.matrix(0)?),
+            LawKind::Ltv => Ok(Law::Ltv(a.table(0)?)),
         }
     }
 }

@@ -4,7 +4,9 @@
 //! Every trajectory is analytic (no integration, so no drift over hours) and
 //! a plain `Copy` value (no allocation, no dynamic dispatch).
 
-use crate::descriptor::{param, Allowed, Args, Describe, KindName, Params, Value};
+use crate::descriptor::{
+    param, Allowed, Args, DefaultValue, Describe, KindName, ParamSpec, Params, Shape, Value,
+};
 use crate::error::{finite, positive, Error};
 use crate::real::Real;
 use crate::{math, Pose};
@@ -380,6 +382,57 @@ impl KindName for TrajectoryKind {
 impl<T: Real> Describe<T> for Trajectory<T> {
     type Kind = TrajectoryKind;
 
+    /// In the order of the Python constructors' arguments, which is also
+    /// the Rust constructors' order with pairs and triples spread out. The
+    /// figure-eight's defaults are Klančar et al.'s benchmark
+    /// ([`Trajectory::klancar_figure_eight`]).
+    fn spec(kind: TrajectoryKind) -> &'static [ParamSpec] {
+        use Allowed::{Finite, Positive};
+        use DefaultValue::{Pair as Or2, Scalar as Or};
+        use Shape::{Pair, Scalar};
+        match kind {
+            TrajectoryKind::Constant => {
+                const {
+                    &[
+                        param("v", Scalar, Finite),
+                        param("w", Scalar, Finite),
+                        param("start", Shape::Triple, Finite).or(DefaultValue::Triple([0.0; 3])),
+                    ]
+                }
+            }
+            TrajectoryKind::Circle => {
+                const {
+                    &[
+                        param("radius", Scalar, Positive),
+                        param("speed", Scalar, Finite),
+                        param("center", Pair, Finite).or(Or2([0.0, 0.0])),
+                        param("phase", Scalar, Finite).or(Or(0.0)),
+                        param("clockwise", Shape::Flag, Allowed::Flag)
+                            .or(DefaultValue::Flag(false)),
+                    ]
+                }
+            }
+            TrajectoryKind::FigureEight => {
+                const {
+                    &[
+                        param("center", Pair, Finite).or(Or2([1.1, 0.9])),
+                        param("amplitude", Pair, Positive).or(Or2([0.7, 0.7])),
+                        param("period", Scalar, Positive).or(Or(30.0)),
+                    ]
+                }
+            }
+            TrajectoryKind::Lemniscate => {
+                const {
+                    &[
+                        param("a", Scalar, Positive).or(Or(1.0)),
+                        param("period", Scalar, Positive).or(Or(40.0)),
+                        param("center", Pair, Finite).or(Or2([0.0, 0.0])),
+                    ]
+                }
+            }
+        }
+    }
+
     fn kind(&self) -> TrajectoryKind {
         match self {
             Trajectory::Constant { .. } => TrajectoryKind::Constant,
@@ -389,21 +442,14 @@ impl<T: Real> Describe<T> for Trajectory<T> {
         }
     }
 
-    /// In the order of the Python constructors' arguments, which is also
-    /// the Rust constructors' order with pairs and triples spread out.
     fn params(&self) -> Params<'_, T> {
-        use Allowed::{Finite, Positive};
         let s = Value::Scalar;
+        let spec = Self::spec(self.kind());
         match *self {
-            Trajectory::Constant { start, v, w } => Params::of([
-                param("v", s(v), Finite),
-                param("w", s(w), Finite),
-                param(
-                    "start",
-                    Value::Triple([start[0], start[1], start[2]]),
-                    Finite,
-                ),
-            ]),
+            Trajectory::Constant { start, v, w } => Params::of(
+                spec,
+                [s(v), s(w), Value::Triple([start[0], start[1], start[2]])],
+            ),
             Trajectory::Circle {
                 cx,
                 cy,
@@ -411,56 +457,51 @@ impl<T: Real> Describe<T> for Trajectory<T> {
                 speed,
                 phase,
                 dir,
-            } => Params::of([
-                param("radius", s(radius), Positive),
-                param("speed", s(speed), Finite),
-                param("center", Value::Pair([cx, cy]), Finite),
-                param("phase", s(phase), Finite),
-                param("clockwise", Value::Flag(dir < T::ZERO), Allowed::Flag),
-            ]),
+            } => Params::of(
+                spec,
+                [
+                    s(radius),
+                    s(speed),
+                    Value::Pair([cx, cy]),
+                    s(phase),
+                    Value::Flag(dir < T::ZERO),
+                ],
+            ),
             Trajectory::FigureEight {
                 cx,
                 cy,
                 ax,
                 ay,
                 period,
-            } => Params::of([
-                param("center", Value::Pair([cx, cy]), Finite),
-                param("amplitude", Value::Pair([ax, ay]), Positive),
-                param("period", s(period), Positive),
-            ]),
-            Trajectory::Lemniscate { cx, cy, a, period } => Params::of([
-                param("a", s(a), Positive),
-                param("period", s(period), Positive),
-                param("center", Value::Pair([cx, cy]), Finite),
-            ]),
+            } => Params::of(
+                spec,
+                [Value::Pair([cx, cy]), Value::Pair([ax, ay]), s(period)],
+            ),
+            Trajectory::Lemniscate { cx, cy, a, period } => {
+                Params::of(spec, [s(a), s(period), Value::Pair([cx, cy])])
+            }
         }
     }
 
     fn from_params(kind: TrajectoryKind, values: &[Option<Value<'_, T>>]) -> Result<Self, Error> {
+        let a = Args::new(values, Self::spec(kind))?;
         match kind {
             TrajectoryKind::Constant => {
-                let a = Args::new(values, 3)?;
-                let [x, y, th] = a.triple(2, "start")?;
-                Trajectory::constant(a.scalar(0, "v")?, a.scalar(1, "w")?, Pose::new(x, y, th))
+                let [x, y, th] = a.triple(2)?;
+                Trajectory::constant(a.scalar(0)?, a.scalar(1)?, Pose::new(x, y, th))
             }
             TrajectoryKind::Circle => {
-                let a = Args::new(values, 5)?;
-                let [cx, cy] = a.pair(2, "center")?;
-                let (radius, speed) = (a.scalar(0, "radius")?, a.scalar(1, "speed")?);
-                let (phase, cw) = (a.scalar(3, "phase")?, a.flag(4, "clockwise")?);
-                Trajectory::circle(radius, speed, cx, cy, phase, cw)
+                let [cx, cy] = a.pair(2)?;
+                let (radius, speed) = (a.scalar(0)?, a.scalar(1)?);
+                Trajectory::circle(radius, speed, cx, cy, a.scalar(3)?, a.flag(4)?)
             }
             TrajectoryKind::FigureEight => {
-                let a = Args::new(values, 3)?;
-                let [cx, cy] = a.pair(0, "center")?;
-                let [ax, ay] = a.pair(1, "amplitude")?;
-                Trajectory::figure_eight(cx, cy, ax, ay, a.scalar(2, "period")?)
+                let ([cx, cy], [ax, ay]) = (a.pair(0)?, a.pair(1)?);
+                Trajectory::figure_eight(cx, cy, ax, ay, a.scalar(2)?)
             }
             TrajectoryKind::Lemniscate => {
-                let a = Args::new(values, 3)?;
-                let [cx, cy] = a.pair(2, "center")?;
-                Trajectory::lemniscate(a.scalar(0, "a")?, a.scalar(1, "period")?, cx, cy)
+                let [cx, cy] = a.pair(2)?;
+                Trajectory::lemniscate(a.scalar(0)?, a.scalar(1)?, cx, cy)
             }
         }
     }

@@ -1,6 +1,7 @@
 //! The descriptors tell the truth: every kind has one, the parameters give
-//! the value back through its constructor, and each stated range is the
-//! range that constructor enforces.
+//! the value back through its constructor, a value's parameters are what its
+//! kind's spec describes, every default is a value the constructor accepts,
+//! and each stated range is the range that constructor enforces.
 
 use ddmr_core::descriptor::{Allowed, Describe, KindName, Value, MAX_PARAMS};
 use ddmr_core::ltv::{Axis, GainTable};
@@ -69,6 +70,76 @@ fn complete_and_round_trips<D: Describe<f64> + PartialEq + core::fmt::Debug>(sam
     }
 }
 
+/// Each sample's parameters are its kind's spec: the same names, in the
+/// same order, with the spec's shapes and ranges; every kind's spec has
+/// distinct names and fits in [`MAX_PARAMS`].
+fn params_follow_the_spec<D: Describe<f64>>(samples: &[D]) {
+    for k in <D::Kind as KindName>::ALL {
+        let spec = D::spec(*k);
+        assert!(spec.len() <= MAX_PARAMS, "{}", k.name());
+        for (i, a) in spec.iter().enumerate() {
+            assert!(
+                spec[..i].iter().all(|b| b.name != a.name),
+                "{}: {} twice",
+                k.name(),
+                a.name
+            );
+        }
+    }
+    for s in samples {
+        let spec = D::spec(s.kind());
+        let p = s.params();
+        assert_eq!(p.len(), spec.len(), "{}", s.kind().name());
+        for (param, described) in p.iter().zip(spec) {
+            assert_eq!(param.name, described.name);
+            assert_eq!(param.value.shape(), described.shape, "{}", param.name);
+            assert_eq!(param.allowed, described.allowed, "{}", param.name);
+        }
+    }
+}
+
+#[test]
+fn every_value_has_the_parameters_its_kind_describes() {
+    params_follow_the_spec(&gains());
+    params_follow_the_spec(&laws());
+    params_follow_the_spec(&trajectories());
+}
+
+/// Every default has its parameter's shape and is accepted by the kind's
+/// constructor: put into a sample in place of the sample's value, and (for
+/// a kind whose every parameter has one) all together.
+fn defaults_are_accepted<D: Describe<f64> + core::fmt::Debug>(samples: &[D]) {
+    for s in samples {
+        let kind = s.kind();
+        let spec = D::spec(kind);
+        let mut all = [None; MAX_PARAMS];
+        for (i, described) in spec.iter().enumerate() {
+            let Some(d) = described.default else {
+                continue;
+            };
+            assert_eq!(d.shape(), described.shape, "{}", described.name);
+            let mut values = s.params().values();
+            values[i] = Some(d.value());
+            all[i] = Some(d.value());
+            assert!(
+                D::from_params(kind, &values).is_ok(),
+                "{} = {d:?}",
+                described.name
+            );
+        }
+        if spec.iter().all(|p| p.default.is_some()) {
+            assert!(D::from_params(kind, &all).is_ok(), "{}", kind.name());
+        }
+    }
+}
+
+#[test]
+fn every_default_is_a_value_the_constructor_accepts() {
+    defaults_are_accepted(&gains());
+    defaults_are_accepted(&laws());
+    defaults_are_accepted(&trajectories());
+}
+
 #[test]
 fn every_kind_is_described_and_rebuilt_from_its_params() {
     complete_and_round_trips(&gains());
@@ -86,14 +157,16 @@ fn outside(allowed: Allowed) -> Option<f64> {
     }
 }
 
-/// Each number parameter, set just outside its stated range, is refused by
-/// the constructor with that range's words and the parameter's name (a
-/// pair's or triple's component as `name.x`, `name.y`, `name.theta`).
+/// Each number parameter, set just outside the range its kind's spec
+/// states, is refused by the constructor with that range's words and the
+/// parameter's name (a pair's or triple's component as `name.x`, `name.y`,
+/// `name.theta`).
 fn ranges_are_enforced<D: Describe<f64>>(samples: &[D]) {
     for s in samples {
         let p = s.params();
-        for (i, param) in p.iter().enumerate() {
-            let Some(bad) = outside(param.allowed) else {
+        let spec = D::spec(s.kind());
+        for (i, (param, described)) in p.iter().zip(spec).enumerate() {
+            let Some(bad) = outside(described.allowed) else {
                 continue;
             };
             let variants: Vec<Value<'_, f64>> = match param.value {
@@ -113,7 +186,7 @@ fn ranges_are_enforced<D: Describe<f64>>(samples: &[D]) {
                 match D::from_params(s.kind(), &values) {
                     Err(Error::InvalidParameter { name, allowed, .. }) => {
                         assert!(name.starts_with(param.name), "{name} for {}", param.name);
-                        assert_eq!(allowed, param.allowed.words(), "{name}");
+                        assert_eq!(allowed, described.allowed.words(), "{name}");
                     }
                     other => panic!("{} = {bad}: {:?}", param.name, other.is_ok()),
                 }
