@@ -100,10 +100,10 @@ def test_refused_step_changes_nothing() -> None:
     for pose, t in [((math.nan, 0.0, 0.0), 0.01), ((0.0, 0.0, 0.0), math.inf)]:
         with pytest.raises(ValueError, match=r"(pose|t) must be .*finite"):
             ctl.step(pose, t)
-    assert ctl.k == 1 and ctl.last is good
+    assert ctl.k == 1 and ctl.last == good
     with pytest.raises(ValueError, match="row 1"):
         ctl.step_many(np.array([[0.0, 0.0, 0.0], [np.nan, 0.0, 0.0]]), np.array([0.0, 0.01]))
-    assert ctl.k == 1 and ctl.last is good
+    assert ctl.k == 1 and ctl.last == good
     with pytest.raises(ValueError, match=r"shape \(n, 3\)"):
         ctl.step_many(np.zeros((2, 2)), np.zeros(2))
     with pytest.raises(ValueError, match="rows"):

@@ -20,6 +20,7 @@ from typing import Any, Literal, TypeVar, overload
 
 import numpy as np
 
+from ddmr import _core
 from ddmr._typing import DTypeName, FloatArray
 from ddmr.errors import ParameterError
 
@@ -35,8 +36,9 @@ DTYPES: dict[str, type[np.floating[Any]]] = {"float64": np.float64, "float32": n
 MAX_STEPS = 50_000_000
 
 
-#: The spellings callers use most, looked up before asking NumPy (whose
-#: ``np.dtype(...).name`` costs microseconds, much of a single-row call).
+#: The spellings callers use most, looked up before asking the binding (which
+#: asks NumPy, whose ``np.dtype(...).name`` costs microseconds, much of a
+#: single-row call).
 _DTYPE_NAMES: dict[object, DTypeName] = {
     np.float64: "float64",
     np.float32: "float32",
@@ -46,20 +48,18 @@ _DTYPE_NAMES: dict[object, DTypeName] = {
 
 
 def dtype_name(dtype: object) -> DTypeName:
-    """Normalises ``dtype`` (``np.float32``, ``"float32"``, ...) to its name."""
+    """Normalises ``dtype`` (``np.float32``, ``"float32"``, ...) to its name.
+
+    The binding's ``dtype_name`` decides (the one place a dtype is
+    normalised, also behind every binding function's ``dtype``); the common
+    spellings are looked up here first, without a call.
+    """
     try:
         return _DTYPE_NAMES[dtype]
     except (KeyError, TypeError):  # another spelling, or unhashable
         pass
-    try:
-        name: str = np.dtype(dtype).name  # type: ignore[call-overload]
-    except (TypeError, ValueError):
-        name = repr(dtype)
-    if dtype is None or name not in DTYPES:
-        raise ParameterError(
-            f"dtype must be float64 or float32, got {dtype!r}", "dtype", "float64 or float32", dtype
-        )
-    return "float64" if name == "float64" else "float32"
+    name: DTypeName = _core.dtype_name(dtype)
+    return name
 
 
 def real(name: str, value: object) -> float:

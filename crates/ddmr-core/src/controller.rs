@@ -209,6 +209,74 @@ impl<T: Real, R: Reference<T>> Controller<T, R> {
     }
 }
 
+/// A loop's own state beside a stateless [`Controller`]: how many steps it
+/// has accepted (its clock's `k`) and the last accepted command, which it
+/// keeps sending when a step is refused.
+///
+/// Kept apart from the controller so that the controller stays `Copy` and
+/// stateless (a firmware's `static`), while a host loop that wants the
+/// bookkeeping gets it from the core rather than writing its own.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Ticks<T> {
+    k: u64,
+    last: Option<(T, Command<T>)>,
+}
+
+impl<T: Real> Default for Ticks<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T: Real> Ticks<T> {
+    /// No step taken yet.
+    pub const fn new() -> Self {
+        Ticks { k: 0, last: None }
+    }
+
+    /// Steps accepted since [`Ticks::new`] or [`Ticks::reset`].
+    pub fn k(&self) -> u64 {
+        self.k
+    }
+
+    /// The last accepted command and its time (as the record shows it).
+    pub fn last(&self) -> Option<&(T, Command<T>)> {
+        self.last.as_ref()
+    }
+
+    /// One step of `c` for pose `q`: at the caller's `f64` time `t`
+    /// ([`Controller::step_clock`]) or, without one, at the own clock
+    /// ([`Controller::step_at`] at `k`). Accepted, it counts and becomes
+    /// [`Ticks::last`]; refused, nothing changes.
+    pub fn step<R: Reference<T>>(
+        &mut self,
+        c: &Controller<T, R>,
+        q: &Pose<T>,
+        t: Option<f64>,
+    ) -> Result<(T, Command<T>), Error> {
+        let stepped = match t {
+            Some(t) => (T::of_f64(t), c.step_clock(q, t)?),
+            None => (c.time_of(self.k), c.step_at(q, self.k)?),
+        };
+        self.accepted(1, Some(stepped));
+        Ok(stepped)
+    }
+
+    /// Counts `n` steps accepted elsewhere (a batch), the last of them
+    /// `last` (None keeps the previous one).
+    pub fn accepted(&mut self, n: u64, last: Option<(T, Command<T>)>) {
+        self.k += n;
+        if last.is_some() {
+            self.last = last;
+        }
+    }
+
+    /// Back to no step taken.
+    pub fn reset(&mut self) {
+        *self = Self::new();
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -255,6 +323,33 @@ mod tests {
                 assert!(libm::fabs(got.w.widen() - truth.w) < 1e-6);
             }
         }
+    }
+
+    /// The loop's state counts accepted steps only, keeps the last one
+    /// through a refusal, and steps at its own clock k·Ts when given no
+    /// time: the same command as `step_at(q, k)`.
+    #[test]
+    fn ticks_count_accepted_steps_and_keep_the_last_through_a_refusal() {
+        let ctl = controller(Trajectory::circle(1.0, 0.2, 0.0, 0.0, 0.0, false).unwrap());
+        let q = Pose::new(0.9, 0.1, 1.5);
+        let mut ticks = Ticks::new();
+        for k in 0..3 {
+            let (t, c) = ticks.step(&ctl, &q, None).unwrap();
+            assert_eq!(c, ctl.step_at(&q, k).unwrap());
+            assert_eq!(t, ctl.time_of(k));
+        }
+        let good = *ticks.last().unwrap();
+        let bad = Pose::new(f32::NAN, 0.0, 0.0);
+        assert!(ticks.step(&ctl, &bad, None).is_err());
+        assert!(ticks.step(&ctl, &q, Some(f64::INFINITY)).is_err());
+        assert_eq!((ticks.k(), ticks.last()), (3, Some(&good)));
+        let (t, c) = ticks.step(&ctl, &q, Some(2.5)).unwrap();
+        assert_eq!((t, c), (2.5, ctl.step_clock(&q, 2.5).unwrap()));
+        assert_eq!(ticks.k(), 4);
+        ticks.accepted(10, None);
+        assert_eq!((ticks.k(), ticks.last()), (14, Some(&(t, c))));
+        ticks.reset();
+        assert_eq!((ticks.k(), ticks.last()), (0, None));
     }
 
     /// A f32 t = k·Ts stops advancing after 2^17 s (its spacing exceeds

@@ -22,7 +22,7 @@
 //! - [`integrate`]: a fixed-step RK4 over a [`integrate::Dynamics`] trait.
 //! - [`tracking`]: the error model, eq. (10), with heading wrapping.
 //! - [`descriptor`]: every law's, gain form's and trajectory's kind and
-//!   parameters as data (names, values, allowed ranges).
+//!   parameters as data (names, shapes, allowed ranges, defaults, values).
 //! - [`gains`]: explicit, pole-placement (eq. 17) and scheduled gains.
 //! - [`law`]: the feed-forward plus linear feedback law, eqs. (12)+(16).
 //! - [`ltv`]: the LTV unicycle law's interpolated LQR gain table.
@@ -76,7 +76,7 @@ pub mod tracking;
 pub mod trajectory;
 pub mod waypoints;
 
-pub use controller::{Command, Controller};
+pub use controller::{Command, Controller, Ticks};
 pub use descriptor::{Describe, KindName};
 pub use error::Error;
 pub use gains::{GainSet, Gains, GainsKind};

@@ -7,19 +7,12 @@ use numpy::{
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-/// Calls a generic `fn::<T>(args)` for the `dtype` named by a string.
+/// Calls a generic `fn::<T>(args)` for a [`crate::dtype::Dtype`].
 macro_rules! dispatch {
     ($dtype:expr, $f:ident ( $($arg:expr),* $(,)? )) => {
         match $dtype {
-            "float64" => $f::<f64>($($arg),*),
-            "float32" => $f::<f32>($($arg),*),
-            other => Err($crate::errors::parameter(
-                format!("dtype must be 'float64' or 'float32', got {other:?}"),
-                "dtype",
-                "'float64' or 'float32'",
-                None,
-                None,
-            )),
+            $crate::dtype::Dtype::F64 => $f::<f64>($($arg),*),
+            $crate::dtype::Dtype::F32 => $f::<f32>($($arg),*),
         }
     };
 }

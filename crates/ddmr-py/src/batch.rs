@@ -8,6 +8,7 @@
 //! the cores and hands back arrays.
 
 use crate::arrays::{dispatch, read_rows, read_vec, same_len, to_array2};
+use crate::dtype::Dtype;
 use crate::guard::{pending_signal, try_vec, SIGNAL_CHECK_STEPS};
 use crate::runspec::{RunSpec, Spec};
 use ddmr_core::encoder::EncoderFeedback;
@@ -329,7 +330,7 @@ fn simulate_batch<'py>(
     runs: &Bound<'py, PyList>,
     samples: usize,
     dt: f64,
-    dtype: &str,
+    dtype: Dtype,
     settle_frac: f64,
     settle_floor: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -368,7 +369,7 @@ fn score_dtype<'py>(
     q0s: &[[f64; 3]],
     samples: usize,
     dt: f64,
-    dtype: &str,
+    dtype: Dtype,
     band: Band,
 ) -> PyResult<Bound<'py, PyDict>> {
     let threads = std::thread::available_parallelism()
@@ -379,17 +380,8 @@ fn score_dtype<'py>(
         .map(|_| (0..size).map(|_| Signals::try_new(samples)).collect())
         .collect::<PyResult<Vec<Vec<_>>>>()?;
     let scores = match dtype {
-        "float64" => py.detach(|| score_all::<f64>(specs, q0s, samples, dt, band, scratch))?,
-        "float32" => py.detach(|| score_all::<f32>(specs, q0s, samples, dt, band, scratch))?,
-        other => {
-            return Err(crate::errors::parameter(
-                format!("dtype must be 'float64' or 'float32', got {other:?}"),
-                "dtype",
-                "'float64' or 'float32'",
-                None,
-                None,
-            ))
-        }
+        Dtype::F64 => py.detach(|| score_all::<f64>(specs, q0s, samples, dt, band, scratch))?,
+        Dtype::F32 => py.detach(|| score_all::<f32>(specs, q0s, samples, dt, band, scratch))?,
     };
     scores_dict(py, &scores)
 }
@@ -408,7 +400,7 @@ fn simulate_starts<'py>(
     starts: &Bound<'py, PyAny>,
     samples: usize,
     dt: f64,
-    dtype: &str,
+    dtype: Dtype,
     settle_frac: f64,
     settle_floor: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -489,7 +481,7 @@ fn run_metrics<'py>(
     wheel: &Bound<'py, PyAny>,
     saturated: &Bound<'py, PyAny>,
     dt: f64,
-    dtype: &str,
+    dtype: Dtype,
     settle_frac: f64,
     settle_floor: f64,
 ) -> PyResult<Bound<'py, PyDict>> {

@@ -178,13 +178,16 @@ fn set_input_vel_t<T: Real>(wheel_rad_s: f64, torque_ff: f64) -> PyResult<Messag
 /// Set_Input_Vel for a wheel speed in rad/s: rev/s computed in `dtype`
 /// (the controller's scalar), rounded once to f32.
 #[pyfunction]
-#[pyo3(signature = (node, wheel_rad_s, torque_ff=0.0, dtype="float64"))]
+#[pyo3(
+    signature = (node, wheel_rad_s, torque_ff=0.0, dtype=crate::dtype::Dtype::F64),
+    text_signature = "(node, wheel_rad_s, torque_ff=0.0, dtype='float64')"
+)]
 fn can_set_input_vel<'py>(
     py: Python<'py>,
     node: &Bound<'py, PyAny>,
     wheel_rad_s: f64,
     torque_ff: f64,
-    dtype: &str,
+    dtype: crate::dtype::Dtype,
 ) -> PyResult<Wire<'py>> {
     let node = node_id(node)?;
     let m = dispatch!(dtype, set_input_vel_t(wheel_rad_s, torque_ff))?;

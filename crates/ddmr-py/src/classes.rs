@@ -3,13 +3,14 @@
 //! Each holds the validated `f64` core value; `float32` runs cast it (and
 //! validate again) at call time, so one Python object serves both types.
 
-use crate::args::{finite, finite_n, finite_out, flag, real};
+use crate::args::{finite, finite_n, finite_out, real};
+use crate::describe::{make, positional};
 use crate::errors::IntoPy;
 use crate::sampled::Kind;
 use ddmr_core::descriptor::{Describe, KindName, Params, Value};
 use ddmr_core::{
-    gains, Gains as CoreGains, GainsKind, LawKind, Pose, Robot as CoreRobot,
-    Trajectory as CoreTrajectory, TrajectoryKind,
+    Gains as CoreGains, GainsKind, LawKind, Robot as CoreRobot, Trajectory as CoreTrajectory,
+    TrajectoryKind,
 };
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -46,6 +47,78 @@ fn params_dict<'py>(py: Python<'py>, params: &Params<'_, f64>) -> PyResult<Bound
         }
     }
     Ok(d)
+}
+
+/// What the generic methods of a described class need: its kind's name and
+/// its parameters as a dict.
+pub trait Shown {
+    /// The kind's name, as the constructor that built it.
+    fn kind_name(&self) -> &'static str;
+    /// The stored parameters, by the constructor's argument names.
+    fn params_of<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>>;
+}
+
+/// A class holding one core value of a described family.
+pub trait Wraps {
+    /// The core's family.
+    type Core: Describe<f64>;
+    /// The core value.
+    fn core(&self) -> &Self::Core;
+}
+
+impl<W: Wraps> Shown for W {
+    fn kind_name(&self) -> &'static str {
+        self.core().kind().name()
+    }
+    fn params_of<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        params_dict(py, &self.core().params())
+    }
+}
+
+/// The `#[pymethods]` of a described class: its own methods, then the
+/// generic ones every family shares (`make`, `kind`, `params`, `__eq__`,
+/// `__repr__`), written once here.
+macro_rules! described {
+    ($class:ident, $core:ty, { $($methods:tt)* }) => {
+        #[pymethods]
+        impl $class {
+            $($methods)*
+
+            /// make(kind, **params) -> the family's class
+            ///
+            /// The value of the kind named `kind` (one of the family's
+            /// kinds, see ddmr._core.describe()) with `params` given by the
+            /// constructor's argument names; an omitted parameter takes the
+            /// kind's default. Raises ValueError (a ParameterError with the
+            /// core's fields) naming an unknown kind or parameter, a missing
+            /// one, or one out of its range.
+            #[staticmethod]
+            #[pyo3(signature = (kind, **params))]
+            fn make(kind: &Bound<'_, PyAny>, params: Option<&Bound<'_, PyDict>>) -> PyResult<Self> {
+                Ok(Self::from(make::<$core>(kind, params)?))
+            }
+
+            /// The kind's name, as the constructor that built it.
+            #[getter]
+            fn kind(&self) -> &'static str {
+                Shown::kind_name(self)
+            }
+
+            /// The stored parameters, by the constructor's argument names.
+            #[getter]
+            fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+                Shown::params_of(self, py)
+            }
+
+            fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+                other.cast::<$class>().is_ok_and(|o| o.get() == self)
+            }
+
+            fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
+                self.repr(py, stringify!($class))
+            }
+        }
+    };
 }
 
 /// The names of a family's kinds, as the core lists them.
@@ -194,14 +267,33 @@ impl Robot {
 
 /// The gains k1, k2, k3 of the paper's law, eq. (16), in one of three forms.
 ///
-/// Build with Gains.explicit, Gains.pole_placement or Gains.scheduled; pass
-/// it wherever a law goes (simulate, Controller, run_batch).
+/// Build with Gains.explicit, Gains.pole_placement or Gains.scheduled (or
+/// Gains.make(kind, **params)); pass it wherever a law goes (simulate,
+/// Controller, run_batch).
 #[pyclass(frozen, module = "ddmr._core", name = "Gains")]
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq)]
 pub struct Gains(pub CoreGains<f64>);
 
-#[pymethods]
+impl Wraps for Gains {
+    type Core = CoreGains<f64>;
+    fn core(&self) -> &Self::Core {
+        &self.0
+    }
+}
+
+impl From<CoreGains<f64>> for Gains {
+    fn from(g: CoreGains<f64>) -> Self {
+        Gains(g)
+    }
+}
+
 impl Gains {
+    fn repr(&self, py: Python<'_>, class: &str) -> PyResult<String> {
+        call_repr(class, self.kind_name(), &self.params_of(py)?)
+    }
+}
+
+described!(Gains, CoreGains<f64>, {
     /// explicit(k1, k2, k3) -> Gains
     ///
     /// Fixed gains, as in the paper's tables: k1 (1/s) on e1, k2 (1/(m·s)) on
@@ -212,8 +304,7 @@ impl Gains {
         k2: &Bound<'_, PyAny>,
         k3: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let (k1, k2, k3) = (real(k1, "k1")?, real(k2, "k2")?, real(k3, "k3")?);
-        Ok(Gains(CoreGains::explicit(k1, k2, k3).py()?))
+        positional(GainsKind::Explicit, &[Some(k1), Some(k2), Some(k3)]).map(Gains)
     }
 
     /// pole_placement(zeta, omega_n, v_min=0.001) -> Gains
@@ -229,14 +320,11 @@ impl Gains {
         omega_n: &Bound<'_, PyAny>,
         v_min: Option<&Bound<'_, PyAny>>,
     ) -> PyResult<Self> {
-        let v_min = match v_min {
-            Some(v) => real(v, "v_min")?,
-            None => gains::DEFAULT_V_MIN,
-        };
-        let (zeta, omega_n) = (real(zeta, "zeta")?, real(omega_n, "omega_n")?);
-        Ok(Gains(
-            CoreGains::pole_placement_with_guard(zeta, omega_n, v_min).py()?,
-        ))
+        positional(
+            GainsKind::PolePlacement,
+            &[Some(zeta), Some(omega_n), v_min],
+        )
+        .map(Gains)
     }
 
     /// scheduled(zeta, g) -> Gains
@@ -245,8 +333,7 @@ impl Gains {
     /// k2 = g·|v_r|. zeta in (0, 1]; g (1/m²) finite and > 0.
     #[staticmethod]
     fn scheduled(zeta: &Bound<'_, PyAny>, g: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let (zeta, g) = (real(zeta, "zeta")?, real(g, "g")?);
-        Ok(Gains(CoreGains::scheduled(zeta, g).py()?))
+        positional(GainsKind::Scheduled, &[Some(zeta), Some(g)]).map(Gains)
     }
 
     /// at(v_r, w_r) -> (k1, k2, k3)
@@ -257,40 +344,59 @@ impl Gains {
         let [k1, k2, k3] = finite_out([k.k1, k.k2, k.k3], "v_r, w_r and the gains")?;
         Ok((k1, k2, k3))
     }
-
-    /// The form's name, as the constructor that built it.
-    #[getter]
-    fn kind(&self) -> &'static str {
-        self.0.kind().name()
-    }
-
-    /// The stored parameters, by the constructor's argument names.
-    #[getter]
-    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        params_dict(py, &self.0.params())
-    }
-
-    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-        other.cast::<Gains>().is_ok_and(|o| o.get().0 == self.0)
-    }
-
-    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        call_repr("Gains", self.kind(), &self.params(py)?)
-    }
-}
+});
 
 /// A reference trajectory: where the robot should be at time t, and the
 /// feed-forward speeds (v_r, ω_r) that keep it there.
 ///
 /// Build one with ddmr.trajectories (analytic shapes, sampled paths,
-/// waypoints, CSV files); sample(t) evaluates it. Times in s, lengths in m,
-/// angles in rad.
+/// waypoints, CSV files) or Trajectory.make(kind, **params); sample(t)
+/// evaluates it. Times in s, lengths in m, angles in rad.
 #[pyclass(frozen, module = "ddmr._core", name = "Trajectory")]
-#[derive(Clone)]
+#[derive(Clone, PartialEq)]
 pub struct Trajectory(pub Kind);
 
-#[pymethods]
+impl From<CoreTrajectory<f64>> for Trajectory {
+    fn from(t: CoreTrajectory<f64>) -> Self {
+        Trajectory(Kind::Analytic(t))
+    }
+}
+
+/// A sampled path is the core's `sampled::Path`, not a described kind: its
+/// name and columns are shown here beside the analytic kinds'.
+impl Shown for Trajectory {
+    fn kind_name(&self) -> &'static str {
+        match &self.0 {
+            Kind::Analytic(a) => a.kind().name(),
+            Kind::Sampled(_) => SAMPLED,
+        }
+    }
+    fn params_of<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        match &self.0 {
+            Kind::Analytic(a) => params_dict(py, &a.params()),
+            Kind::Sampled(s) => {
+                let d = PyDict::new(py);
+                crate::sampled::sampled_params(&d, s)?;
+                Ok(d)
+            }
+        }
+    }
+}
+
 impl Trajectory {
+    fn repr(&self, py: Python<'_>, class: &str) -> PyResult<String> {
+        match &self.0 {
+            Kind::Sampled(s) => Ok(crate::sampled::sampled_repr(s)),
+            Kind::Analytic(_) => call_repr(class, self.kind_name(), &self.params_of(py)?),
+        }
+    }
+
+    fn analytic(kind: TrajectoryKind, args: &[Option<&Bound<'_, PyAny>>]) -> PyResult<Self> {
+        positional::<CoreTrajectory<f64>>(kind, args).map(Self::from)
+    }
+}
+
+described!(Trajectory, CoreTrajectory<f64>, {
     /// constant(v, w, start) -> Trajectory
     ///
     /// Driven by constant v (m/s) and ω (rad/s) from start = (x, y, θ): the
@@ -301,11 +407,7 @@ impl Trajectory {
         w: &Bound<'_, PyAny>,
         start: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let (v, w) = (real(v, "v")?, real(w, "w")?);
-        let [x, y, th] = finite_n::<3>(start, "start")?;
-        Ok(Trajectory(Kind::Analytic(
-            CoreTrajectory::constant(v, w, Pose::new(x, y, th)).py()?,
-        )))
+        Self::analytic(TrajectoryKind::Constant, &[Some(v), Some(w), Some(start)])
     }
 
     /// line(speed, heading, start) -> Trajectory
@@ -321,9 +423,7 @@ impl Trajectory {
         // Checked here: the core would call them v and start.theta.
         let (speed, heading) = (finite(speed, "speed")?, finite(heading, "heading")?);
         let [x, y] = finite_n::<2>(start, "start")?;
-        Ok(Trajectory(Kind::Analytic(
-            CoreTrajectory::line(speed, heading, x, y).py()?,
-        )))
+        Ok(CoreTrajectory::line(speed, heading, x, y).py()?.into())
     }
 
     /// circle(radius, speed, center, phase, clockwise) -> Trajectory
@@ -338,12 +438,8 @@ impl Trajectory {
         phase: &Bound<'_, PyAny>,
         clockwise: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let (radius, speed) = (real(radius, "radius")?, real(speed, "speed")?);
-        let [cx, cy] = finite_n::<2>(center, "center")?;
-        let (phase, cw) = (real(phase, "phase")?, flag(clockwise, "clockwise")?);
-        Ok(Trajectory(Kind::Analytic(
-            CoreTrajectory::circle(radius, speed, cx, cy, phase, cw).py()?,
-        )))
+        let args = [radius, speed, center, phase, clockwise].map(Some);
+        Self::analytic(TrajectoryKind::Circle, &args)
     }
 
     /// figure_eight(center, amplitude, period) -> Trajectory
@@ -356,12 +452,8 @@ impl Trajectory {
         amplitude: &Bound<'_, PyAny>,
         period: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let [cx, cy] = finite_n::<2>(center, "center")?;
-        let [ax, ay] = finite_n::<2>(amplitude, "amplitude")?;
-        let period = real(period, "period")?;
-        Ok(Trajectory(Kind::Analytic(
-            CoreTrajectory::figure_eight(cx, cy, ax, ay, period).py()?,
-        )))
+        let args = [Some(center), Some(amplitude), Some(period)];
+        Self::analytic(TrajectoryKind::FigureEight, &args)
     }
 
     /// lemniscate(a, period, center) -> Trajectory
@@ -374,11 +466,10 @@ impl Trajectory {
         period: &Bound<'_, PyAny>,
         center: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let (a, period) = (real(a, "a")?, real(period, "period")?);
-        let [cx, cy] = finite_n::<2>(center, "center")?;
-        Ok(Trajectory(Kind::Analytic(
-            CoreTrajectory::lemniscate(a, period, cx, cy).py()?,
-        )))
+        Self::analytic(
+            TrajectoryKind::Lemniscate,
+            &[Some(a), Some(period), Some(center)],
+        )
     }
 
     /// sample(t) -> (x_r, y_r, θ_r, v_r, ω_r) or an (n, 5) array
@@ -388,70 +479,45 @@ impl Trajectory {
     fn sample<'py>(&self, py: Python<'py>, t: &Bound<'py, PyAny>) -> PyResult<Py<PyAny>> {
         crate::sampled::sample_any(py, &self.0, t)
     }
-
-    /// The form's name, as the constructor that built it.
-    #[getter]
-    fn kind(&self) -> &'static str {
-        match &self.0 {
-            Kind::Analytic(a) => a.kind().name(),
-            Kind::Sampled(_) => SAMPLED,
-        }
-    }
-
-    /// The stored parameters, by the constructor's argument names.
-    #[getter]
-    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        match &self.0 {
-            Kind::Analytic(a) => params_dict(py, &a.params()),
-            Kind::Sampled(s) => {
-                let d = PyDict::new(py);
-                crate::sampled::sampled_params(&d, s)?;
-                Ok(d)
-            }
-        }
-    }
-
-    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-        other
-            .cast::<Trajectory>()
-            .is_ok_and(|o| o.get().0 == self.0)
-    }
-
-    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        if let Kind::Sampled(s) = &self.0 {
-            return Ok(crate::sampled::sampled_repr(s));
-        }
-        call_repr("Trajectory", self.kind(), &self.params(py)?)
-    }
-}
+});
 
 /// A tracking law: the paper's (Law.linear), Kanayama's, RAMSETE, a fixed
-/// gain matrix, or the LTV law (ddmr.controllers.ltv).
+/// gain matrix, or the LTV law (ddmr.controllers.ltv); Law.make(kind,
+/// **params) builds any kind by name.
 ///
 /// Pass it (or a Gains) wherever a law goes: simulate, Controller,
 /// run_batch. Raises ValueError naming a parameter out of its range.
 #[pyclass(frozen, module = "ddmr._core", name = "Law")]
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq)]
 pub struct Law(pub ddmr_core::Law<f64>);
 
-#[pymethods]
+impl Wraps for Law {
+    type Core = ddmr_core::Law<f64>;
+    fn core(&self) -> &Self::Core {
+        &self.0
+    }
+}
+
+impl From<ddmr_core::Law<f64>> for Law {
+    fn from(l: ddmr_core::Law<f64>) -> Self {
+        Law(l)
+    }
+}
+
 impl Law {
+    fn repr(&self, py: Python<'_>, class: &str) -> PyResult<String> {
+        call_repr(class, self.kind_name(), &self.params_of(py)?)
+    }
+}
+
+described!(Law, ddmr_core::Law<f64>, {
     /// linear(gains) -> Law
     ///
     /// The paper's law, eqs. (12) + (16), with these Gains (what passing
     /// the Gains itself means).
     #[staticmethod]
     fn linear(gains: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let g = gains.cast::<Gains>().map_err(|_| {
-            pyo3::exceptions::PyTypeError::new_err(format!(
-                "gains must be a ddmr.Gains, got {}",
-                gains
-                    .get_type()
-                    .name()
-                    .map_or_else(|_| "?".into(), |n| n.to_string())
-            ))
-        })?;
-        Ok(Law(ddmr_core::Law::Linear(g.get().0)))
+        positional(LawKind::Linear, &[Some(gains)]).map(Law)
     }
 
     /// kanayama(kx, ky, kth) -> Law
@@ -465,8 +531,7 @@ impl Law {
         ky: &Bound<'_, PyAny>,
         kth: &Bound<'_, PyAny>,
     ) -> PyResult<Self> {
-        let (kx, ky, kth) = (real(kx, "kx")?, real(ky, "ky")?, real(kth, "kth")?);
-        Ok(Law(ddmr_core::Law::kanayama(kx, ky, kth).py()?))
+        positional(LawKind::Kanayama, &[Some(kx), Some(ky), Some(kth)]).map(Law)
     }
 
     /// ramsete(b, zeta) -> Law
@@ -476,8 +541,7 @@ impl Law {
     /// ω = ω_r + k·e3 + b·v_r·sinc(e3)·e2; b (1/m²) finite and > 0, zeta in (0, 1].
     #[staticmethod]
     fn ramsete(b: &Bound<'_, PyAny>, zeta: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let (b, zeta) = (real(b, "b")?, real(zeta, "zeta")?);
-        Ok(Law(ddmr_core::Law::ramsete(b, zeta).py()?))
+        positional(LawKind::Ramsete, &[Some(b), Some(zeta)]).map(Law)
     }
 
     /// matrix_gain(k) -> Law
@@ -487,42 +551,9 @@ impl Law {
     /// ω = ω_r + (K·e)₁.
     #[staticmethod]
     fn matrix_gain(k: &Bound<'_, PyAny>) -> PyResult<Self> {
-        let rows: Vec<Bound<'_, PyAny>> = k.extract().map_err(|_| {
-            pyo3::exceptions::PyValueError::new_err(format!(
-                "K must be a 2×3 matrix of finite numbers, got {k}"
-            ))
-        })?;
-        if rows.len() != 2 {
-            return Err(pyo3::exceptions::PyValueError::new_err(format!(
-                "K must be a 2×3 matrix of finite numbers, got {} rows",
-                rows.len()
-            )));
-        }
-        let k = [finite_n::<3>(&rows[0], "K")?, finite_n::<3>(&rows[1], "K")?];
-        let m = nalgebra::Matrix2x3::new(k[0][0], k[0][1], k[0][2], k[1][0], k[1][1], k[1][2]);
-        Ok(Law(ddmr_core::Law::matrix_gain(m).py()?))
+        positional(LawKind::MatrixGain, &[Some(k)]).map(Law)
     }
-
-    /// The form's name, as the constructor that built it.
-    #[getter]
-    fn kind(&self) -> &'static str {
-        self.0.kind().name()
-    }
-
-    /// The stored parameters, by the constructor's argument names.
-    #[getter]
-    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        params_dict(py, &self.0.params())
-    }
-
-    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-        other.cast::<Law>().is_ok_and(|o| o.get().0 == self.0)
-    }
-
-    fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-        call_repr("Law", self.kind(), &self.params(py)?)
-    }
-}
+});
 
 /// The tracking law a Python object stands for: a `Gains` (the paper's law)
 /// or a `Law`.
@@ -540,6 +571,7 @@ pub fn extract_law(obj: &Bound<'_, PyAny>) -> PyResult<ddmr_core::Law<f64>> {
 }
 
 pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    crate::describe::register(m)?;
     m.add_class::<Robot>()?;
     m.add_class::<Gains>()?;
     m.add_class::<Trajectory>()?;

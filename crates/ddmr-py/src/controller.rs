@@ -3,17 +3,19 @@
 //!
 //! The core controller is validated once, here, and then only stepped: the
 //! per-call `controller_step` primitive rebuilds and re-validates it, which
-//! is fine for the parity harness but not for a 100 Hz loop. All state (the
-//! tick counter and the last accepted command) lives in this Rust object, so
-//! a Python caller holds nothing but the object itself.
+//! is fine for the parity harness but not for a 100 Hz loop. The loop's state
+//! (the tick counter and the last accepted command) is the core's
+//! [`Ticks`]: this object only holds it, converted on the way out, so a
+//! Python caller holds nothing but the object itself.
 
 use crate::classes::{extract_law, Robot, Trajectory};
+use crate::dtype::Dtype;
 use crate::errors::IntoPy;
 use crate::records::Columns;
 use crate::sampled::{Pick, Prepared};
 use ddmr_core::kinematics::wheels_to_body;
 use ddmr_core::reference::{Reference, Source};
-use ddmr_core::{Command, Controller as CoreController, Pose, Real};
+use ddmr_core::{Command, Controller as CoreController, Pose, Real, Ticks};
 use numpy::{PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyIndexError, PyValueError};
 use pyo3::prelude::*;
@@ -22,7 +24,7 @@ use pyo3::types::PyDict;
 /// A wheel pair, right wheel first (the order of eq. (1) and of every
 /// `(n, 2)` wheel array): unpacks as `right, left = pair`.
 #[pyclass(frozen, module = "ddmr._core", name = "WheelPair")]
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, PartialEq)]
 pub struct WheelPair {
     /// Right wheel (rad/s).
     #[pyo3(get)]
@@ -76,6 +78,7 @@ impl WheelPair {
 /// and the step at (q[k], t[k]) read alike. Values are Python floats; in a
 /// float32 controller they are the float32 results, widened exactly.
 #[pyclass(frozen, module = "ddmr._core", name = "ControlStep", get_all)]
+#[derive(PartialEq)]
 pub struct ControlStep {
     /// Time of the step (s).
     t: f64,
@@ -98,6 +101,10 @@ pub struct ControlStep {
 
 #[pymethods]
 impl ControlStep {
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<ControlStep>().is_ok_and(|o| o.get() == self)
+    }
+
     fn __repr__(&self) -> String {
         format!(
             "ControlStep(t={:?}, wheel={}, saturated={})",
@@ -155,13 +162,29 @@ struct Parts<T> {
     /// table), which was most of a `step` call's cost. The same core
     /// controller as [`Parts::controller`]'s, so the same bits.
     ready: Option<CoreController<T, ddmr_core::Trajectory<T>>>,
+    /// The loop's steps and last command.
+    ticks: Ticks<T>,
 }
 
 impl<T: Pick> Parts<T> {
     fn controller(&self) -> PyResult<CoreController<T, Source<'_, T>>> {
-        CoreController::with_period(self.robot, self.law, self.trajectory.source(), self.period)
-            .py()
+        assemble(&self.robot, &self.law, &self.trajectory, self.period)
     }
+
+    /// The last accepted step, as Python sees it.
+    fn last(&self) -> Option<ControlStep> {
+        let (t, c) = self.ticks.last()?;
+        Some(record(&self.robot, *t, c))
+    }
+}
+
+fn assemble<'a, T: Pick>(
+    robot: &ddmr_core::Robot<T>,
+    law: &ddmr_core::Law<T>,
+    trajectory: &'a Prepared<T>,
+    period: f64,
+) -> PyResult<CoreController<T, Source<'a, T>>> {
+    CoreController::with_period(*robot, *law, trajectory.source(), period).py()
 }
 
 /// A batch's columns and its last command.
@@ -218,34 +241,7 @@ pub struct Controller {
     robot: Robot,
     law: Py<PyAny>,
     trajectory: Py<Trajectory>,
-    dtype: &'static str,
-    /// Steps accepted since construction or `reset()`.
-    k: u64,
-    /// The last accepted step, for a caller that must hold a safe command.
-    last: Option<Py<ControlStep>>,
-}
-
-/// numpy's name for `dtype` ("float64", "float32"), or a ValueError.
-fn dtype_of(py: Python<'_>, dtype: Option<&Bound<'_, PyAny>>) -> PyResult<&'static str> {
-    let Some(dtype) = dtype else {
-        return Ok("float64");
-    };
-    let name = py
-        .import("numpy")?
-        .getattr("dtype")?
-        .call1((dtype,))
-        .and_then(|d| d.getattr("name")?.extract::<String>())
-        .unwrap_or_default();
-    match name.as_str() {
-        "float64" => Ok("float64"),
-        "float32" => Ok("float32"),
-        _ => Err(crate::errors::parameter_obj(
-            format!("dtype must be float64 or float32, got {}", dtype.repr()?),
-            "dtype",
-            "float64 or float32",
-            dtype,
-        )),
-    }
+    dtype: Dtype,
 }
 
 fn build<T: Pick>(
@@ -260,6 +256,7 @@ fn build<T: Pick>(
         trajectory: traj.0.prepare::<T>()?,
         period: dt,
         ready: None,
+        ticks: Ticks::new(),
     };
     parts.controller()?; // validates dt in the run's type
     if let Prepared::Analytic(a) = &parts.trajectory {
@@ -270,36 +267,28 @@ fn build<T: Pick>(
 }
 
 impl Controller {
-    fn step_one(&self, pose: (f64, f64, f64), t: Option<f64>) -> PyResult<ControlStep> {
+    fn step_one(&mut self, pose: (f64, f64, f64), t: Option<f64>) -> PyResult<ControlStep> {
         fn go<T: Pick>(
-            parts: &Parts<T>,
+            parts: &mut Parts<T>,
             pose: (f64, f64, f64),
             t: Option<f64>,
-            k: u64,
         ) -> PyResult<ControlStep> {
             let q = Pose::new(T::of_f64(pose.0), T::of_f64(pose.1), T::of_f64(pose.2));
-            match &parts.ready {
-                Some(c) => one(c, &q, t, k),
-                None => one(&parts.controller()?, &q, t, k),
-            }
-        }
-        fn one<T: Pick, R: Reference<T>>(
-            c: &CoreController<T, R>,
-            q: &Pose<T>,
-            t: Option<f64>,
-            k: u64,
-        ) -> PyResult<ControlStep> {
             // Its own clock is the core's step_at: the reference at the f64
             // clock k·dt, as ddmr.simulate and a firmware sample it.
-            let (t, cmd) = match t {
-                Some(t) => (T::of_f64(t), c.step_clock(q, t).py()?),
-                None => (c.time_of(k), c.step_at(q, k).py()?),
-            };
-            Ok(record(c.robot(), t, &cmd))
+            let (t, cmd) = match &parts.ready {
+                Some(c) => parts.ticks.step(c, &q, t),
+                None => {
+                    let c = assemble(&parts.robot, &parts.law, &parts.trajectory, parts.period)?;
+                    parts.ticks.step(&c, &q, t)
+                }
+            }
+            .py()?;
+            Ok(record(&parts.robot, t, &cmd))
         }
-        match &self.inner {
-            Inner::F64(c) => go(c, pose, t, self.k),
-            Inner::F32(c) => go(c, pose, t, self.k),
+        match &mut self.inner {
+            Inner::F64(c) => go(c, pose, t),
+            Inner::F32(c) => go(c, pose, t),
         }
     }
 }
@@ -336,11 +325,14 @@ impl Controller {
             _ => ddmr_core::controller::DEFAULT_TS,
         };
         let core_law = extract_law(law)?;
-        let dtype = dtype_of(py, dtype)?;
+        let dtype = match dtype {
+            Some(d) => Dtype::of(d)?,
+            None => Dtype::F64,
+        };
         let traj = trajectory.get();
         let inner = match dtype {
-            "float32" => Inner::F32(build::<f32>(&robot, core_law, traj, dt)?),
-            _ => Inner::F64(build::<f64>(&robot, core_law, traj, dt)?),
+            Dtype::F32 => Inner::F32(build::<f32>(&robot, core_law, traj, dt)?),
+            Dtype::F64 => Inner::F64(build::<f64>(&robot, core_law, traj, dt)?),
         };
         crate::ltv::warn_period(py, &core_law, dt, 1)?;
         Ok(Controller {
@@ -349,8 +341,6 @@ impl Controller {
             law: law.clone().unbind(),
             trajectory: trajectory.unbind(),
             dtype,
-            k: 0,
-            last: None,
         })
     }
 
@@ -377,10 +367,7 @@ impl Controller {
             Some(t) if !t.is_none() => Some(crate::args::finite(t, "t")?),
             _ => None,
         };
-        let s = Py::new(py, self.step_one((x, y, th), t)?)?;
-        self.k += 1;
-        self.last = Some(s.clone_ref(py));
-        Ok(s)
+        Py::new(py, self.step_one((x, y, th), t)?)
     }
 
     /// step_many(poses, t) -> dict
@@ -428,10 +415,10 @@ impl Controller {
         let times = tv.as_array().to_vec();
         fn go<'py, T: Pick + numpy::Element>(
             py: Python<'py>,
-            parts: &Parts<T>,
+            parts: &mut Parts<T>,
             rows: &[[f64; 3]],
             times: &[f64],
-        ) -> PyResult<(Bound<'py, PyDict>, Option<ControlStep>)> {
+        ) -> PyResult<Bound<'py, PyDict>> {
             let c = &parts.controller()?;
             let (r, last) = py
                 .detach(|| step_rows(c, rows, times))
@@ -440,18 +427,16 @@ impl Controller {
                     StepFail::Row(i, e) => crate::errors::to_py_at(i, e),
                 })?;
             let t_last = times.last().map_or(T::ZERO, |&t| T::of_f64(t));
-            let last = last.map(|l| record(c.robot(), t_last, &l));
-            Ok((r.into_dict(py)?, last))
+            let d = r.into_dict(py)?;
+            parts
+                .ticks
+                .accepted(times.len() as u64, last.map(|l| (t_last, l)));
+            Ok(d)
         }
-        let (d, last) = match &self.inner {
-            Inner::F64(c) => go(py, c, &rows, &times)?,
-            Inner::F32(c) => go(py, c, &rows, &times)?,
-        };
-        self.k += times.len() as u64;
-        if let Some(l) = last {
-            self.last = Some(Py::new(py, l)?);
+        match &mut self.inner {
+            Inner::F64(c) => go(py, c, &rows, &times),
+            Inner::F32(c) => go(py, c, &rows, &times),
         }
-        Ok(d)
     }
 
     /// reset() -> None
@@ -459,21 +444,29 @@ impl Controller {
     /// Back to the state of a new controller: the clock k·dt restarts at
     /// t = 0 and `last` is cleared. The robot, law and trajectory stay.
     fn reset(&mut self) {
-        self.k = 0;
-        self.last = None;
+        match &mut self.inner {
+            Inner::F64(p) => p.ticks.reset(),
+            Inner::F32(p) => p.ticks.reset(),
+        }
     }
 
     /// Steps accepted since construction or reset().
     #[getter]
     fn k(&self) -> u64 {
-        self.k
+        match &self.inner {
+            Inner::F64(p) => p.ticks.k(),
+            Inner::F32(p) => p.ticks.k(),
+        }
     }
 
     /// The last accepted step (None before the first): what to keep
     /// sending when a step is refused.
     #[getter]
-    fn last(&self, py: Python<'_>) -> Option<Py<ControlStep>> {
-        self.last.as_ref().map(|s| s.clone_ref(py))
+    fn last(&self) -> Option<ControlStep> {
+        match &self.inner {
+            Inner::F64(p) => p.last(),
+            Inner::F32(p) => p.last(),
+        }
     }
 
     /// The control period Ts (s), as given: the clock counts k·Ts in float64
@@ -489,7 +482,7 @@ impl Controller {
     /// The scalar type the core runs in: "float64" or "float32".
     #[getter]
     fn dtype(&self) -> &'static str {
-        self.dtype
+        self.dtype.name()
     }
 
     /// The robot model the controller assumes.

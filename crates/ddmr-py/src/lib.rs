@@ -21,6 +21,8 @@ mod can;
 mod classes;
 mod controller;
 mod conventions;
+mod describe;
+mod dtype;
 mod emulator;
 mod encoder;
 mod errors;
@@ -44,6 +46,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DEFAULT_V_MIN", ddmr_core::gains::DEFAULT_V_MIN)?;
     classes::register(m)?;
     controller::register(m)?;
+    dtype::register(m)?;
     ltv::register(m)?;
     sampled::register(m)?;
     primitives::register(m)?;

@@ -96,7 +96,7 @@ fn odometry_track<'py>(
     robot: PyRef<'py, Robot>,
     q0: (f64, f64, f64),
     positions: &Bound<'py, PyAny>,
-    dtype: &str,
+    dtype: crate::dtype::Dtype,
 ) -> PyResult<Bound<'py, PyAny>> {
     dispatch!(dtype, odometry_track_t(py, &robot, q0, positions))
 }

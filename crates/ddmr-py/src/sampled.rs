@@ -215,7 +215,7 @@ fn sampled_derive<'py>(
     theta: Option<&Bound<'py, PyAny>>,
     need_v: bool,
     need_w: bool,
-    dtype: &str,
+    dtype: crate::dtype::Dtype,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (t, x, y) = (read(t, "t")?, read(x, "x")?, read(y, "y")?);
     let theta = theta.map(|th| read(th, "theta")).transpose()?;
@@ -292,7 +292,7 @@ fn plan_waypoints<'py>(
     max_accel: f64,
     wheel_fraction: f64,
     samples: usize,
-    dtype: &str,
+    dtype: crate::dtype::Dtype,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (px, pyv) = (read(x, "x")?, read(y, "y")?);
     let lim = (max_speed, max_accel, wheel_fraction);

@@ -104,7 +104,7 @@ fn simulate<'py>(
     q0: (f64, f64, f64),
     samples: usize,
     dt: f64,
-    dtype: &str,
+    dtype: crate::dtype::Dtype,
     plant: Option<PyRef<'py, Robot>>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let law = extract_law(law)?;

@@ -20,7 +20,7 @@ use numpy::{Element, PyArray1};
 use pyo3::prelude::*;
 
 /// `x` in `T`, or the array path's refusal of a non-finite element.
-fn finite_in<T: Real>(name: &str, x: f64, dtype: &str) -> PyResult<T> {
+fn finite_in<T: Real>(name: &str, x: f64, dtype: crate::dtype::Dtype) -> PyResult<T> {
     let v = T::of_f64(x);
     if v.finite() {
         Ok(v)
@@ -38,7 +38,7 @@ fn finite_in<T: Real>(name: &str, x: f64, dtype: &str) -> PyResult<T> {
 fn vector<T: Real, const N: usize>(
     name: &str,
     x: [f64; N],
-    dtype: &str,
+    dtype: crate::dtype::Dtype,
 ) -> PyResult<SVector<T, N>> {
     let mut out = SVector::<T, N>::zeros();
     for (o, &v) in out.iter_mut().zip(&x) {
@@ -66,7 +66,7 @@ fn unicycle_rk4_t<'py, T: Real + Element>(
     v: f64,
     w: f64,
     dt: &Bound<'py, PyAny>,
-    d: &str,
+    d: crate::dtype::Dtype,
 ) -> PyResult<Bound<'py, PyAny>> {
     let q = Pose::from(vector::<T, 3>("q", q, d)?);
     let u = BodySpeed::new(finite_in("v", v, d)?, finite_in("w", w, d)?);
@@ -92,7 +92,7 @@ fn unicycle_rk4_one<'py>(
     v: f64,
     w: f64,
     dt: &Bound<'py, PyAny>,
-    dtype: &str,
+    dtype: crate::dtype::Dtype,
 ) -> PyResult<Bound<'py, PyAny>> {
     dispatch!(dtype, unicycle_rk4_t(py, q, v, w, dt, dtype))
 }
@@ -101,7 +101,7 @@ fn tracking_error_t<'py, T: Real + Element>(
     py: Python<'py>,
     q_ref: [f64; 3],
     q: [f64; 3],
-    d: &str,
+    d: crate::dtype::Dtype,
 ) -> PyResult<Bound<'py, PyAny>> {
     let r = Pose::from(vector::<T, 3>("q_ref", q_ref, d)?);
     let q = Pose::from(vector::<T, 3>("q", q, d)?);
@@ -115,7 +115,7 @@ fn tracking_error_one<'py>(
     py: Python<'py>,
     q_ref: [f64; 3],
     q: [f64; 3],
-    dtype: &str,
+    dtype: crate::dtype::Dtype,
 ) -> PyResult<Bound<'py, PyAny>> {
     dispatch!(dtype, tracking_error_t(py, q_ref, q, dtype))
 }
@@ -124,7 +124,7 @@ fn body_to_wheels_t<'py, T: Real + Element>(
     py: Python<'py>,
     robot: &Robot,
     u: [f64; 2],
-    d: &str,
+    d: crate::dtype::Dtype,
 ) -> PyResult<Bound<'py, PyAny>> {
     let u = BodySpeed::from(vector::<T, 2>("u", u, d)?);
     let robot = robot_t::<T>(robot)?;
@@ -138,7 +138,7 @@ fn body_to_wheels_one<'py>(
     py: Python<'py>,
     robot: PyRef<'py, Robot>,
     u: [f64; 2],
-    dtype: &str,
+    dtype: crate::dtype::Dtype,
 ) -> PyResult<Bound<'py, PyAny>> {
     dispatch!(dtype, body_to_wheels_t(py, &robot, u, dtype))
 }
@@ -147,7 +147,7 @@ fn wheels_to_body_t<'py, T: Real + Element>(
     py: Python<'py>,
     robot: &Robot,
     w: [f64; 2],
-    d: &str,
+    d: crate::dtype::Dtype,
 ) -> PyResult<Bound<'py, PyAny>> {
     let w = WheelSpeeds::from(vector::<T, 2>("wheels", w, d)?);
     let robot = robot_t::<T>(robot)?;
@@ -161,7 +161,7 @@ fn wheels_to_body_one<'py>(
     py: Python<'py>,
     robot: PyRef<'py, Robot>,
     wheels: [f64; 2],
-    dtype: &str,
+    dtype: crate::dtype::Dtype,
 ) -> PyResult<Bound<'py, PyAny>> {
     dispatch!(dtype, wheels_to_body_t(py, &robot, wheels, dtype))
 }
