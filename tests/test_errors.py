@@ -108,7 +108,7 @@ def test_the_binding_argument_checks_raise_parameter_error(i, bad):
     start = [0.0, 0.0, 0.0]
     start[i] = bad
     with pytest.raises(ParameterError) as info:
-        ddmr.Trajectory.constant(0.1, 0.0, start)
+        ddmr.Trajectory.make("constant", v=0.1, w=0.0, start=start)
     e = info.value
     assert (e.name, e.allowed) == ("start", "a sequence of 3 finite numbers")
     assert e.value == start

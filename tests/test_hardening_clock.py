@@ -10,6 +10,7 @@ clock is under test. The NumPy reference does the same, bit for bit.
 
 from __future__ import annotations
 
+import kind_strategies
 import numpy as np
 import pytest
 from hypothesis import given
@@ -94,9 +95,9 @@ def test_a_line_is_limited_only_by_float32_resolution_of_its_position():
     assert abs(float(got[0, 0]) - truth) <= truth * 2.0**-24
 
 
-#: Every analytic kind the core has, from its registry entry's strategy.
+#: Every analytic kind the core has, from its description.
 ANALYTIC = st.one_of(
-    *(f.strategy() for k, f in trajectories.FAMILIES.items() if k in parity.ANALYTIC_KINDS)
+    *(s for k, s in kind_strategies.TRAJECTORIES.items() if k in parity.ANALYTIC_KINDS)
 )
 
 

@@ -552,7 +552,10 @@ def test_every_public_callable_of_ddmr_is_under_test():
         (lambda: ddmr.Robot(10**400, 0.08), r"^wheel_radius must be finite"),
         (lambda: ddmr.Gains.explicit(1, 2, None), r"^k3 must be a real number, got NoneType"),
         (lambda: ddmr.Law.linear(3), r"^gains must be a ddmr.Gains, got int"),
-        (lambda: ddmr.Trajectory.constant(0.1, 0.0, "abc"), r"^start must be a sequence of 3"),
+        (
+            lambda: ddmr.Trajectory.make("constant", v=0.1, w=0.0, start="abc"),
+            r"^start must be a sequence of 3",
+        ),
         (lambda: trajectories.circle(1, 1, clockwise=1), r"^clockwise must be a bool, got int"),
         (lambda: ddmr.wheels_to_body(BURGER, [["1", "2"]]), r"^wheels must be an array of real"),
         (lambda: ddmr.wrap_angle([1e300], np.float32), r"^a must be finite \(in float32\)"),

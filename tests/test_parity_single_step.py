@@ -10,6 +10,7 @@ Every component of every output is compared as uint64/uint32.
 
 from __future__ import annotations
 
+import kind_strategies
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -87,12 +88,12 @@ robots = st.builds(
     ddmr.Robot, pos | any_pos, pos | any_pos, st.none() | st.floats(1e-2, 100.0) | any_pos
 )
 coords = st.floats(-100, 100)
-# Every kind of the core, from the registries (a new kind is drawn here as
-# soon as it has an entry, which tests/test_registries.py demands).
-gains = st.one_of(*(f.strategy() for f in ddmr.laws.GAIN_FORMS.values()))
-laws = st.one_of(*(f.strategy() for f in ddmr.laws.FAMILIES.values()))
+# Every kind of the core, from its description (a new kind is drawn here as
+# soon as the core describes it).
+gains = st.one_of(*kind_strategies.GAIN_FORMS.values())
+laws = st.one_of(*kind_strategies.LAWS.values())
 trajectories = st.one_of(
-    *(f.strategy() for k, f in ddmr.trajectories.FAMILIES.items() if k in parity.ANALYTIC_KINDS)
+    *(s for k, s in kind_strategies.TRAJECTORIES.items() if k in parity.ANALYTIC_KINDS)
 )
 
 

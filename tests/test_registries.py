@@ -2,13 +2,14 @@
 
 Every kind the core has (asked of the core, never listed here) has an
 entry in :data:`ddmr.laws.FAMILIES`, :data:`ddmr.laws.GAIN_FORMS` or
-:data:`ddmr.trajectories.FAMILIES`; each entry's standard instances, random
-generator and hypothesis strategy give instances of that kind; and each
-entry's prose names only parameters its kind has.
+:data:`ddmr.trajectories.FAMILIES`; each entry's standard instances and
+random generator, and the tests' strategy for the kind, give instances of
+that kind; and each entry's prose names only parameters its kind has.
 """
 
 from __future__ import annotations
 
+import kind_strategies
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -47,11 +48,23 @@ def test_random_instances_are_of_their_kind(entry, kind_of):
         assert kind_of(entry.random(rng)) == entry.kind
 
 
-@pytest.mark.parametrize(("entry", "kind_of"), _entries())
+STRATEGIES = {
+    "law": kind_strategies.LAWS,
+    "gain form": kind_strategies.GAIN_FORMS,
+    "trajectory": kind_strategies.TRAJECTORIES,
+}
+
+
+@pytest.mark.parametrize(
+    ("family", "kind"), [(f, k) for f in REGISTRIES for k in REGISTRIES[f][0]()]
+)
 @settings(max_examples=25, deadline=None)
 @given(data=st.data())
-def test_strategy_draws_are_of_their_kind(entry, kind_of, data):
-    assert kind_of(data.draw(entry.strategy())) == entry.kind
+def test_strategy_draws_are_of_their_kind(family, kind, data):
+    # The tests' strategies are derived from the core's description: every
+    # kind of the core has one, and it draws values of that kind.
+    kind_of = REGISTRIES[family][2]
+    assert kind_of(data.draw(STRATEGIES[family][kind])) == kind
 
 
 @pytest.mark.parametrize(("entry", "kind_of"), _entries())

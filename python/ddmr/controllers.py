@@ -7,12 +7,12 @@ feedback of the tracking error e = (e1, e2, e3)" and runs in the Rust core.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ddmr import _core
+from ddmr import _core, kinds
 from ddmr._args import finite, finite_array, positive
 from ddmr._core import Gains, Law
 from ddmr._typing import FloatArray
@@ -24,6 +24,7 @@ __all__ = [
     "ltv",
     "ltv_gain",
     "matrix_gain",
+    "matrix_rows",
     "placed",
     "ramsete",
 ]
@@ -34,29 +35,45 @@ def linear(gains: Gains) -> Law:
     return Law.linear(gains)
 
 
-def kanayama(kx: float = 10.0, ky: float = 64.0, kth: float = 16.0) -> Law:
-    """Kanayama et al. (1990): ``ω = ω_r + v_r·(Ky·e2 + Kθ·sin e3)``.
+#: Kanayama et al. (1990): ``ω = ω_r + v_r·(Ky·e2 + Kθ·sin e3)``, built by
+#: ``Law.make("kanayama", ...)`` with the core's defaults.
+kanayama: Callable[..., Law] = kinds.constructor(
+    "law",
+    "kanayama",
+    """kanayama(kx=10.0, ky=64.0, kth=16.0) -> Law
 
-    Defaults are the paper's values for v_r = 0.3 m/s (Kx in 1/s, Ky in
-    1/m², Kθ in 1/m).
-    """
-    return Law.kanayama(kx, ky, kth)
+    Kanayama et al. (1990): ``ω = ω_r + v_r·(Ky·e2 + Kθ·sin e3)``.
+
+    The defaults (the core's) are the paper's values for v_r = 0.3 m/s (Kx
+    in 1/s, Ky in 1/m², Kθ in 1/m); each finite and > 0.
+    """,
+)
+
+#: The Samson-style nonlinear law in WPILib's RAMSETE form.
+ramsete: Callable[..., Law] = kinds.constructor(
+    "law",
+    "ramsete",
+    """ramsete(b=2.0, zeta=0.7) -> Law
+
+    The Samson-style nonlinear law in WPILib's RAMSETE form (WPILib's
+    defaults, the core's): ``k = 2ζ·sqrt(ω_r² + b·v_r²)``,
+    ``ω = ω_r + k·e3 + b·v_r·sinc(e3)·e2``; b (1/m²) > 0, zeta in (0, 1].
+    """,
+)
 
 
-def ramsete(b: float = 2.0, zeta: float = 0.7) -> Law:
-    """The Samson-style nonlinear law in WPILib's RAMSETE form.
-
-    ``k = 2ζ·sqrt(ω_r² + b·v_r²)``, ``ω = ω_r + k·e3 + b·v_r·sinc(e3)·e2``.
-    """
-    return Law.ramsete(b, zeta)
+def matrix_rows(name: str, k: ArrayLike) -> list[list[float]]:
+    """A 2×3 matrix as two rows of finite floats, or a ValueError naming it."""
+    arr = finite_array(name, k, "float64")
+    if arr.shape != (2, 3):
+        raise ValueError(f"{name} must have shape (2, 3), got {arr.shape}")
+    rows: list[list[float]] = arr.tolist()
+    return rows
 
 
 def matrix_gain(k: ArrayLike) -> Law:
     """Feed-forward plus ``K·e`` for a 2×3 gain matrix ``K`` (rows v, ω)."""
-    arr = finite_array("K", k, "float64")
-    if arr.shape != (2, 3):
-        raise ValueError(f"K must have shape (2, 3), got {arr.shape}")
-    return Law.matrix_gain(arr.tolist())
+    return Law.make("matrix_gain", K=matrix_rows("K", k))
 
 
 def placed(zeta: float, omega_n: float, v_r: float, w_r: float) -> Law:

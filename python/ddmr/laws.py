@@ -1,18 +1,19 @@
 """Tracking laws by name: the one table every text-to-law path goes through.
 
 A robot file (``[controller] law = ...``) and the command line
-(``--law NAME[:key=value,...]``, :mod:`ddmr.lawspec`) both build laws here,
-so a law added to :mod:`ddmr.controllers` is added once, in :data:`LAWS`,
-and is then available to both. Names are spelled with hyphens
+(``--law NAME[:key=value,...]``, :mod:`ddmr.lawspec`) both build laws here.
+:data:`LAWS` is derived from the core's description of its kinds
+(:mod:`ddmr.kinds`): a law the core gains is available to both without a
+line here. Names are the core's kinds spelled with hyphens
 (``pole-placement``); underscores are accepted too. Omitted parameters take
-the defaults of :mod:`ddmr.controllers` and :class:`ddmr.Gains`; the LTV law
-is discretised for the loop's own period.
+the core's defaults; the LTV law is built from its LQR weights and
+discretised for the loop's own period.
 
-Below the name table, :data:`FAMILIES` (and :data:`GAIN_FORMS` for the
-paper's law) has one entry per kind of law the core has: its standard
-instances for the parity matrix, a random generator, a hypothesis strategy
-and the words for an instance. ``tests/test_registries.py`` asks the core
-for its kinds and fails on one without an entry.
+:data:`FAMILIES` (and :data:`GAIN_FORMS` for the paper's law) has one entry
+per kind of law the core has: its standard instances for the parity matrix,
+a random generator and the words for an instance.
+``tests/test_registries.py`` asks the core for its kinds and fails on one
+without an entry.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ddmr import _core, controllers
+from ddmr import _core, controllers, kinds
 from ddmr._core import Gains, Law
 from ddmr._prose import phrase
 
@@ -57,37 +58,41 @@ def _ltv(p: dict[str, Any], dt: float) -> Law:
     return controllers.ltv(q, r, dt=dt, **p)
 
 
-#: Every law by its name.
-LAWS: dict[str, LawSpec] = {
-    "scheduled": LawSpec(
-        ("zeta", "g"),
-        lambda p, dt: Gains.scheduled(p.get("zeta", 0.9), p.get("g", 85.0)),
-        "the paper's law, Klančar's scheduled gains",
-    ),
-    "pole-placement": LawSpec(
-        ("zeta", "omega_n", "v_min"),
-        lambda p, dt: Gains.pole_placement(
-            p.get("zeta", 0.6), p.get("omega_n", 2.0), p.get("v_min", 1e-3)
-        ),
-        "the paper's law, eq. (17) gains",
-    ),
-    "explicit": LawSpec(
-        ("k1", "k2", "k3"),
-        lambda p, dt: Gains.explicit(p.get("k1", 2.4), p.get("k2", 0.8), p.get("k3", 2.4)),
-        "the paper's law with fixed gains",
-    ),
-    "kanayama": LawSpec(
-        ("kx", "ky", "kth"), lambda p, dt: controllers.kanayama(**p), "Kanayama et al. (1990)"
-    ),
-    "ramsete": LawSpec(("b", "zeta"), lambda p, dt: controllers.ramsete(**p), "RAMSETE"),
-    "matrix-gain": LawSpec(
-        ("K",), lambda p, dt: controllers.matrix_gain(p["K"]), "feed-forward plus K·e", ("K",)
-    ),
-    "ltv": LawSpec(
-        ("q_x", "q_y", "q_theta", "r_v", "r_w", "v_max", "v_step", "w_max", "w_nodes"),
-        _ltv,
-        "the LTV unicycle law (LQR gains scheduled on the reference speeds)",
-    ),
+def _described(family: kinds.Family, kind: str, summary: str) -> LawSpec:
+    """A kind's entry from the core's description: its parameters, which of
+    them have no default, and ``Family.make`` to build it (a 2×3 matrix is
+    read as :func:`ddmr.controllers.matrix_gain` reads it)."""
+    ps = kinds.params(family, kind)
+    make = Gains.make if family == "gains" else Law.make
+    matrices = [p.name for p in ps if p.shape == "matrix"]
+
+    def build(p: dict[str, Any], dt: float) -> Gains | Law:
+        for name in matrices:
+            if name in p:
+                p[name] = controllers.matrix_rows(name, p[name])
+        return make(kind, **p)
+
+    required = tuple(p.name for p in ps if p.required)
+    return LawSpec(tuple(p.name for p in ps), build, summary, required)
+
+
+def _cli(kind: str) -> str:
+    return kind.replace("_", "-")
+
+
+#: The command line's default law leads every list of laws (its messages and
+#: help); the other kinds follow in the core's order.
+_DEFAULT_FIRST = ("scheduled", "pole_placement")
+
+#: What each name is, in a few words for ``--help``; a kind without one is
+#: named by its words in :data:`FAMILIES`.
+_SUMMARIES = {
+    "scheduled": "the paper's law, Klančar's scheduled gains",
+    "pole_placement": "the paper's law, eq. (17) gains",
+    "explicit": "the paper's law with fixed gains",
+    "kanayama": "Kanayama et al. (1990)",
+    "ramsete": "RAMSETE",
+    "matrix_gain": "feed-forward plus K·e",
 }
 
 
@@ -127,8 +132,8 @@ def build_law(
 # The core lists its kinds (``_core.law_kinds()``, ``_core.gain_kinds()``);
 # ``tests/test_registries.py`` fails when one of them has no entry here. Each
 # entry gives the parity matrix its standard instances, ``ddmr parity`` its
-# random ones, the tests a hypothesis strategy, and ``ddmr compare`` the
-# words for an instance (from its own ``params``, so prose cannot drift).
+# random ones, and ``ddmr compare`` the words for an instance (from its own
+# ``params``, so prose cannot drift).
 
 
 @dataclass(frozen=True)
@@ -136,38 +141,29 @@ class Family:
     """How to get instances of one kind, and how to say what an instance is.
 
     ``standard`` names the instances of the parity matrix (empty: the kind
-    is checked by random cases only); ``random`` draws one from a NumPy
-    generator; ``strategy`` builds a hypothesis strategy (hypothesis, a test
-    dependency, is imported only when it is called); ``title`` and
-    ``symbols`` (parameter → symbol, unit) give :func:`describe` its words.
+    is checked by random cases only); ``generator`` draws one from a NumPy
+    generator (None: each parameter drawn by its described range,
+    :func:`ddmr.kinds.draw`); ``title`` and ``symbols`` (parameter → symbol,
+    unit) give :func:`describe` its words. (The tests' hypothesis strategies are
+    derived from the core's description, in ``tests/``.)
     """
 
     kind: str
     title: str
     standard: Callable[[], dict[str, Any]]
-    random: Callable[[np.random.Generator], Any]
-    strategy: Callable[[], Any]
+    generator: Callable[[np.random.Generator], Any] | None = None
     symbols: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+
+    def random(self, rng: np.random.Generator) -> Any:
+        """A random instance: the entry's generator's, or drawn by the core's description."""
+        if self.generator is not None:
+            return self.generator(rng)
+        family: kinds.Family = "gains" if self.kind in kinds.kinds("gains") else "law"
+        return kinds.draw(family, self.kind, rng)
 
 
 def _uniform(rng: np.random.Generator, lo: float, hi: float, n: int | None = None) -> Any:
     return rng.uniform(lo, hi) if n is None else [float(x) for x in rng.uniform(lo, hi, n)]
-
-
-def _st() -> Any:
-    from hypothesis import strategies as st  # a test dependency (ddmr[dev])
-
-    return st
-
-
-def _positive() -> Any:
-    # Ordinary gains, and huge or tiny ones that may fail validation in f32.
-    st = _st()
-    return st.floats(1e-3, 1e3) | st.floats(min_value=1e-300, max_value=1e300)
-
-
-def _damping() -> Any:
-    return _st().floats(1e-3, 1.0)
 
 
 #: The matrix gain of the standard runs: every entry non-zero, so that each
@@ -181,31 +177,26 @@ GAIN_FORMS: dict[str, Family] = {
     "explicit": Family(
         "explicit",
         "the paper's law with fixed gains",
-        lambda: {"explicit": Gains.explicit(2.4, 0.8, 2.4)},
+        lambda: {"explicit": Gains.make("explicit")},
         lambda rng: Gains.explicit(*_uniform(rng, 0.01, 50.0, 3)),
-        lambda: _st().builds(Gains.explicit, *[_st().floats(1e-3, 1e3)] * 3),
         {"k1": ("k1", ""), "k2": ("k2", ""), "k3": ("k3", "")},
     ),
     "pole_placement": Family(
         "pole_placement",
         "the paper's law with eq. (17) gains",
-        lambda: {"pole_placement": Gains.pole_placement(0.6, 2.0)},
+        lambda: {"pole_placement": Gains.make("pole_placement")},
         lambda rng: Gains.pole_placement(
             float(rng.uniform(0.05, 1.0)),
             float(rng.uniform(0.1, 10.0)),
             float(rng.uniform(1e-6, 0.1)),
-        ),
-        lambda: _st().builds(
-            Gains.pole_placement, _damping(), _st().floats(1e-3, 1e3), _st().floats(1e-9, 1.0)
         ),
         {"zeta": _Z, "omega_n": ("ω_n", "")},
     ),
     "scheduled": Family(
         "scheduled",
         "the paper's law with Klančar's scheduled gains",
-        lambda: {"scheduled": Gains.scheduled(0.9, 85.0)},
+        lambda: {"scheduled": Gains.make("scheduled")},
         lambda rng: Gains.scheduled(float(rng.uniform(0.05, 1.0)), float(rng.uniform(0.1, 200.0))),
-        lambda: _st().builds(Gains.scheduled, _damping(), _positive()),
         {"zeta": _Z, "g": ("g", "")},
     ),
 }
@@ -228,29 +219,9 @@ def _random_ltv(rng: np.random.Generator) -> Any:
     k = rng.uniform(-20.0, 20.0, (nv * nw, 2, 3)).tolist()
     v0, w0 = float(rng.uniform(-1.0, 0.0)), float(rng.uniform(-2.0, 0.0))
     dv, dw = float(rng.uniform(0.005, 0.2)), float(rng.uniform(0.05, 1.0))
-    return _core.law_ltv(v0, dv, nv, w0, dw, nw, k)
-
-
-def _ltv_strategy() -> Any:
-    from hypothesis import strategies as st  # typed here: st.composite decorates
-
-    @st.composite
-    def table(draw: Any) -> Any:
-        nv = draw(st.integers(1, 16))
-        nw = draw(st.integers(1, 64 // nv))
-        entry = st.floats(-1e3, 1e3)
-        k = draw(st.lists(entry, min_size=6 * nv * nw, max_size=6 * nv * nw))
-        mats = [[k[6 * i : 6 * i + 3], k[6 * i + 3 : 6 * i + 6]] for i in range(nv * nw)]
-        v0, w0 = draw(st.floats(-2, 0)), draw(st.floats(-4, 0))
-        dv, dw = draw(st.floats(1e-3, 1.0)), draw(st.floats(1e-2, 2.0))
-        return _core.law_ltv(v0, dv, nv, w0, dw, nw, mats)
-
-    return table()
-
-
-def _matrices() -> Any:
-    st = _st()
-    return st.lists(st.floats(-1e3, 1e3), min_size=6, max_size=6).map(lambda k: [k[:3], k[3:]])
+    return Law.make(
+        "ltv", v_start=v0, v_step=dv, v_nodes=nv, w_start=w0, w_step=dw, w_nodes=nw, K=k
+    )
 
 
 #: Every kind of ``ddmr.Law``, by ``Law.kind``; a ``Gains`` is the linear law.
@@ -260,26 +231,21 @@ FAMILIES: dict[str, Family] = {
         "the paper's law",
         lambda: {k: v for f in GAIN_FORMS.values() for k, v in f.standard().items()},
         _random_gains,
-        lambda: _st().one_of(*(f.strategy() for f in GAIN_FORMS.values())),
     ),
     "kanayama": Family(
         "kanayama",
         "Kanayama et al.",
-        lambda: {"kanayama": controllers.kanayama(10.0, 64.0, 16.0)},
+        lambda: {"kanayama": controllers.kanayama()},
         lambda rng: controllers.kanayama(*_uniform(rng, 0.1, 100.0, 3)),
-        lambda: _st().builds(
-            controllers.kanayama, _st().floats(1e-3, 1e3), _st().floats(1e-3, 1e3), _positive()
-        ),
         {"kx": ("Kx", ""), "ky": ("Ky", ""), "kth": ("Kθ", "")},
     ),
     "ramsete": Family(
         "ramsete",
         "RAMSETE",
-        lambda: {"ramsete": controllers.ramsete(2.0, 0.7)},
+        lambda: {"ramsete": controllers.ramsete()},
         lambda rng: controllers.ramsete(
             float(rng.uniform(0.1, 50.0)), float(rng.uniform(0.05, 1.0))
         ),
-        lambda: _st().builds(controllers.ramsete, _positive(), _damping()),
         {"b": ("b", ""), "zeta": _Z},
     ),
     "matrix_gain": Family(
@@ -287,7 +253,6 @@ FAMILIES: dict[str, Family] = {
         "the paper's law with a fixed 2×3 K",
         lambda: {"matrix_gain": controllers.matrix_gain(STANDARD_K)},
         lambda rng: controllers.matrix_gain(rng.uniform(-10.0, 10.0, (2, 3))),
-        lambda: _st().builds(controllers.matrix_gain, _matrices()),
     ),
     # Not in the parity matrix: random tables check the interpolation's
     # arithmetic; the table's design (the core's Riccati solution) has its
@@ -297,7 +262,6 @@ FAMILIES: dict[str, Family] = {
         "the LTV unicycle law",
         dict,
         _random_ltv,
-        _ltv_strategy,
     ),
 }
 
@@ -316,3 +280,30 @@ def describe(law: Any) -> str:
     else:
         family = FAMILIES[law.kind]
     return phrase(family.title, family.symbols, law.params)
+
+
+def _laws() -> dict[str, LawSpec]:
+    gain_forms = sorted(
+        kinds.kinds("gains"),
+        key=lambda k: _DEFAULT_FIRST.index(k) if k in _DEFAULT_FIRST else len(_DEFAULT_FIRST),
+    )
+    out = {
+        _cli(k): _described("gains", k, _SUMMARIES.get(k, GAIN_FORMS[k].title)) for k in gain_forms
+    }
+    for k in kinds.kinds("law"):
+        if k == "linear":  # the paper's law is named by its gain forms
+            continue
+        if k == "ltv":  # from its LQR weights, for the loop's period
+            out["ltv"] = LawSpec(
+                ("q_x", "q_y", "q_theta", "r_v", "r_w", "v_max", "v_step", "w_max", "w_nodes"),
+                _ltv,
+                "the LTV unicycle law (LQR gains scheduled on the reference speeds)",
+            )
+        else:
+            out[_cli(k)] = _described("law", k, _SUMMARIES.get(k, FAMILIES[k].title))
+    return out
+
+
+#: Every law by its name: each kind of the core (the paper's law by its gain
+#: forms), with the parameters and defaults the core describes.
+LAWS: dict[str, LawSpec] = _laws()

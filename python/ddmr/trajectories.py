@@ -18,8 +18,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ddmr import _core, pathfile
-from ddmr._args import finite_tuple, flag, positive, radians
+from ddmr import _core, kinds, pathfile
+from ddmr._args import finite_tuple, positive, radians
 from ddmr._core import Robot, Trajectory
 from ddmr._prose import phrase
 from ddmr._typing import FloatArray
@@ -43,14 +43,33 @@ __all__ = [
 ]
 
 
-def constant(v: float, w: float, start: Sequence[float] = (0.0, 0.0, 0.0)) -> Trajectory:
-    """Driven by constant ``(v_r, ω_r)`` from ``start = (x, y, θ)``.
+def _heading_in_radians(traj: Trajectory) -> None:
+    radians("start[2] (heading)", traj.params["start"][2], stacklevel=4)
+
+
+def _phase_in_radians(traj: Trajectory) -> None:
+    radians("phase", traj.params["phase"], stacklevel=4)
+
+
+def _amplitude_pair(given: dict[str, Any]) -> None:
+    a = given.get("amplitude")
+    if isinstance(a, numbers.Real) and not isinstance(a, bool):
+        given["amplitude"] = (a, a)
+
+
+#: ``constant(v, w, start=(0, 0, 0))``: driven by constant ``(v_r, ω_r)`` from
+#: ``start = (x, y, θ)``, the paper's reference.
+constant: Callable[..., Trajectory] = kinds.constructor(
+    "trajectory",
+    "constant",
+    """constant(v, w, start=(0.0, 0.0, 0.0)) -> Trajectory
+
+    Driven by constant ``(v_r, ω_r)`` (m/s, rad/s) from ``start = (x, y, θ)``.
 
     The paper's reference: an exact arc (a line when ``w == 0``).
-    """
-    s = finite_tuple("start", start, 3)
-    radians("start[2] (heading)", s[2])
-    return Trajectory.constant(v, w, s)
+    """,
+    check=_heading_in_radians,
+)
 
 
 def line(speed: float, heading: float = 0.0, start: Sequence[float] = (0.0, 0.0)) -> Trajectory:
@@ -59,35 +78,34 @@ def line(speed: float, heading: float = 0.0, start: Sequence[float] = (0.0, 0.0)
     return Trajectory.line(speed, heading, finite_tuple("start", start, 2))
 
 
-def circle(
-    radius: float,
-    speed: float,
-    center: Sequence[float] = (0.0, 0.0),
-    phase: float = 0.0,
-    clockwise: bool = False,
-) -> Trajectory:
-    """A circle about ``center`` from polar angle ``phase`` (rad); ``ω_r = ±speed/radius``."""
-    radians("phase", phase)
-    center = finite_tuple("center", center, 2)
-    return Trajectory.circle(radius, speed, center, phase, flag("clockwise", clockwise))
+#: A circle about ``center`` from polar angle ``phase``.
+circle: Callable[..., Trajectory] = kinds.constructor(
+    "trajectory",
+    "circle",
+    """circle(radius, speed, center=(0.0, 0.0), phase=0.0, clockwise=False) -> Trajectory
 
+    A circle of ``radius`` (m, > 0) about ``center`` at ``speed`` (m/s) from
+    polar angle ``phase`` (rad); ``ω_r = ±speed/radius``.
+    """,
+    check=_phase_in_radians,
+)
 
-def figure_eight(
-    period: float = 30.0,
-    center: Sequence[float] = (1.1, 0.9),
-    amplitude: float | Sequence[float] = 0.7,
-) -> Trajectory:
-    """Klančar's figure-eight: ``x = cx + ax·sin(Ωt)``, ``y = cy + ay·sin(2Ωt)``, Ω = 2π/period.
+#: Klančar's figure-eight.
+figure_eight: Callable[..., Trajectory] = kinds.constructor(
+    "trajectory",
+    "figure_eight",
+    """figure_eight(period=30.0, center=(1.1, 0.9), amplitude=(0.7, 0.7)) -> Trajectory
 
-    The defaults are Klančar et al.'s benchmark, whose peak speed is
-    0.33 m/s; a TurtleBot3 Burger (0.22 m/s) needs ``period >= 45``.
-    """
-    amp: object = amplitude
-    if isinstance(amplitude, numbers.Real) and not isinstance(amplitude, bool):
-        amp = (amplitude, amplitude)
-    return Trajectory.figure_eight(
-        finite_tuple("center", center, 2), finite_tuple("amplitude", amp, 2), period
-    )
+    Klančar's figure-eight: ``x = cx + ax·sin(Ωt)``, ``y = cy + ay·sin(2Ωt)``,
+    Ω = 2π/period; ``amplitude`` (m, > 0) one number for both half-extents
+    or a pair.
+
+    The defaults (the core's) are Klančar et al.'s benchmark, whose peak
+    speed is 0.33 m/s; a TurtleBot3 Burger (0.22 m/s) needs ``period >= 45``.
+    """,
+    prepare=_amplitude_pair,
+    order=("period", "center", "amplitude"),  # the period first, as published
+)
 
 
 def klancar_figure_eight() -> Trajectory:
@@ -95,11 +113,16 @@ def klancar_figure_eight() -> Trajectory:
     return figure_eight()
 
 
-def lemniscate(
-    a: float = 1.0, period: float = 40.0, center: Sequence[float] = (0.0, 0.0)
-) -> Trajectory:
-    """A lemniscate of Gerono: ``x = cx + a·cos(Ωt)``, ``y = cy + a·sin(Ωt)·cos(Ωt)``."""
-    return Trajectory.lemniscate(a, period, finite_tuple("center", center, 2))
+#: A lemniscate of Gerono.
+lemniscate: Callable[..., Trajectory] = kinds.constructor(
+    "trajectory",
+    "lemniscate",
+    """lemniscate(a=1.0, period=40.0, center=(0.0, 0.0)) -> Trajectory
+
+    A lemniscate of Gerono: ``x = cx + a·cos(Ωt)``, ``y = cy + a·sin(Ωt)·cos(Ωt)``,
+    half-width ``a`` (m, > 0), ``period`` (s, > 0).
+    """,
+)
 
 
 def _column(name: str, value: ArrayLike, n: int | None = None) -> FloatArray:
@@ -337,25 +360,25 @@ class Family:
     """How to get trajectories of one kind, and how to say what one is.
 
     ``standard`` names the parity matrix's instances, each with a start pose
-    that leaves something to correct (empty: random cases only); ``random``
-    draws one from a NumPy generator; ``strategy`` builds a hypothesis
-    strategy (hypothesis, a test dependency, is imported when it is called);
-    ``title`` and ``symbols`` (parameter → symbol, unit) give
-    :func:`describe` its words.
+    that leaves something to correct (empty: random cases only); ``generator``
+    draws one from a NumPy generator (None: each parameter drawn by its
+    described range, :func:`ddmr.kinds.draw`); ``title`` and ``symbols`` (parameter →
+    symbol, unit) give :func:`describe` its words. (The tests' hypothesis
+    strategies are derived from the core's description, in ``tests/``.)
     """
 
     kind: str
     title: str
     standard: Callable[[], dict[str, tuple[Trajectory, Pose]]]
-    random: Callable[[np.random.Generator], Trajectory]
-    strategy: Callable[[], Any]
+    generator: Callable[[np.random.Generator], Trajectory] | None = None
     symbols: Mapping[str, tuple[str, str]] = field(default_factory=dict)
 
-
-def _st() -> Any:
-    from hypothesis import strategies as st  # a test dependency (ddmr[dev])
-
-    return st
+    def random(self, rng: np.random.Generator) -> Trajectory:
+        """A random instance: the entry's generator's, or drawn by the core's description."""
+        if self.generator is not None:
+            return self.generator(rng)
+        t: Trajectory = kinds.draw("trajectory", self.kind, rng)
+        return t
 
 
 def _u(rng: np.random.Generator, lo: float, hi: float) -> float:
@@ -366,11 +389,6 @@ def _xy(rng: np.random.Generator) -> tuple[float, float]:
     return (_u(rng, -5, 5), _u(rng, -5, 5))
 
 
-def _coords() -> Any:
-    st = _st()
-    return st.tuples(st.floats(-100, 100), st.floats(-100, 100))
-
-
 # Headings and phases beyond ±2π on purpose (the core must wrap them): the
 # random instances use the binding's constructors, which do not warn about
 # degrees as the functions above do.
@@ -379,15 +397,9 @@ def _coords() -> Any:
 def _random_constant(rng: np.random.Generator) -> Trajectory:
     if rng.random() < 0.5:  # a line: ω = 0 exactly
         return Trajectory.line(_u(rng, -1, 1), _u(rng, -4, 4), _xy(rng))
-    return Trajectory.constant(_u(rng, -1, 1), _u(rng, -2, 2), (*_xy(rng), _u(rng, -10, 10)))
-
-
-def _constant_strategy() -> Any:
-    st = _st()
-    c = st.floats(-100, 100)
-    return st.builds(
-        Trajectory.constant, st.floats(-5, 5), st.floats(-5, 5), st.tuples(c, c, c)
-    ) | (st.builds(Trajectory.line, st.floats(-5, 5), st.floats(-10, 10), _coords()))
+    return Trajectory.make(
+        "constant", v=_u(rng, -1, 1), w=_u(rng, -2, 2), start=(*_xy(rng), _u(rng, -10, 10))
+    )
 
 
 def random_walk(rng: np.random.Generator, m: int) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -407,25 +419,6 @@ def _random_sampled(rng: np.random.Generator) -> Trajectory:
     return _core.sampled_path(t, x, y, th, rng.uniform(-1, 1, m), rng.uniform(-2, 2, m))
 
 
-def _sampled_strategy() -> Any:
-    from hypothesis import strategies as st  # typed here: st.composite decorates
-
-    @st.composite
-    def path(draw: Any) -> Trajectory:
-        m = draw(st.integers(2, 40))
-        dt = draw(st.lists(st.floats(1e-3, 1.0), min_size=m, max_size=m))
-
-        def col(lo: float, hi: float) -> FloatArray:
-            return np.array(draw(st.lists(st.floats(lo, hi), min_size=m, max_size=m)))
-
-        t = np.cumsum(dt) + draw(st.floats(-10, 10))
-        return _core.sampled_path(
-            t, col(-10, 10), col(-10, 10), col(-20, 20), col(-1, 1), col(-2, 2)
-        )
-
-    return path()
-
-
 #: Every kind of ``ddmr.Trajectory``, by ``Trajectory.kind``.
 FAMILIES: dict[str, Family] = {
     # The arc is the paper's scenario (v_r = 0.01 m/s: large pole-placement
@@ -438,7 +431,6 @@ FAMILIES: dict[str, Family] = {
             "line": (line(-0.15, heading=0.3, start=(0.5, -0.2)), (0.0, 0.0, 0.0)),
         },
         _random_constant,
-        _constant_strategy,
         {"v": ("v_r", "m/s"), "w": ("ω_r", "rad/s")},
     ),
     # Clockwise, starting almost backwards (|e3| near π).
@@ -446,16 +438,13 @@ FAMILIES: dict[str, Family] = {
         "circle",
         "a circle",
         lambda: {"circle": (circle(1.0, 0.2, center=(0.0, 0.0), clockwise=True), (1.2, 0.1, 1.7))},
-        lambda rng: Trajectory.circle(
-            _u(rng, 0.1, 5), _u(rng, -1, 1), _xy(rng), _u(rng, -4, 4), bool(rng.random() < 0.5)
-        ),
-        lambda: _st().builds(
-            Trajectory.circle,
-            _st().floats(1e-2, 100),
-            _st().floats(-5, 5),
-            _coords(),
-            _st().floats(-10, 10),
-            _st().booleans(),
+        lambda rng: Trajectory.make(
+            "circle",
+            radius=_u(rng, 0.1, 5),
+            speed=_u(rng, -1, 1),
+            center=_xy(rng),
+            phase=_u(rng, -4, 4),
+            clockwise=bool(rng.random() < 0.5),
         ),
         {"radius": ("r", "m"), "speed": ("v", "m/s")},
     ),
@@ -465,12 +454,6 @@ FAMILIES: dict[str, Family] = {
         "Klančar's figure-eight",
         lambda: {"figure_eight": (figure_eight(period=30.0), (1.1, 0.8, 0.0))},
         lambda rng: figure_eight(_u(rng, 5, 100), _xy(rng), (_u(rng, 0.1, 3), _u(rng, 0.1, 3))),
-        lambda: _st().builds(
-            figure_eight,
-            _st().floats(0.5, 1e3),
-            _coords(),
-            _st().tuples(_st().floats(1e-2, 10), _st().floats(1e-2, 10)),
-        ),
         {"amplitude": ("half-extents", "m"), "period": ("period", "s")},
     ),
     "lemniscate": Family(
@@ -478,12 +461,11 @@ FAMILIES: dict[str, Family] = {
         "a lemniscate of Gerono",
         lambda: {"lemniscate": (lemniscate(1.0, period=40.0), (0.9, 0.1, 2.0))},
         lambda rng: lemniscate(_u(rng, 0.1, 3), _u(rng, 5, 100), _xy(rng)),
-        lambda: _st().builds(lemniscate, _st().floats(1e-2, 10), _st().floats(0.5, 1e3), _coords()),
         {"a": ("a", "m"), "period": ("period", "s")},
     ),
     # Not in the parity matrix (whose runs the QEMU firmware repeats from
     # generated code, which holds no sample buffers); random paths instead.
-    "sampled": Family("sampled", "a path from samples", dict, _random_sampled, _sampled_strategy),
+    "sampled": Family("sampled", "a path from samples", dict, _random_sampled),
 }
 
 

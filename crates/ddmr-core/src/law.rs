@@ -126,15 +126,14 @@ impl<T: Real> Law<T> {
         })
     }
 
-    /// RAMSETE with b > 0 and ζ in (0, 1].
+    /// RAMSETE with b > 0 and ζ in (0, 1] (checked in that order, the
+    /// descriptor's, as every constructor checks its arguments).
     pub fn ramsete(b: T, zeta: T) -> Result<Self, Error> {
+        let b = positive("b", b)?;
         if !(zeta.finite() && zeta > T::ZERO && zeta <= T::ONE) {
             return Err(Error::invalid("zeta", "in (0, 1]", zeta.widen()));
         }
-        Ok(Law::Ramsete {
-            b: positive("b", b)?,
-            zeta,
-        })
+        Ok(Law::Ramsete { b, zeta })
     }
 
     /// A gain matrix; every entry finite.

@@ -136,15 +136,15 @@ pub fn reduce_clock(t: f64, p: f64) -> f64 {
 
 impl<T: Real> Trajectory<T> {
     /// Constant (v_r, ω_r) from `start`.
+    ///
+    /// Every constructor checks its arguments in its descriptor's order
+    /// ([`Describe::spec`]), which the NumPy reference follows.
     pub fn constant(v: T, w: T, start: Pose<T>) -> Result<Self, Error> {
+        let (v, w) = (finite("v", v)?, finite("w", w)?);
         finite("start.x", start[0])?;
         finite("start.y", start[1])?;
         finite("start.theta", start[2])?;
-        Ok(Trajectory::Constant {
-            start,
-            v: finite("v", v)?,
-            w: finite("w", w)?,
-        })
+        Ok(Trajectory::Constant { start, v, w })
     }
 
     /// A straight line from (x, y) along `heading` at `speed`.
@@ -162,10 +162,10 @@ impl<T: Real> Trajectory<T> {
         clockwise: bool,
     ) -> Result<Self, Error> {
         Ok(Trajectory::Circle {
-            cx: finite("center.x", cx)?,
-            cy: finite("center.y", cy)?,
             radius: positive("radius", radius)?,
             speed: finite("speed", speed)?,
+            cx: finite("center.x", cx)?,
+            cy: finite("center.y", cy)?,
             phase: finite("phase", phase)?,
             dir: if clockwise { -T::ONE } else { T::ONE },
         })
@@ -198,10 +198,10 @@ impl<T: Real> Trajectory<T> {
     /// A lemniscate of Gerono of half-width `a` and `period`.
     pub fn lemniscate(a: T, period: T, cx: T, cy: T) -> Result<Self, Error> {
         Ok(Trajectory::Lemniscate {
-            cx: finite("center.x", cx)?,
-            cy: finite("center.y", cy)?,
             a: positive("a", a)?,
             period: positive("period", period)?,
+            cx: finite("center.x", cx)?,
+            cy: finite("center.y", cy)?,
         })
     }
 

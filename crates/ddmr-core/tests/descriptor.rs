@@ -220,3 +220,48 @@ fn a_list_for_another_kind_is_refused_by_name() {
     );
     assert!(matches!(err, Err(Error::InvalidParameter { .. })));
 }
+
+/// With every number parameter outside its range at once, the constructor
+/// names the first one its kind's spec lists (a pair's or triple's first
+/// component): constructors check in the spec's order, which the NumPy
+/// reference, checking by the spec, relies on to raise the same error.
+fn checked_in_the_specs_order<D: Describe<f64>>(samples: &[D]) {
+    for s in samples {
+        let spec = D::spec(s.kind());
+        let mut values = s.params().values();
+        let mut first = None;
+        for (i, d) in spec.iter().enumerate() {
+            let Some(bad) = outside(d.allowed) else {
+                continue;
+            };
+            let v = match values[i] {
+                Some(Value::Scalar(_)) => Value::Scalar(bad),
+                Some(Value::Pair(_)) => Value::Pair([bad; 2]),
+                Some(Value::Triple(_)) => Value::Triple([bad; 3]),
+                _ => continue,
+            };
+            values[i] = Some(v);
+            first.get_or_insert(d.name);
+        }
+        let Some(first) = first else {
+            continue;
+        };
+        match D::from_params(s.kind(), &values) {
+            Err(Error::InvalidParameter { name, .. }) => {
+                assert!(
+                    name.starts_with(first),
+                    "{name}, not {first}, refused first"
+                );
+                assert!(!name.ends_with(".y") && !name.ends_with(".theta"), "{name}");
+            }
+            other => panic!("{}: {:?}", s.kind().name(), other.is_ok()),
+        }
+    }
+}
+
+#[test]
+fn constructors_check_in_the_specs_order() {
+    checked_in_the_specs_order(&gains());
+    checked_in_the_specs_order(&laws());
+    checked_in_the_specs_order(&trajectories());
+}

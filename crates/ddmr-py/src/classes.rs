@@ -15,13 +15,15 @@ use ddmr_core::{
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-/// `Class.kind(k=v, ...)`: a repr that reads as the constructor call.
+/// `Class.make('kind', k=v, ...)`: a repr that reads as the call that
+/// builds an equal value.
 fn call_repr(class: &str, kind: &str, params: &Bound<'_, PyDict>) -> PyResult<String> {
-    let mut args = Vec::with_capacity(params.len());
+    let mut args = Vec::with_capacity(params.len() + 1);
+    args.push(format!("'{kind}'"));
     for (k, v) in params.iter() {
         args.push(format!("{k}={}", v.repr()?));
     }
-    Ok(format!("{class}.{kind}({})", args.join(", ")))
+    Ok(format!("{class}.make({})", args.join(", ")))
 }
 
 /// A descriptor's parameters as a dict, by the constructor's argument
@@ -56,6 +58,10 @@ pub trait Shown {
     fn kind_name(&self) -> &'static str;
     /// The stored parameters, by the constructor's argument names.
     fn params_of<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>>;
+    /// `Class.make('kind', k=v, ...)`.
+    fn repr(&self, py: Python<'_>, class: &str) -> PyResult<String> {
+        call_repr(class, self.kind_name(), &self.params_of(py)?)
+    }
 }
 
 /// A class holding one core value of a described family.
@@ -115,7 +121,7 @@ macro_rules! described {
             }
 
             fn __repr__(&self, py: Python<'_>) -> PyResult<String> {
-                self.repr(py, stringify!($class))
+                Shown::repr(self, py, stringify!($class))
             }
         }
     };
@@ -287,12 +293,6 @@ impl From<CoreGains<f64>> for Gains {
     }
 }
 
-impl Gains {
-    fn repr(&self, py: Python<'_>, class: &str) -> PyResult<String> {
-        call_repr(class, self.kind_name(), &self.params_of(py)?)
-    }
-}
-
 described!(Gains, CoreGains<f64>, {
     /// explicit(k1, k2, k3) -> Gains
     ///
@@ -350,8 +350,8 @@ described!(Gains, CoreGains<f64>, {
 /// feed-forward speeds (v_r, ω_r) that keep it there.
 ///
 /// Build one with ddmr.trajectories (analytic shapes, sampled paths,
-/// waypoints, CSV files) or Trajectory.make(kind, **params); sample(t)
-/// evaluates it. Times in s, lengths in m, angles in rad.
+/// waypoints, CSV files) or any analytic kind by Trajectory.make(kind,
+/// **params); sample(t) evaluates it. Times in s, lengths in m, angles in rad.
 #[pyclass(frozen, module = "ddmr._core", name = "Trajectory")]
 #[derive(Clone, PartialEq)]
 pub struct Trajectory(pub Kind);
@@ -381,35 +381,15 @@ impl Shown for Trajectory {
             }
         }
     }
-}
-
-impl Trajectory {
     fn repr(&self, py: Python<'_>, class: &str) -> PyResult<String> {
         match &self.0 {
             Kind::Sampled(s) => Ok(crate::sampled::sampled_repr(s)),
             Kind::Analytic(_) => call_repr(class, self.kind_name(), &self.params_of(py)?),
         }
     }
-
-    fn analytic(kind: TrajectoryKind, args: &[Option<&Bound<'_, PyAny>>]) -> PyResult<Self> {
-        positional::<CoreTrajectory<f64>>(kind, args).map(Self::from)
-    }
 }
 
 described!(Trajectory, CoreTrajectory<f64>, {
-    /// constant(v, w, start) -> Trajectory
-    ///
-    /// Driven by constant v (m/s) and ω (rad/s) from start = (x, y, θ): the
-    /// paper's reference, an exact arc (a line when w = 0).
-    #[staticmethod]
-    fn constant(
-        v: &Bound<'_, PyAny>,
-        w: &Bound<'_, PyAny>,
-        start: &Bound<'_, PyAny>,
-    ) -> PyResult<Self> {
-        Self::analytic(TrajectoryKind::Constant, &[Some(v), Some(w), Some(start)])
-    }
-
     /// line(speed, heading, start) -> Trajectory
     ///
     /// A straight line from start = (x, y) along heading (rad) at speed (m/s;
@@ -426,52 +406,6 @@ described!(Trajectory, CoreTrajectory<f64>, {
         Ok(CoreTrajectory::line(speed, heading, x, y).py()?.into())
     }
 
-    /// circle(radius, speed, center, phase, clockwise) -> Trajectory
-    ///
-    /// A circle of radius (m, > 0) about center = (x, y) at speed (m/s), from
-    /// polar angle phase (rad); ω_r = ±speed/radius.
-    #[staticmethod]
-    fn circle(
-        radius: &Bound<'_, PyAny>,
-        speed: &Bound<'_, PyAny>,
-        center: &Bound<'_, PyAny>,
-        phase: &Bound<'_, PyAny>,
-        clockwise: &Bound<'_, PyAny>,
-    ) -> PyResult<Self> {
-        let args = [radius, speed, center, phase, clockwise].map(Some);
-        Self::analytic(TrajectoryKind::Circle, &args)
-    }
-
-    /// figure_eight(center, amplitude, period) -> Trajectory
-    ///
-    /// Klančar's figure-eight x = cx + ax·sin(Ωt), y = cy + ay·sin(2Ωt),
-    /// Ω = 2π/period: center (m), amplitude = (ax, ay) (m, > 0), period (s, > 0).
-    #[staticmethod]
-    fn figure_eight(
-        center: &Bound<'_, PyAny>,
-        amplitude: &Bound<'_, PyAny>,
-        period: &Bound<'_, PyAny>,
-    ) -> PyResult<Self> {
-        let args = [Some(center), Some(amplitude), Some(period)];
-        Self::analytic(TrajectoryKind::FigureEight, &args)
-    }
-
-    /// lemniscate(a, period, center) -> Trajectory
-    ///
-    /// A lemniscate of Gerono x = cx + a·cos(Ωt), y = cy + a·sin(Ωt)·cos(Ωt):
-    /// half-width a (m, > 0), period (s, > 0), center (m).
-    #[staticmethod]
-    fn lemniscate(
-        a: &Bound<'_, PyAny>,
-        period: &Bound<'_, PyAny>,
-        center: &Bound<'_, PyAny>,
-    ) -> PyResult<Self> {
-        Self::analytic(
-            TrajectoryKind::Lemniscate,
-            &[Some(a), Some(period), Some(center)],
-        )
-    }
-
     /// sample(t) -> (x_r, y_r, θ_r, v_r, ω_r) or an (n, 5) array
     ///
     /// The reference at time t (s), in float64: a tuple for a number, an
@@ -481,9 +415,9 @@ described!(Trajectory, CoreTrajectory<f64>, {
     }
 });
 
-/// A tracking law: the paper's (Law.linear), Kanayama's, RAMSETE, a fixed
-/// gain matrix, or the LTV law (ddmr.controllers.ltv); Law.make(kind,
-/// **params) builds any kind by name.
+/// A tracking law: the paper's (Law.linear), or any kind the core has
+/// (Kanayama's, RAMSETE, a fixed gain matrix, the LTV law) by
+/// Law.make(kind, **params); ddmr.controllers has a function for each.
 ///
 /// Pass it (or a Gains) wherever a law goes: simulate, Controller,
 /// run_batch. Raises ValueError naming a parameter out of its range.
@@ -504,12 +438,6 @@ impl From<ddmr_core::Law<f64>> for Law {
     }
 }
 
-impl Law {
-    fn repr(&self, py: Python<'_>, class: &str) -> PyResult<String> {
-        call_repr(class, self.kind_name(), &self.params_of(py)?)
-    }
-}
-
 described!(Law, ddmr_core::Law<f64>, {
     /// linear(gains) -> Law
     ///
@@ -518,40 +446,6 @@ described!(Law, ddmr_core::Law<f64>, {
     #[staticmethod]
     fn linear(gains: &Bound<'_, PyAny>) -> PyResult<Self> {
         positional(LawKind::Linear, &[Some(gains)]).map(Law)
-    }
-
-    /// kanayama(kx, ky, kth) -> Law
-    ///
-    /// Kanayama et al. (1990): v = v_r·cos e3 + Kx·e1,
-    /// ω = ω_r + v_r·(Ky·e2 + Kθ·sin e3); kx (1/s), ky (1/m²), kth (1/m), each
-    /// finite and > 0.
-    #[staticmethod]
-    fn kanayama(
-        kx: &Bound<'_, PyAny>,
-        ky: &Bound<'_, PyAny>,
-        kth: &Bound<'_, PyAny>,
-    ) -> PyResult<Self> {
-        positional(LawKind::Kanayama, &[Some(kx), Some(ky), Some(kth)]).map(Law)
-    }
-
-    /// ramsete(b, zeta) -> Law
-    ///
-    /// The Samson-style nonlinear law as WPILib's RAMSETE:
-    /// k = 2ζ·sqrt(ω_r² + b·v_r²), v = v_r·cos e3 + k·e1,
-    /// ω = ω_r + k·e3 + b·v_r·sinc(e3)·e2; b (1/m²) finite and > 0, zeta in (0, 1].
-    #[staticmethod]
-    fn ramsete(b: &Bound<'_, PyAny>, zeta: &Bound<'_, PyAny>) -> PyResult<Self> {
-        positional(LawKind::Ramsete, &[Some(b), Some(zeta)]).map(Law)
-    }
-
-    /// matrix_gain(k) -> Law
-    ///
-    /// Feed-forward plus K·e for a 2×3 gain matrix k (rows v, ω; columns
-    /// e1, e2, e3), every entry finite: v = v_r·cos e3 + (K·e)₀,
-    /// ω = ω_r + (K·e)₁.
-    #[staticmethod]
-    fn matrix_gain(k: &Bound<'_, PyAny>) -> PyResult<Self> {
-        positional(LawKind::MatrixGain, &[Some(k)]).map(Law)
     }
 });
 

@@ -74,16 +74,17 @@ def _placed(reference: Trajectory) -> Law:
     return controllers.placed(0.7, 2.0, v0, w0)
 
 
-#: The laws compared, with gains from their authors' papers where given.
+#: The laws compared, with gains from their authors' papers where given
+#: (the core's defaults for their kinds).
 #: "placed K" is a cross-check of eq. (17), not a law anyone runs on a
 #: robot; it is left out (with a warning) without python-control. The LTV
 #: law's gains come from the core's own Riccati solver, so it always runs;
 #: its grid covers Klančar's 0.33 m/s peak.
 CONTENDERS = (
     Contender("paper, eq. (17)", lambda ref: Gains.pole_placement(0.7, 2.0)),
-    Contender("paper, scheduled", lambda ref: Gains.scheduled(0.9, 85.0)),
-    Contender("Kanayama", lambda ref: controllers.kanayama(10.0, 64.0, 16.0)),
-    Contender("RAMSETE", lambda ref: controllers.ramsete(2.0, 0.7)),
+    Contender("paper, scheduled", lambda ref: Gains.make("scheduled")),
+    Contender("Kanayama", lambda ref: controllers.kanayama()),
+    Contender("RAMSETE", lambda ref: controllers.ramsete()),
     Contender(
         "placed K",
         _placed,

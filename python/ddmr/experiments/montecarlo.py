@@ -188,10 +188,8 @@ def _rebuild(
     dt: float,
 ) -> Sweep:
     kind, params = trajectory
-    make: Callable[..., Trajectory]
-    make = _core.sampled_path if kind == "sampled" else getattr(Trajectory, kind)
-    traj = make(**params)
-    laws = tuple(getattr(Gains, k)(**p) for k, p in gains)
+    traj = _core.sampled_path(**params) if kind == "sampled" else Trajectory.make(kind, **params)
+    laws = tuple(Gains.make(k, **p) for k, p in gains)
     return Sweep(traj, laws, Robot(*robot), q0, spreads, seed, draws, duration, dt)
 
 

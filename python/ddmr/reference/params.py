@@ -5,7 +5,10 @@ The reference takes the same ``ddmr.Robot``, ``ddmr.Gains`` and
 ``f64`` parameters (``.kind``/``.params`` and the robot's getters): no core
 arithmetic. For a float32 run the core casts each stored parameter with
 ``as f32`` (round to nearest even) and validates the result again; NumPy's
-``np.float32(x)`` rounds the same way, field by field. Derived values such as
+``np.float32(x)`` rounds the same way, field by field. Which range each
+parameter must lie in is not repeated here: it is the core's description
+of the kind (:mod:`ddmr.kinds`), checked in its order, which is the order
+the core's constructors check in, and refused with the core's error fields. Derived values such as
 Ω = 2π/period are computed later, in the dtype of the run, exactly where the
 core computes them (inside ``Trajectory::sample``).
 
@@ -15,11 +18,13 @@ plain Python parameter records.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, SupportsFloat
 
 import numpy as np
 
+from ddmr import kinds
 from ddmr._typing import FloatArray, Params, Values
 from ddmr.errors import ParameterError
 
@@ -83,11 +88,53 @@ def finite(name: str, x: np.floating) -> np.floating:
     return x
 
 
-def damping(x: np.floating) -> np.floating:
+def damping(x: np.floating, name: str = "zeta") -> np.floating:
     """The core's ``damping``: ζ in (0, 1]."""
     if not (np.isfinite(x) and 0 < x <= 1):
-        raise refuse("zeta", "in (0, 1]", x)
+        raise refuse(name, "in (0, 1]", x)
     return x
+
+
+def _damping(name: str, x: np.floating) -> np.floating:
+    return damping(x, name)
+
+
+#: Each described range's check on one number in the run's dtype.
+_RANGES: dict[str, Callable[[str, np.floating], np.floating]] = {
+    "finite": finite,
+    "positive": positive,
+    "damping": _damping,
+}
+
+
+def described(family: kinds.Family, kind: str, p: Params, dtype: type[np.floating[Any]]) -> Params:
+    """The parameters ``p`` of ``kind`` (a ``.params`` dict) as the core's
+    ``cast`` leaves them: each number rounded to ``dtype`` and checked against
+    the range the core describes, in the described order (a pair's or
+    triple's components as ``name.x``, ``name.y``, ``name.theta``); a gain
+    form as its :class:`GainParams`, an LTV table as its grid and gains."""
+    out: Params = {}
+    for d in kinds.params(family, kind):
+        if d.shape == "gain_table":
+            out.update(_ltv_table(p, dtype))
+            continue
+        v = p[d.name]
+        if d.shape == "gains":
+            out[d.name] = GainParams.of(v, dtype)
+        elif d.shape == "flag":
+            out[d.name] = bool(v)
+        else:
+            check = _RANGES[d.allowed]
+            if d.shape == "scalar":
+                out[d.name] = check(d.name, cast(v, dtype))
+            elif d.shape == "matrix":
+                out[d.name] = tuple(tuple(check(d.name, cast(x, dtype)) for x in row) for row in v)
+            else:  # a pair or a triple
+                names = kinds.COMPONENTS[d.shape]
+                out[d.name] = tuple(
+                    check(f"{d.name}.{c}", cast(x, dtype)) for c, x in zip(names, v)
+                )
+    return out
 
 
 @dataclass(frozen=True)
@@ -135,21 +182,7 @@ class GainParams:
     @classmethod
     def of(cls, gains: Any, dtype: type[np.floating[Any]]) -> GainParams:
         """Reads a ``ddmr.Gains``, cast and validated as ``Gains::cast``."""
-        kind, p = gains.kind, gains.params
-        c = {k: cast(v, dtype) for k, v in p.items()}
-        if kind == "explicit":
-            for k in ("k1", "k2", "k3"):
-                positive(k, c[k])
-        elif kind == "pole_placement":
-            damping(c["zeta"])
-            positive("omega_n", c["omega_n"])
-            positive("v_min", c["v_min"])
-        elif kind == "scheduled":
-            damping(c["zeta"])
-            positive("g", c["g"])
-        else:
-            raise ValueError(f"unknown gain form {kind!r}")
-        return cls(kind, c)
+        return cls(gains.kind, described("gains", gains.kind, gains.params, dtype))
 
 
 @dataclass(frozen=True)
@@ -167,26 +200,12 @@ class LawParams:
     @classmethod
     def of(cls, law: Any, dtype: type[np.floating[Any]]) -> LawParams:
         """Reads a ``ddmr.Gains`` (the linear law) or a ``ddmr.Law``, as ``Law::cast``."""
-        kind = law.kind
-        if kind in ("explicit", "pole_placement", "scheduled"):  # a Gains object
+        if law.kind in kinds.kinds("gains"):  # a Gains object: the paper's law
             return cls("linear", {}, GainParams.of(law, dtype))
-        p = law.params
-        if kind == "linear":
-            return cls("linear", {}, GainParams.of(p["gains"], dtype))
-        v: Params
-        if kind == "kanayama":
-            v = {k: positive(k, cast(p[k], dtype)) for k in ("kx", "ky", "kth")}
-        elif kind == "ramsete":
-            zeta = damping(cast(p["zeta"], dtype))
-            v = {"b": positive("b", cast(p["b"], dtype)), "zeta": zeta}
-        elif kind == "matrix_gain":
-            rows = tuple(tuple(finite("K", cast(x, dtype)) for x in row) for row in p["K"])
-            v = {"K": rows}
-        elif kind == "ltv":
-            v = _ltv_table(p, dtype)
-        else:
-            raise ValueError(f"unknown law {kind!r}")
-        return cls(kind, v)
+        v = described("law", law.kind, law.params, dtype)
+        if law.kind == "linear":
+            return cls("linear", {}, v["gains"])
+        return cls(law.kind, v)
 
 
 def _ltv_table(p: Params, dtype: type[np.floating[Any]]) -> Params:
@@ -238,52 +257,32 @@ class TrajectoryParams:
 
     @classmethod
     def of(cls, traj: Any, dtype: type[np.floating[Any]]) -> TrajectoryParams:
-        """Reads a ``ddmr.Trajectory``, cast and validated as ``Trajectory::cast``."""
-        kind, p = traj.kind, traj.params
+        """Reads a ``ddmr.Trajectory``, cast and validated as ``Trajectory::cast``.
 
-        def c(x: float) -> np.floating[Any]:
-            return cast(x, dtype)
+        The values are the described parameters (``center`` a pair, ...),
+        as :mod:`ddmr.reference.trajectory` reads them; a sampled path's
+        are its columns.
+        """
+        if traj.kind == "sampled":
+            return cls("sampled", _sampled_columns(traj.params, dtype))
+        return cls(traj.kind, described("trajectory", traj.kind, traj.params, dtype))
 
-        one = dtype(1.0)
-        v: Params
-        if kind == "constant":
-            x0, y0, th0 = (c(v) for v in p["start"])
-            v = {
-                "x0": finite("start.x", x0),
-                "y0": finite("start.y", y0),
-                "theta0": finite("start.theta", th0),
-                "v": finite("v", c(p["v"])),
-                "w": finite("w", c(p["w"])),
-            }
-        elif kind == "circle":
-            v = {
-                "cx": finite("center.x", c(p["center"][0])),
-                "cy": finite("center.y", c(p["center"][1])),
-                "radius": positive("radius", c(p["radius"])),
-                "speed": finite("speed", c(p["speed"])),
-                "phase": finite("phase", c(p["phase"])),
-                "dir": -one if p["clockwise"] else one,
-            }
-        elif kind == "figure_eight":
-            v = {
-                "cx": finite("center.x", c(p["center"][0])),
-                "cy": finite("center.y", c(p["center"][1])),
-                "ax": positive("amplitude.x", c(p["amplitude"][0])),
-                "ay": positive("amplitude.y", c(p["amplitude"][1])),
-                "period": positive("period", c(p["period"])),
-            }
-        elif kind == "lemniscate":
-            v = {
-                "cx": finite("center.x", c(p["center"][0])),
-                "cy": finite("center.y", c(p["center"][1])),
-                "a": positive("a", c(p["a"])),
-                "period": positive("period", c(p["period"])),
-            }
-        elif kind == "sampled":
-            v = _sampled_columns(p, dtype)
-        else:
-            raise ValueError(f"unknown trajectory kind {kind!r}")
-        return cls(kind, v)
+    @property
+    def dtype(self) -> np.dtype[Any]:
+        """The run's dtype, which every number of the values has."""
+        return np.result_type(*floats(self.values))
+
+
+def floats(values: Params) -> list[Any]:
+    """The numbers among ``values`` (a pair's or triple's components; not
+    the flags), to check or read their dtype."""
+    out: list[Any] = []
+    for v in values.values():
+        if isinstance(v, tuple):
+            out.extend(v)
+        elif not isinstance(v, bool):
+            out.append(v)
+    return out
 
 
 def _sampled_columns(p: Params, dtype: type[np.floating[Any]]) -> dict[str, FloatArray]:

@@ -12,7 +12,7 @@ import numpy as np
 
 from ddmr._typing import FloatArray
 from ddmr.reference import math, sampled
-from ddmr.reference.params import TrajectoryParams
+from ddmr.reference.params import TrajectoryParams, floats
 from ddmr.reference.vectors import Pose, RefPoint
 
 __all__ = [
@@ -143,20 +143,32 @@ def lemniscate(
 
 
 def sample(traj: TrajectoryParams, t: FloatArray) -> RefPoint:
-    """The reference of ``traj`` at times ``t`` (any shape), by the arm of its kind."""
+    """The reference of ``traj`` at times ``t`` (any shape), by the arm of its kind.
+
+    Each arm takes the described parameters apart into the fields the core's
+    variant stores (``center`` into cx, cy; ``clockwise`` into dir = ∓1).
+    """
     t = np.asarray(t)
-    if any(np.result_type(v) != t.dtype for v in traj.values.values()):
-        raise TypeError("trajectory parameters and t must share one dtype")
     if traj.kind == "sampled":
+        if any(np.result_type(v) != t.dtype for v in traj.values.values()):
+            raise TypeError("trajectory parameters and t must share one dtype")
         return sampled.sample(traj.values, t)
+    if any(np.result_type(v) != t.dtype for v in floats(traj.values)):
+        raise TypeError("trajectory parameters and t must share one dtype")
+    p = traj.values
     if traj.kind == "constant":
-        return constant(**traj.values, t=t)
+        (x0, y0, theta0) = p["start"]
+        return constant(x0, y0, theta0, p["v"], p["w"], t=t)
     if traj.kind == "circle":
-        return circle(**traj.values, t=t)
+        one = t.dtype.type(1.0)
+        (cx, cy), direction = p["center"], -one if p["clockwise"] else one
+        return circle(cx, cy, p["radius"], p["speed"], p["phase"], direction, t=t)
     if traj.kind == "figure_eight":
-        return figure_eight(**traj.values, t=t)
+        (cx, cy), (ax, ay) = p["center"], p["amplitude"]
+        return figure_eight(cx, cy, ax, ay, p["period"], t=t)
     if traj.kind == "lemniscate":
-        return lemniscate(**traj.values, t=t)
+        (cx, cy) = p["center"]
+        return lemniscate(cx, cy, p["a"], p["period"], t=t)
     raise ValueError(f"unknown trajectory kind {traj.kind!r}")
 
 
@@ -167,7 +179,7 @@ def cycle(traj: TrajectoryParams) -> np.float64 | None:
     and for a sampled path (``Reference::sample_clock``'s default: no wrap)."""
     if traj.kind == "sampled":
         return None
-    v = {k: np.float64(x) for k, x in traj.values.items()}
+    v = {k: np.float64(x) for k, x in traj.values.items() if not isinstance(x, (tuple, bool))}
     tau = np.float64(2 * np.pi)
     with np.errstate(divide="ignore", over="ignore"):
         if traj.kind == "constant":
@@ -191,5 +203,4 @@ def sample_clock(traj: TrajectoryParams, t: FloatArray) -> RefPoint:
     p = cycle(traj)
     if p is not None:
         t = np.fmod(t, p)
-    dtype = np.result_type(*traj.values.values())
-    return sample(traj, t.astype(dtype))
+    return sample(traj, t.astype(traj.dtype))
