@@ -37,6 +37,34 @@ pub trait KindName: Copy + PartialEq + core::fmt::Debug + 'static {
     }
 }
 
+/// A family's kinds: the enum, its [`KindName::ALL`] and each kind's name,
+/// from one list, so that a kind cannot be declared and left out of `ALL`.
+macro_rules! kinds {
+    (
+        $(#[$meta:meta])*
+        $vis:vis enum $name:ident {
+            $($(#[$vmeta:meta])* $variant:ident = $text:literal,)+
+        }
+    ) => {
+        $(#[$meta])*
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        $vis enum $name {
+            $($(#[$vmeta])* $variant,)+
+        }
+
+        impl $crate::descriptor::KindName for $name {
+            const ALL: &'static [Self] = &[$($name::$variant,)+];
+
+            fn name(self) -> &'static str {
+                match self {
+                    $($name::$variant => $text,)+
+                }
+            }
+        }
+    };
+}
+pub(crate) use kinds;
+
 /// The range a parameter must lie in, as the constructors check it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Allowed {

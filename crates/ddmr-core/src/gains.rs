@@ -7,7 +7,7 @@
 //! so the gains are recomputed at every step.
 
 use crate::descriptor::{
-    param, Allowed, Args, DefaultValue, Describe, KindName, ParamSpec, Params, Shape, Value,
+    kinds, param, Allowed, Args, DefaultValue, Describe, ParamSpec, Params, Shape, Value,
 };
 use crate::error::{positive, Error};
 use crate::math;
@@ -153,30 +153,15 @@ impl<T: Real> Gains<T> {
     }
 }
 
-/// The three gain forms, by the name of the constructor that builds each.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum GainsKind {
-    /// [`Gains::Explicit`].
-    Explicit,
-    /// [`Gains::PolePlacement`].
-    PolePlacement,
-    /// [`Gains::Scheduled`].
-    Scheduled,
-}
-
-impl KindName for GainsKind {
-    const ALL: &'static [Self] = &[
-        GainsKind::Explicit,
-        GainsKind::PolePlacement,
-        GainsKind::Scheduled,
-    ];
-
-    fn name(self) -> &'static str {
-        match self {
-            GainsKind::Explicit => "explicit",
-            GainsKind::PolePlacement => "pole_placement",
-            GainsKind::Scheduled => "scheduled",
-        }
+kinds! {
+    /// The three gain forms, by the name of the constructor that builds each.
+    pub enum GainsKind {
+        /// [`Gains::Explicit`].
+        Explicit = "explicit",
+        /// [`Gains::PolePlacement`].
+        PolePlacement = "pole_placement",
+        /// [`Gains::Scheduled`].
+        Scheduled = "scheduled",
     }
 }
 

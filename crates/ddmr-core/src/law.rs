@@ -7,7 +7,7 @@
 //! from a generic pole placer).
 
 use crate::descriptor::{
-    param, Allowed, Args, DefaultValue, Describe, KindName, ParamSpec, Params, Shape, Value,
+    kinds, param, Allowed, Args, DefaultValue, Describe, ParamSpec, Params, Shape, Value,
 };
 use crate::error::{finite, positive, Error};
 use crate::gains::{GainSet, Gains};
@@ -170,38 +170,19 @@ impl<T: Real> Law<T> {
     }
 }
 
-/// The kinds of [`Law`], by the name of the constructor that builds each.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum LawKind {
-    /// [`Law::Linear`].
-    Linear,
-    /// [`Law::Kanayama`].
-    Kanayama,
-    /// [`Law::Ramsete`].
-    Ramsete,
-    /// [`Law::MatrixGain`].
-    MatrixGain,
-    /// [`Law::Ltv`].
-    Ltv,
-}
-
-impl KindName for LawKind {
-    const ALL: &'static [Self] = &[
-        LawKind::Linear,
-        LawKind::Kanayama,
-        LawKind::Ramsete,
-        LawKind::MatrixGain,
-        LawKind::Ltv,
-    ];
-
-    fn name(self) -> &'static str {
-        match self {
-            LawKind::Linear => "linear",
-            LawKind::Kanayama => "kanayama",
-            LawKind::Ramsete => "ramsete",
-            LawKind::MatrixGain => "matrix_gain",
-            LawKind::Ltv => "ltv",
-        }
+kinds! {
+    /// The kinds of [`Law`], by the name of the constructor that builds each.
+    pub enum LawKind {
+        /// [`Law::Linear`].
+        Linear = "linear",
+        /// [`Law::Kanayama`].
+        Kanayama = "kanayama",
+        /// [`Law::Ramsete`].
+        Ramsete = "ramsete",
+        /// [`Law::MatrixGain`].
+        MatrixGain = "matrix_gain",
+        /// [`Law::Ltv`].
+        Ltv = "ltv",
     }
 }
 

@@ -5,7 +5,7 @@
 //! a plain `Copy` value (no allocation, no dynamic dispatch).
 
 use crate::descriptor::{
-    param, Allowed, Args, DefaultValue, Describe, KindName, ParamSpec, Params, Shape, Value,
+    kinds, param, Allowed, Args, DefaultValue, Describe, ParamSpec, Params, Shape, Value,
 };
 use crate::error::{finite, positive, Error};
 use crate::real::Real;
@@ -347,35 +347,18 @@ impl<T: Real> Trajectory<T> {
     }
 }
 
-/// The kinds of [`Trajectory`], by the name of the constructor that builds
-/// each (a line is a [`TrajectoryKind::Constant`] with ω = 0).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum TrajectoryKind {
-    /// [`Trajectory::Constant`].
-    Constant,
-    /// [`Trajectory::Circle`].
-    Circle,
-    /// [`Trajectory::FigureEight`].
-    FigureEight,
-    /// [`Trajectory::Lemniscate`].
-    Lemniscate,
-}
-
-impl KindName for TrajectoryKind {
-    const ALL: &'static [Self] = &[
-        TrajectoryKind::Constant,
-        TrajectoryKind::Circle,
-        TrajectoryKind::FigureEight,
-        TrajectoryKind::Lemniscate,
-    ];
-
-    fn name(self) -> &'static str {
-        match self {
-            TrajectoryKind::Constant => "constant",
-            TrajectoryKind::Circle => "circle",
-            TrajectoryKind::FigureEight => "figure_eight",
-            TrajectoryKind::Lemniscate => "lemniscate",
-        }
+kinds! {
+    /// The kinds of [`Trajectory`], by the name of the constructor that builds
+    /// each (a line is a [`TrajectoryKind::Constant`] with ω = 0).
+    pub enum TrajectoryKind {
+        /// [`Trajectory::Constant`].
+        Constant = "constant",
+        /// [`Trajectory::Circle`].
+        Circle = "circle",
+        /// [`Trajectory::FigureEight`].
+        FigureEight = "figure_eight",
+        /// [`Trajectory::Lemniscate`].
+        Lemniscate = "lemniscate",
     }
 }
 

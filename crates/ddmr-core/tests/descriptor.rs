@@ -8,7 +8,7 @@ use ddmr_core::ltv::{Axis, GainTable};
 use ddmr_core::{Error, Gains, Law, Pose, Trajectory};
 use nalgebra::Matrix2x3;
 
-fn gains() -> [Gains<f64>; 3] {
+fn hand_gains() -> [Gains<f64>; 3] {
     [
         Gains::explicit(2.4, 0.8, 2.4).unwrap(),
         Gains::pole_placement_with_guard(0.6, 2.0, 1e-3).unwrap(),
@@ -26,9 +26,9 @@ fn table() -> GainTable<f64> {
     GainTable::new(axis(-0.2, 2), axis(-1.0, 2), &k).unwrap()
 }
 
-fn laws() -> [Law<f64>; 5] {
+fn hand_laws() -> [Law<f64>; 5] {
     [
-        Law::Linear(gains()[1]),
+        Law::Linear(hand_gains()[1]),
         Law::kanayama(10.0, 64.0, 16.0).unwrap(),
         Law::ramsete(2.0, 0.7).unwrap(),
         Law::matrix_gain(Matrix2x3::new(1.5, 0.3, -0.2, 0.1, 4.0, 2.5)).unwrap(),
@@ -36,7 +36,7 @@ fn laws() -> [Law<f64>; 5] {
     ]
 }
 
-fn trajectories() -> [Trajectory<f64>; 4] {
+fn hand_trajectories() -> [Trajectory<f64>; 4] {
     [
         Trajectory::constant(0.1, -0.2, Pose::new(1.0, 2.0, 0.5)).unwrap(),
         Trajectory::circle(1.5, -0.2, 0.3, -0.4, 0.7, true).unwrap(),
@@ -45,8 +45,41 @@ fn trajectories() -> [Trajectory<f64>; 4] {
     ]
 }
 
+/// The hand-written samples, and one value of each kind whose every
+/// parameter has a default, built from its defaults: a kind with defaults
+/// needs no sample written here (one without gets "no sample of kind").
+fn with_defaults<D: Describe<f64>>(hand: impl IntoIterator<Item = D>) -> Vec<D> {
+    let mut out: Vec<D> = hand.into_iter().collect();
+    for &k in <D::Kind as KindName>::ALL {
+        let spec = D::spec(k);
+        if spec.iter().all(|p| p.default.is_some()) {
+            let mut values = [None; MAX_PARAMS];
+            for (v, p) in values.iter_mut().zip(spec) {
+                *v = p.default.map(|d| d.value());
+            }
+            match D::from_params(k, &values) {
+                Ok(d) => out.push(d),
+                Err(e) => panic!("{}: its defaults are refused: {e:?}", k.name()),
+            }
+        }
+    }
+    out
+}
+
+fn gains() -> Vec<Gains<f64>> {
+    with_defaults(hand_gains())
+}
+
+fn laws() -> Vec<Law<f64>> {
+    with_defaults(hand_laws())
+}
+
+fn trajectories() -> Vec<Trajectory<f64>> {
+    with_defaults(hand_trajectories())
+}
+
 /// Every kind of the family occurs among `samples` (a new kind without a
-/// sample here fails), and each sample comes back from its own parameters.
+/// sample fails), and each sample comes back from its own parameters.
 fn complete_and_round_trips<D: Describe<f64> + PartialEq + core::fmt::Debug>(samples: &[D]) {
     let kinds: Vec<_> = samples.iter().map(Describe::kind).collect();
     for k in <D::Kind as KindName>::ALL {
