@@ -10,13 +10,30 @@ WPILib's RAMSETE form, and the linear law with any 2×3 gain matrix.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, TypeVar
+
 from ddmr._typing import FloatArray
 from ddmr.reference import gains as gains_mod
 from ddmr.reference import ltv, math
 from ddmr.reference.params import LawParams
 from ddmr.reference.vectors import BodySpeed, GainSet, KMatrix, TrackingError
 
-__all__ = ["command", "kanayama", "linear_feedback", "matrix_gain", "ramsete"]
+__all__ = ["command", "kanayama", "linear_feedback", "matrix_gain", "ramsete", "twin"]
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+#: The laws whose twin takes the described parameters by name, ``f(e, v_r,
+#: w_r, **params)``, named as their kind: :func:`command` calls them by name
+#: (looked up at call time, so a test may replace one).
+_BY_KIND: set[str] = set()
+
+
+def twin(f: _F) -> _F:
+    """Marks ``f`` as the twin of the kind it is named after."""
+    _BY_KIND.add(f.__name__)
+    return f
 
 
 def linear_feedback(e: TrackingError, v_r: FloatArray, w_r: FloatArray, k: GainSet) -> BodySpeed:
@@ -26,6 +43,7 @@ def linear_feedback(e: TrackingError, v_r: FloatArray, w_r: FloatArray, k: GainS
     return BodySpeed(v, w)
 
 
+@twin
 def kanayama(
     e: TrackingError,
     v_r: FloatArray,
@@ -40,6 +58,7 @@ def kanayama(
     return BodySpeed(v, w)
 
 
+@twin
 def ramsete(
     e: TrackingError, v_r: FloatArray, w_r: FloatArray, b: FloatArray, zeta: FloatArray
 ) -> BodySpeed:
@@ -84,10 +103,9 @@ def command(
             k = gains_mod.gains_at(law.gains, v_r, w_r)
         assert isinstance(k, GainSet)
         return linear_feedback(e, v_r, w_r, k)
-    if law.kind == "kanayama":
-        return kanayama(e, v_r, w_r, p["kx"], p["ky"], p["kth"])
-    if law.kind == "ramsete":
-        return ramsete(e, v_r, w_r, p["b"], p["zeta"])
+    if law.kind in _BY_KIND:
+        f: Callable[..., BodySpeed] = globals()[law.kind]
+        return f(e, v_r, w_r, **p)
     if law.kind == "matrix_gain":
         return matrix_gain(e, v_r, w_r, p["K"])
     if law.kind == "ltv":  # matrix_gain with K interpolated at (v_r, ω_r)

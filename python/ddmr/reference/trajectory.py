@@ -8,9 +8,12 @@ at once on an array of times. Parameters are the stored ones
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from typing import Any, TypeVar
+
 import numpy as np
 
-from ddmr._typing import FloatArray
+from ddmr._typing import FloatArray, Params
 from ddmr.reference import math, sampled
 from ddmr.reference.params import TrajectoryParams, floats
 from ddmr.reference.vectors import Pose, RefPoint
@@ -25,7 +28,28 @@ __all__ = [
     "sample",
     "sample_clock",
     "sinc",
+    "twin",
 ]
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+#: The kinds whose twin takes the described parameters by name,
+#: ``f(**params, t=t)``, named as their kind (looked up at call time, so a
+#: test may replace one), with each one's ``Trajectory::cycle`` on the
+#: float64 parameters (None: it never repeats).
+_BY_KIND: dict[str, Callable[[Params], Any]] = {}
+
+
+def twin(cycle: Callable[[Params], Any]) -> Callable[[_F], _F]:
+    """Marks a function as the twin of the kind it is named after, whose
+    ``Trajectory::cycle`` is ``cycle`` of its float64 parameters."""
+
+    def mark(f: _F) -> _F:
+        _BY_KIND[f.__name__] = cycle
+        return f
+
+    return mark
 
 
 def sinc(a: FloatArray) -> FloatArray:
@@ -169,6 +193,9 @@ def sample(traj: TrajectoryParams, t: FloatArray) -> RefPoint:
     if traj.kind == "lemniscate":
         (cx, cy) = p["center"]
         return lemniscate(cx, cy, p["a"], p["period"], t=t)
+    if traj.kind in _BY_KIND:
+        f: Callable[..., RefPoint] = globals()[traj.kind]
+        return f(**p, t=t)
     raise ValueError(f"unknown trajectory kind {traj.kind!r}")
 
 
@@ -179,7 +206,14 @@ def cycle(traj: TrajectoryParams) -> np.float64 | None:
     and for a sampled path (``Reference::sample_clock``'s default: no wrap)."""
     if traj.kind == "sampled":
         return None
-    v = {k: np.float64(x) for k, x in traj.values.items() if not isinstance(x, (tuple, bool))}
+    v: Params = {
+        k: x
+        if isinstance(x, bool)
+        else tuple(map(np.float64, x))
+        if isinstance(x, tuple)
+        else np.float64(x)
+        for k, x in traj.values.items()
+    }
     tau = np.float64(2 * np.pi)
     with np.errstate(divide="ignore", over="ignore"):
         if traj.kind == "constant":
@@ -188,6 +222,10 @@ def cycle(traj: TrajectoryParams) -> np.float64 | None:
             p = tau * v["radius"] / np.abs(v["speed"])
         elif traj.kind in ("figure_eight", "lemniscate"):
             p = v["period"]
+        elif traj.kind in _BY_KIND:
+            p = _BY_KIND[traj.kind](v)
+            if p is None:
+                return None
         else:
             raise ValueError(f"unknown trajectory kind {traj.kind!r}")
     return p if np.isfinite(p) else None
