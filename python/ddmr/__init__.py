@@ -16,7 +16,7 @@ A few lines do what the paper did::
     res.e[-1]          # final tracking error (e1, e2, e3)
 """
 
-from ddmr import controllers, errors, trajectories
+from ddmr import controllers, errors, kinds, trajectories
 from ddmr._core import Controller, ControlStep, Gains, Law, Robot, Trajectory, WheelPair
 from ddmr._core import __version__ as __version__
 from ddmr.analysis import closed_loop_matrix, closed_loop_poles, desired_poles
@@ -49,6 +49,7 @@ __all__ = [
     "controllers",
     "desired_poles",
     "errors",
+    "kinds",
     "simulate",
     "tracking_error",
     "trajectories",
