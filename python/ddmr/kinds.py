@@ -124,6 +124,11 @@ def constructor(
         return value
 
     build.__name__ = build.__qualname__ = kind
+    # Named by the module that binds it (``ddmr.trajectories.circle``), so
+    # that it pickles by reference as a function written there would.
+    caller = inspect.currentframe()
+    if caller is not None and caller.f_back is not None:
+        build.__module__ = caller.f_back.f_globals.get("__name__", __name__)
     build.__doc__ = doc
     build.__signature__ = sig  # type: ignore[attr-defined]
     return build
