@@ -12,7 +12,7 @@ discretised for the loop's own period.
 :data:`FAMILIES` (and :data:`GAIN_FORMS` for the paper's law) has one entry
 per kind of law the core has: its standard instances for the parity matrix,
 a random generator and the words for an instance.
-``tests/test_registries.py`` asks the core for its kinds and fails on one
+``tests/core/test_registries.py`` asks the core for its kinds and fails on one
 without an entry.
 """
 
@@ -130,7 +130,7 @@ def build_law(
 # --- one entry per kind of the core: instances for parity, tests and prose --------------
 #
 # The core lists its kinds (``_core.law_kinds()``, ``_core.gain_kinds()``);
-# ``tests/test_registries.py`` fails when one of them has no entry here. Each
+# ``tests/core/test_registries.py`` fails when one of them has no entry here. Each
 # entry gives the parity matrix its standard instances, ``ddmr parity`` its
 # random ones, and ``ddmr compare`` the words for an instance (from its own
 # ``params``, so prose cannot drift).
@@ -256,7 +256,7 @@ FAMILIES: dict[str, Family] = {
     ),
     # Not in the parity matrix: random tables check the interpolation's
     # arithmetic; the table's design (the core's Riccati solution) has its
-    # own parity test against ddmr.reference.lqr (tests/test_lqr.py).
+    # own parity test against ddmr.reference.lqr (tests/core/test_lqr.py).
     "ltv": Family(
         "ltv",
         "the LTV unicycle law",

@@ -350,7 +350,7 @@ def to_csv(
 # --- one entry per kind of the core: instances for parity, tests and prose --------------
 #
 # The binding lists the kinds (``_core.trajectory_kinds()``);
-# ``tests/test_registries.py`` fails when one of them has no entry here.
+# ``tests/core/test_registries.py`` fails when one of them has no entry here.
 
 Pose = tuple[float, float, float]
 

@@ -43,7 +43,7 @@ class Gearing:
         In that order and in the controller's scalar ``dtype`` (float32 as on a
         Cortex-M4F): ω/2π is the core's ``rad_to_rev``, so with no gear and no
         mirroring the value is the core's own Set_Input_Vel value, bit for bit
-        (tests/test_can_robot.py checks it against the core).
+        (tests/can/test_can_robot.py checks it against the core).
         """
         t = np.float32 if dtype == "float32" else np.float64
         rev = t(wheel_rad_s) / t(math.tau)

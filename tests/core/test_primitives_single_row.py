@@ -4,7 +4,7 @@ what the batch path refuses, with the same message and fields.
 
 The batch path of the same call is the truth here, and the batch path is
 itself checked bit for bit against the NumPy reference
-(``tests/test_parity_single_step.py``).
+(``tests/parity/test_parity_single_step.py``).
 """
 
 from __future__ import annotations

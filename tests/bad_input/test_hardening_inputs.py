@@ -538,7 +538,7 @@ def test_every_public_callable_of_ddmr_is_under_test():
     public = {n for n in ddmr.__all__ if callable(getattr(ddmr, n))}
     tested = {n.split(".")[0] for n in ENTRIES} | {"Trajectory", "Law", "SimResult", "Metrics"}
     tested |= {"SimulationError", "trajectories", "controllers", "metrics", "Gains"}
-    tested |= {"ParameterError"}  # tests/test_errors.py
+    tested |= {"ParameterError"}  # tests/core/test_errors.py
     tested |= {"ControlStep", "WheelPair"}  # results, not entry points
     assert public <= tested, public - tested
 

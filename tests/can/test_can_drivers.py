@@ -45,7 +45,7 @@ from ddmr.can.runner import RunConfig, run
 from ddmr.can.supervision import Fault
 from firmware_sim.drivers import EmulatedAxis, EmulatedDriver, get_emulated
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 # Acme's wire format: id = 0xAC << 16 | command << 8 | node, always extended.
 VENDOR = 0xAC

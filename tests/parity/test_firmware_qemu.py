@@ -46,7 +46,7 @@ from firmware_sim.robot import emulator_config
 
 pytestmark = pytest.mark.qemu
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 GEARED = ROOT / "examples" / "geared_robot.toml"
 CRATE = ROOT / "crates" / "ddmr-fw"
 ELF = CRATE / "target" / "thumbv7em-none-eabihf" / "release" / "ddmr-fw-qemu-board"

@@ -33,7 +33,7 @@ from firmware_sim import Emulator
 from firmware_sim.lockstep import track
 from firmware_sim.robot import emulator_config
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 GEARED = ROOT / "examples" / "geared_robot.toml"
 DBC = cantools.database.load_file(str(get_dbc_path("odrive-cansimple-0.6.10")))
 _channels = itertools.count()

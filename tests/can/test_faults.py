@@ -783,7 +783,7 @@ def test_help_and_docs_list_every_exit_status(tmp_path: Path) -> None:
         text=True,
         check=True,
     )
-    table = (Path(__file__).parents[1] / "docs" / "fault-matrix.md").read_text()
+    table = (Path(__file__).parents[2] / "docs" / "fault-matrix.md").read_text()
     for f in Fault:
         name = f.name.lower()
         assert f"{f.value:3d}  {name}" in r.stdout, name

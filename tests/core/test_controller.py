@@ -13,7 +13,7 @@ import pytest
 import ddmr
 from ddmr.parity import compare_arrays, standard_laws, standard_trajectories
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 FIELDS = ("q_ref", "u_ref", "e", "u_cmd", "wheel", "u", "saturated")
 
 

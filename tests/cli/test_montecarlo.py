@@ -326,7 +326,7 @@ def test_the_command_on_a_local_cluster_writes_the_local_table(tmp_path, capsys)
 def test_the_benchmark_still_runs_and_finds_dask_and_local_identical(tmp_path):
     """benches/montecarlo_dask.py, briefly: it exits non-zero if the tables differ."""
     pytest.importorskip("distributed")
-    bench = Path(__file__).resolve().parents[1] / "benches" / "montecarlo_dask.py"
+    bench = Path(__file__).resolve().parents[2] / "benches" / "montecarlo_dask.py"
     small = ["--runs", "300", "--chunk", "70", "--rounds", "1", "--round-runs", "140"]
     r = subprocess.run(
         [sys.executable, str(bench), *small, "--prefix", "90"],

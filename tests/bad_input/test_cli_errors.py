@@ -428,7 +428,7 @@ def test_sweep_output_is_still_written_with_the_extra_present(tmp_path, capsys):
 )
 def test_a_bad_robot_file_is_one_line_naming_its_key(sub, edit, text, capsys, tmp_path):
     """The robot file is read and checked before any bus is opened, by both commands."""
-    good = (Path(__file__).resolve().parent.parent / "examples" / "geared_robot.toml").read_text()
+    good = (Path(__file__).resolve().parents[2] / "examples" / "geared_robot.toml").read_text()
     old, new = edit
     assert old in good
     robot = tmp_path / "bad.toml"

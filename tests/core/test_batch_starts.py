@@ -4,7 +4,7 @@
 batch is one parallel region. None of that may change a bit, so its table
 is compared with ``run_batch``'s over the same runs built one ``Run`` per
 start (``run_batch`` itself is checked against ``ddmr.simulate`` run by run
-in ``tests/test_batch_parity.py``), field by field, exactly.
+in ``tests/parity/test_batch_parity.py``), field by field, exactly.
 """
 
 from __future__ import annotations

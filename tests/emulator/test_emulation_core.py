@@ -3,7 +3,7 @@ arithmetic it replaced, to the bit, and its GIL released during a tick.
 
 Truths: the previous pure-Python velocity loop and plant, kept here verbatim
 as the reference (the closed forms they obey are in
-``tests/test_firmware_sim_drive.py``, which now runs on the core); and
+``tests/emulator/test_firmware_sim_drive.py``, which now runs on the core); and
 CPython's GIL hand-over rules for the release.
 """
 

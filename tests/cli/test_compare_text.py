@@ -9,7 +9,7 @@ from ddmr import Robot
 from ddmr.experiments import compare as cmp
 from ddmr.experiments import compare_text
 
-DOCS = Path(__file__).resolve().parent.parent / "docs" / "comparison.md"
+DOCS = Path(__file__).resolve().parents[2] / "docs" / "comparison.md"
 
 
 def test_docs_setup_section_is_the_generated_one():

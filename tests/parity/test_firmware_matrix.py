@@ -16,7 +16,7 @@ import pytest
 from ddmr import parity
 from ddmr.parity import firmware
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_matrix_rs_is_generated_from_the_registries():

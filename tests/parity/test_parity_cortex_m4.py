@@ -26,7 +26,7 @@ from ddmr.reference import lqr
 
 pytestmark = pytest.mark.qemu
 
-CRATE = Path(__file__).resolve().parent.parent / "crates" / "ddmr-fw-qemu"
+CRATE = Path(__file__).resolve().parents[2] / "crates" / "ddmr-fw-qemu"
 ELF = CRATE / "target" / "thumbv7em-none-eabihf" / "release" / "ddmr-fw-qemu"
 QEMU = [
     "qemu-system-arm",

@@ -24,7 +24,7 @@ STEPS = 60_000
 @pytest.mark.parametrize("dtype", ["float64", "float32"])
 def test_every_trajectory_and_law_is_bit_identical_for_60000_steps(dtype):
     runs = parity.standard_runs(duration=STEPS * 0.01, dt=0.01)
-    # Every kind with standard instances is in the matrix (tests/test_registries.py).
+    # Every kind with standard instances is in the matrix (tests/core/test_registries.py).
     kinds = {(r.trajectory.kind, ddmr.laws.kind_of(r.law)) for _, r in runs}
     assert {t for t, _ in kinds} == {
         k for k, f in ddmr.trajectories.FAMILIES.items() if f.standard()

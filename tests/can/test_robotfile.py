@@ -10,7 +10,7 @@ import pytest
 from ddmr import Gains, Robot
 from ddmr.robotfile import PRESETS, load, preset
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "geared_robot.toml"
 
 
@@ -162,7 +162,7 @@ def test_a_wheel_limit_the_drives_cannot_reach_is_refused_in_both_units(
 def test_check_describes_the_example_in_both_units(capsys):
     from ddmr import cli
 
-    example = Path(__file__).resolve().parent.parent / "examples" / "geared_robot.toml"
+    example = Path(__file__).resolve().parents[2] / "examples" / "geared_robot.toml"
     assert cli.main(["check", str(example)]) == 0
     out = capsys.readouterr().out
     # 12 rad/s at the wheel through 10:1: 12/2π·10 = 19.1 rev/s at the motor.

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 LOCK = ROOT / "requirements" / "test.lock"
 OPTIONAL = ("matplotlib", "control", "tqdm", "dask", "distributed")
 INSTALL = "pip install 'ddmr[experiments]'"
