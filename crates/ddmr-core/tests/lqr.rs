@@ -1,7 +1,7 @@
 //! The LTV law's LQR design: the fixed-order linear algebra against exact
 //! results, the Riccati solver against closed forms and its own equation,
 //! the table without allocation. (SciPy and WPILib check it from Python:
-//! tests/test_lqr.py.)
+//! tests/core/test_lqr.py.)
 
 use ddmr_core::dare;
 use ddmr_core::linalg::{expm, mul, solve};

@@ -8,7 +8,7 @@
 //! u_ref, e, u_cmd, wheel, u, saturated) is folded into a digest
 //! h = Σ wᵢ·(2i+1) mod 2⁶⁴, with wᵢ the bit pattern of the i-th value. A
 //! change of any single word changes h (2i+1 is odd), so comparing the
-//! digests with the host's (`tests/test_parity_cortex_m4.py`) compares every
+//! digests with the host's (`tests/parity/test_parity_cortex_m4.py`) compares every
 //! bit of every step. Output goes through Arm semihosting to QEMU's stdout.
 //!
 //! Before the runs it designs the LTV law's gain tables itself
