@@ -8,6 +8,7 @@ and cantools' readers; none of them is ddmr's.
 from __future__ import annotations
 
 import errno
+import itertools
 import re
 import shutil
 import subprocess
@@ -174,6 +175,9 @@ def test_a_full_disk_stops_the_trace_not_the_bus(tmp_path, monkeypatch):
         traced.send(can.Message(arbitration_id=0x00D, data=bytes(8), is_extended_id=False))
         traced.send(can.Message(arbitration_id=0x02D, data=bytes(8), is_extended_id=False))
         assert b.recv(1.0) is not None and b.recv(1.0) is not None  # both still went out
+        # Sent frames reach the file once the receive queue is read past them
+        # (so that the trace stays in time order): the loop's next read.
+        assert traced.recv(0.0) is None
         assert traced.error is not None and traced.error.errno == errno.ENOSPC
         assert traced.frames == 0
     finally:
@@ -231,3 +235,25 @@ def test_at_a_terminal_a_long_frame_breaks_between_signals():
         assert " ".join(p.strip() for p in parts) == line.strip()
         assert all("=" in p.split()[-1] for p in parts)  # never inside a signal
     assert _fit(line, 200) == line
+
+
+@pytest.mark.parametrize("suffix", [".asc", ".log", ".blf"])
+def test_a_trace_never_runs_backwards_in_time(tmp_path, suffix):
+    """A frame received before a send but read after it is written first:
+    tools that step through a trace (CANalyzer, canplayer) expect its
+    timestamps in order."""
+    import subprocess
+    import sys
+
+    import can
+
+    trace = tmp_path / f"run{suffix}"
+    cmd = [sys.executable, "-m", "ddmr", "run", "--interface", "virtual", "--emulate"]
+    cmd += ["--channel", f"order{suffix}", "--duration", "1", "--quiet", "--trace", str(trace)]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    frames = list(can.LogReader(trace))
+    stamps = [m.timestamp for m in frames]
+    assert len(frames) > 300 and any(not m.is_rx for m in frames)
+    back = [(i, a, b) for i, (a, b) in enumerate(itertools.pairwise(stamps)) if b < a]
+    assert not back, back[:3]

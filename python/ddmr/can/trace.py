@@ -93,6 +93,7 @@ class TracedBus(can.BusABC):
         self.last_frame = math.nan
         self.cut_at = math.nan
         self._writer: can.Listener | None = can.Logger(self.path)
+        self._sent: list[can.Message] = []  #: sent frames not yet written (see send)
         super().__init__(channel=channel)
         self.channel_info = f"{bus.channel_info} (traced to {self.path.name})"
 
@@ -146,17 +147,31 @@ class TracedBus(can.BusABC):
         sent.timestamp = time.time()  # wall clock, as SocketCAN stamps received frames
         sent.is_rx = False
         sent.channel = self.channel_name
-        self._write(sent)
+        # Held until the receive queue is read past its time: a frame that
+        # arrived before this send, but is read after it, goes first in the
+        # file, so the trace's timestamps never run backwards.
+        self._sent.append(sent)
 
     def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
         msg = self.bus.recv(timeout)
-        if msg is not None:
-            if msg.channel is None:
-                msg.channel = self.channel_name
-            self._write(msg)
+        if msg is None:
+            self._flush_sent(math.inf)  # the queue is empty: nothing older can come
+            return None, False
+        if msg.channel is None:
+            msg.channel = self.channel_name
+        self._flush_sent(msg.timestamp)
+        self._write(msg)
         return msg, False
 
+    def _flush_sent(self, before: float) -> None:
+        """Writes the held sent frames stamped before ``before`` (all, for inf)."""
+        while self._sent and self._sent[0].timestamp <= before:
+            self._write(self._sent.pop(0))
+
     def _close_writer(self) -> None:
+        if self.error is None:
+            self._flush_sent(math.inf)
+        self._sent.clear()
         writer, self._writer = self._writer, None
         if writer is not None:
             try:
