@@ -1,6 +1,8 @@
-//! Gives cortex-m-rt's `link.x` the board's memory map as `memory.x`:
-//! `memory-stm32f446.x` with the `stm32f446` feature, else `memory.x`
-//! (QEMU's mps2-an386).
+//! Gives cortex-m-rt's `link.x` the board's memory map as `memory.x`
+//! (`memory-stm32f446.x` with the `stm32f446` feature, else `memory.x`,
+//! QEMU's mps2-an386), and `src/config.rs` its generated configuration as
+//! `config.rs`: the file `DDMR_FW_CONFIG` names (`ddmr firmware build`
+//! writes one from a robot file), else `src/default_config.rs`.
 use std::path::PathBuf;
 
 fn main() {
@@ -15,4 +17,14 @@ fn main() {
     println!("cargo:rustc-link-search={}", out.display());
     println!("cargo:rerun-if-changed=memory.x");
     println!("cargo:rerun-if-changed=memory-stm32f446.x");
+
+    println!("cargo:rerun-if-env-changed=DDMR_FW_CONFIG");
+    let config = match std::env::var_os("DDMR_FW_CONFIG") {
+        Some(path) if !path.is_empty() => PathBuf::from(path),
+        _ => dir.join("src").join("default_config.rs"),
+    };
+    println!("cargo:rerun-if-changed={}", config.display());
+    if let Err(e) = std::fs::copy(&config, out.join("config.rs")) {
+        panic!("cannot read the configuration {}: {e}", config.display());
+    }
 }

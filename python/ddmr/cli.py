@@ -30,7 +30,7 @@ __all__ = ["ArgumentParser", "build_parser", "main", "run_command"]
 #: Modules that each add one subcommand.
 COMMAND_MODULES = tuple(
     f"ddmr.commands.{name}"
-    for name in ("run", "decode", "parity", "sweep", "compare", "plan", "check", "demo")
+    for name in ("run", "decode", "parity", "sweep", "compare", "plan", "check", "firmware", "demo")
 )
 
 

@@ -1,34 +1,89 @@
 //! The robot, law and reference this firmware runs.
 //!
-//! They are those of `examples/geared_robot.toml` (its `[robot]`, `[drives]`
-//! and `[controller]` tables) with `ddmr run`'s `--trajectory figure-eight`
-//! (Klančar's figure-eight slowed to a 60 s period). The firmware prints them over semihosting
-//! when it starts, and the QEMU test compares that line with the robot file,
-//! so the two cannot drift apart unnoticed. (Generating this module from the
-//! robot file at build time, `ddmr firmware build`, is not done yet.)
+//! Their values are generated, not written here: `ddmr firmware build`
+//! writes them as Rust source from a robot file and the `--law` and
+//! `--trajectory` words `ddmr run` takes, and `build.rs` includes that file
+//! (the path in `DDMR_FW_CONFIG`) or, without it, `src/default_config.rs`
+//! (the same generator's output for `examples/geared_robot.toml` and the
+//! figure-eight, which `tests/test_firmware_config.py` keeps up to date).
+//! So the firmware and `ddmr run` read one robot file the same way.
+//!
+//! The law and the analytic trajectories come as the core's descriptors (a
+//! kind and its parameter values, [`ddmr_core::Describe::from_params`]), so
+//! every kind the core has is rebuilt by its own validated constructor; a
+//! sampled path comes as six static `f32` columns, which the core's
+//! [`Sampled`] borrows. Everything is built in `f64` and cast to the
+//! controller's `f32`, as the host's `Controller(..., "float32")` does, so
+//! both run on the same bits.
 
-use ddmr_core::{Error, Gains, Law, Robot, Trajectory};
+use ddmr_core::descriptor::{Value, MAX_PARAMS};
+use ddmr_core::ltv::{Axis, GainTable};
+use ddmr_core::reference::Source;
+use ddmr_core::sampled::Sampled;
+use ddmr_core::{Describe, Error, Gains, KindName, Law, Robot, Trajectory};
+use nalgebra::Matrix2x3;
 
-/// Wheel radius (m).
-pub const WHEEL_RADIUS: f64 = 0.08;
-/// Wheel separation (m); the core takes half of it.
-pub const WHEEL_SEPARATION: f64 = 0.40;
-/// Wheel-speed limit at the wheel (rad/s).
-pub const MAX_WHEEL_SPEED: f64 = 12.0;
-/// Motor turns per wheel turn.
-pub const GEAR_RATIO: f64 = 10.0;
-/// The right axis's node id and motor direction (+1, or −1 mounted mirrored).
-pub const RIGHT: (u8, i8) = (1, 1);
-/// The left axis's node id and motor direction.
-pub const LEFT: (u8, i8) = (0, -1);
-/// Loop rate (Hz).
-pub const RATE: f64 = 100.0;
-/// The scheduled law's damping ζ and gain g.
-pub const SCHEDULED: (f64, f64) = (0.9, 85.0);
-/// The figure-eight's centre (m), half-extents (m) and period (s).
-pub const FIGURE_EIGHT: ((f64, f64), (f64, f64), f64) = ((1.1, 0.9), (0.7, 0.7), 60.0);
-/// How long the run lasts (s): one period of the figure-eight.
-pub const DURATION: f64 = 60.0;
+/// One parameter value of a [`Spec`], in the shape of a descriptor's `Value`.
+pub enum Arg {
+    /// A number.
+    S(f64),
+    /// A pair.
+    P([f64; 2]),
+    /// A triple.
+    T([f64; 3]),
+    /// A flag.
+    F(bool),
+    /// A 2×3 matrix, by rows.
+    M([[f64; 3]; 2]),
+    /// A nested descriptor (the linear law's gain form).
+    G(&'static Spec),
+}
+
+/// A law's, gain form's or trajectory's kind and parameter values.
+pub struct Spec {
+    /// The kind's name, as the core's `KindName` spells it.
+    pub kind: &'static str,
+    /// Its parameter values, in the descriptor's order.
+    pub args: &'static [Arg],
+}
+
+/// The LTV law's gain table as numbers: each axis's (start, step, nodes),
+/// the gains row-major in v_r, and the period they were designed for.
+pub struct Table {
+    /// The v_r axis (m/s).
+    pub v: (f64, f64, usize),
+    /// The ω_r axis (rad/s).
+    pub w: (f64, f64, usize),
+    /// One 2×3 gain matrix per node, by rows.
+    pub k: &'static [[[f64; 3]; 2]],
+    /// The design period (s), if the table says.
+    pub dt: Option<f64>,
+}
+
+/// The tracking law: a descriptor, or the LTV law's table.
+pub enum LawSpec {
+    /// Any law but the LTV one, by its descriptor.
+    Described(Spec),
+    /// The LTV law.
+    Ltv(Table),
+}
+
+/// The reference: an analytic trajectory or a sampled path.
+pub enum ReferenceSpec {
+    /// A trajectory by its descriptor.
+    Analytic(Spec),
+    /// A path's columns t (s), x, y (m), θ (rad), v (m/s), ω (rad/s).
+    Sampled([&'static [f32]; 6]),
+}
+
+mod generated {
+    #[allow(unused_imports)] // each configuration uses some of them
+    use super::{Arg, LawSpec, ReferenceSpec, Spec, Table};
+    include!(concat!(env!("OUT_DIR"), "/config.rs"));
+}
+
+pub use generated::*;
+
 /// Ticks in a row without a new encoder estimate from an axis that stop the
 /// run (`ddmr run --stale-ticks`' default).
 pub const STALE_TICKS: u32 = 20;
@@ -43,46 +98,134 @@ pub fn period() -> f64 {
 
 /// The number of ticks the run lasts.
 pub fn steps() -> u64 {
-    libm_round(DURATION * RATE)
+    round(DURATION * RATE)
 }
 
 /// Heartbeat timeout in ticks.
 pub fn heartbeat_ticks() -> u32 {
-    libm_round(HEARTBEAT_TIMEOUT * RATE) as u32
+    round(HEARTBEAT_TIMEOUT * RATE) as u32
 }
 
-fn libm_round(x: f64) -> u64 {
+fn round(x: f64) -> u64 {
     ddmr_core::math::floor(x + 0.5) as u64
-}
-
-/// The robot, in the controller's scalar.
-pub fn robot() -> Result<Robot<f32>, Error> {
-    Robot::new(
-        WHEEL_RADIUS as f32,
-        (WHEEL_SEPARATION / 2.0) as f32,
-        Some(MAX_WHEEL_SPEED as f32),
-    )
 }
 
 /// The robot in f64, for the odometry (as the host's, which runs in f64).
 pub fn robot_f64() -> Result<Robot<f64>, Error> {
-    Robot::new(WHEEL_RADIUS, WHEEL_SEPARATION / 2.0, Some(MAX_WHEEL_SPEED))
+    Robot::new(WHEEL_RADIUS, HALF_TRACK, MAX_WHEEL_SPEED)
 }
 
-/// The tracking law.
+/// The robot, in the controller's scalar.
+pub fn robot() -> Result<Robot<f32>, Error> {
+    robot_f64()?.cast()
+}
+
+/// The value `spec` describes, rebuilt (and validated) by its constructor.
+fn build<D: Describe<f64>>(spec: &Spec) -> Result<D, Error> {
+    let bad = || Error::invalid("kind", "a kind of the core's descriptors", f64::NAN);
+    let kind = D::Kind::from_name(spec.kind).ok_or_else(bad)?;
+    if spec.args.len() > MAX_PARAMS {
+        return Err(bad());
+    }
+    // Matrices and gain forms are passed by reference: built here first.
+    let mut mats = [Matrix2x3::zeros(); MAX_PARAMS];
+    let mut gains: [Option<Gains<f64>>; MAX_PARAMS] = [None; MAX_PARAMS];
+    for (i, a) in spec.args.iter().enumerate() {
+        match a {
+            Arg::M(k) => mats[i] = matrix(k),
+            Arg::G(g) => gains[i] = Some(build::<Gains<f64>>(g)?),
+            _ => {}
+        }
+    }
+    let mut values: [Option<Value<'_, f64>>; MAX_PARAMS] = [None; MAX_PARAMS];
+    for (i, a) in spec.args.iter().enumerate() {
+        values[i] = Some(match a {
+            Arg::S(x) => Value::Scalar(*x),
+            Arg::P(p) => Value::Pair(*p),
+            Arg::T(t) => Value::Triple(*t),
+            Arg::F(f) => Value::Flag(*f),
+            Arg::M(_) => Value::Matrix(&mats[i]),
+            Arg::G(_) => Value::Gains(gains[i].as_ref().ok_or_else(bad)?),
+        });
+    }
+    D::from_params(kind, &values)
+}
+
+fn matrix(k: &[[f64; 3]; 2]) -> Matrix2x3<f64> {
+    Matrix2x3::new(k[0][0], k[0][1], k[0][2], k[1][0], k[1][1], k[1][2])
+}
+
+/// The tracking law, in the controller's scalar.
 pub fn law() -> Result<Law<f32>, Error> {
-    Ok(Law::Linear(Gains::scheduled(
-        SCHEDULED.0 as f32,
-        SCHEDULED.1 as f32,
-    )?))
+    let law: Law<f64> = match &LAW {
+        LawSpec::Described(spec) => build(spec)?,
+        LawSpec::Ltv(t) => {
+            let mut k = [Matrix2x3::zeros(); ddmr_core::ltv::TABLE_CAPACITY];
+            if t.k.len() > k.len() {
+                return Err(Error::invalid("K", "at most 64 matrices", t.k.len() as f64));
+            }
+            for (slot, m) in k.iter_mut().zip(t.k) {
+                *slot = matrix(m);
+            }
+            let axis = |(start, step, n): (f64, f64, usize)| Axis { start, step, n };
+            let table = GainTable::new(axis(t.v), axis(t.w), &k[..t.k.len()])?;
+            Law::Ltv(match t.dt {
+                Some(dt) => table.with_dt(dt)?,
+                None => table,
+            })
+        }
+    };
+    law.cast()
 }
 
-/// The reference.
-pub fn trajectory() -> Result<Trajectory<f32>, Error> {
-    let ((cx, cy), (ax, ay), period) = FIGURE_EIGHT;
-    Trajectory::figure_eight(cx as f32, cy as f32, ax as f32, ay as f32, period as f32)
+/// The reference, in the controller's scalar.
+pub fn trajectory() -> Result<Source<'static, f32>, Error> {
+    Ok(match &REFERENCE {
+        ReferenceSpec::Analytic(spec) => Source::Analytic(build::<Trajectory<f64>>(spec)?.cast()?),
+        ReferenceSpec::Sampled([t, x, y, theta, v, w]) => {
+            Source::Sampled(Sampled::new(t, x, y, theta, v, w)?)
+        }
+    })
 }
 
-/// Where the robot stands when the run starts (x m, y m, θ rad): `ddmr run`'s
-/// default start, 10 cm off the figure-eight's first point.
-pub const START: (f64, f64, f64) = (1.1, 0.8, 0.0);
+/// `kind:a,b,…` with each argument as Rust prints it (shortest round trip),
+/// pairs and triples joined by `/`, a nested gain form as `(kind:…)`: what
+/// the firmware says it runs, compared by the tests with the host's
+/// descriptors.
+impl core::fmt::Display for Spec {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "{}:", self.kind)?;
+        for (i, a) in self.args.iter().enumerate() {
+            if i > 0 {
+                f.write_str(",")?;
+            }
+            match a {
+                Arg::S(x) => write!(f, "{x:?}")?,
+                Arg::P([a, b]) => write!(f, "{a:?}/{b:?}")?,
+                Arg::T([a, b, c]) => write!(f, "{a:?}/{b:?}/{c:?}")?,
+                Arg::F(b) => write!(f, "{b}")?,
+                Arg::M(k) => write!(f, "{k:?}")?,
+                Arg::G(g) => write!(f, "({g})")?,
+            }
+        }
+        Ok(())
+    }
+}
+
+impl core::fmt::Display for LawSpec {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            LawSpec::Described(s) => write!(f, "{s}"),
+            LawSpec::Ltv(t) => write!(f, "ltv:{}x{}", t.v.2, t.w.2),
+        }
+    }
+}
+
+impl core::fmt::Display for ReferenceSpec {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            ReferenceSpec::Analytic(s) => write!(f, "{s}"),
+            ReferenceSpec::Sampled(c) => write!(f, "sampled:{}", c[0].len()),
+        }
+    }
+}

@@ -5,6 +5,7 @@ use ddmr_core::can::{CodecError, ExtendedId, Frame, Id};
 use ddmr_core::drivers::odrive::{Message, ODrive};
 use ddmr_core::drivers::Feedback;
 use ddmr_core::kinematics::rad_to_rev;
+use ddmr_core::reference::Source;
 use ddmr_core::{Controller, Error, Odometry, Pose};
 
 /// The frame that makes a tick in lockstep: an extended id (ODrive's CAN
@@ -100,7 +101,7 @@ pub enum Decision {
 
 /// The application state between ticks.
 pub struct WheelLoop {
-    controller: Controller<f32>,
+    controller: Controller<f32, Source<'static, f32>>,
     odometry: Odometry<f64>,
     driver: ODrive,
     right: Axis,

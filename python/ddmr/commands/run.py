@@ -28,7 +28,7 @@ from ddmr.commands.flags import add_fields, field_values, name, output_file
 if TYPE_CHECKING:
     from ddmr.robotfile import RobotFile
 
-__all__ = ["main", "register"]
+__all__ = ["law", "main", "reference", "register"]
 
 
 class Emulated(Protocol):
@@ -62,27 +62,16 @@ def main(args: argparse.Namespace) -> int:
     from ddmr.can.bus import VIRTUAL_IS_ONE_PROCESS, bus_config, open_bus
     from ddmr.can.drivers import emulator, get_driver
     from ddmr.can.logs import LogSpec
-    from ddmr.can.presets import preset
     from ddmr.can.runner import LOG_COLUMNS, MAX_START_ERROR, RunConfig, RunError, run
     from ddmr.can.signals import stop_signals
     from ddmr.can.supervision import Fault
     from ddmr.can.trace import TracedBus, check_trace_path
-    from ddmr.trajectories import from_csv, is_path_file
 
     rf = load_robot(args, run=True)
-    period: float | None
-    if is_path_file(args.trajectory):  # a path file: t,x,y[,theta,v,w]
-        if args.period is not None:
-            raise ValueError("period applies to the periodic presets, not to a path file")
-        traj = from_csv(args.trajectory, rf.robot)  # waypoints are planned for the robot
-        period = float(traj.params["t"][-1])  # the path's own length in time
-    else:
-        traj = preset(args.trajectory, args.period)
-        period = cast("float | None", traj.params.get("period"))
-    duration = args.duration if args.duration is not None else (period or 30.0)
+    traj, duration = reference(args, rf)
     cfg = RunConfig(
         trajectory=traj,
-        law=_law(args, rf),
+        law=law(args, rf),
         robot=rf.robot,
         rate=rf.rate,
         left_node=rf.left.node,
@@ -94,6 +83,10 @@ def main(args: argparse.Namespace) -> int:
         max_start_error=MAX_START_ERROR if rf.max_start_error is None else rf.max_start_error,
         **{**field_values(args, RunConfig), "duration": duration},
     )
+    if args.firmware is not None:
+        from ddmr.commands.firmware_run import run_firmware
+
+        return run_firmware(args, rf, cfg)
     log = None
     if args.log:
         log = LogSpec(args.log, LOG_COLUMNS, args.log_format, args.overwrite)
@@ -170,14 +163,38 @@ def main(args: argparse.Namespace) -> int:
         return summary.exit_status
 
 
-def _law(args: argparse.Namespace, rf: RobotFile) -> Any:
+def reference(args: argparse.Namespace, rf: RobotFile) -> tuple[Any, float]:
+    """``--trajectory`` (a preset, with ``--period``, or a path file) and the
+    run's duration: ``--duration``, else one period, the path's length, or 30 s.
+    ``ddmr firmware build`` resolves the same words the same way."""
+    from ddmr.can.presets import preset
+    from ddmr.trajectories import from_csv, is_path_file
+
+    period: float | None
+    if is_path_file(args.trajectory):  # a path file: t,x,y[,theta,v,w]
+        if args.period is not None:
+            raise ValueError("period applies to the periodic presets, not to a path file")
+        traj = from_csv(args.trajectory, rf.robot)  # waypoints are planned for the robot
+        period = float(traj.params["t"][-1])  # the path's own length in time
+    else:
+        traj = preset(args.trajectory, args.period)
+        period = cast("float | None", traj.params.get("period"))
+    duration = args.duration if args.duration is not None else (period or 30.0)
+    return traj, duration
+
+
+def law(args: argparse.Namespace, rf: RobotFile) -> Any:
     """``--law`` if given; else the robot file's law, with ``--zeta`` and
     ``--g`` over its parameters when that law is the scheduled one."""
     from ddmr.laws import build_law
     from ddmr.lawspec import parse_law
 
     dt = 1.0 / rf.rate
-    tuned = {k: v for k, v in (("zeta", args.zeta), ("g", args.g)) if v is not None}
+    tuned = {
+        k: v
+        for k, v in (("zeta", getattr(args, "zeta", None)), ("g", getattr(args, "g", None)))
+        if v is not None
+    }
     if args.law:
         if tuned:
             raise ValueError("zeta and g are the scheduled law's: give them in --law instead")
@@ -211,7 +228,7 @@ def _start_emulator(
     return emu
 
 
-def _trajectory_name(text: str) -> str:
+def trajectory_name(text: str) -> str:
     """A preset's name in either spelling (figure-eight, figure_eight), or a path file."""
     from ddmr.trajectories import is_path_file
 
@@ -241,7 +258,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     add_bus_options(p)
     p.add_argument(
         "--trajectory",
-        type=_trajectory_name,
+        type=trajectory_name,
         default="figure-eight",
         help="; ".join(f"{k}: {v[0]}" for k, v in PRESETS.items())
         + "; or FILE.csv, a path file with columns t,x,y[,theta,v,w] (default: %(default)s)",
@@ -280,6 +297,13 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         action="store_true",
         help="also run --driver's emulator in this process (with --interface virtual), "
         "from the same robot file",
+    )
+    p.add_argument(
+        "--firmware",
+        metavar="ELF",
+        default=None,
+        help="with --emulate: run the wheel loop as firmware instead, the qemu board's ELF "
+        "(`ddmr firmware build`) under qemu-system-arm, in lockstep with the emulator",
     )
     add_dynamics_option(p)
     add_realtime_option(p)

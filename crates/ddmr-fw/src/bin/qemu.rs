@@ -149,10 +149,10 @@ mod app {
         let (x, y, th) = config::START;
         let wheel_loop = WheelLoop::new(Pose::new(x, y, th)).expect("the configuration is valid");
         hprintln!(
-            "ddmr-fw config wheel_radius={} wheel_separation={} max_wheel_speed={} gear_ratio={} right={}/{} left={}/{} rate={} steps={} start={},{},{} law=scheduled:{},{} figure_eight={},{},{},{},{}",
+            "ddmr-fw config wheel_radius={:?} half_track={:?} max_wheel_speed={:?} gear_ratio={:?} right={}/{} left={}/{} rate={:?} steps={} start={:?},{:?},{:?} law={} reference={}",
             config::WHEEL_RADIUS,
-            config::WHEEL_SEPARATION,
-            config::MAX_WHEEL_SPEED,
+            config::HALF_TRACK,
+            config::MAX_WHEEL_SPEED.unwrap_or(f64::INFINITY),
             config::GEAR_RATIO,
             config::RIGHT.0,
             config::RIGHT.1,
@@ -163,13 +163,8 @@ mod app {
             x,
             y,
             th,
-            config::SCHEDULED.0,
-            config::SCHEDULED.1,
-            config::FIGURE_EIGHT.0 .0,
-            config::FIGURE_EIGHT.0 .1,
-            config::FIGURE_EIGHT.1 .0,
-            config::FIGURE_EIGHT.1 .1,
-            config::FIGURE_EIGHT.2
+            config::LAW,
+            config::REFERENCE,
         );
         (
             Shared {},
