@@ -17,32 +17,23 @@ the tail of its semihosting output.
 
 from __future__ import annotations
 
-import math
-import os
 import re
-import socket
-import subprocess
-import tempfile
-import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
-import can
 import numpy as np
 import pytest
 from firmware_build import build_or_skip
 from test_can_robot import final_error_bound
 
-from ddmr import Controller
+from ddmr import laws
 from ddmr.can.drivers.odrive.protocol import AxisError, AxisState, decode, encode
-from ddmr.can.gearing import Gearing
-from ddmr.can.odometry import Odometry
 from ddmr.can.presets import START, preset
 from ddmr.can.supervision import Fault
 from ddmr.robotfile import RobotFile, load
 from firmware_sim import Emulator
-from firmware_sim.robot import emulator_config
+from firmware_sim.qemu import Inject, LockstepRun, lockstep
 
 pytestmark = pytest.mark.qemu
 
@@ -50,14 +41,10 @@ ROOT = Path(__file__).resolve().parents[2]
 GEARED = ROOT / "examples" / "geared_robot.toml"
 CRATE = ROOT / "crates" / "ddmr-fw"
 ELF = CRATE / "target" / "thumbv7em-none-eabihf" / "release" / "ddmr-fw-qemu-board"
-#: The firmware's lockstep tick (ddmr_fw::wheel_loop::TICK_ID): extended, no data.
-TICK = can.Message(arbitration_id=0x1DD_0000, is_extended_id=True, data=b"")
 #: The host loop's defaults, which the firmware's supervision uses too
 #: (docs/fault-matrix.md): stale-ticks 20, heartbeat timeout 0.5 s.
 STALE_TICKS = 20
 HEARTBEAT_TICKS = 50
-#: A hang guard, never a timing assertion: how long to wait for one reply.
-REPLY_TIMEOUT = 20.0
 
 
 @pytest.fixture(scope="module")
@@ -66,200 +53,14 @@ def elf() -> Path:
     return ELF
 
 
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
+def run_in_loop(elf: Path, rf: RobotFile, inject: Inject | None = None) -> LockstepRun:
+    """The lockstep run of :mod:`firmware_sim.qemu` with the firmware's own
+    configuration: the example robot, its law, the figure-eight."""
+    extra = {} if inject is None else {"inject": inject}
+    return lockstep(elf, rf, preset("figure-eight"), rf.law(), START, **extra)
 
 
-@dataclass
-class Run:
-    """What a firmware-in-the-loop run saw."""
-
-    config: dict[str, str]
-    end: dict[str, int]
-    returncode: int
-    #: every frame the firmware sent after arming, with the step it answered
-    frames: list[tuple[int, can.Message]] = field(default_factory=list)
-    #: each step's (right, left) Set_Input_Vel payloads from the host's core
-    #: in f32 on the same feedback (the firmware's twin)
-    host: list[tuple[bytes, bytes]] = field(default_factory=list)
-    final_truth: float = math.nan
-    max_truth: float = math.nan
-
-
-class Firmware:
-    """QEMU running the ELF, its UART on a socket, opened as an slcan bus."""
-
-    def __init__(self, elf: Path):
-        self.port = _free_port()
-        self.log = tempfile.TemporaryFile()
-        self.proc = subprocess.Popen(
-            [
-                "qemu-system-arm", "-machine", "mps2-an386", "-cpu", "cortex-m4",
-                "-nographic", "-monitor", "none",
-                # Virtual time counts instructions (1 ns each, shift=0), so
-                # the firmware's SysTick times its compute section exactly;
-                # sleep=off lets an idle guest's clock jump ahead.
-                "-icount", "shift=0,sleep=off",
-                "-semihosting-config", "enable=on,target=native",
-                "-chardev",
-                f"socket,id=s0,host=127.0.0.1,port={self.port},server=on,wait=on,nodelay=on",
-                "-serial", "chardev:s0", "-kernel", str(elf),
-            ],
-            stdout=self.log,
-            stderr=subprocess.STDOUT,
-        )  # fmt: skip
-        self.bus = self._open()
-        # Each step is a few short lines and a wait for the answer: with
-        # Nagle's algorithm on, the host's side of the socket would hold
-        # them for the peer's delayed ACK (QEMU's side has nodelay=on).
-        with socket.socket(fileno=os.dup(self.bus.fileno())) as s:
-            s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
-
-    def _open(self) -> can.BusABC:
-        deadline = time.monotonic() + REPLY_TIMEOUT
-        while True:
-            try:
-                return can.Bus(
-                    interface="slcan",
-                    channel=f"socket://127.0.0.1:{self.port}",
-                    sleep_after_open=0,
-                )
-            except can.CanError:
-                if time.monotonic() > deadline or self.proc.poll() is not None:
-                    msg = f"QEMU's UART socket never opened:\n{self.tail()}"
-                    raise AssertionError(msg) from None
-                time.sleep(0.05)
-
-    def tail(self) -> str:
-        self.log.seek(0)
-        return self.log.read().decode(errors="replace")[-3000:]
-
-    def recv(self) -> can.Message:
-        msg = self.bus.recv(timeout=REPLY_TIMEOUT)
-        if msg is None:
-            raise AssertionError(f"the firmware stopped answering; its output:\n{self.tail()}")
-        return msg
-
-    def close(self) -> int:
-        self.bus.shutdown()
-        try:
-            rc = self.proc.wait(timeout=REPLY_TIMEOUT)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-            raise AssertionError(f"QEMU did not exit:\n{self.tail()}") from None
-        return rc
-
-
-def _fields(line: str) -> dict[str, str]:
-    return dict(kv.split("=", 1) for kv in line.split()[2:])
-
-
-#: A fault injection: given the step k and the emulator, what to send this
-#: step (heartbeats, the right axis's estimate, the left's), after doing
-#: what it does to the emulator.
-Inject = Callable[[int, Emulator], tuple[bool, bool, bool]]
-
-
-def _healthy(k: int, emu: Emulator) -> tuple[bool, bool, bool]:
-    return True, True, True
-
-
-def run_in_loop(elf: Path, rf: RobotFile, inject: Inject = _healthy) -> Run:
-    """The lockstep run described in the module's docstring."""
-    emu_bus = can.Bus(interface="virtual", channel=f"fw-{id(rf)}-{time.monotonic_ns()}")
-    emu = Emulator(emu_bus, emulator_config(rf, start=START, watchdog_timeout=0.0))
-    fw = Firmware(elf)
-    traj = preset("figure-eight")
-    dt = 1.0 / rf.rate
-    run: Run | None = None
-    try:
-
-        def apply(msg: can.Message) -> None:
-            node, d = emu.driver.route(msg)
-            for reply in emu.axes[node].on_message(d, emu.sim_t):
-                fw.bus.send(reply)
-
-        # The host's twin: ddmr's odometry (f64) and controller (f32, as the
-        # M4F runs it), each wheel geared as ddmr.can's axes gear it.
-        ctl = Controller(rf.robot, rf.law(), traj, dt, "float32")
-        odo = Odometry(rf.robot, START)
-        gears = (Gearing(rf.gear_ratio, rf.right.direction),
-                 Gearing(rf.gear_ratio, rf.left.direction))  # fmt: skip
-        host: list[tuple[bytes, bytes]] = []
-        last = [math.nan, math.nan]  # the positions (motor rev) last sent
-        emu.start_clock(0.0)
-        for _ in range(6):  # Clear_Errors, Set_Controller_Mode, Set_Axis_State a side
-            apply(fw.recv())
-        frames: list[tuple[int, can.Message]] = []
-        max_t = e_t = math.nan
-        k = 0
-        stopped = False
-        while not stopped:
-            t = k * dt
-            emu.advance(t)
-            x, y, _ = emu.pose
-            ref = traj.sample(t)
-            e_t = math.hypot(x - ref[0], y - ref[1])
-            max_t = e_t if math.isnan(max_t) else max(max_t, e_t)
-            heartbeats, right, left = inject(k, emu)
-            if heartbeats and k % round(emu.config.heartbeat_period / dt) == 0:
-                for ax in (emu.right, emu.left):
-                    fw.bus.send(ax.heartbeat())
-            for i, (ax, send) in enumerate(((emu.right, right), (emu.left, left))):
-                if send:
-                    est = ax.encoder_estimates()
-                    last[i] = decode(est).fields["pos"]
-                    fw.bus.send(est)
-            q = odo.update(*(g.wheel_turns(p) for g, p in zip(gears, last)))
-            w = ctl.step(q, t).wheel
-            r_cmd, l_cmd = (
-                encode("Set_Input_Vel", n, vel=g.motor_vel(wi, "float32"), torque_ff=0.0)
-                for g, n, wi in zip(gears, (rf.right.node, rf.left.node), w)
-            )
-            host.append((bytes(r_cmd.data), bytes(l_cmd.data)))
-            fw.bus.send(TICK)
-            # Two Set_Input_Vel a step; a stop sends zero and IDLE a side.
-            vel_nodes: set[int] = set()
-            while len(vel_nodes) < 2:
-                msg = fw.recv()
-                frames.append((k, msg))
-                d = decode(msg)
-                if d.name == "Set_Input_Vel":
-                    vel_nodes.add(d.node)
-                elif d.name == "Set_Axis_State":
-                    stopped = True
-                apply(msg)
-            k += 1
-        while sum(decode(m).name == "Set_Axis_State" for _, m in frames) < 2:
-            msg = fw.recv()
-            frames.append((k - 1, msg))
-            apply(msg)
-        rc = fw.close()
-        text = fw.tail()
-        cfg = re.search(r"^ddmr-fw config .*$", text, re.M)
-        end = re.search(r"^ddmr-fw end .*$", text, re.M)
-        assert cfg and end, text
-        run = Run(
-            config=_fields(cfg.group(0)),
-            end={k: int(v) for k, v in _fields(end.group(0)).items()},
-            returncode=rc,
-            frames=frames,
-            final_truth=e_t,
-            max_truth=max_t,
-            host=host,
-        )
-        return run
-    finally:
-        if fw.proc.poll() is None:
-            fw.proc.kill()
-            fw.proc.wait()
-        emu_bus.shutdown()
-
-
-def _every_command_is_the_hosts(run: Run, steps: int) -> None:
+def _every_command_is_the_hosts(run: LockstepRun, steps: int) -> None:
     """Two Set_Input_Vel a step, each, bit for bit, the host core's in f32 on
     the same feedback."""
     per_step = [k for k, m in run.frames if decode(m).name == "Set_Input_Vel"]
@@ -269,7 +70,7 @@ def _every_command_is_the_hosts(run: Run, steps: int) -> None:
     assert fw[: 2 * steps] == host
 
 
-def _stops_both_axes(run: Run, rf: RobotFile) -> None:
+def _stops_both_axes(run: LockstepRun, rf: RobotFile) -> None:
     """The last four frames: each axis commanded to zero, then to IDLE."""
     last = [decode(m) for _, m in run.frames[-4:]]
     assert [(d.name, d.node) for d in last] == [
@@ -295,29 +96,50 @@ def _estop_at(step: int) -> Inject:
     return inject
 
 
-def test_the_firmware_runs_the_robot_file_it_says(elf: Path, geared: RobotFile) -> None:
-    """The configuration the firmware prints is the example robot file's."""
-    run = run_in_loop(elf, geared, _estop_at(5))
-    c, rf = run.config, geared
+def descriptor_numbers(words: str) -> tuple[list[str], list[float]]:
+    """The kinds and the numbers of a descriptor as the firmware prints it
+    (``linear:(scheduled:0.9,85.0)``, ``figure_eight:1.1/0.9,0.7/0.7,60.0``)."""
+    kinds = re.findall(r"([a-z_]+):", words)
+    numbers = re.sub(r"[a-z_]+:", " ", words)
+    return kinds, [float(x) for x in re.split(r"[^-+0-9.eE]+", numbers) if x]
+
+
+def host_descriptor(obj: Any) -> tuple[list[str], list[float]]:
+    """The same, of a host object: its kind and parameter values (a Gains
+    is the linear law with that gain form)."""
+    kinds, numbers = [], []
+    if laws.kind_of(obj) == "linear" and obj.kind != "linear":
+        kinds.append("linear")
+    kinds.append(obj.kind)
+    for v in obj.params.values():
+        numbers += [float(x) for x in (v if isinstance(v, tuple) else (v,))]
+    return kinds, numbers
+
+
+def check_config(config: dict[str, str], rf: RobotFile, law: Any, traj: Any, start: Any) -> None:
+    """What the firmware says it runs is the robot file's, the law's and the
+    reference's, as the host holds them."""
+    c = config
     assert float(c["wheel_radius"]) == rf.robot.wheel_radius
-    assert float(c["wheel_separation"]) == 2 * rf.robot.half_track
+    assert float(c["half_track"]) == rf.robot.half_track
     assert float(c["max_wheel_speed"]) == rf.robot.max_wheel_speed
     assert float(c["gear_ratio"]) == rf.gear_ratio
     assert c["right"] == f"{rf.right.node}/{rf.right.direction}"
     assert c["left"] == f"{rf.left.node}/{rf.left.direction}"
     assert float(c["rate"]) == rf.rate
-    assert tuple(float(v) for v in c["start"].split(",")) == START
-    law = rf.law()
-    assert law.kind == "scheduled"
-    assert tuple(float(v) for v in c["law"].split(":")[1].split(",")) == (
-        law.params["zeta"], law.params["g"],
-    )  # fmt: skip
-    ref = preset("figure-eight")
-    assert ref.kind == "figure_eight"
-    p = ref.params
-    assert tuple(float(v) for v in c["figure_eight"].split(",")) == (
-        *p["center"], *p["amplitude"], p["period"],
-    )  # fmt: skip
+    assert tuple(float(v) for v in c["start"].split(",")) == tuple(start)
+    assert descriptor_numbers(c["law"]) == host_descriptor(law)
+    if traj.kind == "sampled":
+        assert c["reference"] == f"sampled:{len(traj.params['t'])}"
+    else:
+        assert descriptor_numbers(c["reference"]) == host_descriptor(traj)
+
+
+def test_the_firmware_runs_the_robot_file_it_says(elf: Path, geared: RobotFile) -> None:
+    """The configuration the firmware prints is the example robot file's."""
+    run = run_in_loop(elf, geared, _estop_at(5))
+    check_config(run.config, geared, geared.law(), preset("figure-eight"), START)
+    assert int(run.config["steps"]) == 60 * geared.rate
 
 
 @pytest.mark.slow

@@ -37,6 +37,14 @@ class EmulatedODrive:
 
         return start_in_process(bus, start=start, robot=robot, dynamics=dynamics, driver=self.name)
 
+    def lockstep_firmware(self, elf: Any, **kw: Any) -> Any:
+        """The firmware ``elf`` (its ``qemu`` board) against these drives in
+        lockstep: :func:`firmware_sim.qemu.lockstep` (the firmware speaks
+        ODrive's CAN Simple)."""
+        from firmware_sim.qemu import lockstep
+
+        return lockstep(elf, **kw)
+
 
 #: The one instance the registry hands out.
 EMULATED = EmulatedODrive()

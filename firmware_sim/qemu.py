@@ -1,0 +1,335 @@
+"""The firmware (``crates/ddmr-fw``'s ``qemu`` board) against the emulated
+drives, in lockstep: ``ddmr run --firmware ELF --emulate`` and the QEMU tests.
+
+QEMU runs the ELF on mps2-an386 with its UART on a TCP socket; python-can's
+``slcan`` interface turns that socket into a CAN bus. Each period the
+emulated axes advance to t = k·Ts, their encoder estimates (and every
+100 ms their heartbeats) go to the firmware, then the lockstep tick frame,
+and the two commands that come back are applied to the axes. No wall clock
+enters the result, so a run is the same on any machine. Beside it the
+host's twin runs: ddmr's odometry (f64) and controller in f32, the
+firmware's arithmetic, on the same feedback, whose Set_Input_Vel payloads
+the firmware's must equal bit for bit.
+
+Every QEMU runs under a timeout and is killed, whatever happens; a firmware
+that stops answering raises :class:`FirmwareError` with the tail of its
+semihosting output.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shutil
+import socket
+import subprocess
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import can
+
+from ddmr import Controller
+from ddmr.can.drivers.odrive.protocol import decode, encode
+from ddmr.can.gearing import Gearing
+from ddmr.can.odometry import Odometry
+from ddmr.robotfile import RobotFile
+from firmware_sim.emulator import Emulator
+from firmware_sim.robot import emulator_config
+
+__all__ = ["TICK", "FirmwareError", "LockstepRun", "QemuFirmware", "lockstep", "qemu_command"]
+
+#: The firmware's lockstep tick (ddmr_fw::wheel_loop::TICK_ID): extended id, no data.
+TICK = can.Message(arbitration_id=0x1DD_0000, is_extended_id=True, data=b"")
+#: A hang guard, never a timing bound: how long to wait for one reply (s).
+REPLY_TIMEOUT = 20.0
+
+
+class FirmwareError(RuntimeError):
+    """The firmware did not answer, or QEMU did not start or end."""
+
+
+def qemu_command(elf: str | os.PathLike[str], port: int) -> list[str]:
+    """QEMU's mps2-an386 running ``elf``, its UART0 a TCP server on ``port``.
+
+    ``-icount shift=0,sleep=off``: virtual time counts instructions (1 ns
+    each), so the firmware's SysTick times its compute exactly, and an idle
+    guest's clock jumps ahead. ``nodelay=on``: QEMU sends each UART byte
+    without waiting to fill a packet.
+    """
+    return [
+        "qemu-system-arm", "-machine", "mps2-an386", "-cpu", "cortex-m4",
+        "-nographic", "-monitor", "none",
+        "-icount", "shift=0,sleep=off",
+        "-semihosting-config", "enable=on,target=native",
+        "-chardev", f"socket,id=s0,host=127.0.0.1,port={port},server=on,wait=on,nodelay=on",
+        "-serial", "chardev:s0", "-kernel", os.fspath(elf),
+    ]  # fmt: skip
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+class QemuFirmware:
+    """QEMU running an ELF, its UART opened as an slcan bus (:attr:`bus`).
+
+    Use as a context manager: leaving it kills QEMU if it still runs.
+    Raises OSError when ``qemu-system-arm`` is not installed.
+    """
+
+    def __init__(self, elf: str | os.PathLike[str]):
+        if shutil.which("qemu-system-arm") is None:
+            raise OSError(
+                "qemu-system-arm is not installed (Debian: apt-get install qemu-system-arm)"
+            )
+        if not Path(elf).is_file():
+            raise FileNotFoundError(2, "No such file", os.fspath(elf))
+        self.port = _free_port()
+        self.log = tempfile.TemporaryFile()
+        self.proc = subprocess.Popen(
+            qemu_command(elf, self.port), stdout=self.log, stderr=subprocess.STDOUT
+        )
+        try:
+            self.bus = self._open()
+            # Each step is a few short lines and a wait for the answer: with
+            # Nagle's algorithm on, this side would hold them for the peer's
+            # delayed ACK (QEMU's side has nodelay=on).
+            with socket.socket(fileno=os.dup(self.bus.fileno())) as s:
+                s.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        except BaseException:
+            self.kill()
+            raise
+
+    def _open(self) -> can.BusABC:
+        deadline = time.monotonic() + REPLY_TIMEOUT
+        while True:
+            try:
+                return can.Bus(
+                    interface="slcan",
+                    channel=f"socket://127.0.0.1:{self.port}",
+                    sleep_after_open=0,
+                )
+            except can.CanError:
+                if time.monotonic() > deadline or self.proc.poll() is not None:
+                    raise FirmwareError(
+                        f"QEMU's UART socket never opened:\n{self.tail()}"
+                    ) from None
+                time.sleep(0.05)
+
+    def tail(self) -> str:
+        """The last 3000 characters QEMU and the semihosting printed."""
+        self.log.seek(0)
+        return self.log.read().decode(errors="replace")[-3000:]
+
+    def recv(self) -> can.Message:
+        msg = self.bus.recv(timeout=REPLY_TIMEOUT)
+        if msg is None:
+            raise FirmwareError(f"the firmware stopped answering; its output:\n{self.tail()}")
+        return msg
+
+    def close(self) -> int:
+        """Closes the bus and waits for QEMU's exit status (killed if it hangs)."""
+        self.bus.shutdown()
+        try:
+            return self.proc.wait(timeout=REPLY_TIMEOUT)
+        except subprocess.TimeoutExpired:
+            self.kill()
+            raise FirmwareError(f"QEMU did not exit:\n{self.tail()}") from None
+
+    def kill(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
+
+    def __enter__(self) -> QemuFirmware:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.kill()
+        self.log.close()
+
+
+def _fields(line: str) -> dict[str, str]:
+    return dict(kv.split("=", 1) for kv in line.split()[2:])
+
+
+#: A fault injection: given the step k and the emulator, what to send this
+#: step (heartbeats, the right axis's estimate, the left's), after doing
+#: what it does to the emulator.
+Inject = Callable[[int, Emulator], tuple[bool, bool, bool]]
+
+
+def _healthy(k: int, emu: Emulator) -> tuple[bool, bool, bool]:
+    return True, True, True
+
+
+@dataclass
+class LockstepRun:
+    """What a lockstep run saw."""
+
+    #: the firmware's ``ddmr-fw config`` line (what it runs), as key → text
+    config: dict[str, str]
+    #: its ``ddmr-fw end`` line: fault (ddmr run's exit status), ticks,
+    #: rx, tx, malformed, stack, step_systick_sum/max, systick_hz
+    end: dict[str, int]
+    #: QEMU's exit status: 0 finished, 1 stopped by supervision
+    returncode: int
+    #: every frame the firmware sent after arming, with the step it answered
+    frames: list[tuple[int, can.Message]] = field(default_factory=list)
+    #: each step's (right, left) Set_Input_Vel payloads of the host's twin
+    host: list[tuple[bytes, bytes]] = field(default_factory=list)
+    #: ground truth's and odometry's position error against the reference (m)
+    final_truth: float = math.nan
+    max_truth: float = math.nan
+    final_odometry: float = math.nan
+    #: frames sent to the firmware (feedback and ticks)
+    sent: int = 0
+
+    def commands(self) -> list[bytes]:
+        """The firmware's Set_Input_Vel payloads, in order."""
+        return [bytes(m.data) for _, m in self.frames if decode(m).name == "Set_Input_Vel"]
+
+    def matching_steps(self, steps: int) -> int:
+        """How many of the first ``steps`` steps the firmware answered, from
+        the first, with the host twin's two payloads, bit for bit."""
+        per_step: dict[int, list[bytes]] = {}
+        for k, m in self.frames:
+            if decode(m).name == "Set_Input_Vel":
+                per_step.setdefault(k, []).append(bytes(m.data))
+        n = 0
+        for k, pair in enumerate(self.host[:steps]):
+            if per_step.get(k) != list(pair):
+                break
+            n += 1
+        return n
+
+    def instructions(self) -> tuple[float, float]:
+        """Instructions per control step (mean, max): exact under ``-icount
+        shift=0``, where one SysTick count is 1e9/systick_hz instructions."""
+        e = self.end
+        per = 1e9 / e["systick_hz"]
+        return e["step_systick_sum"] / max(e["ticks"], 1) * per, e["step_systick_max"] * per
+
+
+def lockstep(
+    elf: str | os.PathLike[str],
+    rf: RobotFile,
+    trajectory: Any,
+    law: Any,
+    start: Sequence[float],
+    *,
+    dynamics: bool | None = None,
+    inject: Inject = _healthy,
+    timeout: float = 600.0,
+) -> LockstepRun:
+    """The run described in the module's docstring, of ``elf`` built for
+    ``rf``, ``trajectory``, ``law`` and ``start`` (the host's twin runs
+    these; the firmware its own configuration, which its ``config`` line
+    says). ``timeout`` (s of wall clock) bounds the whole run: past it QEMU
+    is killed and :class:`FirmwareError` raised.
+    """
+    deadline = time.monotonic() + timeout
+    emu_bus = can.Bus(interface="virtual", channel=f"fw-{os.getpid()}-{time.monotonic_ns()}")
+    emu = Emulator(
+        emu_bus, emulator_config(rf, start=start, dynamics=dynamics, watchdog_timeout=0.0)
+    )
+    dt = 1.0 / rf.rate
+    try:
+        with QemuFirmware(elf) as fw:
+            sent = 0
+
+            def send(msg: can.Message) -> None:
+                nonlocal sent
+                fw.bus.send(msg)
+                sent += 1
+
+            def apply(msg: can.Message) -> None:
+                node, d = emu.driver.route(msg)
+                for reply in emu.axes[node].on_message(d, emu.sim_t):
+                    send(reply)
+
+            # The host's twin: ddmr's odometry (f64) and controller (f32, as
+            # the M4F runs it), each wheel geared as ddmr.can's axes gear it.
+            ctl = Controller(rf.robot, law, trajectory, dt, "float32")
+            odo = Odometry(rf.robot, tuple(start))
+            gears = (Gearing(rf.gear_ratio, rf.right.direction),
+                     Gearing(rf.gear_ratio, rf.left.direction))  # fmt: skip
+            host: list[tuple[bytes, bytes]] = []
+            last = [math.nan, math.nan]  # the positions (motor rev) last sent
+            emu.start_clock(0.0)
+            for _ in range(6):  # Clear_Errors, Set_Controller_Mode, Set_Axis_State a side
+                apply(fw.recv())
+            frames: list[tuple[int, can.Message]] = []
+            max_t = e_t = e_o = math.nan
+            hb_every = max(1, round(emu.config.heartbeat_period / dt))
+            k = 0
+            stopped = False
+            while not stopped:
+                if time.monotonic() > deadline:
+                    raise FirmwareError(f"the run took more than {timeout:g} s:\n{fw.tail()}")
+                t = k * dt
+                emu.advance(t)
+                x, y, _ = emu.pose
+                ref = trajectory.sample(t)
+                e_t = math.hypot(x - ref[0], y - ref[1])
+                max_t = e_t if math.isnan(max_t) else max(max_t, e_t)
+                heartbeats, right, left = inject(k, emu)
+                if heartbeats and k % hb_every == 0:
+                    for ax in (emu.right, emu.left):
+                        send(ax.heartbeat())
+                for i, (ax, go) in enumerate(((emu.right, right), (emu.left, left))):
+                    if go:
+                        est = ax.encoder_estimates()
+                        last[i] = decode(est).fields["pos"]
+                        send(est)
+                q = odo.update(*(g.wheel_turns(p) for g, p in zip(gears, last)))
+                e_o = math.hypot(q[0] - ref[0], q[1] - ref[1])
+                w = ctl.step(q, t).wheel
+                r_cmd, l_cmd = (
+                    encode("Set_Input_Vel", n, vel=g.motor_vel(wi, "float32"), torque_ff=0.0)
+                    for g, n, wi in zip(gears, (rf.right.node, rf.left.node), w)
+                )
+                host.append((bytes(r_cmd.data), bytes(l_cmd.data)))
+                send(TICK)
+                # Two Set_Input_Vel a step; a stop sends zero and IDLE a side.
+                vel_nodes: set[int] = set()
+                while len(vel_nodes) < 2:
+                    msg = fw.recv()
+                    frames.append((k, msg))
+                    d = decode(msg)
+                    if d.name == "Set_Input_Vel":
+                        vel_nodes.add(d.node)
+                    elif d.name == "Set_Axis_State":
+                        stopped = True
+                    apply(msg)
+                k += 1
+            while sum(decode(m).name == "Set_Axis_State" for _, m in frames) < 2:
+                msg = fw.recv()
+                frames.append((k - 1, msg))
+                apply(msg)
+            rc = fw.close()
+            text = fw.tail()
+        cfg = re.search(r"^ddmr-fw config .*$", text, re.M)
+        end = re.search(r"^ddmr-fw end .*$", text, re.M)
+        if not (cfg and end):
+            raise FirmwareError(f"the firmware's report is missing:\n{text}")
+        return LockstepRun(
+            config=_fields(cfg.group(0)),
+            end={key: int(v) for key, v in _fields(end.group(0)).items()},
+            returncode=rc,
+            frames=frames,
+            host=host,
+            final_truth=e_t,
+            max_truth=max_t,
+            final_odometry=e_o,
+            sent=sent,
+        )
+    finally:
+        emu_bus.shutdown()
