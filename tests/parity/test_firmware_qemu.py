@@ -128,7 +128,10 @@ def check_config(config: dict[str, str], rf: RobotFile, law: Any, traj: Any, sta
     assert c["left"] == f"{rf.left.node}/{rf.left.direction}"
     assert float(c["rate"]) == rf.rate
     assert tuple(float(v) for v in c["start"].split(",")) == tuple(start)
-    assert descriptor_numbers(c["law"]) == host_descriptor(law)
+    if law.kind == "ltv":  # its table: the grid's size (each gain is in every command)
+        assert c["law"] == f"ltv:{law.params['v_nodes']}x{law.params['w_nodes']}"
+    else:
+        assert descriptor_numbers(c["law"]) == host_descriptor(law)
     if traj.kind == "sampled":
         assert c["reference"] == f"sampled:{len(traj.params['t'])}"
     else:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import re
+import shutil
 import sys
 from typing import TYPE_CHECKING, Any
 
@@ -81,6 +82,8 @@ def run_firmware(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig) -> int
     for flag in ("log", "trace", "realtime"):
         if getattr(args, flag, None):
             raise ValueError(f"--{flag} does not apply to --firmware")
+    if shutil.which("qemu-system-arm") is None:
+        raise OSError("qemu-system-arm is not installed (Debian: apt-get install qemu-system-arm)")
     size = footprint(args.firmware)  # an ELF at all, before QEMU starts
     emulated = emulator(args.driver)
     run = emulated.lockstep_firmware(

@@ -1,0 +1,118 @@
+"""``ddmr firmware build`` and ``ddmr run --firmware``: the firmware's
+configuration from a robot file, and the built ELF in the loop.
+
+The QEMU tests (marker ``qemu``) build the ``qemu`` board for the geared
+example robot with the LTV law and a path from a CSV file, run it in
+lockstep against the emulated drives through ``ddmr run --firmware ELF
+--emulate``, and check what the firmware says it runs and that every
+command it sent is the host's f32 controller's on the same feedback. They
+skip, with the reason, without qemu-system-arm or the thumbv7em target.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+from firmware_build import build_or_skip
+from test_firmware_qemu import check_config
+
+from ddmr import trajectories
+from ddmr.cli import main
+from ddmr.firmware.build import footprint
+from ddmr.firmware.config import MAX_PATH_SAMPLES
+from ddmr.lawspec import parse_law
+from ddmr.robotfile import load
+from firmware_sim.qemu import lockstep
+
+ROOT = Path(__file__).resolve().parent.parent
+CRATE = ROOT / "crates" / "ddmr-fw"
+GEARED = ROOT / "examples" / "geared_robot.toml"
+
+
+def _path_csv(path: Path, samples: int, dt: float = 0.05) -> Path:
+    """A timed path (t, x, y) from the example's start: a gentle curve at
+    0.1 m/s; θ, v and ω are derived from it by the path reader."""
+    t = np.arange(samples) * dt
+    x, y = 1.1 + 0.1 * t, 0.8 + 0.01 * t**2
+    np.savetxt(path, np.column_stack([t, x, y]), delimiter=",", header="t,x,y", comments="")
+    return path
+
+
+def test_the_default_configuration_is_the_example_robots(monkeypatch, capsys) -> None:
+    """The configuration the crate builds without ``ddmr firmware build``
+    (``src/default_config.rs``) is what the command writes for the geared
+    example robot and the figure-eight: one generator, no hand-kept copy."""
+    monkeypatch.chdir(ROOT)
+    rc = main(["firmware", "build", "--robot", "examples/geared_robot.toml",
+               "--trajectory", "figure-eight", "--config-only"])  # fmt: skip
+    assert rc == 0
+    written = Path(capsys.readouterr().out.split()[-1])
+    assert written.read_text() == (CRATE / "src" / "default_config.rs").read_text()
+
+
+def test_a_path_the_firmware_cannot_hold_is_refused_before_cargo(tmp_path, capsys) -> None:
+    """One sample more than the firmware's bound: one line naming the bound,
+    exit 2, and no configuration written (cargo never ran)."""
+    csv = _path_csv(tmp_path / "long.csv", MAX_PATH_SAMPLES + 1)
+    crate = tmp_path / "crate"
+    (crate / "src").mkdir(parents=True)
+    (crate / "Cargo.toml").write_text("")
+    (crate / "src" / "config.rs").write_text("")
+    with pytest.raises(SystemExit) as e:
+        main(["firmware", "build", "--robot", str(GEARED), "--trajectory", str(csv),
+              "--crate", str(crate), "-o", str(tmp_path / "fw.elf")])  # fmt: skip
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert f"{MAX_PATH_SAMPLES + 1} samples" in err and f"at most {MAX_PATH_SAMPLES}" in err
+    assert not (crate / "target").exists() and not (tmp_path / "fw.elf").exists()
+
+
+def test_run_firmware_without_qemu_is_one_line(tmp_path, monkeypatch, capsys) -> None:
+    """No qemu-system-arm on PATH: one line saying so, exit 2."""
+    monkeypatch.setenv("PATH", str(tmp_path))
+    with pytest.raises(SystemExit) as e:
+        main(["run", "--robot", str(GEARED), "--interface", "virtual", "--emulate",
+              "--firmware", str(tmp_path / "fw.elf")])  # fmt: skip
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "qemu-system-arm is not installed" in err
+
+
+@pytest.mark.qemu
+def test_a_path_and_the_ltv_law_build_and_run_as_the_host_runs_them(
+    tmp_path, monkeypatch, capsys
+) -> None:
+    """``ddmr firmware build`` for the geared robot, the LTV law (its gain
+    table as static data) and a 3 s path from a CSV file (its columns as
+    static f32 arrays); ``ddmr run --firmware`` with the same words runs it
+    to its end, exit 0, every one of its 2 × 300 commands the host's, bit
+    for bit. Checked again here from the lockstep run itself, against the
+    host's own objects."""
+    build_or_skip(CRATE)  # the skips, and the dependencies built once
+    csv = _path_csv(tmp_path / "path.csv", 61)  # 0 .. 3 s
+    elf = tmp_path / "fw.elf"
+    words = ["--robot", str(GEARED), "--law", "ltv:v_max=0.3", "--trajectory", str(csv)]
+    monkeypatch.chdir(ROOT)
+    assert main(["firmware", "build", *words, "-o", str(elf)]) == 0
+    out = capsys.readouterr().out
+    size = footprint(elf)
+    assert f"wrote {elf}" in out and size.flash > 0 and 0 < size.ram < 64 * 1024
+
+    rc = main(["run", *words, "--interface", "virtual", "--emulate", "--firmware", str(elf)])
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    assert re.search(r"commands: 600 of 600 Set_Input_Vel equal", out), out
+
+    rf = load(GEARED)
+    traj = trajectories.from_csv(csv, rf.robot)
+    law = parse_law("ltv:v_max=0.3", 1 / rf.rate)
+    start = tuple(float(c) for c in traj.sample(0.0)[:3])
+    run = lockstep(elf, rf, traj, law, start)
+    check_config(run.config, rf, law, traj, start)
+    assert run.end["fault"] == 0 and run.end["ticks"] == 301 and run.returncode == 0
+    fw = run.commands()[:600]
+    assert fw == [p for pair in run.host[:300] for p in pair]
