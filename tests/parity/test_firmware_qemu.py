@@ -17,17 +17,14 @@ the tail of its semihosting output.
 
 from __future__ import annotations
 
-import re
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pytest
-from firmware_build import build_or_skip
+from firmware_build import build_or_skip, check_config
 from test_can_robot import final_error_bound
 
-from ddmr import laws
 from ddmr.can.drivers.odrive.protocol import AxisError, AxisState, decode, encode
 from ddmr.can.presets import START, preset
 from ddmr.can.supervision import Fault
@@ -94,48 +91,6 @@ def _estop_at(step: int) -> Inject:
         return True, True, True
 
     return inject
-
-
-def descriptor_numbers(words: str) -> tuple[list[str], list[float]]:
-    """The kinds and the numbers of a descriptor as the firmware prints it
-    (``linear:(scheduled:0.9,85.0)``, ``figure_eight:1.1/0.9,0.7/0.7,60.0``)."""
-    kinds = re.findall(r"([a-z_]+):", words)
-    numbers = re.sub(r"[a-z_]+:", " ", words)
-    return kinds, [float(x) for x in re.split(r"[^-+0-9.eE]+", numbers) if x]
-
-
-def host_descriptor(obj: Any) -> tuple[list[str], list[float]]:
-    """The same, of a host object: its kind and parameter values (a Gains
-    is the linear law with that gain form)."""
-    kinds, numbers = [], []
-    if laws.kind_of(obj) == "linear" and obj.kind != "linear":
-        kinds.append("linear")
-    kinds.append(obj.kind)
-    for v in obj.params.values():
-        numbers += [float(x) for x in (v if isinstance(v, tuple) else (v,))]
-    return kinds, numbers
-
-
-def check_config(config: dict[str, str], rf: RobotFile, law: Any, traj: Any, start: Any) -> None:
-    """What the firmware says it runs is the robot file's, the law's and the
-    reference's, as the host holds them."""
-    c = config
-    assert float(c["wheel_radius"]) == rf.robot.wheel_radius
-    assert float(c["half_track"]) == rf.robot.half_track
-    assert float(c["max_wheel_speed"]) == rf.robot.max_wheel_speed
-    assert float(c["gear_ratio"]) == rf.gear_ratio
-    assert c["right"] == f"{rf.right.node}/{rf.right.direction}"
-    assert c["left"] == f"{rf.left.node}/{rf.left.direction}"
-    assert float(c["rate"]) == rf.rate
-    assert tuple(float(v) for v in c["start"].split(",")) == tuple(start)
-    if law.kind == "ltv":  # its table: the grid's size (each gain is in every command)
-        assert c["law"] == f"ltv:{law.params['v_nodes']}x{law.params['w_nodes']}"
-    else:
-        assert descriptor_numbers(c["law"]) == host_descriptor(law)
-    if traj.kind == "sampled":
-        assert c["reference"] == f"sampled:{len(traj.params['t'])}"
-    else:
-        assert descriptor_numbers(c["reference"]) == host_descriptor(traj)
 
 
 def test_the_firmware_runs_the_robot_file_it_says(elf: Path, geared: RobotFile) -> None:

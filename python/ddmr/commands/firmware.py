@@ -29,6 +29,7 @@ def _kib(n: int) -> str:
 
 
 def _build(args: argparse.Namespace) -> int:
+    from ddmr import outputs
     from ddmr.can.runner import MAX_START_ERROR, RunConfig
     from ddmr.commands.run import law, reference
     from ddmr.firmware.build import build_elf, find_crate, footprint
@@ -69,7 +70,8 @@ def _build(args: argparse.Namespace) -> int:
     )
     config = crate / "target" / "configured" / "config.rs"
     config.parent.mkdir(parents=True, exist_ok=True)
-    config.write_text(text)
+    with outputs.writing(config, "w") as f:  # cargo never reads half a configuration
+        f.write(text)
     if args.config_only:
         print(f"wrote {config}")
         return 0

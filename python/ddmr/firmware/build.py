@@ -16,6 +16,8 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
+from ddmr import outputs
+
 __all__ = ["BOARD_BIN", "TARGET", "Footprint", "build_elf", "find_crate", "footprint"]
 
 #: The Rust target of the Cortex-M4F with its FPU.
@@ -63,7 +65,8 @@ def build_elf(crate: Path, config: Path, out: Path, *, quiet: bool = True) -> Pa
     if rc != 0:
         raise RuntimeError(f"cargo build failed (exit status {rc}); its messages are above")
     elf = target_dir / TARGET / "release" / BOARD_BIN
-    shutil.copyfile(elf, out)
+    with outputs.replacing(out) as tmp:  # a whole ELF or none
+        shutil.copyfile(elf, tmp)
     return out
 
 

@@ -16,8 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from firmware_build import build_or_skip
-from test_firmware_qemu import check_config
+from firmware_build import build_or_skip, check_config
 
 from ddmr import trajectories
 from ddmr.cli import main
@@ -27,7 +26,7 @@ from ddmr.lawspec import parse_law
 from ddmr.robotfile import load
 from firmware_sim.qemu import lockstep
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CRATE = ROOT / "crates" / "ddmr-fw"
 GEARED = ROOT / "examples" / "geared_robot.toml"
 
