@@ -16,6 +16,9 @@ import pytest
 from ddmr import laws
 from ddmr.robotfile import RobotFile
 
+#: The wheel loop's firmware crate.
+WHEEL_LOOP = Path(__file__).resolve().parent.parent / "crates" / "ddmr-fw"
+
 
 def have_thumb_target() -> bool:
     if shutil.which("rustup") is None:
@@ -26,13 +29,29 @@ def have_thumb_target() -> bool:
     return "thumbv7em-none-eabihf" in out.stdout
 
 
-def build_or_skip(crate: Path) -> None:
-    """``cargo build --release`` in ``crate`` (its own workspace and target)."""
+def skip_without_qemu() -> None:
+    """Skips the test, with the reason, without QEMU or the Rust target."""
     if shutil.which("qemu-system-arm") is None:
         pytest.skip("qemu-system-arm is not installed (apt-get install qemu-system-arm)")
     if not have_thumb_target():
         pytest.skip("the thumbv7em-none-eabihf Rust target is not installed")
+
+
+def build_or_skip(crate: Path) -> None:
+    """``cargo build --release`` in ``crate`` (its own workspace and target)."""
+    skip_without_qemu()
     subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=crate, check=True, timeout=900)
+
+
+def wheel_loop_elf_or_skip(out: Path) -> Path:
+    """The wheel loop's ``qemu`` board with its default configuration, at
+    ``out``: built and copied under the crate's build lock
+    (:func:`ddmr.firmware.build.build_elf`), so a test building another
+    configuration at the same time cannot replace it."""
+    from ddmr.firmware.build import build_elf
+
+    skip_without_qemu()
+    return build_elf(WHEEL_LOOP, None, out)
 
 
 def descriptor_numbers(words: str) -> tuple[list[str], list[float]]:

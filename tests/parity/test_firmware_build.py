@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from firmware_build import build_or_skip, check_config
+from firmware_build import check_config, skip_without_qemu
 
 from ddmr import trajectories
 from ddmr.cli import main
@@ -40,13 +40,14 @@ def _path_csv(path: Path, samples: int, dt: float = 0.05) -> Path:
     return path
 
 
-def test_the_default_configuration_is_the_example_robots(monkeypatch, capsys) -> None:
+def test_the_default_configuration_is_the_example_robots(tmp_path, monkeypatch, capsys) -> None:
     """The configuration the crate builds without ``ddmr firmware build``
     (``src/default_config.rs``) is what the command writes for the geared
     example robot and the figure-eight: one generator, no hand-kept copy."""
     monkeypatch.chdir(ROOT)
     rc = main(["firmware", "build", "--robot", "examples/geared_robot.toml",
-               "--trajectory", "figure-eight", "--config-only"])  # fmt: skip
+               "--trajectory", "figure-eight", "--config-only",
+               "-o", str(tmp_path / "fw.elf")])  # fmt: skip
     assert rc == 0
     written = Path(capsys.readouterr().out.split()[-1])
     assert written.read_text() == (CRATE / "src" / "default_config.rs").read_text()
@@ -67,7 +68,7 @@ def test_a_path_the_firmware_cannot_hold_is_refused_before_cargo(tmp_path, capsy
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1
     assert f"{MAX_PATH_SAMPLES + 1} samples" in err and f"at most {MAX_PATH_SAMPLES}" in err
-    assert not (crate / "target").exists() and not (tmp_path / "fw.elf").exists()
+    assert not (crate / "target").exists() and not list(tmp_path.glob("fw.*"))
 
 
 def test_run_firmware_without_qemu_is_one_line(tmp_path, monkeypatch, capsys) -> None:
@@ -91,7 +92,7 @@ def test_a_path_and_the_ltv_law_build_and_run_as_the_host_runs_them(
     to its end, exit 0, every one of its 2 × 300 commands the host's, bit
     for bit. Checked again here from the lockstep run itself, against the
     host's own objects."""
-    build_or_skip(CRATE)  # the skips, and the dependencies built once
+    skip_without_qemu()
     csv = _path_csv(tmp_path / "path.csv", 61)  # 0 .. 3 s
     elf = tmp_path / "fw.elf"
     words = ["--robot", str(GEARED), "--law", "ltv:v_max=0.3", "--trajectory", str(csv)]

@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from firmware_build import build_or_skip, check_config
+from firmware_build import check_config, wheel_loop_elf_or_skip
 from test_can_robot import final_error_bound
 
 from ddmr.can.drivers.odrive.protocol import AxisError, AxisState, decode, encode
@@ -36,8 +36,6 @@ pytestmark = pytest.mark.qemu
 
 ROOT = Path(__file__).resolve().parents[2]
 GEARED = ROOT / "examples" / "geared_robot.toml"
-CRATE = ROOT / "crates" / "ddmr-fw"
-ELF = CRATE / "target" / "thumbv7em-none-eabihf" / "release" / "ddmr-fw-qemu-board"
 #: The host loop's defaults, which the firmware's supervision uses too
 #: (docs/fault-matrix.md): stale-ticks 20, heartbeat timeout 0.5 s.
 STALE_TICKS = 20
@@ -45,9 +43,8 @@ HEARTBEAT_TICKS = 50
 
 
 @pytest.fixture(scope="module")
-def elf() -> Path:
-    build_or_skip(CRATE)
-    return ELF
+def elf(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return wheel_loop_elf_or_skip(tmp_path_factory.mktemp("fw") / "ddmr-fw.elf")
 
 
 def run_in_loop(elf: Path, rf: RobotFile, inject: Inject | None = None) -> LockstepRun:

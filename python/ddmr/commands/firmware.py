@@ -68,8 +68,8 @@ def _build(args: argparse.Namespace) -> int:
         trajectory=cfg.trajectory,
         source=f"robot {rf.name}, from: ddmr firmware build {words}",
     )
-    config = crate / "target" / "configured" / "config.rs"
-    config.parent.mkdir(parents=True, exist_ok=True)
+    # Beside the ELF, named for it: what it was built from, for its user to read.
+    config = args.output.with_suffix(".rs")
     with outputs.writing(config, "w") as f:  # cargo never reads half a configuration
         f.write(text)
     if args.config_only:
@@ -145,7 +145,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--output",
         type=output_file,
         default=Path("ddmr-fw.elf"),
-        help="the ELF to write (replaced if there) (default: %(default)s)",
+        help="the ELF to write, its configuration beside it as .rs (both replaced if there) "
+        "(default: %(default)s)",
     )
     b.add_argument(
         "--crate",
@@ -156,7 +157,7 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     b.add_argument(
         "--config-only",
         action="store_true",
-        help="write the configuration's Rust source and stop (no cargo)",
+        help="write the configuration's Rust source (beside -o, as .rs) and stop (no cargo)",
     )
     b.add_argument("--verbose", action="store_true", help="show cargo's progress")
     b.set_defaults(func=_build)

@@ -2,17 +2,22 @@
 ELF takes of the chip's memory.
 
 The configuration file goes to cargo as ``DDMR_FW_CONFIG`` (``build.rs``
-includes it); a build with its own target folder, so that it never
-replaces the ELF another build (the test suite's, with the default
-configuration) is about to run.
+includes it). Every configuration builds in the crate's one target folder,
+so the dependencies compile once and a new configuration recompiles only
+the crate; a lock file makes each build and the copy of its ELF one step,
+so that two processes building different configurations never hand each
+other's ELF out.
 """
 
 from __future__ import annotations
 
+import fcntl
 import os
 import shutil
 import struct
 import subprocess
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -46,9 +51,23 @@ def find_crate(crate: str | os.PathLike[str] | None = None) -> Path:
     return path.resolve()
 
 
-def build_elf(crate: Path, config: Path, out: Path, *, quiet: bool = True) -> Path:
+@contextmanager
+def _build_lock(crate: Path) -> Iterator[None]:
+    """The crate's build lock (``target/.ddmr-fw-build.lock``), held for the block."""
+    folder = crate / "target"
+    folder.mkdir(exist_ok=True)
+    with open(folder / ".ddmr-fw-build.lock", "a") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(f, fcntl.LOCK_UN)
+
+
+def build_elf(crate: Path, config: Path | None, out: Path, *, quiet: bool = True) -> Path:
     """``cargo build --release`` of the ``qemu`` board in ``crate`` with the
-    configuration file ``config``; the ELF copied to ``out``.
+    configuration file ``config`` (None: the crate's default); the ELF
+    copied to ``out`` before another build can replace it.
 
     Raises OSError when cargo is not installed, RuntimeError when the build
     fails (cargo's own messages are on stderr).
@@ -56,17 +75,20 @@ def build_elf(crate: Path, config: Path, out: Path, *, quiet: bool = True) -> Pa
     cargo = shutil.which("cargo")
     if cargo is None:
         raise OSError("cargo is not installed (https://rustup.rs), nor on PATH")
-    target_dir = crate / "target" / "configured"
-    cmd = [cargo, "build", "--release", "--bin", BOARD_BIN, "--target-dir", str(target_dir)]
+    cmd = [cargo, "build", "--release", "--bin", BOARD_BIN]
     if quiet:
         cmd.append("--quiet")
-    env = {**os.environ, "DDMR_FW_CONFIG": str(config.resolve())}
-    rc = subprocess.run(cmd, cwd=crate, env=env, timeout=BUILD_TIMEOUT).returncode
-    if rc != 0:
-        raise RuntimeError(f"cargo build failed (exit status {rc}); its messages are above")
-    elf = target_dir / TARGET / "release" / BOARD_BIN
-    with outputs.replacing(out) as tmp:  # a whole ELF or none
-        shutil.copyfile(elf, tmp)
+    env = dict(os.environ)
+    env.pop("DDMR_FW_CONFIG", None)
+    if config is not None:
+        env["DDMR_FW_CONFIG"] = str(config.resolve())
+    with _build_lock(crate):
+        rc = subprocess.run(cmd, cwd=crate, env=env, timeout=BUILD_TIMEOUT).returncode
+        if rc != 0:
+            raise RuntimeError(f"cargo build failed (exit status {rc}); its messages are above")
+        elf = crate / "target" / TARGET / "release" / BOARD_BIN
+        with outputs.replacing(out) as tmp:  # a whole ELF or none
+            shutil.copyfile(elf, tmp)
     return out
 
 
