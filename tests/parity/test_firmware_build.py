@@ -90,8 +90,9 @@ def test_a_path_and_the_ltv_law_build_and_run_as_the_host_runs_them(
     table as static data) and a 3 s path from a CSV file (its columns as
     static f32 arrays); ``ddmr run --firmware`` with the same words runs it
     to its end, exit 0, every one of its 2 × 300 commands the host's, bit
-    for bit. Checked again here from the lockstep run itself, against the
-    host's own objects."""
+    for bit; the same ELF with other words (another law) is refused, exit
+    1. Checked again here from the lockstep run itself, against the host's
+    own objects."""
     skip_without_qemu()
     csv = _path_csv(tmp_path / "path.csv", 61)  # 0 .. 3 s
     elf = tmp_path / "fw.elf"
@@ -106,6 +107,13 @@ def test_a_path_and_the_ltv_law_build_and_run_as_the_host_runs_them(
     out = capsys.readouterr().out
     assert rc == 0, out
     assert re.search(r"commands: 600 of 600 Set_Input_Vel equal", out), out
+
+    # The same ELF run with other words (the robot file's own law): refused
+    # as another configuration, exit 1, however well it ran.
+    rc = main(["run", *words[:2], *words[4:], "--interface", "virtual", "--emulate",
+               "--firmware", str(elf)])  # fmt: skip
+    err = capsys.readouterr().err
+    assert rc == 1 and "runs another configuration than this command: law ltv:" in err, err
 
     rf = load(GEARED)
     traj = trajectories.from_csv(csv, rf.robot)
