@@ -139,7 +139,18 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="where the robot stands, m, m, rad (default: a path file's first pose, "
         "or `ddmr run`'s start for a preset)",
     )
-    add_robot_options(b, run=True)
+    # The robot flags of `ddmr run` but the drives' limits, which the
+    # firmware does not send.
+    add_robot_options(b)
+    g = next(a for a in b._action_groups if a.title and a.title.startswith("robot"))
+    g.add_argument("--rate", type=float, default=None, help="control loop rate, Hz")
+    g.add_argument(
+        "--max-start-error",
+        type=float,
+        default=None,
+        metavar="M",
+        help="refuse a start farther than M m from the path's first position",
+    )
     b.add_argument(
         "-o",
         "--output",
