@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from firmware_build import check_config, wheel_loop_elf_or_skip
-from test_can_robot import final_error_bound
+from robot_bounds import final_error_bound
 
 from ddmr.can.drivers.odrive.protocol import AxisError, AxisState, decode, encode
 from ddmr.can.presets import START, preset
