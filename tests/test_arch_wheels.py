@@ -3,11 +3,13 @@
 ``scripts/wheels`` builds abi3 wheels tagged manylinux2014 for x86-64,
 aarch64 (a Raspberry Pi 4/5, a Jetson) and armv7 (32-bit Raspberry Pi OS).
 Each is installed, with ``pip`` as a user would, into a venv of Debian 12's
-own Python 3.11 and NumPy 1.24.2 (the oldest NumPy the wheel allows), in a
-Debian tree of the wheel's architecture (``scripts/debian-tree``, cached in
-``~/.cache/ddmr``) run under qemu-user; the x86-64 one too, so that the
-shipped x86-64 binary, not only the one the test command builds, meets the
-oldest NumPy. ``cross_guest.py`` computes inside the guest; the host judges:
+own Python 3.11 and NumPy 1.24.2, in a Debian tree of the wheel's
+architecture (``scripts/debian-tree``, cached in ``~/.cache/ddmr``) run
+under qemu-user; the x86-64 one too, so that the shipped x86-64 binary, not
+only the one the test command builds, meets the oldest NumPy, and once more
+in Debian 11 with its Python 3.9 (the oldest the wheel allows) and NumPy
+1.24.4 from PyPI (the newest of the oldest series the wheel allows).
+``cross_guest.py`` computes inside the guest; the host judges:
 
 - the parity digests of the whole standard matrix (every run, 600 s, both
   dtypes) equal the host core's at every step (the host core equals the
@@ -69,8 +71,32 @@ ARCHES = [
     Arch("aarch64", "aarch64", "arm64", "qemu-aarch64-static"),
     Arch("armv7l", "armv7", "armhf", "qemu-arm-static"),
 ]
-#: Debian 12's own NumPy: the floor of the wheel's numpy requirement.
+#: Debian 12's own NumPy.
 DEBIAN_NUMPY = "1.24.2"
+
+
+@dataclass(frozen=True)
+class Box:
+    """A Debian release on one architecture, as a robot's computer would run it."""
+
+    arch: Arch
+    suite: str  #: scripts/debian-tree's SUITE
+    python: str  #: its python3's version (major.minor)
+    numpy: str | None  #: None: Debian's own python3-numpy; else this requirement, from PyPI
+
+    @property
+    def id(self) -> str:
+        return f"{self.arch.wheel}-{self.suite}"
+
+
+BOXES = [
+    Box(ARCHES[0], "bookworm", "3.11", None),
+    Box(ARCHES[1], "bookworm", "3.11", None),
+    Box(ARCHES[2], "bookworm", "3.11", None),
+    # The oldest Python the wheel allows (Debian 11's), with the oldest NumPy
+    # series it allows; Debian 11's own NumPy (1.19) is older than that.
+    Box(ARCHES[0], "bullseye", "3.9", "numpy~=1.24.0"),
+]
 #: Seconds per run of the standard matrix whose digests are compared (its default).
 MATRIX_DURATION = 600.0
 #: The Controller check: every standard run, this long (its step() part: 50 steps).
@@ -103,8 +129,8 @@ def wheels(tmp_path_factory) -> dict[str, Path]:
     return found
 
 
-def _requirements(wheel: Path) -> list[str]:
-    """The wheel's own base requirements (no extras), NumPy left out: the guest has Debian's."""
+def _requirements(wheel: Path, python: str) -> list[str]:
+    """The wheel's own base requirements (no extras) on that Python, NumPy left out."""
     from packaging.requirements import Requirement
 
     with zipfile.ZipFile(wheel) as z:
@@ -113,62 +139,78 @@ def _requirements(wheel: Path) -> list[str]:
     reqs = [
         Requirement(x.split(":", 1)[1].strip()) for x in lines if x.startswith("Requires-Dist:")
     ]
-    guest = {"python_version": "3.11", "python_full_version": "3.11.2", "extra": ""}
+    guest = {"python_version": python, "python_full_version": f"{python}.0", "extra": ""}
+    # Markers evaluated here, for the guest: pip would evaluate them for this host.
     return [
-        str(r) for r in reqs if r.name != "numpy" and (r.marker is None or r.marker.evaluate(guest))
+        f"{r.name}{r.specifier}"
+        for r in reqs
+        if r.name != "numpy" and (r.marker is None or r.marker.evaluate(guest))
     ]
 
 
 @dataclass
 class Guest:
-    arch: Arch
+    box: Box
     tree: Path
     venv: Path
     wheel: Path
     work: Path
 
     def python(self, *args: str, timeout: float = 600) -> subprocess.CompletedProcess:
-        """The venv's Python (Debian's, with Debian's NumPy) under qemu-user, in a bare env."""
+        """The venv's Python (Debian's) under qemu-user, in a bare environment."""
         env = {"PATH": "/usr/bin:/bin", "LC_ALL": "C.UTF-8", "HOME": str(self.work)}
         cmd = [self.arch.qemu, "-L", str(self.tree), str(self.venv / "bin" / "python"), *args]
         return _run(cmd, timeout, env=env, cwd=self.work)
 
+    @property
+    def arch(self) -> Arch:
+        return self.box.arch
 
-@pytest.fixture(scope="module", params=ARCHES, ids=[a.wheel for a in ARCHES])
+
+@pytest.fixture(scope="module", params=BOXES, ids=[b.id for b in BOXES])
 def guest(request, wheels, tmp_path_factory) -> Guest:
-    """The arch's Debian tree, a venv of its Python with the wheel pip-installed."""
-    arch: Arch = request.param
-    r = _run([str(ROOT / "scripts" / "debian-tree"), arch.debian], timeout=1800)
+    """The Debian tree, a venv of its Python with the wheel pip-installed."""
+    box: Box = request.param
+    arch = box.arch
+    r = _run([str(ROOT / "scripts" / "debian-tree"), arch.debian, box.suite], timeout=1800)
     if r.returncode == 77:
         pytest.skip(r.stderr.strip().splitlines()[-1])
     assert r.returncode == 0, r.stderr[-3000:]
     tree = Path(r.stdout.strip().splitlines()[-1])
-    work = tmp_path_factory.mktemp(f"guest-{arch.debian}")
+    work = tmp_path_factory.mktemp(f"guest-{box.id}")
     venv = work / "venv"
-    g = Guest(arch, tree, venv, wheels[arch.wheel], work)
+    g = Guest(box, tree, venv, wheels[arch.wheel], work)
     # The venv sees Debian's dist-packages (its NumPy). --without-pip: ensurepip
     # would start the guest's Python as a child process, which needs binfmt_misc;
     # Debian's own pip wheel runs instead, from where the distribution keeps it.
-    _check([arch.qemu, "-L", str(tree), str(tree / "usr/bin/python3.11"), "-m", "venv",
-            "--without-pip", "--system-site-packages", str(venv)], timeout=300)  # fmt: skip
-    # The wheel's dependencies for the guest's platform, at the lock's versions.
+    python = str(tree / "usr" / "bin" / f"python{box.python}")
+    _check([arch.qemu, "-L", str(tree), python, "-m", "venv", "--without-pip",
+            "--system-site-packages", str(venv)], timeout=300)  # fmt: skip
+    # The wheel's dependencies for the guest's platform: at the lock's versions
+    # where the lock is for that Python (3.11 and later), else the newest that
+    # Python's pip would choose.
     wheelhouse = work / "wheelhouse"
-    constraints = work / "constraints.txt"
-    constraints.write_text(
-        "".join(x + "\n" for x in LOCK.read_text().splitlines() if re.match(r"[a-z]", x)
-                and not x.startswith("numpy=="))
-    )  # fmt: skip
+    pins = []
+    if box.python == "3.11":
+        constraints = work / "constraints.txt"
+        constraints.write_text(
+            "".join(x + "\n" for x in LOCK.read_text().splitlines() if re.match(r"[a-z]", x)
+                    and not x.startswith("numpy=="))
+        )  # fmt: skip
+        pins = ["-c", str(constraints)]
+    wanted = _requirements(g.wheel, box.python) + ([box.numpy] if box.numpy else [])
     r = _run([sys.executable, "-m", "pip", "download", "-q", "--disable-pip-version-check",
               "--only-binary=:all:", "--platform", f"manylinux2014_{arch.wheel}",
-              "--python-version", "3.11", "--implementation", "cp", "-d", str(wheelhouse),
-              "-c", str(constraints), *_requirements(g.wheel)], timeout=600)  # fmt: skip
+              "--python-version", box.python, "--implementation", "cp", "-d", str(wheelhouse),
+              *pins, *wanted], timeout=600)  # fmt: skip
     if r.returncode != 0:
         pytest.skip(
             f"pip cannot download the wheel's dependencies (no network?): {r.stderr[-300:]}"
         )
     (pip,) = (tree / "usr/share/python-wheels").glob("pip-*.whl")
     r = g.python(f"{pip}/pip", "install", "-q", "--disable-pip-version-check", "--no-index",
-                 "--find-links", str(wheelhouse), str(g.wheel), timeout=900)  # fmt: skip
+                 "--find-links", str(wheelhouse), *([box.numpy] if box.numpy else []),
+                 str(g.wheel), timeout=900)  # fmt: skip
     assert r.returncode == 0, r.stdout + r.stderr
     return g
 
@@ -212,9 +254,15 @@ def test_guest_runs_debians_python_and_numpy_with_the_installed_wheel(guest):
     assert r.returncode == 0, r.stderr
     machine, version, np_version, np_file, core_file, ddmr_version = json.loads(r.stdout)
     assert machine == guest.arch.wheel
-    assert version == [3, 11]
-    assert np_version == DEBIAN_NUMPY
-    assert np_file.startswith(f"{guest.tree}/usr/lib/python3/dist-packages/"), np_file
+    assert ".".join(map(str, version)) == guest.box.python
+    if guest.box.numpy is None:
+        assert np_version == DEBIAN_NUMPY
+        assert np_file.startswith(f"{guest.tree}/usr/lib/python3/dist-packages/"), np_file
+    else:
+        from packaging.requirements import Requirement
+
+        assert Requirement(guest.box.numpy).specifier.contains(np_version), np_version
+        assert np_file.startswith(str(guest.venv)), np_file
     assert core_file.startswith(str(guest.venv)), core_file
     assert ddmr_version == ddmr.__version__
 
