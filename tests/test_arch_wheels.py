@@ -227,6 +227,29 @@ def test_each_wheel_is_tagged_manylinux2014_abi3_and_auditwheel_agrees(wheels):
         assert f"Tag: cp39-abi3-manylinux_2_17_{arch.wheel}" in tag, tag
 
 
+def test_the_wheels_metadata_claims_what_these_tests_run(wheels):
+    """Requires-Python is the oldest Python a box runs, each box's Python is a
+    classifier, and the NumPy range holds every NumPy the boxes run, its floor
+    being the oldest series they run."""
+    from packaging.requirements import Requirement
+    from packaging.specifiers import SpecifierSet
+
+    with zipfile.ZipFile(wheels["x86_64"]) as z:
+        meta = next(n for n in z.namelist() if n.endswith(".dist-info/METADATA"))
+        lines = z.read(meta).decode().splitlines()
+    field = {x.split(": ", 1)[0]: x.split(": ", 1)[1] for x in lines if ": " in x}
+    oldest = min(BOXES, key=lambda b: tuple(map(int, b.python.split("."))))
+    assert SpecifierSet(field["Requires-Python"]) == SpecifierSet(f">={oldest.python}")
+    classifiers = {x.split(": ", 1)[1] for x in lines if x.startswith("Classifier: ")}
+    for box in BOXES:
+        assert f"Programming Language :: Python :: {box.python}" in classifiers, box.id
+    (numpy,) = [
+        Requirement(x.split(": ", 1)[1]) for x in lines if x.startswith("Requires-Dist: numpy")
+    ]
+    assert numpy.specifier.contains(DEBIAN_NUMPY) and numpy.specifier.contains(np.__version__)
+    assert not numpy.specifier.contains("1.23.5")  # the floor is the oldest series run here
+
+
 def test_the_sdist_holds_every_crate_the_extension_needs(wheels):
     """What ``pip install ddmr-VERSION.tar.gz`` compiles: the binding, the core, the lock."""
     import tarfile
