@@ -1,4 +1,4 @@
-"""What tests/test_arch_wheels.py runs inside a Debian tree under qemu-user.
+"""What tests/arch_boxes.py runs inside a Debian tree under qemu-user.
 
 Run by that distribution's own Python with the wheel installed: it only
 computes and writes what it got (NumPy archives, JSON), and the host, with
