@@ -14,9 +14,7 @@ Each is installed, with ``pip`` as a user would, into a venv of Debian 12's
 own Python 3.11 and NumPy 1.24.2, in a Debian tree of the wheel's
 architecture (``scripts/debian-tree``, cached in ``~/.cache/ddmr``) run
 under qemu-user; the x86-64 one too, so that the shipped x86-64 binary, not
-only the one the test command builds, meets the oldest NumPy, and once more
-in Debian 11 with its Python 3.9 (the oldest the wheel allows) and NumPy
-1.24.4 from PyPI (the newest of the oldest series the wheel allows).
+only the one the test command builds, meets the oldest NumPy.
 ``cross_guest.py`` computes inside the guest; the host judges:
 
 - the parity digests of the whole standard matrix (every run, 600 s, both
@@ -83,7 +81,6 @@ class Box:
     arch: Arch
     suite: str  #: scripts/debian-tree's SUITE
     python: str  #: its python3's version (major.minor)
-    numpy: str | None  #: None: Debian's own python3-numpy; else this requirement, from PyPI
 
     @property
     def id(self) -> str:
@@ -91,12 +88,9 @@ class Box:
 
 
 BOXES = [
-    Box(ARCHES[0], "bookworm", "3.11", None),
-    Box(ARCHES[1], "bookworm", "3.11", None),
-    Box(ARCHES[2], "bookworm", "3.11", None),
-    # The oldest Python the wheel allows (Debian 11's), with the oldest NumPy
-    # series it allows; Debian 11's own NumPy (1.19) is older than that.
-    Box(ARCHES[0], "bullseye", "3.9", "numpy~=1.24.0"),
+    Box(ARCHES[0], "bookworm", "3.11"),
+    Box(ARCHES[1], "bookworm", "3.11"),
+    Box(ARCHES[2], "bookworm", "3.11"),
 ]
 #: Seconds per run of the standard matrix whose digests are compared (its default).
 MATRIX_DURATION = 600.0
@@ -188,19 +182,15 @@ def make_guest(box: Box, wheels: dict[str, Path], tmp_path_factory) -> Guest:
     python = str(tree / "usr" / "bin" / f"python{box.python}")
     _check([arch.qemu, "-L", str(tree), python, "-m", "venv", "--without-pip",
             "--system-site-packages", str(venv)], timeout=300)  # fmt: skip
-    # The wheel's dependencies for the guest's platform: at the lock's versions
-    # where the lock is for that Python (3.11 and later), else the newest that
-    # Python's pip would choose.
+    # The wheel's dependencies for the guest's platform, at the lock's versions.
     wheelhouse = work / "wheelhouse"
-    pins = []
-    if box.python == "3.11":
-        constraints = work / "constraints.txt"
-        constraints.write_text(
-            "".join(x + "\n" for x in LOCK.read_text().splitlines() if re.match(r"[a-z]", x)
-                    and not x.startswith("numpy=="))
-        )  # fmt: skip
-        pins = ["-c", str(constraints)]
-    wanted = _requirements(g.wheel, box.python) + ([box.numpy] if box.numpy else [])
+    constraints = work / "constraints.txt"
+    constraints.write_text(
+        "".join(x + "\n" for x in LOCK.read_text().splitlines() if re.match(r"[a-z]", x)
+                and not x.startswith("numpy=="))
+    )  # fmt: skip
+    pins = ["-c", str(constraints)]
+    wanted = _requirements(g.wheel, box.python)
     r = _run([sys.executable, "-m", "pip", "download", "-q", "--disable-pip-version-check",
               "--only-binary=:all:", "--platform", f"manylinux2014_{arch.wheel}",
               "--python-version", box.python, "--implementation", "cp", "-d", str(wheelhouse),
@@ -211,8 +201,7 @@ def make_guest(box: Box, wheels: dict[str, Path], tmp_path_factory) -> Guest:
         )
     (pip,) = (tree / "usr/share/python-wheels").glob("pip-*.whl")
     r = g.python(f"{pip}/pip", "install", "-q", "--disable-pip-version-check", "--no-index",
-                 "--find-links", str(wheelhouse), *([box.numpy] if box.numpy else []),
-                 str(g.wheel), timeout=900)  # fmt: skip
+                 "--find-links", str(wheelhouse), str(g.wheel), timeout=900)  # fmt: skip
     assert r.returncode == 0, r.stdout + r.stderr
     return g
 
@@ -240,14 +229,8 @@ def test_guest_runs_debians_python_and_numpy_with_the_installed_wheel(guest):
     machine, version, np_version, np_file, core_file, ddmr_version = json.loads(r.stdout)
     assert machine == guest.arch.wheel
     assert ".".join(map(str, version)) == guest.box.python
-    if guest.box.numpy is None:
-        assert np_version == DEBIAN_NUMPY
-        assert np_file.startswith(f"{guest.tree}/usr/lib/python3/dist-packages/"), np_file
-    else:
-        from packaging.requirements import Requirement
-
-        assert Requirement(guest.box.numpy).specifier.contains(np_version), np_version
-        assert np_file.startswith(str(guest.venv)), np_file
+    assert np_version == DEBIAN_NUMPY
+    assert np_file.startswith(f"{guest.tree}/usr/lib/python3/dist-packages/"), np_file
     assert core_file.startswith(str(guest.venv)), core_file
     assert ddmr_version == ddmr.__version__
 

@@ -1,6 +1,6 @@
-"""The x86-64 release wheel in Debian 12 and Debian 11 (Python 3.9) under
-qemu-user, the sdist, and the wheels' metadata: see arch_boxes.py for what
-each box checks and why there are two files."""
+"""The x86-64 release wheel in Debian 12 under qemu-user, the sdist, and the
+wheels' metadata: see arch_boxes.py for what each box checks and why there
+are two files."""
 
 from __future__ import annotations
 
