@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import io
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -106,8 +107,14 @@ def test_pip_installs_the_sdist_on_a_machine_with_rust(wheels, tmp_path):
     env = {k: v for k, v in os.environ.items() if not k.startswith(("PYTHON", "VIRTUAL_ENV"))}
     # The lock pins the build tool and the dependencies alike; the target folder
     # under target/ keeps the compiled dependencies from one run to the next.
+    # Not the project's own crates: every file of the sdist carries maturin's
+    # fixed timestamp (2006), so cargo would take a previous run's build of
+    # them for up to date; their fingerprints go, and they are compiled anew.
+    target = ROOT / "target" / "sdist"
+    for stale in (target / "release" / ".fingerprint").glob("ddmr-*"):
+        shutil.rmtree(stale)
     env["PIP_CONSTRAINT"] = str(LOCK)
-    env["CARGO_TARGET_DIR"] = str(ROOT / "target" / "sdist")
+    env["CARGO_TARGET_DIR"] = str(target)
     python = str(venv / "bin" / "python")
     r = _run([python, "-m", "pip", "install", "-q", "--disable-pip-version-check",
               str(wheels["sdist"])], timeout=1800, env=env, cwd=tmp_path)  # fmt: skip
