@@ -1,11 +1,11 @@
 """The release wheels on the computers a robot carries, emulated: every bit as on this host.
 
-Shared by tests/test_arch_wheels.py (the x86-64 wheel, the sdist, the
-metadata) and tests/test_arch_wheels_arm.py (aarch64 and armv7): two files,
+Shared by tests/arch/test_arch_wheels.py (the x86-64 wheel, the sdist, the
+metadata) and tests/arch/test_arch_wheels_arm.py (aarch64 and armv7): two files,
 so that pytest-xdist (--dist loadfile) runs the two halves on two workers,
-each building only its own wheels. Their names sort them among the first
-files the workers take, so that their minutes of emulation overlap the rest
-of the suite instead of trailing it. The checks below (``test_*``) are
+each building only its own wheels. Their folder, tests/arch, sorts first, so
+that the workers take them first and their minutes of emulation overlap the
+rest of the suite instead of trailing it. The checks below (``test_*``) are
 imported by both files, which pytest then collects in each.
 
 ``scripts/wheels`` builds abi3 wheels tagged manylinux2014 for x86-64,
