@@ -72,11 +72,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     """Bad arguments raise ``ValueError`` and a bus that cannot open ``OSError``:
     ``ddmr.cli.run_command`` reports either as one line, exit status 2."""
-    from ddmr.can.bus import VIRTUAL_IS_ONE_PROCESS, bus_config, open_bus
+    from ddmr.can.bus import VIRTUAL_IS_ONE_PROCESS, bus_config
     from ddmr.can.logs import LineLog, LogSpec
     from ddmr.can.realtime import GcPause
     from ddmr.can.trace import TracedBus
-    from ddmr.commands.can_options import load_robot, use_realtime
+    from ddmr.commands.can_options import load_robot, open_command_bus, use_realtime
     from ddmr.commands.flags import field_values
     from firmware_sim.emulator import LOG_COLUMNS, Emulator, EmulatorConfig
     from firmware_sim.plant import GroundTruth
@@ -102,13 +102,7 @@ def run(args: argparse.Namespace) -> int:
         spec.check()
     where = bus_config(args.interface, args.channel, args.bitrate)
     with ExitStack() as stack:
-        bus = open_bus(
-            args.interface,
-            args.channel,
-            trace=args.trace,
-            bitrate=args.bitrate,
-            overwrite=args.overwrite,
-        )
+        bus = open_command_bus(args)
         stack.callback(bus.shutdown)
         log: LineLog | None = None
         if spec is not None:

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING
 from ddmr.commands.flags import output_file, positive_int
 
 if TYPE_CHECKING:
+    import can
+
     from ddmr.robotfile import RobotFile
 
 __all__ = [
@@ -25,6 +27,7 @@ __all__ = [
     "add_realtime_option",
     "add_robot_options",
     "load_robot",
+    "open_command_bus",
     "use_realtime",
 ]
 
@@ -83,6 +86,20 @@ def add_bus_options(p: argparse.ArgumentParser) -> None:
         type=output_file,
         metavar="FILE",
         help="write every frame sent and received to FILE: .log (candump), .asc, .blf or .trc",
+    )
+
+
+def open_command_bus(args: argparse.Namespace) -> can.BusABC:
+    """The bus :func:`add_bus_options` named, traced to ``--trace`` (an
+    existing trace replaced only with the command's ``--overwrite``)."""
+    from ddmr.can.bus import open_bus
+
+    return open_bus(
+        args.interface,
+        args.channel,
+        trace=args.trace,
+        bitrate=args.bitrate,
+        overwrite=args.overwrite,
     )
 
 

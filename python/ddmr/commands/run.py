@@ -21,6 +21,7 @@ from ddmr.commands.can_options import (
     add_realtime_option,
     add_robot_options,
     load_robot,
+    open_command_bus,
     use_realtime,
 )
 from ddmr.commands.flags import add_fields, field_values, name, output_file
@@ -59,7 +60,7 @@ def main(args: argparse.Namespace) -> int:
     ``ValueError`` or ``OSError`` before anything is armed: ``ddmr.cli``
     reports either as one line, exit 2. Once the drives are involved, the
     exit status is the run's :class:`~ddmr.can.supervision.Fault`."""
-    from ddmr.can.bus import VIRTUAL_IS_ONE_PROCESS, bus_config, open_bus
+    from ddmr.can.bus import VIRTUAL_IS_ONE_PROCESS, bus_config
     from ddmr.can.drivers import emulator, get_driver
     from ddmr.can.logs import LogSpec
     from ddmr.can.runner import LOG_COLUMNS, MAX_START_ERROR, RunConfig, RunError, run
@@ -107,13 +108,7 @@ def main(args: argparse.Namespace) -> int:
     # Signals are caught from before the bus opens until the report is out.
     with stop_signals() as stop:
         with ExitStack() as stack:
-            bus = open_bus(
-                args.interface,
-                args.channel,
-                trace=args.trace,
-                bitrate=args.bitrate,
-                overwrite=args.overwrite,
-            )
+            bus = open_command_bus(args)
             stack.callback(bus.shutdown)
             emu = None
             if args.emulate:
