@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -199,16 +200,20 @@ def paper_findings(records: list[dict[str, Any]], duration: float) -> str:
 
 
 #: ``--trajectory NAME``: the sweep's references, each with its start pose.
-REFERENCES = ("paper", "circle", "figure-eight", "lemniscate")
+#: The grid sweep's named references, each with the start pose it is swept
+#: from (their names are ``ddmr run``'s and ``ddmr compare``'s for the same
+#: kind of path, sized here for the paper's study; a test keeps them so).
+SWEEP_REFERENCES: dict[str, Callable[[], tuple[Trajectory, tuple[float, float, float]]]] = {
+    "paper": lambda: (trajectories.constant(paper.V_R, paper.W_R), paper.START),
+    "circle": lambda: (trajectories.circle(1.0, 0.2), (1.1, -0.1, 1.7)),
+    "figure-eight": lambda: (trajectories.figure_eight(period=60.0), (1.1, 0.8, 0.0)),
+    "lemniscate": lambda: (trajectories.lemniscate(a=1.0, period=60.0), (1.1, 0.1, 1.8)),
+}
+REFERENCES = tuple(SWEEP_REFERENCES)
 
 
 def _reference(name: str) -> tuple[Trajectory, tuple[float, float, float]]:
-    return {
-        "paper": (trajectories.constant(paper.V_R, paper.W_R), paper.START),
-        "circle": (trajectories.circle(1.0, 0.2), (1.1, -0.1, 1.7)),
-        "figure-eight": (trajectories.figure_eight(period=60.0), (1.1, 0.8, 0.0)),
-        "lemniscate": (trajectories.lemniscate(a=1.0, period=60.0), (1.1, 0.1, 1.8)),
-    }[name]
+    return SWEEP_REFERENCES[name]()
 
 
 def _trajectory(text: str) -> str:
