@@ -48,6 +48,9 @@ def test_the_command_line_comes_first_then_python_cans_configuration(monkeypatch
     assert bus_config(None) == want
     given = {"interface": "socketcand", "channel": "can1", "bitrate": 500000}
     assert bus_config("socketcand", "can1", 500000) == given
+    monkeypatch.setenv("CAN_INTERFACE", "pcann")  # a typo in the environment: not socketcan
+    with pytest.raises(ValueError, match=r"python-can's configuration .*pcann"):
+        bus_config(None)
     with pytest.raises(ValueError, match="interface must be one of python-can's: canalystii"):
         bus_config("pcann")
     with pytest.raises(ValueError, match=r"bitrate must be an integer in 1\.\.=8000000"):

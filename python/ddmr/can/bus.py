@@ -71,9 +71,14 @@ def bus_config(
         raise ValueError(f"bitrate must be an integer in 1..=8000000 bit/s, got {bitrate!r}")
     try:
         resolved = dict(can.util.load_config(config=config))
-    except can.CanInterfaceNotImplementedError:
-        if interface is not None:
-            raise
+    except can.CanInterfaceNotImplementedError as e:
+        # No interface anywhere (python-can names it "None"): SocketCAN, as
+        # before python-can's configuration was read. One its configuration
+        # names but does not have is the user's mistake, said as such.
+        if interface is not None or '"None"' not in str(e):
+            raise ValueError(
+                f"python-can's configuration (CAN_INTERFACE or its config file): {e}"
+            ) from None
         resolved = dict(can.util.load_config(config={**config, "interface": "socketcan"}))
     if resolved.get("channel") in (None, ""):
         default = DEFAULT_CHANNEL.get(resolved["interface"])
