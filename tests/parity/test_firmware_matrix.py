@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from ddmr import parity
+from ddmr.firmware.config import arg_literal, f64_literal
 from ddmr.parity import firmware
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -37,10 +38,10 @@ def test_matrix_names_every_standard_run():
 
 def test_floats_are_written_to_read_back_exactly():
     for x in (0.1, 1e-3, -0.15, 1.015, 2.0**-1074, 1e300, 30.0, -0.0):
-        lit = firmware._f64(x)
+        lit = f64_literal(x)
         assert float(lit) == x and ("." in lit or "e" in lit), lit
 
 
 def test_a_value_the_firmware_cannot_hold_is_refused():
     with pytest.raises(ValueError, match="cannot hold"):
-        firmware._arg({"x": 1.0})
+        arg_literal({"x": 1.0})

@@ -425,3 +425,104 @@ impl<'s, 'a, T: Real> Args<'s, 'a, T> {
 pub(crate) const fn param(name: &'static str, shape: Shape, allowed: Allowed) -> ParamSpec {
     ParamSpec::new(name, shape, allowed)
 }
+
+/// One parameter value of a [`Spec`], in the shape of a [`Value`], written
+/// as a constant (a nested gain form by reference).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Arg {
+    /// A number.
+    S(f64),
+    /// A pair.
+    P([f64; 2]),
+    /// A triple.
+    T([f64; 3]),
+    /// A flag.
+    F(bool),
+    /// A 2×3 matrix, by rows.
+    M([[f64; 3]; 2]),
+    /// A nested descriptor (the linear law's gain form).
+    G(&'static Spec),
+}
+
+/// A law's, gain form's or trajectory's kind and parameter values as
+/// constants: what a generated firmware configuration holds in flash, so
+/// that the firmware rebuilds (and validates) the value with the kind's own
+/// constructor ([`Spec::build`]). Why here: both firmware crates and their
+/// generators share it, and it is the descriptor's own data.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Spec {
+    /// The kind's name, as [`KindName::name`] spells it.
+    pub kind: &'static str,
+    /// Its parameter values, in the descriptor's order.
+    pub args: &'static [Arg],
+}
+
+impl Spec {
+    /// The value this describes, rebuilt by [`Describe::from_params`]; an
+    /// unknown kind or too many values is an [`Error`] naming `kind`.
+    ///
+    /// ```
+    /// use ddmr_core::descriptor::{Arg, Spec};
+    /// use ddmr_core::Trajectory;
+    /// const LINE: Spec = Spec { kind: "constant", args: &[Arg::S(0.1), Arg::S(0.0), Arg::T([0.0; 3])] };
+    /// let t: Trajectory<f64> = LINE.build().unwrap();
+    /// assert_eq!(t.sample(1.0).pose.x, 0.1);
+    /// ```
+    pub fn build<D: Describe<f64>>(&self) -> Result<D, Error> {
+        let bad = || Error::invalid("kind", "a kind of the core's descriptors", f64::NAN);
+        let kind = D::Kind::from_name(self.kind).ok_or_else(bad)?;
+        if self.args.len() > MAX_PARAMS {
+            return Err(bad());
+        }
+        // Matrices and gain forms are passed by reference: built here first.
+        let mut mats = [Matrix2x3::zeros(); MAX_PARAMS];
+        let mut gains: [Option<Gains<f64>>; MAX_PARAMS] = [None; MAX_PARAMS];
+        for (i, a) in self.args.iter().enumerate() {
+            match a {
+                Arg::M(k) => mats[i] = matrix_of_rows(k),
+                Arg::G(g) => gains[i] = Some(g.build::<Gains<f64>>()?),
+                _ => {}
+            }
+        }
+        let mut values: [Option<Value<'_, f64>>; MAX_PARAMS] = [None; MAX_PARAMS];
+        for (i, a) in self.args.iter().enumerate() {
+            values[i] = Some(match a {
+                Arg::S(x) => Value::Scalar(*x),
+                Arg::P(p) => Value::Pair(*p),
+                Arg::T(t) => Value::Triple(*t),
+                Arg::F(f) => Value::Flag(*f),
+                Arg::M(_) => Value::Matrix(&mats[i]),
+                Arg::G(_) => Value::Gains(gains[i].as_ref().ok_or_else(bad)?),
+            });
+        }
+        D::from_params(kind, &values)
+    }
+}
+
+/// A 2×3 matrix from its rows.
+pub fn matrix_of_rows(k: &[[f64; 3]; 2]) -> Matrix2x3<f64> {
+    Matrix2x3::new(k[0][0], k[0][1], k[0][2], k[1][0], k[1][1], k[1][2])
+}
+
+/// `kind:a,b,…` with each argument as Rust prints it (shortest round trip),
+/// pairs and triples joined by `/`, a nested gain form as `(kind:…)`: what a
+/// firmware says it runs, compared by the tests with the host's descriptors.
+impl core::fmt::Display for Spec {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(f, "{}:", self.kind)?;
+        for (i, a) in self.args.iter().enumerate() {
+            if i > 0 {
+                f.write_str(",")?;
+            }
+            match a {
+                Arg::S(x) => write!(f, "{x:?}")?,
+                Arg::P([a, b]) => write!(f, "{a:?}/{b:?}")?,
+                Arg::T([a, b, c]) => write!(f, "{a:?}/{b:?}/{c:?}")?,
+                Arg::F(b) => write!(f, "{b}")?,
+                Arg::M(k) => write!(f, "{k:?}")?,
+                Arg::G(g) => write!(f, "({g})")?,
+            }
+        }
+        Ok(())
+    }
+}

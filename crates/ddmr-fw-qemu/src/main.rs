@@ -25,13 +25,9 @@
 use core::fmt::Write;
 use cortex_m_rt::{entry, exception, ExceptionFrame};
 use cortex_m_semihosting::{debug, hio};
-use ddmr_core::descriptor::{Describe, KindName, Value, MAX_PARAMS};
 use ddmr_core::lqr::{self, Weights};
 use ddmr_core::ltv::Axis;
-use ddmr_core::{
-    Controller, Error, Gains, Law, Pose, Real, Robot, Simulation, StepRecord, Trajectory,
-};
-use nalgebra::Matrix2x3;
+use ddmr_core::{Controller, Error, Law, Pose, Real, Robot, Simulation, StepRecord, Trajectory};
 
 /// Steps per run: 60 s at 100 Hz (the run has one more sample).
 const STEPS: usize = 6000;
@@ -43,75 +39,18 @@ const DT: f64 = 0.01;
 #[rustfmt::skip]
 mod matrix;
 
-/// One parameter value of a [`Spec`], in the shape of a descriptor's `Value`.
-pub enum Arg {
-    /// A number.
-    S(f64),
-    /// A pair.
-    P([f64; 2]),
-    /// A triple.
-    T([f64; 3]),
-    /// A flag.
-    F(bool),
-    /// A 2×3 matrix, by rows.
-    M([[f64; 3]; 2]),
-    /// A nested descriptor (the linear law's gain form).
-    G(&'static Spec),
-}
-
-/// A law's, gain form's or trajectory's kind and parameter values.
-pub struct Spec {
-    kind: &'static str,
-    args: &'static [Arg],
-}
-
-/// The value `spec` describes, rebuilt (and validated) by its constructor.
-fn build<D: Describe<f64>>(spec: &Spec) -> Result<D, Error> {
-    let Some(kind) = D::Kind::from_name(spec.kind) else {
-        fail()
-    };
-    if spec.args.len() > MAX_PARAMS {
-        fail()
-    }
-    // Matrices and gain forms are passed by reference: built here first.
-    let mut mats = [Matrix2x3::zeros(); MAX_PARAMS];
-    let mut gains: [Option<Gains<f64>>; MAX_PARAMS] = [None; MAX_PARAMS];
-    for (i, a) in spec.args.iter().enumerate() {
-        match a {
-            Arg::M(k) => {
-                mats[i] = Matrix2x3::new(k[0][0], k[0][1], k[0][2], k[1][0], k[1][1], k[1][2]);
-            }
-            Arg::G(g) => gains[i] = Some(build::<Gains<f64>>(g)?),
-            _ => {}
-        }
-    }
-    let mut values: [Option<Value<'_, f64>>; MAX_PARAMS] = [None; MAX_PARAMS];
-    for (i, a) in spec.args.iter().enumerate() {
-        values[i] = Some(match a {
-            Arg::S(x) => Value::Scalar(*x),
-            Arg::P(p) => Value::Pair(*p),
-            Arg::T(t) => Value::Triple(*t),
-            Arg::F(f) => Value::Flag(*f),
-            Arg::M(_) => Value::Matrix(&mats[i]),
-            Arg::G(_) => match &gains[i] {
-                Some(g) => Value::Gains(g),
-                None => fail(),
-            },
-        });
-    }
-    D::from_params(kind, &values)
-}
+pub use ddmr_core::descriptor::{Arg, Spec};
 
 fn trajectories() -> impl Iterator<Item = (&'static str, Trajectory<f64>, [f64; 3])> {
     matrix::TRAJECTORIES
         .iter()
-        .map(|(name, spec, q0)| (*name, build(spec).unwrap_or_else(|_| fail()), *q0))
+        .map(|(name, spec, q0)| (*name, spec.build().unwrap_or_else(|_| fail()), *q0))
 }
 
 fn laws() -> impl Iterator<Item = (&'static str, Law<f64>)> {
     matrix::LAWS
         .iter()
-        .map(|(name, spec)| (*name, build(spec).unwrap_or_else(|_| fail())))
+        .map(|(name, spec)| (*name, spec.build().unwrap_or_else(|_| fail())))
 }
 
 // --- one run ------------------------------------------------------------------

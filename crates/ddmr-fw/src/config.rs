@@ -16,36 +16,14 @@
 //! controller's `f32`, as the host's `Controller(..., "float32")` does, so
 //! both run on the same bits.
 
-use ddmr_core::descriptor::{Value, MAX_PARAMS};
+use ddmr_core::descriptor::matrix_of_rows;
 use ddmr_core::ltv::{Axis, GainTable};
 use ddmr_core::reference::Source;
 use ddmr_core::sampled::Sampled;
-use ddmr_core::{Describe, Error, Gains, KindName, Law, Robot, Trajectory};
+use ddmr_core::{Error, Law, Robot, Trajectory};
 use nalgebra::Matrix2x3;
 
-/// One parameter value of a [`Spec`], in the shape of a descriptor's `Value`.
-pub enum Arg {
-    /// A number.
-    S(f64),
-    /// A pair.
-    P([f64; 2]),
-    /// A triple.
-    T([f64; 3]),
-    /// A flag.
-    F(bool),
-    /// A 2×3 matrix, by rows.
-    M([[f64; 3]; 2]),
-    /// A nested descriptor (the linear law's gain form).
-    G(&'static Spec),
-}
-
-/// A law's, gain form's or trajectory's kind and parameter values.
-pub struct Spec {
-    /// The kind's name, as the core's `KindName` spells it.
-    pub kind: &'static str,
-    /// Its parameter values, in the descriptor's order.
-    pub args: &'static [Arg],
-}
+pub use ddmr_core::descriptor::{Arg, Spec};
 
 /// The LTV law's gain table as numbers: each axis's (start, step, nodes),
 /// the gains row-major in v_r, and the period they were designed for.
@@ -120,52 +98,17 @@ pub fn robot() -> Result<Robot<f32>, Error> {
     robot_f64()?.cast()
 }
 
-/// The value `spec` describes, rebuilt (and validated) by its constructor.
-fn build<D: Describe<f64>>(spec: &Spec) -> Result<D, Error> {
-    let bad = || Error::invalid("kind", "a kind of the core's descriptors", f64::NAN);
-    let kind = D::Kind::from_name(spec.kind).ok_or_else(bad)?;
-    if spec.args.len() > MAX_PARAMS {
-        return Err(bad());
-    }
-    // Matrices and gain forms are passed by reference: built here first.
-    let mut mats = [Matrix2x3::zeros(); MAX_PARAMS];
-    let mut gains: [Option<Gains<f64>>; MAX_PARAMS] = [None; MAX_PARAMS];
-    for (i, a) in spec.args.iter().enumerate() {
-        match a {
-            Arg::M(k) => mats[i] = matrix(k),
-            Arg::G(g) => gains[i] = Some(build::<Gains<f64>>(g)?),
-            _ => {}
-        }
-    }
-    let mut values: [Option<Value<'_, f64>>; MAX_PARAMS] = [None; MAX_PARAMS];
-    for (i, a) in spec.args.iter().enumerate() {
-        values[i] = Some(match a {
-            Arg::S(x) => Value::Scalar(*x),
-            Arg::P(p) => Value::Pair(*p),
-            Arg::T(t) => Value::Triple(*t),
-            Arg::F(f) => Value::Flag(*f),
-            Arg::M(_) => Value::Matrix(&mats[i]),
-            Arg::G(_) => Value::Gains(gains[i].as_ref().ok_or_else(bad)?),
-        });
-    }
-    D::from_params(kind, &values)
-}
-
-fn matrix(k: &[[f64; 3]; 2]) -> Matrix2x3<f64> {
-    Matrix2x3::new(k[0][0], k[0][1], k[0][2], k[1][0], k[1][1], k[1][2])
-}
-
 /// The tracking law, in the controller's scalar.
 pub fn law() -> Result<Law<f32>, Error> {
     let law: Law<f64> = match &LAW {
-        LawSpec::Described(spec) => build(spec)?,
+        LawSpec::Described(spec) => spec.build()?,
         LawSpec::Ltv(t) => {
             let mut k = [Matrix2x3::zeros(); ddmr_core::ltv::TABLE_CAPACITY];
             if t.k.len() > k.len() {
                 return Err(Error::invalid("K", "at most 64 matrices", t.k.len() as f64));
             }
             for (slot, m) in k.iter_mut().zip(t.k) {
-                *slot = matrix(m);
+                *slot = matrix_of_rows(m);
             }
             let axis = |(start, step, n): (f64, f64, usize)| Axis { start, step, n };
             let table = GainTable::new(axis(t.v), axis(t.w), &k[..t.k.len()])?;
@@ -181,35 +124,11 @@ pub fn law() -> Result<Law<f32>, Error> {
 /// The reference, in the controller's scalar.
 pub fn trajectory() -> Result<Source<'static, f32>, Error> {
     Ok(match &REFERENCE {
-        ReferenceSpec::Analytic(spec) => Source::Analytic(build::<Trajectory<f64>>(spec)?.cast()?),
+        ReferenceSpec::Analytic(spec) => Source::Analytic(spec.build::<Trajectory<f64>>()?.cast()?),
         ReferenceSpec::Sampled([t, x, y, theta, v, w]) => {
             Source::Sampled(Sampled::new(t, x, y, theta, v, w)?)
         }
     })
-}
-
-/// `kind:a,b,…` with each argument as Rust prints it (shortest round trip),
-/// pairs and triples joined by `/`, a nested gain form as `(kind:…)`: what
-/// the firmware says it runs, compared by the tests with the host's
-/// descriptors.
-impl core::fmt::Display for Spec {
-    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
-        write!(f, "{}:", self.kind)?;
-        for (i, a) in self.args.iter().enumerate() {
-            if i > 0 {
-                f.write_str(",")?;
-            }
-            match a {
-                Arg::S(x) => write!(f, "{x:?}")?,
-                Arg::P([a, b]) => write!(f, "{a:?}/{b:?}")?,
-                Arg::T([a, b, c]) => write!(f, "{a:?}/{b:?}/{c:?}")?,
-                Arg::F(b) => write!(f, "{b}")?,
-                Arg::M(k) => write!(f, "{k:?}")?,
-                Arg::G(g) => write!(f, "({g})")?,
-            }
-        }
-        Ok(())
-    }
 }
 
 impl core::fmt::Display for LawSpec {

@@ -25,7 +25,7 @@ import numpy as np
 
 from ddmr import laws
 
-__all__ = ["MAX_PATH_SAMPLES", "rust_config"]
+__all__ = ["MAX_PATH_SAMPLES", "arg_literal", "f64_literal", "rust_config", "spec_literal"]
 
 #: The most samples a path may have: six f32 columns of it are 192 KiB of
 #: flash, which leaves the STM32F446's 512 KiB room for the program (about
@@ -38,7 +38,7 @@ HEADER = """\
 """
 
 
-def _f64(x: float) -> str:
+def f64_literal(x: float) -> str:
     """A Rust f64 literal with the same bits (Python's repr is the shortest
     decimal that reads back, and Rust's parser is exact)."""
     r = repr(float(x))
@@ -50,31 +50,38 @@ def _f64(x: float) -> str:
 def _f32(x: float) -> str:
     """A Rust f32 literal for ``x`` rounded to float32 (the f64 repr of the
     f32 value: the nearest f32 to that decimal is the value itself)."""
-    return _f64(float(np.float32(x)))
+    return f64_literal(float(np.float32(x)))
 
 
-def _arg(value: Any) -> str:
-    """One parameter value as a ``config::Arg``, by its Python shape."""
+def arg_literal(value: Any) -> str:
+    """One parameter value as a ``ddmr_core::descriptor::Arg`` literal, by its Python shape
+    (the firmware configuration's and the QEMU parity matrix's generator both write them)."""
     if isinstance(value, bool):
         return f"Arg::F({str(value).lower()})"
     if isinstance(value, (int, float)):
-        return f"Arg::S({_f64(value)})"
+        return f"Arg::S({f64_literal(value)})"
     if isinstance(value, tuple) and len(value) in (2, 3):
         tag = "P" if len(value) == 2 else "T"
-        return f"Arg::{tag}([{', '.join(_f64(v) for v in value)}])"
+        return f"Arg::{tag}([{', '.join(f64_literal(v) for v in value)}])"
     if isinstance(value, (list, np.ndarray)) and np.shape(value) == (2, 3):
         return f"Arg::M({_matrix(value)})"
     if hasattr(value, "kind") and hasattr(value, "params"):  # a nested descriptor (Gains)
-        return f"Arg::G(&{_spec(value)})"
+        return f"Arg::G(&{spec_literal(value)})"
     raise ValueError(f"the firmware's configuration cannot hold a parameter value {value!r}")
 
 
+def _axis(p: dict[str, Any], name: str) -> str:
+    """An LTV table axis ``(start, step, nodes)`` as a Rust tuple."""
+    start, step = f64_literal(p[f"{name}_start"]), f64_literal(p[f"{name}_step"])
+    return f"({start}, {step}, {int(p[f'{name}_nodes'])})"
+
+
 def _matrix(k: Any) -> str:
-    return "[" + ", ".join("[" + ", ".join(_f64(v) for v in row) + "]" for row in k) + "]"
+    return "[" + ", ".join("[" + ", ".join(f64_literal(v) for v in row) + "]" for row in k) + "]"
 
 
-def _spec(obj: Any) -> str:
-    args = ", ".join(_arg(v) for v in obj.params.values())
+def spec_literal(obj: Any) -> str:
+    args = ", ".join(arg_literal(v) for v in obj.params.values())
     return f'Spec {{ kind: "{obj.kind}", args: &[{args}] }}'
 
 
@@ -88,21 +95,23 @@ def _law(law: Any) -> str:
         dt = p.get("dt")
         return (
             "LawSpec::Ltv(Table {\n"
-            f"    v: ({_f64(p['v_start'])}, {_f64(p['v_step'])}, {int(p['v_nodes'])}),\n"
-            f"    w: ({_f64(p['w_start'])}, {_f64(p['w_step'])}, {int(p['w_nodes'])}),\n"
+            f"    v: {_axis(p, 'v')},\n"
+            f"    w: {_axis(p, 'w')},\n"
             "    k: &[\n" + "".join(f"        {_matrix(m)},\n" for m in k) + "    ],\n"
-            f"    dt: {'None' if dt is None else f'Some({_f64(dt)})'},\n"
+            f"    dt: {'None' if dt is None else f'Some({f64_literal(dt)})'},\n"
             "})"
         )
     if kind == "linear" and law.kind != "linear":
-        return f'LawSpec::Described(Spec {{ kind: "linear", args: &[Arg::G(&{_spec(law)})] }})'
-    return f"LawSpec::Described({_spec(law)})"
+        return (
+            f'LawSpec::Described(Spec {{ kind: "linear", args: &[Arg::G(&{spec_literal(law)})] }})'
+        )
+    return f"LawSpec::Described({spec_literal(law)})"
 
 
 def _reference(traj: Any) -> tuple[str, list[str]]:
     """A ``ReferenceSpec``, and the statics a sampled path's columns need."""
     if traj.kind != "sampled":
-        return f"ReferenceSpec::Analytic({_spec(traj)})", []
+        return f"ReferenceSpec::Analytic({spec_literal(traj)})", []
     names = ("t", "x", "y", "theta", "v", "w")
     cols = [np.asarray(traj.params[n], dtype=np.float64) for n in names]
     n = len(cols[0])
@@ -153,24 +162,24 @@ def rust_config(
         lines += [f"// {line}" for line in source.splitlines()] + [""]
     lines += [
         "/// Wheel radius (m).",
-        f"pub const WHEEL_RADIUS: f64 = {_f64(robot.wheel_radius)};",
+        f"pub const WHEEL_RADIUS: f64 = {f64_literal(robot.wheel_radius)};",
         "/// Half the wheel separation (m): the paper's b.",
-        f"pub const HALF_TRACK: f64 = {_f64(robot.half_track)};",
+        f"pub const HALF_TRACK: f64 = {f64_literal(robot.half_track)};",
         "/// Wheel-speed limit at the wheel (rad/s), if any.",
         "pub const MAX_WHEEL_SPEED: Option<f64> = "
-        + ("None;" if max_speed is None else f"Some({_f64(max_speed)});"),
+        + ("None;" if max_speed is None else f"Some({f64_literal(max_speed)});"),
         "/// Motor turns per wheel turn.",
-        f"pub const GEAR_RATIO: f64 = {_f64(gear_ratio)};",
+        f"pub const GEAR_RATIO: f64 = {f64_literal(gear_ratio)};",
         "/// The right axis's node id and motor direction (+1, or -1 mounted mirrored).",
         f"pub const RIGHT: (u8, i8) = ({int(right[0])}, {int(right[1])});",
         "/// The left axis's node id and motor direction.",
         f"pub const LEFT: (u8, i8) = ({int(left[0])}, {int(left[1])});",
         "/// Loop rate (Hz).",
-        f"pub const RATE: f64 = {_f64(rate)};",
+        f"pub const RATE: f64 = {f64_literal(rate)};",
         "/// How long the run lasts (s).",
-        f"pub const DURATION: f64 = {_f64(duration)};",
+        f"pub const DURATION: f64 = {f64_literal(duration)};",
         "/// Where the robot stands when the run starts (x m, y m, θ rad).",
-        f"pub const START: (f64, f64, f64) = ({', '.join(_f64(v) for v in start)});",
+        f"pub const START: (f64, f64, f64) = ({', '.join(f64_literal(v) for v in start)});",
         "/// The tracking law.",
         f"pub static LAW: LawSpec = {_law(law)};",
         "/// The reference.",

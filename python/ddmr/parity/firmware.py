@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from ddmr import laws, outputs
+from ddmr.firmware.config import f64_literal, spec_literal
 from ddmr.parity.standard import MISMATCH, standard_laws, standard_trajectories
 
 #: Where the firmware includes it, from the repository's root.
@@ -29,40 +30,11 @@ HEADER = """\
 """
 
 
-def _f64(x: float) -> str:
-    """A Rust f64 literal that parses to the same bits (Python's repr is the
-    shortest decimal that reads back, and so is Rust's parser exact)."""
-    r = repr(float(x))
-    return r if any(c in r for c in ".e") else r + ".0"
-
-
-def _arg(value: Any) -> str:
-    """One parameter value as a ``matrix::Arg``, by its Python shape."""
-    if isinstance(value, bool):
-        return f"Arg::F({str(value).lower()})"
-    if isinstance(value, float):
-        return f"Arg::S({_f64(value)})"
-    if isinstance(value, tuple) and len(value) in (2, 3):
-        tag = "P" if len(value) == 2 else "T"
-        return f"Arg::{tag}([{', '.join(_f64(v) for v in value)}])"
-    if isinstance(value, list) and len(value) == 2 and all(len(r) == 3 for r in value):
-        rows = ", ".join("[" + ", ".join(_f64(v) for v in r) + "]" for r in value)
-        return f"Arg::M([{rows}])"
-    if hasattr(value, "kind") and hasattr(value, "params"):  # a nested descriptor (Gains)
-        return f"Arg::G(&{_spec(value)})"
-    raise ValueError(f"the firmware matrix cannot hold a parameter value {value!r}")
-
-
-def _spec(obj: Any) -> str:
-    args = ", ".join(_arg(v) for v in obj.params.values())
-    return f'Spec {{ kind: "{obj.kind}", args: &[{args}] }}'
-
-
 def _law_spec(law: Any) -> str:
     """A ``Gains`` is the linear law with that gain form."""
     if laws.kind_of(law) == "linear" and law.kind != "linear":
-        return f'Spec {{ kind: "linear", args: &[Arg::G(&{_spec(law)})] }}'
-    return _spec(law)
+        return f'Spec {{ kind: "linear", args: &[Arg::G(&{spec_literal(law)})] }}'
+    return spec_literal(law)
 
 
 def rust_matrix() -> str:
@@ -72,14 +44,14 @@ def rust_matrix() -> str:
     lines = [HEADER, "use crate::{Arg, Spec};", ""]
     lines += [
         "/// The plant's wheel radius over the controller's in every odd run.",
-        f"pub const MISMATCH: f64 = {_f64(MISMATCH)};",
+        f"pub const MISMATCH: f64 = {f64_literal(MISMATCH)};",
         "",
         "/// Every standard trajectory, by run name, with its start pose.",
         f"pub static TRAJECTORIES: [(&str, Spec, [f64; 3]); {len(trajs)}] = [",
     ]
     for name, (traj, q0) in trajs.items():
-        pose = ", ".join(_f64(v) for v in q0)
-        lines.append(f'    ("{name}", {_spec(traj)}, [{pose}]),')
+        pose = ", ".join(f64_literal(v) for v in q0)
+        lines.append(f'    ("{name}", {spec_literal(traj)}, [{pose}]),')
     lines += [
         "];",
         "",
