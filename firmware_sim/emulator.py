@@ -81,7 +81,7 @@ class EmulatorConfig:
         default=DEFAULT_START,
         metadata={"help": "the robot's true start pose, m, m, rad", "metavar": ("X", "Y", "THETA")},
     )
-    tick: float = field(default=0.001, metadata={"help": "the emulator's time step, s"})
+    dt: float = field(default=0.001, metadata={"help": "the emulator's own time step, s"})
     heartbeat_period: float = field(default=0.1, metadata={"help": "s; 0 disables"})
     encoder_period: float = field(default=0.01, metadata={"help": "s; 0 disables"})
     radius_scale: tuple[float, float] = field(
@@ -130,12 +130,12 @@ class EmulatorConfig:
             )
         if self.left_node == self.right_node:
             raise ValueError(f"left_node and right_node must differ, both are {self.left_node}")
-        if not (math.isfinite(self.tick) and 0 < self.tick <= 0.01):
-            raise ValueError(f"tick must be in (0, 0.01] s, got {self.tick!r}")
+        if not (math.isfinite(self.dt) and 0 < self.dt <= 0.01):
+            raise ValueError(f"dt must be in (0, 0.01] s, got {self.dt!r}")
         for name in ("heartbeat_period", "encoder_period"):
             v = getattr(self, name)
-            if not (math.isfinite(v) and (v == 0 or v >= self.tick)):
-                raise ValueError(f"{name} must be 0 (off) or >= tick ({self.tick} s), got {v!r}")
+            if not (math.isfinite(v) and (v == 0 or v >= self.dt)):
+                raise ValueError(f"{name} must be 0 (off) or >= dt ({self.dt} s), got {v!r}")
         if not (math.isfinite(self.gear_ratio) and self.gear_ratio > 0):
             raise ValueError(f"gear_ratio must be finite and > 0, got {self.gear_ratio!r}")
         if len(self.directions) != 2 or any(d not in (1, -1) for d in self.directions):
@@ -198,7 +198,7 @@ class Emulator:
         so this is the same motion). A motor's turns reach its wheel divided
         by the gear ratio, and reversed where the motor is mounted mirrored.
         """
-        tick = self.config.tick
+        tick = self.config.dt
         r, lft, train = self.right, self.left, self._train
         while self._t0 + (self._ticks + 1) * tick <= now:
             t = self._t0 + self._ticks * tick

@@ -151,16 +151,16 @@ def test_controller_step_at_is_the_reference_twins_step_on_the_clock(dtype):
     q = np.tile(np.array([1.0, 0.1, 1.6], dtype=t), (len(k), 1))
     out = _core.controller_step_at(robot, gains, traj, TS, q, k, dtype)
     rows = _core.trajectory_sample_clock(traj, clock(k), dtype)
-    assert (parity.bits(out["reference"]) == parity.bits(rows)).all()
+    assert (parity.bits(np.hstack([out["q_ref"], out["u_ref"]])) == parity.bits(rows)).all()
     ref = RefPoint(Pose(rows[:, 0], rows[:, 1], rows[:, 2]), rows[:, 3], rows[:, 4])
     with np.errstate(all="ignore"):
         cmd = r_controller.decide(
             RobotParams.of(robot, t), ref, LawParams.of(gains, t), Pose(q[:, 0], q[:, 1], q[:, 2])
         )
     for got, want in [
-        (out["e"], np.stack(cmd.error, 1)),
-        (out["u_cmd"], np.stack(cmd.demand, 1)),
-        (out["wheel"], np.stack(cmd.wheels, 1)),
+        (out["e"], np.stack(cmd.e, 1)),
+        (out["u_cmd"], np.stack(cmd.u_cmd, 1)),
+        (out["wheel"], np.stack(cmd.wheel, 1)),
     ]:
         assert (parity.bits(got) == parity.bits(want)).all()
 

@@ -172,5 +172,5 @@ def test_a_float32_controller_on_the_callers_f64_clock_does_not_repeat_after_30_
         np.array([k, k + 1], np.uint64),
         "float32",
     )
-    np.testing.assert_array_equal(np.float32([a.q_ref, b.q_ref]), exact["reference"][:, :3])
+    np.testing.assert_array_equal(np.float32([a.q_ref, b.q_ref]), exact["q_ref"])
     assert a.q_ref != b.q_ref  # one period later, the reference has moved

@@ -179,7 +179,7 @@ def test_a_drive_train_tick_is_both_axes_and_the_held_span_to_the_bit(
     k = math.tau / gear
     dr, dl = directions
     emu.start_clock(0.0)
-    tick = cfg.tick
+    tick = cfg.dt
     ticks = 0
     for vr, vl, n, disarm in segments:
         for emu_axis, ref_axis, v in ((emu.right, ref_r, vr), (emu.left, ref_l, vl)):

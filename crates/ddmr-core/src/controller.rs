@@ -19,14 +19,16 @@ pub const DEFAULT_TS: f64 = 0.01;
 /// test wants to see.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Command<T> {
-    /// The reference at this step's time.
-    pub reference: RefPoint<T>,
-    /// The tracking error, eq. (10).
-    pub error: TrackingError<T>,
+    /// The reference pose (x_r, y_r, θ_r) at this step's time.
+    pub q_ref: Pose<T>,
+    /// The reference's body speeds (v_r, ω_r): the feed-forward.
+    pub u_ref: BodySpeed<T>,
+    /// The tracking error (e1, e2, e3), eq. (10).
+    pub e: TrackingError<T>,
     /// The law's body-speed demand (v, ω), before saturation.
-    pub demand: BodySpeed<T>,
+    pub u_cmd: BodySpeed<T>,
     /// The wheel-speed command (θ̇_R, θ̇_L) in rad/s, after saturation.
-    pub wheels: WheelSpeeds<T>,
+    pub wheel: WheelSpeeds<T>,
     /// Whether the wheel-speed limit scaled this command down.
     pub saturated: bool,
 }
@@ -149,22 +151,23 @@ impl<T: Real, R: Reference<T>> Controller<T, R> {
             Some(sc) => sc,
             None => math::sin_cos(q[2]),
         };
-        let error = tracking_error_with(&reference.pose, q, sc);
-        let demand = self.law.command(&error, reference.v, reference.w);
-        let (wheels, saturated) = saturate(
-            &body_to_wheels(&self.robot, &demand),
+        let e = tracking_error_with(&reference.pose, q, sc);
+        let u_cmd = self.law.command(&e, reference.v, reference.w);
+        let (wheel, saturated) = saturate(
+            &body_to_wheels(&self.robot, &u_cmd),
             self.robot.max_wheel_speed(),
         );
-        if !(wheels[0].finite() && wheels[1].finite()) {
+        if !(wheel[0].finite() && wheel[1].finite()) {
             return Err(Error::NonFinite {
                 what: "wheel-speed command",
             });
         }
         Ok(Command {
-            reference,
-            error,
-            demand,
-            wheels,
+            q_ref: reference.pose,
+            u_ref: BodySpeed::new(reference.v, reference.w),
+            e,
+            u_cmd,
+            wheel,
             saturated,
         })
     }

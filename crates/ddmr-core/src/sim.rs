@@ -92,7 +92,7 @@ impl<T: Real, R: Reference<T>> Simulation<T, R> {
         let heading = math::sin_cos(q[2]);
         let t = self.controller.time_of(self.k);
         let command = self.controller.step_at_with(&q, self.k, heading)?;
-        let u = wheels_to_body(&self.plant, &command.wheels);
+        let u = wheels_to_body(&self.plant, &command.wheel);
         self.q = unicycle_rk4_with(&q, heading, &u, self.controller.ts());
         self.k += 1;
         Ok(StepRecord { t, q, command, u })
@@ -101,12 +101,12 @@ impl<T: Real, R: Reference<T>> Simulation<T, R> {
     /// As [`Simulation::step`], but the controller sees `measured` (an
     /// estimate such as odometry) instead of the true pose, which alone the
     /// plant integrates. The record's `q` is the true pose; its
-    /// `command.error` is the error the controller acted on.
+    /// `command.e` is the error the controller acted on.
     #[inline]
     pub fn step_measured(&mut self, measured: &Pose<T>) -> Result<StepRecord<T>, Error> {
         let t = self.controller.time_of(self.k);
         let command = self.controller.step_at(measured, self.k)?;
-        let u = wheels_to_body(&self.plant, &command.wheels);
+        let u = wheels_to_body(&self.plant, &command.wheel);
         let record = StepRecord {
             t,
             q: self.q,
@@ -251,14 +251,14 @@ impl<T: Real, R: Reference<T>> ScoredRun<T, R> {
         };
         let c = &r.command;
         let e = match self.feedback {
-            Some(_) => tracking_error(&c.reference.pose, &r.q),
-            None => c.error,
+            Some(_) => tracking_error(&c.q_ref, &r.q),
+            None => c.e,
         };
         let sample = self
             .acc
-            .push(r.t, &e, &c.reference.pose, &r.q, &c.wheels, c.saturated);
+            .push(r.t, &e, &c.q_ref, &r.q, &c.wheel, c.saturated);
         if let Some(f) = self.feedback.as_mut() {
-            f.advance(&c.wheels, self.sim.controller().period())?;
+            f.advance(&c.wheel, self.sim.controller().period())?;
         }
         Ok(sample)
     }
@@ -401,10 +401,10 @@ mod tests {
                         let bits = |r: &StepRecord<T>| {
                             let c = &r.command;
                             let mut v = std::vec![r.t];
-                            v.extend(r.q.iter().chain(c.reference.pose.iter()));
-                            v.extend([c.reference.v, c.reference.w]);
-                            v.extend(c.error.iter().chain(c.demand.iter()));
-                            v.extend(c.wheels.iter().chain(r.u.iter()));
+                            v.extend(r.q.iter().chain(c.q_ref.iter()));
+                            v.extend([c.u_ref[0], c.u_ref[1]]);
+                            v.extend(c.e.iter().chain(c.u_cmd.iter()));
+                            v.extend(c.wheel.iter().chain(r.u.iter()));
                             v.iter()
                                 .map(|x| x.widen().to_bits())
                                 .collect::<std::vec::Vec<_>>()

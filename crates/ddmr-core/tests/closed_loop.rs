@@ -22,7 +22,7 @@ fn run<T: Real>(
 }
 
 fn pos_err<T: Real>(r: &StepRecord<T>) -> f64 {
-    let (e1, e2) = (r.command.error[0].widen(), r.command.error[1].widen());
+    let (e1, e2) = (r.command.e[0].widen(), r.command.e[1].widen());
     (e1 * e1 + e2 * e2).sqrt()
 }
 
@@ -41,7 +41,7 @@ fn paper<T: Real>() -> Vec<StepRecord<T>> {
 fn paper_scenario_converges() {
     let recs = paper::<f64>();
     assert!(
-        (recs[0].command.error[2] + 0.78).abs() < 1e-15,
+        (recs[0].command.e[2] + 0.78).abs() < 1e-15,
         "starts 0.78 rad off"
     );
     let last = recs.last().unwrap();
@@ -51,9 +51,9 @@ fn paper_scenario_converges() {
         pos_err(last)
     );
     assert!(
-        last.command.error[2].abs() < 1e-9,
+        last.command.e[2].abs() < 1e-9,
         "final heading error {:e}",
-        last.command.error[2]
+        last.command.e[2]
     );
     // Past the transient the error only shrinks: each 2 s window's peak is
     // below the one before.
@@ -69,7 +69,7 @@ fn paper_scenario_converges() {
 fn paper_scenario_converges_in_f32() {
     let last = *paper::<f32>().last().unwrap();
     assert!(pos_err(&last) < 1e-5, "{:e}", pos_err(&last));
-    assert!(last.command.error[2].abs() < 1e-4);
+    assert!(last.command.e[2].abs() < 1e-4);
 }
 
 fn slow_figure_eight<T: Real>(period: f64, seconds: f64) -> Vec<StepRecord<T>> {
@@ -92,7 +92,7 @@ fn figure_eight_within_burger_limits_converges() {
         "final position error {:e}",
         pos_err(last)
     );
-    assert!(last.command.error[2].abs() < 1e-3);
+    assert!(last.command.e[2].abs() < 1e-3);
     // Only the initial 0.1 m offset needs more than the wheels can give.
     assert!(recs[1000..].iter().all(|r| !r.command.saturated));
     let f32_last = *slow_figure_eight::<f32>(60.0, 60.0).last().unwrap();
@@ -131,7 +131,7 @@ fn saturation_keeps_the_commanded_curvature() {
         "Klančar's 0.33 m/s figure-eight saturates a Burger"
     );
     for r in saturated {
-        let (d, u) = (r.command.demand, r.u);
+        let (d, u) = (r.command.u_cmd, r.u);
         // Scaled, not clipped: u = s·demand for one s in (0, 1).
         let s = u[0] / d[0];
         assert!(s > 0.0 && s < 1.0);
@@ -139,7 +139,7 @@ fn saturation_keeps_the_commanded_curvature() {
             (u[1] - s * d[1]).abs() < 1e-12 * (1.0 + d[1].abs()),
             "{d:?} → {u:?}"
         );
-        let peak = r.command.wheels[0].abs().max(r.command.wheels[1].abs());
+        let peak = r.command.wheel[0].abs().max(r.command.wheel[1].abs());
         assert!((peak - limit).abs() < 1e-12);
     }
 }

@@ -93,7 +93,7 @@ fn residual(
     let from = n - (tail / dt).round() as usize;
     let (mut worst, mut heading) = (0.0f64, 0.0f64);
     for k in 0..=n {
-        let e = sim.step().unwrap().command.error;
+        let e = sim.step().unwrap().command.e;
         if k >= from {
             worst = worst.max((e[0] * e[0] + e[1] * e[1]).sqrt());
             heading = heading.max(e[2].abs());

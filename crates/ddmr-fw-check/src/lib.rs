@@ -30,8 +30,8 @@ pub unsafe extern "C" fn ddmr_fw_step(x: f32, y: f32, theta: f32, k: u32, out: *
         Ok(c) => {
             // SAFETY: the caller provides two writable f32.
             unsafe {
-                *out = c.wheels[0];
-                *out.add(1) = c.wheels[1];
+                *out = c.wheel[0];
+                *out.add(1) = c.wheel[1];
             }
             0
         }

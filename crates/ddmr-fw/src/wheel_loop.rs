@@ -258,8 +258,8 @@ impl WheelLoop {
             .encode(a.node)
         };
         Ok(Decision::Run([
-            frame(&self.right, cmd.wheels[0])?,
-            frame(&self.left, cmd.wheels[1])?,
+            frame(&self.right, cmd.wheel[0])?,
+            frame(&self.left, cmd.wheel[1])?,
         ]))
     }
 

@@ -123,16 +123,16 @@ fn widen2<T: Real>(v: &nalgebra::Vector2<T>) -> (f64, f64) {
 }
 
 fn record<T: Real>(robot: &ddmr_core::Robot<T>, t: T, c: &Command<T>) -> ControlStep {
-    let u = wheels_to_body(robot, &c.wheels);
+    let u = wheels_to_body(robot, &c.wheel);
     ControlStep {
         t: t.widen(),
-        q_ref: widen3(&c.reference.pose),
-        u_ref: (c.reference.v.widen(), c.reference.w.widen()),
-        e: widen3(&c.error),
-        u_cmd: widen2(&c.demand),
+        q_ref: widen3(&c.q_ref),
+        u_ref: (c.u_ref[0].widen(), c.u_ref[1].widen()),
+        e: widen3(&c.e),
+        u_cmd: widen2(&c.u_cmd),
         wheel: WheelPair {
-            right: c.wheels[0].widen(),
-            left: c.wheels[1].widen(),
+            right: c.wheel[0].widen(),
+            left: c.wheel[1].widen(),
         },
         u: widen2(&u),
         saturated: c.saturated,
@@ -203,7 +203,7 @@ fn step_rows<T: Real + numpy::Element, R: Reference<T>>(
         let c = ctl
             .step_clock(&pose, t64)
             .map_err(|e| StepFail::Row(i, e))?;
-        let u = wheels_to_body(ctl.robot(), &c.wheels);
+        let u = wheels_to_body(ctl.robot(), &c.wheel);
         r.push(t, &pose, &c, &u);
         last = Some(c);
     }

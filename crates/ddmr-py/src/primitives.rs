@@ -289,30 +289,25 @@ fn commands<'py, T: Scalar>(
         cmds.push(c);
     }
     let d = PyDict::new(py);
-    let refs: Vec<T> = cmds
-        .iter()
-        .flat_map(|c| {
-            [
-                c.reference.pose[0],
-                c.reference.pose[1],
-                c.reference.pose[2],
-                c.reference.v,
-                c.reference.w,
-            ]
-        })
-        .collect();
-    d.set_item("reference", to_array2(py, refs, 5)?)?;
+    d.set_item(
+        "q_ref",
+        rows_to_array(py, &cmds.iter().map(|c| c.q_ref).collect::<Vec<_>>())?,
+    )?;
+    d.set_item(
+        "u_ref",
+        rows_to_array(py, &cmds.iter().map(|c| c.u_ref).collect::<Vec<_>>())?,
+    )?;
     d.set_item(
         "e",
-        rows_to_array(py, &cmds.iter().map(|c| c.error).collect::<Vec<_>>())?,
+        rows_to_array(py, &cmds.iter().map(|c| c.e).collect::<Vec<_>>())?,
     )?;
     d.set_item(
         "u_cmd",
-        rows_to_array(py, &cmds.iter().map(|c| c.demand).collect::<Vec<_>>())?,
+        rows_to_array(py, &cmds.iter().map(|c| c.u_cmd).collect::<Vec<_>>())?,
     )?;
     d.set_item(
         "wheel",
-        rows_to_array(py, &cmds.iter().map(|c| c.wheels).collect::<Vec<_>>())?,
+        rows_to_array(py, &cmds.iter().map(|c| c.wheel).collect::<Vec<_>>())?,
     )?;
     d.set_item(
         "saturated",

@@ -94,7 +94,6 @@ impl<T: Real + Element> Columns<T> {
     pub fn push(&mut self, t: T, q: &Pose<T>, c: &Command<T>, u: &BodySpeed<T>) {
         let k = self.len;
         assert!(k < self.cap, "more samples than the columns were made for");
-        let r = &c.reference;
         // SAFETY: every column was reserved for `cap` rows of its width
         // (`try_with_capacity`), and k < cap.
         unsafe {
@@ -102,11 +101,11 @@ impl<T: Real + Element> Columns<T> {
             if let Some(col) = self.q.as_mut() {
                 put(col, k, &[q[0], q[1], q[2]]);
             }
-            put(&mut self.q_ref, k, &[r.pose[0], r.pose[1], r.pose[2]]);
-            put(&mut self.u_ref, k, &[r.v, r.w]);
-            put(&mut self.e, k, &[c.error[0], c.error[1], c.error[2]]);
-            put(&mut self.u_cmd, k, &[c.demand[0], c.demand[1]]);
-            put(&mut self.wheel, k, &[c.wheels[0], c.wheels[1]]);
+            put(&mut self.q_ref, k, &[c.q_ref[0], c.q_ref[1], c.q_ref[2]]);
+            put(&mut self.u_ref, k, &[c.u_ref[0], c.u_ref[1]]);
+            put(&mut self.e, k, &[c.e[0], c.e[1], c.e[2]]);
+            put(&mut self.u_cmd, k, &[c.u_cmd[0], c.u_cmd[1]]);
+            put(&mut self.wheel, k, &[c.wheel[0], c.wheel[1]]);
             put(&mut self.u, k, &[u[0], u[1]]);
             put(&mut self.saturated, k, &[c.saturated]);
         }

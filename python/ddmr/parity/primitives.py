@@ -126,12 +126,12 @@ def _ref_step(
     if bad.size:
         i = int(bad[0])
         return {"error": r_controller.fault_error(int(codes[i]), i)}
-    ref = cmd.reference
     return {
-        "reference": rows((*ref.pose, ref.v, ref.w)),
-        "e": rows(cmd.error),
-        "u_cmd": rows(cmd.demand),
-        "wheel": rows(cmd.wheels),
+        "q_ref": rows(cmd.q_ref),
+        "u_ref": rows(cmd.u_ref),
+        "e": rows(cmd.e),
+        "u_cmd": rows(cmd.u_cmd),
+        "wheel": rows(cmd.wheel),
         "saturated": _flags(np.broadcast_to(cmd.saturated, len(q))),
     }
 

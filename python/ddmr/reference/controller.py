@@ -32,12 +32,14 @@ FAULTS = ("measured pose", "time", "wheel-speed command")
 
 
 class Command(NamedTuple):
-    """What one control step decides, as ``controller::Command``."""
+    """What one control step decides, as ``controller::Command`` (the same
+    names: the paper's symbols, as ``ddmr.SimResult``'s columns)."""
 
-    reference: RefPoint
-    error: TrackingError
-    demand: BodySpeed
-    wheels: WheelSpeeds
+    q_ref: Pose
+    u_ref: BodySpeed
+    e: TrackingError
+    u_cmd: BodySpeed
+    wheel: WheelSpeeds
     saturated: BoolArray
 
 
@@ -50,12 +52,12 @@ def decide(
 ) -> Command:
     """The arithmetic of one step, given the reference at t (and, for the
     linear and LTV laws, optionally their gains at t)."""
-    error = tracking.tracking_error(reference.pose, q)
-    demand = law.command(law_, error, reference.v, reference.w, k)
-    wheels, saturated = saturation.saturate(
-        kinematics.body_to_wheels(robot, demand), robot.max_wheel_speed
+    e = tracking.tracking_error(reference.pose, q)
+    u_cmd = law.command(law_, e, reference.v, reference.w, k)
+    wheel, saturated = saturation.saturate(
+        kinematics.body_to_wheels(robot, u_cmd), robot.max_wheel_speed
     )
-    return Command(reference, error, demand, wheels, saturated)
+    return Command(reference.pose, BodySpeed(reference.v, reference.w), e, u_cmd, wheel, saturated)
 
 
 def fault_codes(q: Pose, t: FloatArray, wheels: WheelSpeeds) -> FloatArray:
@@ -82,4 +84,4 @@ def step(
     """One control step per element of (q, t); returns the command and fault codes."""
     reference = trajectory.sample(traj, t)
     cmd = decide(robot, reference, law_, q)
-    return cmd, fault_codes(q, t, cmd.wheels)
+    return cmd, fault_codes(q, t, cmd.wheel)
