@@ -76,24 +76,8 @@ impl Word for f64 {
 fn digest<T: Word>(r: &StepRecord<T>) -> u64 {
     let c = &r.command;
     let words = [
-        r.t,
-        r.q[0],
-        r.q[1],
-        r.q[2],
-        c.q_ref[0],
-        c.q_ref[1],
-        c.q_ref[2],
-        c.u_ref[0],
-        c.u_ref[1],
-        c.e[0],
-        c.e[1],
-        c.e[2],
-        c.u_cmd[0],
-        c.u_cmd[1],
-        c.wheel[0],
-        c.wheel[1],
-        r.u[0],
-        r.u[1],
+        r.t, r.q[0], r.q[1], r.q[2], c.q_ref[0], c.q_ref[1], c.q_ref[2], c.u_ref[0], c.u_ref[1],
+        c.e[0], c.e[1], c.e[2], c.u_cmd[0], c.u_cmd[1], c.wheel[0], c.wheel[1], r.u[0], r.u[1],
     ];
     let mut h = 0u64;
     let mut i = 0u64;
