@@ -28,7 +28,7 @@ _NUMBERS: dict[str, dict[str, Any]] = {
     "law": {
         "finite": st.floats(-1e3, 1e3),
         "positive": st.floats(1e-3, 1e3) | st.floats(min_value=1e-300, max_value=1e300),
-        "damping": st.floats(1e-3, 1.0),
+        "fraction": st.floats(1e-3, 1.0),
     },
 }
 _NUMBERS["gains"] = _NUMBERS["law"]

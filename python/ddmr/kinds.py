@@ -35,7 +35,7 @@ class Param:
 
     ``shape`` is ``"scalar"``, ``"pair"``, ``"triple"``, ``"flag"``,
     ``"matrix"``, ``"gains"`` or ``"gain_table"``; ``allowed`` the range's
-    name (``"finite"``, ``"positive"``, ``"damping"``, ...) and ``words`` the
+    name (``"finite"``, ``"positive"``, ``"fraction"``, ...) and ``words`` the
     range as a ``ParameterError``'s ``allowed`` says it; ``default`` is None
     when the kind has none (a pair or triple as a tuple).
     """
@@ -135,7 +135,7 @@ def constructor(
 
 
 #: Where :func:`draw` takes each range's numbers from: sizes a robot meets.
-_UNIFORM = {"finite": (-5.0, 5.0), "positive": (0.1, 10.0), "damping": (0.05, 1.0)}
+_UNIFORM = {"finite": (-5.0, 5.0), "positive": (0.1, 10.0), "fraction": (0.05, 1.0)}
 
 
 def draw(family: Family, kind: str, rng: Any) -> Any:

@@ -72,8 +72,9 @@ pub enum Allowed {
     Finite,
     /// Finite and strictly positive (each component).
     Positive,
-    /// A damping ratio: in (0, 1].
-    Damping,
+    /// A fraction of a whole: in (0, 1] (a damping ratio, a share of the
+    /// wheel limit).
+    Fraction,
     /// A yes/no choice.
     Flag,
     /// A gain form of the paper's law (see its own descriptor).
@@ -88,10 +89,37 @@ impl Allowed {
         match self {
             Allowed::Finite => "finite",
             Allowed::Positive => "finite and > 0",
-            Allowed::Damping => "in (0, 1]",
+            Allowed::Fraction => "in (0, 1]",
             Allowed::Flag => "true or false",
             Allowed::Gains => "a gain form of the paper's law",
             Allowed::GainTable => "a gain table with finite gains and steps > 0",
+        }
+    }
+
+    /// `x` if it lies in this range, else the error naming `name` and the
+    /// range in [`Allowed::words`]: the one check behind every scalar
+    /// parameter's constructor and [`Describe::from_params`], so that a
+    /// kind whose parameters need no more than their stated ranges needs
+    /// no constructor of its own. The ranges of non-scalar values (a flag,
+    /// a gain form, a table) are their own constructors' and pass here.
+    ///
+    /// ```
+    /// use ddmr_core::descriptor::Allowed;
+    /// assert_eq!(Allowed::Fraction.check("zeta", 0.9), Ok(0.9));
+    /// let e = Allowed::Positive.check("k1", 0.0_f32).unwrap_err();
+    /// assert_eq!(e.to_string(), "k1 must be finite and > 0, got 0");
+    /// ```
+    pub fn check<T: Real>(self, name: &'static str, x: T) -> Result<T, Error> {
+        let ok = match self {
+            Allowed::Finite => x.finite(),
+            Allowed::Positive => x.finite() && x > T::ZERO,
+            Allowed::Fraction => x.finite() && x > T::ZERO && x <= T::ONE,
+            Allowed::Flag | Allowed::Gains | Allowed::GainTable => true,
+        };
+        if ok {
+            Ok(x)
+        } else {
+            Err(Error::invalid(name, self.words(), x.widen()))
         }
     }
 }
@@ -137,7 +165,7 @@ impl Allowed {
         match self {
             Allowed::Finite => "finite",
             Allowed::Positive => "positive",
-            Allowed::Damping => "damping",
+            Allowed::Fraction => "fraction",
             Allowed::Flag => "flag",
             Allowed::Gains => "gains",
             Allowed::GainTable => "gain_table",
@@ -371,6 +399,7 @@ impl<'s, 'a, T: Real> Args<'s, 'a, T> {
         Error::invalid(name, what, f64::NAN)
     }
 
+    /// The `i`-th value as a number, for the kind's constructor to check.
     pub(crate) fn scalar(&self, i: usize) -> Result<T, Error> {
         match self.get(i) {
             Some(Value::Scalar(x)) => Ok(x),
@@ -378,6 +407,18 @@ impl<'s, 'a, T: Real> Args<'s, 'a, T> {
         }
     }
 
+    /// The `i`-th value as a number in its stated range
+    /// ([`Allowed::check`]): a kind whose parameters are numbers in their
+    /// stated ranges needs no constructor of its own, its `from_params`
+    /// arm builds the variant from these (in the spec's order, so that the
+    /// first parameter out of range is the one named).
+    pub(crate) fn number(&self, i: usize) -> Result<T, Error> {
+        let x = self.scalar(i)?;
+        self.spec[i].allowed.check(self.name(i), x)
+    }
+
+    /// The `i`-th value as a pair; its components' ranges are its kind's
+    /// constructor's to check, which names them (`center.x`).
     pub(crate) fn pair(&self, i: usize) -> Result<[T; 2], Error> {
         match self.get(i) {
             Some(Value::Pair(x)) => Ok(x),
@@ -385,6 +426,7 @@ impl<'s, 'a, T: Real> Args<'s, 'a, T> {
         }
     }
 
+    /// The `i`-th value as a triple; as [`Args::pair`].
     pub(crate) fn triple(&self, i: usize) -> Result<[T; 3], Error> {
         match self.get(i) {
             Some(Value::Triple(x)) => Ok(x),

@@ -86,18 +86,10 @@ impl core::error::Error for Error {}
 
 /// Checks `x` is finite and strictly positive.
 pub(crate) fn positive<T: crate::Real>(name: &'static str, x: T) -> Result<T, Error> {
-    if x.finite() && x > T::ZERO {
-        Ok(x)
-    } else {
-        Err(Error::invalid(name, "finite and > 0", x.widen()))
-    }
+    crate::descriptor::Allowed::Positive.check(name, x)
 }
 
 /// Checks `x` is finite.
 pub(crate) fn finite<T: crate::Real>(name: &'static str, x: T) -> Result<T, Error> {
-    if x.finite() {
-        Ok(x)
-    } else {
-        Err(Error::invalid(name, "finite", x.widen()))
-    }
+    crate::descriptor::Allowed::Finite.check(name, x)
 }

@@ -54,11 +54,7 @@ pub enum Gains<T> {
 }
 
 fn damping<T: Real>(zeta: T) -> Result<T, Error> {
-    if zeta.finite() && zeta > T::ZERO && zeta <= T::ONE {
-        Ok(zeta)
-    } else {
-        Err(Error::invalid("zeta", "in (0, 1]", zeta.widen()))
-    }
+    Allowed::Fraction.check("zeta", zeta)
 }
 
 impl<T: Real> Gains<T> {
@@ -172,7 +168,7 @@ impl<T: Real> Describe<T> for Gains<T> {
     /// command line's: the paper's fixed gains, eq. (17) with ζ = 0.6,
     /// ω_n = 2 rad/s, and Klančar's schedule with ζ = 0.9, g = 85.
     fn spec(kind: GainsKind) -> &'static [ParamSpec] {
-        use Allowed::{Damping, Positive};
+        use Allowed::{Fraction, Positive};
         use DefaultValue::Scalar as Or;
         use Shape::Scalar;
         match kind {
@@ -188,7 +184,7 @@ impl<T: Real> Describe<T> for Gains<T> {
             GainsKind::PolePlacement => {
                 const {
                     &[
-                        param("zeta", Scalar, Damping).or(Or(0.6)),
+                        param("zeta", Scalar, Fraction).or(Or(0.6)),
                         param("omega_n", Scalar, Positive).or(Or(2.0)),
                         param("v_min", Scalar, Positive).or(Or(DEFAULT_V_MIN)),
                     ]
@@ -197,7 +193,7 @@ impl<T: Real> Describe<T> for Gains<T> {
             GainsKind::Scheduled => {
                 const {
                     &[
-                        param("zeta", Scalar, Damping).or(Or(0.9)),
+                        param("zeta", Scalar, Fraction).or(Or(0.9)),
                         param("g", Scalar, Positive).or(Or(85.0)),
                     ]
                 }

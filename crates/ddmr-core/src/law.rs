@@ -9,7 +9,7 @@
 use crate::descriptor::{
     kinds, param, Allowed, Args, DefaultValue, Describe, ParamSpec, Params, Shape, Value,
 };
-use crate::error::{finite, positive, Error};
+use crate::error::{finite, Error};
 use crate::gains::{GainSet, Gains};
 use crate::ltv::GainTable;
 use crate::real::Real;
@@ -117,23 +117,19 @@ pub enum Law<T> {
 }
 
 impl<T: Real> Law<T> {
-    /// Kanayama's law; each gain finite and > 0.
+    /// Kanayama's law; each gain finite and > 0. Checked by the
+    /// descriptor alone, as a kind whose numbers need only their stated
+    /// ranges is: this is [`Describe::from_params`].
     pub fn kanayama(kx: T, ky: T, kth: T) -> Result<Self, Error> {
-        Ok(Law::Kanayama {
-            kx: positive("kx", kx)?,
-            ky: positive("ky", ky)?,
-            kth: positive("kth", kth)?,
-        })
+        let s = |x| Some(Value::Scalar(x));
+        Self::from_params(LawKind::Kanayama, &[s(kx), s(ky), s(kth)])
     }
 
     /// RAMSETE with b > 0 and ζ in (0, 1] (checked in that order, the
-    /// descriptor's, as every constructor checks its arguments).
+    /// descriptor's), as [`Law::kanayama`] by the descriptor alone.
     pub fn ramsete(b: T, zeta: T) -> Result<Self, Error> {
-        let b = positive("b", b)?;
-        if !(zeta.finite() && zeta > T::ZERO && zeta <= T::ONE) {
-            return Err(Error::invalid("zeta", "in (0, 1]", zeta.widen()));
-        }
-        Ok(Law::Ramsete { b, zeta })
+        let s = |x| Some(Value::Scalar(x));
+        Self::from_params(LawKind::Ramsete, &[s(b), s(zeta)])
     }
 
     /// A gain matrix; every entry finite.
@@ -190,7 +186,7 @@ impl<T: Real> Describe<T> for Law<T> {
     type Kind = LawKind;
 
     fn spec(kind: LawKind) -> &'static [ParamSpec] {
-        use Allowed::{Damping, Finite, Positive};
+        use Allowed::{Fraction, Finite, Positive};
         use DefaultValue::Scalar as Or;
         use Shape::Scalar;
         match kind {
@@ -210,7 +206,7 @@ impl<T: Real> Describe<T> for Law<T> {
                 const {
                     &[
                         param("b", Scalar, Positive).or(Or(2.0)),
-                        param("zeta", Scalar, Damping).or(Or(0.7)),
+                        param("zeta", Scalar, Fraction).or(Or(0.7)),
                     ]
                 }
             }
@@ -245,8 +241,15 @@ impl<T: Real> Describe<T> for Law<T> {
         let a = Args::new(values, Self::spec(kind))?;
         match kind {
             LawKind::Linear => Ok(Law::Linear(a.gains(0)?)),
-            LawKind::Kanayama => Law::kanayama(a.scalar(0)?, a.scalar(1)?, a.scalar(2)?),
-            LawKind::Ramsete => Law::ramsete(a.scalar(0)?, a.scalar(1)?),
+            LawKind::Kanayama => Ok(Law::Kanayama {
+                kx: a.number(0)?,
+                ky: a.number(1)?,
+                kth: a.number(2)?,
+            }),
+            LawKind::Ramsete => Ok(Law::Ramsete {
+                b: a.number(0)?,
+                zeta: a.number(1)?,
+            }),
             LawKind::MatrixGain => Law::matrix_gain(a.matrix(0)?),
             LawKind::Ltv => Ok(Law::Ltv(a.table(0)?)),
         }

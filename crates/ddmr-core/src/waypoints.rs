@@ -16,6 +16,7 @@
 //! `bc_type="natural"` is the independent check in the tests. Every buffer
 //! is the caller's.
 
+use crate::descriptor::Allowed;
 use crate::error::{positive, Error};
 use crate::math;
 use crate::real::Real;
@@ -130,10 +131,7 @@ pub fn plan<T: Real>(
     }
     let vmax = positive("max_speed", limits.max_speed)?;
     let amax = positive("max_accel", limits.max_accel)?;
-    let frac = limits.wheel_fraction;
-    if !(frac.finite() && frac > T::ZERO && frac <= T::ONE) {
-        return Err(Error::invalid("wheel_fraction", "in (0, 1]", frac.widen()));
-    }
+    let frac = Allowed::Fraction.check("wheel_fraction", limits.wheel_fraction)?;
     let n = out.t.len();
     if n < 3 {
         // Both ends are at rest, so two samples would never move.

@@ -185,7 +185,7 @@ fn outside(allowed: Allowed) -> Option<f64> {
     match allowed {
         Allowed::Finite => Some(f64::NAN),
         Allowed::Positive => Some(0.0),
-        Allowed::Damping => Some(1.0 + f64::EPSILON),
+        Allowed::Fraction => Some(1.0 + f64::EPSILON),
         Allowed::Flag | Allowed::Gains | Allowed::GainTable => None,
     }
 }

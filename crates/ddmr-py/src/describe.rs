@@ -282,7 +282,7 @@ fn family<'py, D: Describe<f64>>(py: Python<'py>) -> PyResult<Bound<'py, PyDict>
 /// {"gains" | "law" | "trajectory": {kind: [parameter, ...]}}, each
 /// parameter a dict with its name (the constructor's argument), shape
 /// ("scalar", "pair", "triple", "flag", "matrix", "gains", "gain_table"),
-/// allowed range ("finite", "positive", "damping", ...), the range in words
+/// allowed range ("finite", "positive", "fraction", ...), the range in words
 /// (as a ParameterError's allowed field says it) and its default (None if
 /// it has none). Kinds and parameters in the core's order.
 #[pyfunction]

@@ -88,22 +88,18 @@ def finite(name: str, x: np.floating) -> np.floating:
     return x
 
 
-def damping(x: np.floating, name: str = "zeta") -> np.floating:
-    """The core's ``damping``: ζ in (0, 1]."""
+def fraction(name: str, x: np.floating) -> np.floating:
+    """The core's ``Allowed::Fraction``: in (0, 1] (a damping ratio ζ)."""
     if not (np.isfinite(x) and 0 < x <= 1):
         raise refuse(name, "in (0, 1]", x)
     return x
-
-
-def _damping(name: str, x: np.floating) -> np.floating:
-    return damping(x, name)
 
 
 #: Each described range's check on one number in the run's dtype.
 _RANGES: dict[str, Callable[[str, np.floating], np.floating]] = {
     "finite": finite,
     "positive": positive,
-    "damping": _damping,
+    "fraction": fraction,
 }
 
 
