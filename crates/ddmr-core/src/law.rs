@@ -153,13 +153,16 @@ impl<T: Real> Law<T> {
         }
     }
 
-    /// Converts to another scalar type, validating again.
+    /// Converts to another scalar type, validating again (a number may
+    /// round out of its range: to 0 or to infinity).
     pub fn cast<U: Real>(&self) -> Result<Law<U>, Error> {
         let c = |x: T| U::of_f64(x.widen());
+        let s = |x: &T| Some(Value::Scalar(c(*x)));
+        let kind = self.kind();
         match self {
             Law::Linear(g) => Ok(Law::Linear(g.cast()?)),
-            Law::Kanayama { kx, ky, kth } => Law::kanayama(c(*kx), c(*ky), c(*kth)),
-            Law::Ramsete { b, zeta } => Law::ramsete(c(*b), c(*zeta)),
+            Law::Kanayama { kx, ky, kth } => Law::from_params(kind, &[s(kx), s(ky), s(kth)]),
+            Law::Ramsete { b, zeta } => Law::from_params(kind, &[s(b), s(zeta)]),
             Law::MatrixGain(k) => Law::matrix_gain(k.map(c)),
             Law::Ltv(table) => Ok(Law::Ltv(table.cast()?)),
         }
@@ -186,7 +189,7 @@ impl<T: Real> Describe<T> for Law<T> {
     type Kind = LawKind;
 
     fn spec(kind: LawKind) -> &'static [ParamSpec] {
-        use Allowed::{Fraction, Finite, Positive};
+        use Allowed::{Finite, Fraction, Positive};
         use DefaultValue::Scalar as Or;
         use Shape::Scalar;
         match kind {
