@@ -137,6 +137,21 @@ def build_law(
 
 
 @dataclass(frozen=True)
+class Contender:
+    """A law of ``ddmr compare``: its name, how it is built for a reference,
+    the optional module it needs, and (where its parameters do not say how
+    it was made) the words for it; otherwise the words are read from the
+    law's own parameters (:func:`describe`)."""
+
+    name: str
+    build: Callable[[_core.Trajectory], Any]
+    needs: str | None = None
+    how: str | None = None
+    #: False for a law that needs v_r != 0 at t = 0 to be built at all.
+    from_rest: bool = True
+
+
+@dataclass(frozen=True)
 class Family:
     """How to get instances of one kind, and how to say what an instance is.
 
@@ -145,7 +160,10 @@ class Family:
     generator (None: each parameter drawn by its described range,
     :func:`ddmr.kinds.draw`); ``title`` and ``symbols`` (parameter → symbol,
     unit) give :func:`describe` its words. (The tests' hypothesis strategies are
-    derived from the core's description, in ``tests/``.)
+    derived from the core's description, in ``tests/``.) ``compare`` lists
+    the kind's laws in ``ddmr compare``; None: one, the kind's defaults
+    (``Law.make(kind)``) under its title, so that a new kind is compared
+    without an entry of its own.
     """
 
     kind: str
@@ -153,6 +171,14 @@ class Family:
     standard: Callable[[], dict[str, Any]]
     generator: Callable[[np.random.Generator], Any] | None = None
     symbols: Mapping[str, tuple[str, str]] = field(default_factory=dict)
+    compare: tuple[Contender, ...] | None = None
+
+    def contenders(self) -> tuple[Contender, ...]:
+        """The kind's laws in ``ddmr compare`` (see ``compare``)."""
+        if self.compare is not None:
+            return self.compare
+        kind = self.kind
+        return (Contender(self.title, lambda ref: Law.make(kind)),)
 
     def random(self, rng: np.random.Generator) -> Any:
         """A random instance: the entry's generator's, or drawn by the core's description."""
@@ -224,6 +250,11 @@ def _random_ltv(rng: np.random.Generator) -> Any:
     )
 
 
+def _placed(reference: _core.Trajectory) -> Law:
+    _, _, _, v0, w0 = reference.sample(0.0)
+    return controllers.placed(0.7, 2.0, v0, w0)
+
+
 #: Every kind of ``ddmr.Law``, by ``Law.kind``; a ``Gains`` is the linear law.
 FAMILIES: dict[str, Family] = {
     "linear": Family(
@@ -231,6 +262,10 @@ FAMILIES: dict[str, Family] = {
         "the paper's law",
         lambda: {k: v for f in GAIN_FORMS.values() for k, v in f.standard().items()},
         _random_gains,
+        compare=(
+            Contender("paper, eq. (17)", lambda ref: Gains.pole_placement(0.7, 2.0)),
+            Contender("paper, scheduled", lambda ref: Gains.make("scheduled")),
+        ),
     ),
     "kanayama": Family(
         "kanayama",
@@ -238,6 +273,7 @@ FAMILIES: dict[str, Family] = {
         lambda: {"kanayama": controllers.kanayama()},
         lambda rng: controllers.kanayama(*_uniform(rng, 0.1, 100.0, 3)),
         {"kx": ("Kx", ""), "ky": ("Ky", ""), "kth": ("Kθ", "")},
+        compare=(Contender("Kanayama", lambda ref: controllers.kanayama()),),
     ),
     "ramsete": Family(
         "ramsete",
@@ -253,6 +289,18 @@ FAMILIES: dict[str, Family] = {
         "the paper's law with a fixed 2×3 K",
         lambda: {"matrix_gain": controllers.matrix_gain(STANDARD_K)},
         lambda rng: controllers.matrix_gain(rng.uniform(-10.0, 10.0, (2, 3))),
+        # A cross-check of eq. (17), not a law anyone runs on a robot; left
+        # out (with a warning) without python-control.
+        compare=(
+            Contender(
+                "placed K",
+                _placed,
+                "control",
+                "the paper's law with a 2×3 K from python-control's `place` at the "
+                "reference's initial (v_r, ω_r)",
+                from_rest=False,
+            ),
+        ),
     ),
     # Not in the parity matrix: random tables check the interpolation's
     # arithmetic; the table's design (the core's Riccati solution) has its
@@ -262,6 +310,16 @@ FAMILIES: dict[str, Family] = {
         "the LTV unicycle law",
         dict,
         _random_ltv,
+        # The gains come from the core's own Riccati solver, so it always
+        # runs; the grid covers Klančar's 0.33 m/s peak.
+        compare=(
+            Contender(
+                "LTV (LQR)",
+                lambda ref: controllers.ltv(v_max=0.4),
+                None,
+                "the LTV unicycle law (LQR gains scheduled on v_r, WPILib's Q and R)",
+            ),
+        ),
     ),
 }
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
+import ddmr
 from ddmr import Robot
 from ddmr.experiments import compare as cmp
 from ddmr.experiments import compare_text
@@ -45,7 +46,9 @@ def test_prose_follows_a_changed_definition(monkeypatch):
     cond = dataclasses.replace(cmp.CONDITIONS[2], radius_scale=1.05)
     assert "wheels 5 % larger" in compare_text.condition_text(cond)
     contenders = (
-        dataclasses.replace(cmp.CONTENDERS[3], build=lambda ref: cmp.controllers.ramsete(3.0, 0.5)),
+        dataclasses.replace(
+            cmp.CONTENDERS[3], build=lambda ref: ddmr.controllers.ramsete(3.0, 0.5)
+        ),
     )
     monkeypatch.setattr(cmp, "CONTENDERS", contenders)
     assert "Laws: RAMSETE (b = 3, ζ = 0.5)." in compare_text.setup_markdown()

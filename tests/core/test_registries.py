@@ -101,3 +101,23 @@ def test_every_kind_of_law_can_be_named_on_the_command_line():
 
     reachable = {laws.kind_of(build(n, spec)) for n, spec in laws.LAWS.items()}
     assert reachable == set(laws.FAMILIES)
+
+
+@pytest.mark.parametrize("kind", _core.law_kinds())
+def test_every_kind_of_law_is_a_contender_of_the_comparison(kind):
+    """``ddmr compare`` ranks every kind: its entry's contenders, or (none
+    listed) the kind's defaults under its title; each builds a law of the
+    kind for the comparison's references."""
+    from ddmr.experiments import compare, extras
+
+    contenders = laws.FAMILIES[kind].contenders()
+    assert contenders
+    assert {c.name for c in contenders} <= {c.name for c in compare.CONTENDERS}
+    ref = trajectories.circle(1.0, 0.2)
+    for c in contenders:
+        if c.needs is None or extras.installed(c.needs):
+            assert laws.kind_of(c.build(ref)) == kind, c.name
+    if laws.FAMILIES[kind].compare is None:
+        [c] = contenders
+        assert c.name == laws.FAMILIES[kind].title
+        assert c.build(ref) == _core.Law.make(kind)

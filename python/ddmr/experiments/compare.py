@@ -16,10 +16,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ddmr import controllers, trajectories
+from ddmr import laws as law_registry
+from ddmr import trajectories
 from ddmr._core import Gains, Law, Robot, Trajectory
 from ddmr.experiments import extras
 from ddmr.experiments.batch import Encoders, Run, run_batch
+from ddmr.laws import Contender
 
 BURGER = Robot.turtlebot3_burger()
 
@@ -54,51 +56,11 @@ def references() -> dict[str, Trajectory]:
     return {name: make() for name, make in REFERENCES.items()}
 
 
-@dataclass(frozen=True)
-class Contender:
-    """A law of the comparison: its name, how it is built for a reference,
-    the optional module it needs, and (where its parameters do not say how
-    it was made) the words for it; otherwise the words are read from the
-    law's own parameters (:func:`ddmr.laws.describe`)."""
-
-    name: str
-    build: Callable[[Trajectory], Gains | Law]
-    needs: str | None = None
-    how: str | None = None
-    #: False for a law that needs v_r != 0 at t = 0 to be built at all.
-    from_rest: bool = True
-
-
-def _placed(reference: Trajectory) -> Law:
-    _, _, _, v0, w0 = reference.sample(0.0)
-    return controllers.placed(0.7, 2.0, v0, w0)
-
-
-#: The laws compared, with gains from their authors' papers where given
-#: (the core's defaults for their kinds).
-#: "placed K" is a cross-check of eq. (17), not a law anyone runs on a
-#: robot; it is left out (with a warning) without python-control. The LTV
-#: law's gains come from the core's own Riccati solver, so it always runs;
-#: its grid covers Klančar's 0.33 m/s peak.
-CONTENDERS = (
-    Contender("paper, eq. (17)", lambda ref: Gains.pole_placement(0.7, 2.0)),
-    Contender("paper, scheduled", lambda ref: Gains.make("scheduled")),
-    Contender("Kanayama", lambda ref: controllers.kanayama()),
-    Contender("RAMSETE", lambda ref: controllers.ramsete()),
-    Contender(
-        "placed K",
-        _placed,
-        "control",
-        "the paper's law with a 2×3 K from python-control's `place` at the "
-        "reference's initial (v_r, ω_r)",
-        from_rest=False,
-    ),
-    Contender(
-        "LTV (LQR)",
-        lambda ref: controllers.ltv(v_max=0.4),
-        None,
-        "the LTV unicycle law (LQR gains scheduled on v_r, WPILib's Q and R)",
-    ),
+#: The laws compared: each kind's from its registry entry
+#: (:meth:`ddmr.laws.Family.contenders`), in the core's order, with gains
+#: from their authors' papers where given (the core's defaults otherwise).
+CONTENDERS: tuple[Contender, ...] = tuple(
+    c for family in law_registry.FAMILIES.values() for c in family.contenders()
 )
 
 

@@ -61,7 +61,7 @@ def reference_text(
     )
 
 
-def contender_text(c: cmp.Contender, ref: Trajectory) -> str:
+def contender_text(c: laws.Contender, ref: Trajectory) -> str:
     """The words for a contender: its own, or its law's parameters'."""
     return c.how or laws.describe(c.build(ref))
 
