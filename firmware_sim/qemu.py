@@ -25,6 +25,7 @@ import shutil
 import socket
 import subprocess
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -34,17 +35,30 @@ from typing import Any
 import can
 
 from ddmr import Controller
-from ddmr.can.drivers.odrive.protocol import decode, encode
+from ddmr.can.drivers.odrive.protocol import AxisState, decode, encode
 from ddmr.can.gearing import Gearing
 from ddmr.can.odometry import Odometry
 from ddmr.robotfile import RobotFile
 from firmware_sim.emulator import Emulator
 from firmware_sim.robot import emulator_config
 
-__all__ = ["TICK", "FirmwareError", "LockstepRun", "QemuFirmware", "lockstep", "qemu_command"]
+__all__ = [
+    "REALTIME_START",
+    "TICK",
+    "FirmwareError",
+    "LockstepRun",
+    "QemuFirmware",
+    "RealtimeRun",
+    "lockstep",
+    "qemu_command",
+    "realtime",
+]
 
 #: The firmware's lockstep tick (ddmr_fw::wheel_loop::TICK_ID): extended id, no data.
 TICK = can.Message(arbitration_id=0x1DD_0000, is_extended_id=True, data=b"")
+#: The frame that starts the firmware's real-time mode (its ``qemu`` board's
+#: REALTIME_ID): from it on, the firmware ticks on its own SysTick.
+REALTIME_START = can.Message(arbitration_id=0x1DD_0001, is_extended_id=True, data=b"")
 #: A hang guard, never a timing bound: how long to wait for one reply (s).
 REPLY_TIMEOUT = 20.0
 
@@ -53,18 +67,23 @@ class FirmwareError(RuntimeError):
     """The firmware did not answer, or QEMU did not start or end."""
 
 
-def qemu_command(elf: str | os.PathLike[str], port: int) -> list[str]:
+def qemu_command(
+    elf: str | os.PathLike[str], port: int, *, realtime: bool = False
+) -> list[str]:
     """QEMU's mps2-an386 running ``elf``, its UART0 a TCP server on ``port``.
 
     ``-icount shift=0,sleep=off``: virtual time counts instructions (1 ns
     each), so the firmware's SysTick times its compute exactly, and an idle
-    guest's clock jumps ahead. ``nodelay=on``: QEMU sends each UART byte
-    without waiting to fill a packet.
+    guest's clock jumps ahead. ``realtime``: no ``-icount``, so virtual time
+    is the host's clock and SysTick wraps on the wall clock's period (its
+    counts then time the compute on QEMU's speed, not instructions).
+    ``nodelay=on``: QEMU sends each UART byte without waiting to fill a
+    packet.
     """
+    clock = [] if realtime else ["-icount", "shift=0,sleep=off"]
     return [
         "qemu-system-arm", "-machine", "mps2-an386", "-cpu", "cortex-m4",
-        "-nographic", "-monitor", "none",
-        "-icount", "shift=0,sleep=off",
+        "-nographic", "-monitor", "none", *clock,
         "-semihosting-config", "enable=on,target=native",
         "-chardev", f"socket,id=s0,host=127.0.0.1,port={port},server=on,wait=on,nodelay=on",
         "-serial", "chardev:s0", "-kernel", os.fspath(elf),
@@ -82,9 +101,15 @@ class QemuFirmware:
 
     Use as a context manager: leaving it kills QEMU if it still runs.
     Raises OSError when ``qemu-system-arm`` is not installed.
+
+    ``realtime``: QEMU on the host's clock (:func:`qemu_command`).
+    ``open_bus=False``: the UART's socket is left for another client (a
+    bridge to a real bus, :func:`realtime`'s ``bus``); :attr:`bus` is None.
     """
 
-    def __init__(self, elf: str | os.PathLike[str]):
+    def __init__(
+        self, elf: str | os.PathLike[str], *, realtime: bool = False, open_bus: bool = True
+    ):
         if shutil.which("qemu-system-arm") is None:
             raise OSError(
                 "qemu-system-arm is not installed (Debian: apt-get install qemu-system-arm)"
@@ -94,8 +119,13 @@ class QemuFirmware:
         self.port = _free_port()
         self.log = tempfile.TemporaryFile()
         self.proc = subprocess.Popen(
-            qemu_command(elf, self.port), stdout=self.log, stderr=subprocess.STDOUT
+            qemu_command(elf, self.port, realtime=realtime),
+            stdout=self.log,
+            stderr=subprocess.STDOUT,
         )
+        self.bus: Any = None
+        if not open_bus:
+            return
         try:
             self.bus = self._open()
             # Each step is a few short lines and a wait for the answer: with
@@ -136,7 +166,8 @@ class QemuFirmware:
 
     def close(self) -> int:
         """Closes the bus and waits for QEMU's exit status (killed if it hangs)."""
-        self.bus.shutdown()
+        if self.bus is not None:
+            self.bus.shutdown()
         try:
             return self.proc.wait(timeout=REPLY_TIMEOUT)
         except subprocess.TimeoutExpired:
@@ -333,3 +364,261 @@ def lockstep(
         )
     finally:
         emu_bus.shutdown()
+
+
+@dataclass
+class RealtimeRun:
+    """What a real-time run saw (:func:`realtime`)."""
+
+    #: the firmware's ``ddmr-fw config`` line, as key → text
+    config: dict[str, str]
+    #: its ``ddmr-fw end`` line (``realtime=1``): fault, ticks, rx, tx,
+    #: malformed, stack, step_systick_sum/max, systick_hz, overruns,
+    #: late_systick_sum/max
+    end: dict[str, int]
+    #: QEMU's exit status: 0 finished, 1 stopped by supervision
+    returncode: int
+    #: every frame the firmware sent after arming, with the host's
+    #: monotonic time (s) when the emulator received it
+    frames: list[tuple[float, can.Message]] = field(default_factory=list)
+    #: ground truth's position error against the reference at each command
+    #: pair's arrival, final and max, and odometry's final (m)
+    final_truth: float = math.nan
+    max_truth: float = math.nan
+    final_odometry: float = math.nan
+    #: frames the emulator sent to the firmware (feedback and the start)
+    sent: int = 0
+
+    def command_times(self, node: int) -> list[float]:
+        """When each Set_Input_Vel to ``node`` arrived (host monotonic s)."""
+        out = []
+        for t, m in self.frames:
+            d = decode(m)
+            if d.name == "Set_Input_Vel" and d.node == node:
+                out.append(t)
+        return out
+
+    def command_rate(self, node: int) -> float:
+        """Commands to ``node`` a second of wall clock, first to last."""
+        t = self.command_times(node)
+        return (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 and t[-1] > t[0] else math.nan
+
+    def period_jitter(self, node: int, period: float) -> tuple[float, float]:
+        """How far the intervals between commands to ``node`` strayed from
+        ``period`` (s): the 99th percentile and the largest."""
+        t = self.command_times(node)
+        dev = sorted(abs(b - a - period) for a, b in zip(t, t[1:]))
+        if not dev:
+            return math.nan, math.nan
+        return dev[min(len(dev) - 1, math.ceil(0.99 * len(dev)) - 1)], dev[-1]
+
+
+class _Tap(can.BusABC):  # type: ignore[misc]
+    """The emulator's bus, seen on the way (all in the emulator's thread):
+    ``on_recv`` gets each frame the emulator receives; each it sends goes
+    on only where ``forward`` says so, and then to ``on_send``."""
+
+    def __init__(
+        self,
+        bus: can.BusABC,
+        on_recv: Callable[[can.Message], None],
+        forward: Callable[[can.Message], bool],
+        on_send: Callable[[can.Message], None],
+    ):
+        self.inner, self.on_recv, self.forward, self.on_send = bus, on_recv, forward, on_send
+        super().__init__(channel=getattr(bus, "channel_info", "tap"))
+
+    def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
+        msg = self.inner.recv(timeout=timeout)
+        if msg is not None:
+            self.on_recv(msg)
+        return msg, False
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        if msg.is_extended_id or self.forward(msg):
+            self.inner.send(msg, timeout=timeout)
+            self.on_send(msg)
+
+    def shutdown(self) -> None:  # the inner bus is the caller's to close
+        super().shutdown()
+
+
+def _bridge_command(port: int, bus: dict[str, Any]) -> list[str]:
+    """python-can's ``can.bridge`` joining the firmware's UART socket (as
+    an slcan bus) to ``bus`` (``can.Bus`` keywords: interface, channel)."""
+    import sys
+
+    return [
+        sys.executable, "-m", "can.bridge",
+        "--bus1-interface", "slcan", "--bus1-channel", f"socket://127.0.0.1:{port}",
+        "--bus1-bus-kwargs", "sleep_after_open=0",
+        "--bus2-interface", str(bus["interface"]), "--bus2-channel", str(bus["channel"]),
+    ]  # fmt: skip
+
+
+def realtime(
+    elf: str | os.PathLike[str],
+    rf: RobotFile,
+    trajectory: Any,
+    start: Sequence[float],
+    *,
+    duration: float,
+    dynamics: bool | None = None,
+    bus: dict[str, Any] | None = None,
+    timeout: float | None = None,
+) -> RealtimeRun:
+    """``elf`` in real time: QEMU on the host's clock, the firmware ticking
+    on its own SysTick, the emulator (:meth:`Emulator.run`) serving its
+    drives on the wall clock, as it serves a host loop: encoder estimates
+    every 10 ms, heartbeats every 100 ms, commands applied as they arrive,
+    the axes' watchdogs on. Until both axes report closed loop (the
+    firmware's arm sequence applied) the emulator's frames are held back,
+    as from a loop not yet started; then a pair of estimates and the start
+    frame go. The run ends when the firmware has stopped both axes (zero,
+    then IDLE).
+
+    ``bus`` None: the emulator serves the firmware's UART directly (its
+    slcan bus). Else ``bus`` holds ``can.Bus`` keywords (e.g. interface
+    socketcan, channel vcan0): python-can's ``can.bridge`` joins the UART
+    to that bus and the emulator serves it there, as drives on a real bus.
+
+    ``duration``: the run's length (s), which the firmware was built with.
+    ``timeout`` (s of wall clock, default ``duration`` and 30 s) bounds
+    the whole run: past it QEMU is killed and :class:`FirmwareError` raised.
+    Nothing here asserts timing: the figures are measured, for the caller.
+    """
+    limit = (duration + 30.0) if timeout is None else timeout
+    dt = 1.0 / rf.rate
+    cfg = emulator_config(rf, start=start, dynamics=dynamics)
+    right, left = rf.right.node, rf.left.node
+    gears = {right: Gearing(rf.gear_ratio, rf.right.direction),
+             left: Gearing(rf.gear_ratio, rf.left.direction)}  # fmt: skip
+    frames: list[tuple[float, can.Message]] = []
+    odo = Odometry(rf.robot, tuple(start))
+    pos: dict[int, float] = {}
+    fresh: set[int] = set()
+    armed: set[int] = set()  # axes whose heartbeat said closed loop
+    primed: set[int] = set()  # axes whose estimate went to the firmware
+    state = {"sent": 0, "started": False, "commanding": False, "idle": 0, "k": 0}
+    errors = {"truth": math.nan, "max": math.nan, "odo": math.nan, "q": tuple(start)}
+    done = threading.Event()
+    emu: Emulator
+
+    def on_recv(msg: can.Message) -> None:
+        now = time.monotonic()
+        try:
+            d = decode(msg)
+        except ValueError:
+            return
+        if not state["commanding"] and d.name != "Set_Input_Vel":
+            return  # the arm sequence
+        state["commanding"] = True
+        frames.append((now, msg))
+        if d.name == "Set_Input_Vel" and d.node == right:
+            ref = trajectory.sample(state["k"] * dt)
+            x, y, _ = emu.pose
+            e = math.hypot(x - ref[0], y - ref[1])
+            errors["truth"] = e
+            errors["max"] = e if math.isnan(errors["max"]) else max(errors["max"], e)
+            q = errors["q"]
+            errors["odo"] = math.hypot(q[0] - ref[0], q[1] - ref[1])
+            state["k"] += 1
+        elif d.name == "Set_Axis_State":
+            state["idle"] += 1
+            if state["idle"] >= 2:
+                done.set()
+
+    def forward(msg: can.Message) -> bool:
+        """Whether the emulator's frame goes to the firmware; the start
+        frame goes once both axes report closed loop, right after a pair
+        of estimates (so the first tick, one period later, has them)."""
+        if state["started"]:
+            return True
+        d = decode(msg)
+        if d.name == "Heartbeat" and d.fields["axis_state"] == AxisState.CLOSED_LOOP_CONTROL:
+            armed.add(d.node)
+        elif d.name == "Get_Encoder_Estimates" and armed >= {right, left}:
+            primed.add(d.node)
+            return True
+        return False
+
+    def after_send(msg: can.Message) -> None:
+        state["sent"] += 1
+        if msg.is_extended_id:
+            return  # the start frame
+        d = decode(msg)
+        if d.name == "Get_Encoder_Estimates":
+            pos[d.node] = d.fields["pos"]
+            fresh.add(d.node)
+            if fresh >= {right, left}:
+                fresh.clear()
+                errors["q"] = odo.update(*(gears[n].wheel_turns(pos[n]) for n in (right, left)))
+        if not state["started"] and primed >= {right, left}:
+            state["started"] = True
+            tap.send(REALTIME_START)
+
+    bridge: subprocess.Popen[bytes] | None = None
+    outer: can.BusABC | None = None
+    failure: list[BaseException] = []
+    with QemuFirmware(elf, realtime=True, open_bus=bus is None) as fw:
+        try:
+            if bus is None:
+                inner = fw.bus
+            else:
+                outer = can.Bus(**bus)
+                bridge = subprocess.Popen(
+                    _bridge_command(fw.port, bus),
+                    stdout=subprocess.DEVNULL,
+                    stderr=subprocess.PIPE,
+                )
+                inner = outer
+            tap = _Tap(inner, on_recv, forward, after_send)
+            emu = Emulator(tap, cfg)
+
+            def serve() -> None:
+                try:
+                    emu.run(limit)
+                except BaseException as e:  # reported by the main thread
+                    failure.append(e)
+                    done.set()
+
+            th = threading.Thread(target=serve, name="firmware_sim", daemon=True)
+            th.start()
+            finished = done.wait(limit)
+            emu.stop()
+            th.join(REPLY_TIMEOUT)
+            tap.shutdown()
+            if failure and state["idle"] < 2:
+                raise failure[0]  # the bus failed before the run ended
+            if not finished:
+                raise FirmwareError(
+                    f"the firmware did not stop both axes within {limit:g} s:\n{fw.tail()}"
+                )
+            if bridge is not None:
+                bridge.kill()
+                bridge.wait()
+            rc = fw.close()
+            text = fw.tail()
+        finally:
+            if bridge is not None and bridge.poll() is None:
+                bridge.kill()
+                bridge.wait()
+            if outer is not None:
+                outer.shutdown()
+            elif fw.bus is not None and fw.proc.poll() is None:
+                fw.kill()
+                fw.bus.shutdown()
+    cfg_line = re.search(r"^ddmr-fw config .*$", text, re.M)
+    end = re.search(r"^ddmr-fw end .*$", text, re.M)
+    if not (cfg_line and end):
+        raise FirmwareError(f"the firmware's report is missing:\n{text}")
+    return RealtimeRun(
+        config=_fields(cfg_line.group(0)),
+        end={key: int(v) for key, v in _fields(end.group(0)).items()},
+        returncode=rc,
+        frames=frames,
+        final_truth=errors["truth"],
+        max_truth=errors["max"],
+        final_odometry=errors["odo"],
+        sent=state["sent"],
+    )
