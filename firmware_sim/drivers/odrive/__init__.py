@@ -45,6 +45,13 @@ class EmulatedODrive:
 
         return lockstep(elf, **kw)
 
+    def realtime_firmware(self, elf: Any, **kw: Any) -> Any:
+        """The firmware ``elf`` against these drives in real time, each on
+        its own clock: :func:`firmware_sim.qemu.realtime`."""
+        from firmware_sim.qemu import realtime
+
+        return realtime(elf, **kw)
+
 
 #: The one instance the registry hands out.
 EMULATED = EmulatedODrive()

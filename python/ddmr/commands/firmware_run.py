@@ -1,12 +1,19 @@
 """``ddmr run --firmware ELF --emulate``: the wheel loop as firmware, in the loop.
 
 The ELF (``ddmr firmware build``'s ``qemu`` board) runs under
-qemu-system-arm against ``--driver``'s emulated drives in lockstep (the
-emulator is the clock; ``firmware_sim.qemu`` says how), reached through the
-driver registry as ``ddmr run --emulate`` reaches its emulator. The robot,
-law and trajectory words must be those the ELF was built with: the run
-compares what the firmware says it runs with them, and every command it
-sends with the host's own controller in f32 on the same feedback.
+qemu-system-arm against ``--driver``'s emulated drives, reached through the
+driver registry as ``ddmr run --emulate`` reaches its emulator, in one of
+two modes (``firmware_sim.qemu`` says how):
+
+- lockstep (the default): the emulator is the clock, and every command the
+  firmware sends is compared with the host's own controller in f32 on the
+  same feedback;
+- ``--realtime``: the firmware ticks on its own SysTick, the emulator runs
+  on the wall clock; what can be judged is what a bus shows (commands a
+  second, their period's jitter, tracking) and the firmware's own figures.
+
+The robot, law and trajectory words must be those the ELF was built with:
+the run compares what the firmware says it runs with them.
 """
 
 from __future__ import annotations
@@ -79,13 +86,15 @@ def run_firmware(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig) -> int
 
     if not args.emulate:
         raise ValueError("firmware runs against the emulator only so far: give --emulate")
-    for flag in ("log", "trace", "realtime"):
+    for flag in ("log", "trace"):
         if getattr(args, flag, None):
             raise ValueError(f"--{flag} does not apply to --firmware")
     if shutil.which("qemu-system-arm") is None:
         raise OSError("qemu-system-arm is not installed (Debian: apt-get install qemu-system-arm)")
     size = footprint(args.firmware)  # an ELF at all, before QEMU starts
     emulated = emulator(args.driver)
+    if getattr(args, "realtime", False):
+        return _run_realtime(args, rf, cfg, emulated, size)
     run = emulated.lockstep_firmware(
         args.firmware,
         rf=rf,
@@ -138,5 +147,73 @@ def run_firmware(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig) -> int
         + (" (over 70 %)" if load > LOAD_FLAG else "")
     )
     if diffs or matching != steps:
+        return MISMATCH
+    return status
+
+
+def _run_realtime(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig, emulated: Any,
+                  size: Any) -> int:  # fmt: skip
+    """The real-time run and its summary. Exit status: the firmware's (0
+    finished, 3-5 a supervised fault), or 1 when it runs another
+    configuration or left a step without its two commands. Timing is
+    reported, never judged: QEMU's speed is not the board's."""
+    from ddmr.commands.can_options import use_realtime
+
+    use_realtime(args, "ddmr run")  # the emulator's thread inherits it
+    run = emulated.realtime_firmware(
+        args.firmware,
+        rf=rf,
+        trajectory=cfg.trajectory,
+        start=cfg.start,
+        duration=cfg.duration,
+        dynamics=args.drive_dynamics,
+    )
+    e = run.end
+    status = int(e["fault"])
+    diffs = _differences(run, rf, cfg)
+    if diffs:
+        print(
+            "ddmr run: the firmware runs another configuration than this command: "
+            + "; ".join(diffs)
+            + " (build it with the same words: ddmr firmware build)",
+            file=sys.stderr,
+        )
+    period = 1.0 / rf.rate
+    steps = e["ticks"] - 1  # every tick but the last answers with two commands
+    pairs = min(len(run.command_times(rf.right.node)), len(run.command_times(rf.left.node)))
+    answered = pairs - 1 if status == 0 or pairs > steps else pairs  # the stop's zeros
+    verdict = "finished" if status == 0 else f"stopped by supervision (exit status {status})"
+    print(
+        f"firmware {args.firmware}: {verdict} after {e['ticks']} ticks "
+        f"({steps / rf.rate:.2f} s at {rf.rate:g} Hz, real time: its SysTick under QEMU, "
+        "the emulator on the wall clock)"
+    )
+    print(
+        f"frames: firmware received {e['rx']} ({e['malformed']} malformed, "
+        f"{e['rx_lost']} bytes lost), sent {e['tx']}; the emulator sent {run.sent}"
+    )
+    p99, worst = run.period_jitter(rf.right.node, period)
+    print(
+        f"commands: {answered} of {steps} steps answered with two Set_Input_Vel, "
+        f"{run.command_rate(rf.right.node):.1f} a second by the wall clock; their interval "
+        f"strayed from {period * 1e3:g} ms by {p99 * 1e3:.2f} ms at the 99th percentile, "
+        f"{worst * 1e3:.2f} ms at most"
+    )
+    print(
+        f"tracking: final position error {run.final_odometry * 100:.2f} cm by odometry "
+        f"(the host's, on the estimates sent), {run.final_truth * 100:.2f} cm by ground truth "
+        f"(emulator), max {run.max_truth * 100:.2f} cm"
+    )
+    us = 1e6 / e["systick_hz"]  # one SysTick count in µs of QEMU's clock
+    ticks = max(e["ticks"], 1)
+    print(
+        f"firmware figures: tick latency after SysTick's wrap {e['late_systick_sum'] / ticks * us:.0f} "
+        f"µs mean, {e['late_systick_max'] * us:.0f} µs max; compute per step "
+        f"{e['step_systick_sum'] / ticks * us:.0f} µs mean, {e['step_systick_max'] * us:.0f} µs "
+        f"max (QEMU's speed on this host, not the chip's: lockstep gives instructions); "
+        f"overruns {e['overruns']}; stack high-water {e['stack']} B; flash {size.flash} B, "
+        f"RAM {size.ram} B static"
+    )
+    if diffs or answered < steps:
         return MISMATCH
     return status

@@ -298,7 +298,8 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         metavar="ELF",
         default=None,
         help="with --emulate: run the wheel loop as firmware instead, the qemu board's ELF "
-        "(`ddmr firmware build`) under qemu-system-arm, in lockstep with the emulator",
+        "(`ddmr firmware build`) under qemu-system-arm, in lockstep with the emulator "
+        "(with --realtime: on its own timer at the loop rate, the emulator on the wall clock)",
     )
     add_dynamics_option(p)
     add_realtime_option(p)
