@@ -18,6 +18,7 @@ semihosting output.
 
 from __future__ import annotations
 
+import itertools
 import math
 import os
 import re
@@ -67,9 +68,7 @@ class FirmwareError(RuntimeError):
     """The firmware did not answer, or QEMU did not start or end."""
 
 
-def qemu_command(
-    elf: str | os.PathLike[str], port: int, *, realtime: bool = False
-) -> list[str]:
+def qemu_command(elf: str | os.PathLike[str], port: int, *, realtime: bool = False) -> list[str]:
     """QEMU's mps2-an386 running ``elf``, its UART0 a TCP server on ``port``.
 
     ``-icount shift=0,sleep=off``: virtual time counts instructions (1 ns
@@ -407,7 +406,7 @@ class RealtimeRun:
         """How far the intervals between commands to ``node`` strayed from
         ``period`` (s): the 99th percentile and the largest."""
         t = self.command_times(node)
-        dev = sorted(abs(b - a - period) for a, b in zip(t, t[1:]))
+        dev = sorted(abs(b - a - period) for a, b in itertools.pairwise(t))
         if not dev:
             return math.nan, math.nan
         return dev[min(len(dev) - 1, math.ceil(0.99 * len(dev)) - 1)], dev[-1]
@@ -454,6 +453,17 @@ def _bridge_command(port: int, bus: dict[str, Any]) -> list[str]:
         "--bus1-bus-kwargs", "sleep_after_open=0",
         "--bus2-interface", str(bus["interface"]), "--bus2-channel", str(bus["channel"]),
     ]  # fmt: skip
+
+
+def _start_bridge(fw: QemuFirmware, bus: dict[str, Any], log: Any) -> subprocess.Popen[bytes]:
+    """``can.bridge`` from ``fw``'s UART to ``bus``, once QEMU listens (it
+    says so on its output; a probe would take the one connection it serves)."""
+    deadline = time.monotonic() + REPLY_TIMEOUT
+    while "waiting for connection" not in fw.tail():
+        if time.monotonic() > deadline or fw.proc.poll() is not None:
+            raise FirmwareError(f"QEMU's UART socket never opened:\n{fw.tail()}")
+        time.sleep(0.02)
+    return subprocess.Popen(_bridge_command(fw.port, bus), stdout=log, stderr=subprocess.STDOUT)
 
 
 def realtime(
@@ -558,6 +568,7 @@ def realtime(
             tap.send(REALTIME_START)
 
     bridge: subprocess.Popen[bytes] | None = None
+    bridge_log = tempfile.TemporaryFile()
     outer: can.BusABC | None = None
     failure: list[BaseException] = []
     with QemuFirmware(elf, realtime=True, open_bus=bus is None) as fw:
@@ -566,11 +577,7 @@ def realtime(
                 inner = fw.bus
             else:
                 outer = can.Bus(**bus)
-                bridge = subprocess.Popen(
-                    _bridge_command(fw.port, bus),
-                    stdout=subprocess.DEVNULL,
-                    stderr=subprocess.PIPE,
-                )
+                bridge = _start_bridge(fw, bus, bridge_log)
                 inner = outer
             tap = _Tap(inner, on_recv, forward, after_send)
             emu = Emulator(tap, cfg)
@@ -591,8 +598,11 @@ def realtime(
             if failure and state["idle"] < 2:
                 raise failure[0]  # the bus failed before the run ended
             if not finished:
+                bridge_log.seek(0)
+                said = bridge_log.read().decode(errors="replace")[-2000:]
                 raise FirmwareError(
                     f"the firmware did not stop both axes within {limit:g} s:\n{fw.tail()}"
+                    + (f"\ncan.bridge:\n{said}" if bridge is not None else "")
                 )
             if bridge is not None:
                 bridge.kill()
@@ -603,6 +613,7 @@ def realtime(
             if bridge is not None and bridge.poll() is None:
                 bridge.kill()
                 bridge.wait()
+            bridge_log.close()
             if outer is not None:
                 outer.shutdown()
             elif fw.bus is not None and fw.proc.poll() is None:

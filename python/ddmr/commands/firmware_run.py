@@ -206,10 +206,11 @@ def _run_realtime(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig, emula
     )
     us = 1e6 / e["systick_hz"]  # one SysTick count in µs of QEMU's clock
     ticks = max(e["ticks"], 1)
+    late, spent = e["late_systick_sum"] / ticks * us, e["step_systick_sum"] / ticks * us
     print(
-        f"firmware figures: tick latency after SysTick's wrap {e['late_systick_sum'] / ticks * us:.0f} "
-        f"µs mean, {e['late_systick_max'] * us:.0f} µs max; compute per step "
-        f"{e['step_systick_sum'] / ticks * us:.0f} µs mean, {e['step_systick_max'] * us:.0f} µs "
+        f"firmware figures: tick latency after SysTick's wrap {late:.0f} µs mean, "
+        f"{e['late_systick_max'] * us:.0f} µs max; compute per step {spent:.0f} µs mean, "
+        f"{e['step_systick_max'] * us:.0f} µs "
         f"max (QEMU's speed on this host, not the chip's: lockstep gives instructions); "
         f"overruns {e['overruns']}; stack high-water {e['stack']} B; flash {size.flash} B, "
         f"RAM {size.ram} B static"

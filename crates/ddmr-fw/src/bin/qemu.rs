@@ -273,8 +273,7 @@ fn stack_high_water() -> usize {
 #[rtic::app(device = crate::mps2, peripherals = false)]
 mod app {
     use super::{
-        is_realtime_start, stack_high_water, RingPort, Timing, Uart, DONE, NOT_DONE, RX,
-        SYSTICK_HZ,
+        is_realtime_start, stack_high_water, RingPort, Timing, Uart, DONE, NOT_DONE, RX, SYSTICK_HZ,
     };
     use core::sync::atomic::Ordering;
     use cortex_m::peripheral::syst::SystClkSource;
