@@ -1,0 +1,82 @@
+"""The firmware on a real SocketCAN bus: the ``qemu`` board in real time
+(its own SysTick, QEMU on the host's clock), its UART joined to vcan0 by
+python-can's ``can.bridge`` (slcan on one side, socketcan on the other), the
+emulator serving the drives on vcan0 and can-utils' candump listening, as it
+would to a board with a CAN transceiver.
+
+In User-Mode Linux (``scripts/socketcan-uml``) the guest's root is the
+host's filesystem, so ``qemu-system-arm``, cargo and the Rust target are
+the host's; where they are missing the test skips with the reason. Timing
+under UML is reported, never judged beyond "about the loop's rate".
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from firmware_build import skip_without_qemu
+
+from ddmr.can.drivers.odrive.protocol import AxisState, decode, encode
+from ddmr.can.presets import START, preset
+from ddmr.can.supervision import Fault
+from ddmr.cli import main
+from ddmr.robotfile import load
+from firmware_sim.qemu import realtime
+
+from .helpers import candump, parse_candump, stop_candump
+
+pytestmark = pytest.mark.vcan
+
+ROOT = Path(__file__).resolve().parents[2]
+GEARED = ROOT / "examples" / "geared_robot.toml"
+DURATION = 4.0
+#: Ground truth's final distance from the reference (m): generous, as in
+#: tests/parity/test_firmware_realtime.py.
+TRACKING_BOUND = 0.03
+
+
+def test_the_firmware_drives_the_emulator_over_vcan_through_can_bridge(
+    tmp_path: Path, channel: str, can_utils: None, report
+) -> None:
+    """The run finishes (exit 0) with every tick but the last answered by
+    two Set_Input_Vel and the last stopping both axes; candump on vcan0
+    sees each of those commands once, at about 100 a second by its own
+    timestamps; the robot ends within TRACKING_BOUND of the reference."""
+    skip_without_qemu()
+    elf = tmp_path / "fw.elf"
+    rc = main(["firmware", "build", "--robot", str(GEARED), "--duration", str(DURATION),
+               "--crate", str(ROOT / "crates" / "ddmr-fw"), "-o", str(elf)])  # fmt: skip
+    assert rc == 0
+    rf = load(GEARED)
+    set_vel = {encode("Set_Input_Vel", n, vel=0.0, torque_ff=0.0).arbitration_id: n
+               for n in (rf.right.node, rf.left.node)}  # fmt: skip
+    dump_file = tmp_path / "candump.log"
+    dump = candump(channel, ",".join(f"{i:03X}:7FF" for i in set_vel), dump_file)
+    try:
+        run = realtime(elf, rf, preset("figure-eight"), START, duration=DURATION,
+                       bus={"interface": "socketcan", "channel": channel})  # fmt: skip
+    finally:
+        seen = parse_candump(stop_candump(dump, dump_file))
+    steps = int(run.config["steps"])
+    assert run.end["fault"] == Fault.FINISHED and run.returncode == 0, run.end
+    assert run.end["ticks"] == steps + 1 and run.end["rx_lost"] == 0
+    last = [decode(m) for _, m in run.frames[-4:]]
+    assert [d.name for d in last] == ["Set_Input_Vel", "Set_Axis_State"] * 2
+    assert last[1].fields["state"] == AxisState.IDLE == last[3].fields["state"]
+    # candump, an observer of its own, sees every command on the wire.
+    for ident, node in set_vel.items():
+        times = [t for t, i, _ in seen if i == ident]
+        assert len(times) == steps + 1, (node, len(times))
+        rate = (len(times) - 1) / (times[-1] - times[0])
+        assert 0.5 * rf.rate < rate < 1.5 * rf.rate, rate
+    assert run.final_truth < TRACKING_BOUND, run.final_truth
+    p99, worst = run.period_jitter(rf.right.node, 1 / rf.rate)
+    report(
+        "firmware_vcan_realtime",
+        commands_per_s=run.command_rate(rf.right.node),
+        interval_p99_ms=p99 * 1e3,
+        interval_max_ms=worst * 1e3,
+        overruns=run.end["overruns"],
+        final_error_cm=run.final_truth * 100,
+    )
