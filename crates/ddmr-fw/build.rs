@@ -1,6 +1,6 @@
-//! Gives cortex-m-rt's `link.x` the board's memory map as `memory.x`
-//! (`memory-stm32f446.x` with the `stm32f446` feature, else `memory.x`,
-//! QEMU's mps2-an386), and `src/config.rs` its generated configuration as
+//! Gives cortex-m-rt's `link.x` the board's memory map as `memory.x` in
+//! `OUT_DIR` (`memory-stm32f446.x` with the `stm32f446` feature, else
+//! `memory-qemu.x`, QEMU's mps2-an386), and `src/config.rs` its generated configuration as
 //! `config.rs`: the file `DDMR_FW_CONFIG` names (`ddmr firmware build`
 //! writes one from a robot file), else `src/default_config.rs`.
 use std::path::PathBuf;
@@ -11,11 +11,14 @@ fn main() {
     let map = if std::env::var_os("CARGO_FEATURE_STM32F446").is_some() {
         "memory-stm32f446.x"
     } else {
-        "memory.x"
+        // Not `memory.x`: the linker looks in the crate's folder before the
+        // search path, so a map of that name there would win for every board
+        // (it did: the STM32 ELF was linked at the QEMU board's address 0).
+        "memory-qemu.x"
     };
     std::fs::copy(dir.join(map), out.join("memory.x")).unwrap();
     println!("cargo:rustc-link-search={}", out.display());
-    println!("cargo:rerun-if-changed=memory.x");
+    println!("cargo:rerun-if-changed=memory-qemu.x");
     println!("cargo:rerun-if-changed=memory-stm32f446.x");
 
     println!("cargo:rerun-if-env-changed=DDMR_FW_CONFIG");
