@@ -124,3 +124,75 @@ def test_a_path_and_the_ltv_law_build_and_run_as_the_host_runs_them(
     assert run.end["fault"] == 0 and run.end["ticks"] == 301 and run.returncode == 0
     fw = run.commands()[:600]
     assert fw == [p for pair in run.host[:300] for p in pair]
+
+
+def _vector_table(elf: Path) -> tuple[int, int, int]:
+    """The ELF's ``.vector_table``: its address, initial stack pointer and
+    reset vector (what the chip reads at reset), from the section headers."""
+    import struct
+
+    data = elf.read_bytes()
+    (shoff,) = struct.unpack_from("<I", data, 0x20)
+    shentsize, shnum, shstrndx = struct.unpack_from("<HHH", data, 0x2E)
+    headers = [struct.unpack_from("<IIIIII", data, shoff + i * shentsize) for i in range(shnum)]
+    names = headers[shstrndx][4]
+    for name_off, _, _, addr, offset, _ in headers:
+        start = names + name_off
+        if data[start : data.index(b"\0", start)] == b".vector_table":
+            sp, reset = struct.unpack_from("<II", data, offset)
+            return addr, sp, reset
+    raise AssertionError("no .vector_table")
+
+
+@pytest.mark.qemu
+def test_the_stm32f446_board_builds_with_the_configuration_and_a_load_estimate(
+    tmp_path, monkeypatch, capsys
+) -> None:
+    """``ddmr firmware build --board stm32f446 --estimate-load``: an ELF laid
+    out for the STM32F446's memories (RM0390: flash at 0x0800_0000, 128 KiB
+    of SRAM from 0x2000_0000, so the reset stack pointer is 0x2002_0000),
+    within them, from the same generated configuration as the qemu board's;
+    and a load estimate that is the QEMU run's instructions per step over
+    180 MHz and the 10 ms period."""
+    skip_without_qemu()
+    monkeypatch.chdir(ROOT)
+    elf = tmp_path / "stm32.elf"
+    words = ["--robot", str(GEARED), "--duration", "2"]
+    rc = main(["firmware", "build", *words, "--board", "stm32f446", "--estimate-load",
+               "-o", str(elf)])  # fmt: skip
+    out = capsys.readouterr().out
+    assert rc == 0, out
+    addr, sp, reset = _vector_table(elf)
+    assert addr == 0x0800_0000 and sp == 0x2002_0000
+    assert 0x0800_0000 < reset < 0x0808_0000  # in the 512 KiB of flash
+    size = footprint(elf)
+    assert 0 < size.flash < 512 * 1024 and 0 < size.ram < 128 * 1024
+    assert "the stm32f446 board (STM32F446" in out
+    m = re.search(
+        r"est\. CPU load at 180 MHz: ([0-9.]+) % of the 10 ms period mean, ([0-9.]+) % at the "
+        r"max \(([0-9]+) and ([0-9]+) instructions per step in a 201-tick lockstep run",
+        out,
+    )
+    assert m, out
+    mean_pct, max_pct, mean_n, max_n = (float(g) for g in m.groups())
+    assert 0 < mean_n <= max_n
+    assert mean_pct == pytest.approx(mean_n / 180e6 / 0.01 * 100, abs=0.006)
+    assert max_pct == pytest.approx(max_n / 180e6 / 0.01 * 100, abs=0.006)
+
+    # The configuration beside it is the qemu board's, word for word.
+    qemu_rs = tmp_path / "qemu.rs"
+    assert main(["firmware", "build", *words, "--config-only", "-o", str(qemu_rs)]) == 0
+    assert elf.with_suffix(".rs").read_text() == qemu_rs.read_text()
+
+
+def test_a_load_estimate_for_the_qemu_board_is_one_line(tmp_path, monkeypatch, capsys) -> None:
+    """``--estimate-load`` estimates a real board's load: with the default
+    board it is one line naming the flag, exit 2, before anything is built."""
+    monkeypatch.chdir(ROOT)
+    with pytest.raises(SystemExit) as e:
+        main(["firmware", "build", "--robot", str(GEARED), "--estimate-load",
+              "-o", str(tmp_path / "fw.elf")])  # fmt: skip
+    assert e.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--estimate-load" in err and "stm32f446" in err
+    assert not list(tmp_path.iterdir())

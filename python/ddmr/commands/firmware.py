@@ -3,25 +3,30 @@
 The configuration (robot, drives, law, reference, duration, start) is read
 from the same words ``ddmr run`` takes and checked by the same
 :class:`~ddmr.can.runner.RunConfig`, then written as Rust source
-(:mod:`ddmr.firmware.config`) and compiled into the ``qemu`` board's ELF
-(:mod:`ddmr.firmware.build`). Whatever the firmware cannot hold is one
-line and exit status 2 before cargo runs.
+(:mod:`ddmr.firmware.config`) and compiled into the ELF of ``--board``
+(:mod:`ddmr.firmware.build`): ``qemu``, which ``ddmr run --firmware`` runs,
+or ``stm32f446``, for the real board. Whatever the firmware cannot hold is
+one line and exit status 2 before cargo runs.
+
+A real board's CPU load can only be estimated here: ``--estimate-load``
+builds the ``qemu`` board of the same configuration too, runs it in
+lockstep against the emulator (where its instructions per step are exact)
+and divides them by the board's clock, one instruction a cycle.
 """
 
 from __future__ import annotations
 
 import argparse
 import shlex
+import shutil
 import sys
 from pathlib import Path
+from typing import Any
 
 from ddmr.commands.can_options import add_robot_options, load_robot
 from ddmr.commands.flags import output_file
 
 __all__ = ["register"]
-
-#: QEMU's mps2-an386 memories (crates/ddmr-fw/memory.x), for the footprint line.
-QEMU_FLASH = QEMU_RAM = 4 * 1024 * 1024
 
 
 def _kib(n: int) -> str:
@@ -32,10 +37,16 @@ def _build(args: argparse.Namespace) -> int:
     from ddmr import outputs
     from ddmr.can.runner import MAX_START_ERROR, RunConfig
     from ddmr.commands.run import law, reference
-    from ddmr.firmware.build import build_elf, find_crate, footprint
+    from ddmr.firmware.build import BOARDS, build_elf, find_crate, footprint
     from ddmr.firmware.config import rust_config
 
     crate = find_crate(args.crate)
+    if args.estimate_load and args.board == "qemu":
+        raise ValueError("--estimate-load estimates a real board's load: give --board stm32f446")
+    if args.estimate_load and shutil.which("qemu-system-arm") is None:
+        raise OSError(
+            "--estimate-load needs qemu-system-arm (Debian: apt-get install qemu-system-arm)"
+        )
     rf = load_robot(args, run=True)
     traj, duration = reference(args, rf)
     cfg = RunConfig(  # the checks `ddmr run` makes before it arms anything
@@ -75,18 +86,69 @@ def _build(args: argparse.Namespace) -> int:
     if args.config_only:
         print(f"wrote {config}")
         return 0
-    print(f"building the qemu board for robot {rf.name} in {crate} (cargo) ...", file=sys.stderr)
+    board = BOARDS[args.board]
+    print(
+        f"building the {args.board} board for robot {rf.name} in {crate} (cargo) ...",
+        file=sys.stderr,
+    )
     try:
-        elf = build_elf(crate, config, args.output, quiet=not args.verbose)
+        elf = build_elf(crate, config, args.output, quiet=not args.verbose, board=args.board)
     except RuntimeError as e:
         print(f"ddmr firmware build: {e}", file=sys.stderr)
         return 1
     size = footprint(elf)
     print(
-        f"wrote {elf}: the qemu board (mps2-an386, Cortex-M4F), robot {rf.name}, "
+        f"wrote {elf}: the {args.board} board ({board.chip}), robot {rf.name}, "
         f"law {cfg.law.kind}, trajectory {cfg.trajectory.kind}, {cfg.duration:g} s at "
-        f"{cfg.rate:g} Hz; flash {_kib(size.flash)} of {_kib(QEMU_FLASH)}, "
-        f"RAM {_kib(size.ram)} of {_kib(QEMU_RAM)} (static; the stack comes on top)"
+        f"{cfg.rate:g} Hz; flash {_kib(size.flash)} of {_kib(board.flash)}, "
+        f"RAM {_kib(size.ram)} of {_kib(board.ram)} (static; the stack comes on top)"
+    )
+    if args.board != "qemu":
+        if not args.estimate_load:
+            print("no CPU load estimate (give --estimate-load to get one from a QEMU run)")
+            return 0
+        return _estimate_load(args, crate, config, cfg, rf, board)
+    return 0
+
+
+def _estimate_load(
+    args: argparse.Namespace, crate: Path, config: Path, cfg: Any, rf: Any, board: Any
+) -> int:
+    """The ``qemu`` board of the same configuration, run in lockstep: its
+    instructions per step (exact under ``-icount``) over ``board``'s clock."""
+    import tempfile
+
+    from ddmr.can.drivers import emulator
+    from ddmr.commands.firmware_run import LOAD_FLAG
+    from ddmr.firmware.build import build_elf
+
+    with tempfile.TemporaryDirectory() as tmp:
+        qemu_elf = build_elf(crate, config, Path(tmp) / "qemu.elf", quiet=not args.verbose)
+        run = emulator("odrive").lockstep_firmware(
+            qemu_elf,
+            rf=rf,
+            trajectory=cfg.trajectory,
+            law=cfg.law,
+            start=cfg.start,
+            dynamics=None,
+        )
+    if run.end["fault"] != 0:
+        print(
+            f"ddmr firmware build: the QEMU run of this configuration stopped with exit "
+            f"status {run.end['fault']}, so its instructions per step are no estimate",
+            file=sys.stderr,
+        )
+        return 1
+    mean, worst = run.instructions()
+    period = 1.0 / cfg.rate
+    load_mean, load_max = mean / board.clock / period, worst / board.clock / period
+    print(
+        f"est. CPU load at {board.clock / 1e6:g} MHz: {load_mean * 100:.2f} % of the "
+        f"{period * 1e3:g} ms period mean, {load_max * 100:.2f} % at the max "
+        f"({mean:.0f} and {worst:.0f} instructions per step in a {run.end['ticks']}-tick "
+        "lockstep run under QEMU, one a cycle: an estimate, QEMU is not cycle-accurate "
+        "and flash wait states add cycles)"
+        + (f"; over {LOAD_FLAG:.0%} of the period" if load_max > LOAD_FLAG else "")
     )
     return 0
 
@@ -102,11 +164,11 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     fsub = p.add_subparsers(dest="firmware_command", metavar="COMMAND", required=True)
     b = fsub.add_parser(
         "build",
-        help="the qemu board's ELF for a robot file, law and trajectory",
+        help="the firmware's ELF for a robot file, law and trajectory",
         description=(
             "Writes the firmware's configuration from the robot file and the --law and\n"
-            "--trajectory words `ddmr run` takes, builds the qemu board with cargo\n"
-            "(needs the thumbv7em-none-eabihf target) and prints its flash and RAM use.\n"
+            "--trajectory words `ddmr run` takes, builds --board with cargo (needs the\n"
+            "thumbv7em-none-eabihf target) and prints its flash and RAM use.\n"
             "Run it from the clone's root, or give --crate."
         ),
         formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -169,6 +231,19 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--config-only",
         action="store_true",
         help="write the configuration's Rust source (beside -o, as .rs) and stop (no cargo)",
+    )
+    b.add_argument(
+        "--board",
+        choices=("qemu", "stm32f446"),
+        default="qemu",
+        help="the board to build: qemu (mps2-an386 under QEMU, for ddmr run --firmware) or "
+        "stm32f446 (bxCAN1; see docs/firmware.md) (default: %(default)s)",
+    )
+    b.add_argument(
+        "--estimate-load",
+        action="store_true",
+        help="with --board stm32f446: also build the qemu board of this configuration, run "
+        "it in lockstep (needs qemu-system-arm) and estimate the CPU load at the board's clock",
     )
     b.add_argument("--verbose", action="store_true", help="show cargo's progress")
     b.set_defaults(func=_build)

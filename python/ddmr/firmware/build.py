@@ -1,5 +1,5 @@
-"""Building the firmware's ``qemu`` board with a configuration, and what the
-ELF takes of the chip's memory.
+"""Building one of the firmware's boards (``qemu``, ``stm32f446``) with a
+configuration, and what the ELF takes of the chip's memory.
 
 The configuration file goes to cargo as ``DDMR_FW_CONFIG`` (``build.rs``
 includes it). Every configuration builds in the crate's one target folder,
@@ -23,12 +23,49 @@ from pathlib import Path
 
 from ddmr import outputs
 
-__all__ = ["BOARD_BIN", "TARGET", "Footprint", "build_elf", "find_crate", "footprint"]
+__all__ = [
+    "BOARDS",
+    "BOARD_BIN",
+    "TARGET",
+    "Board",
+    "Footprint",
+    "build_elf",
+    "find_crate",
+    "footprint",
+]
 
 #: The Rust target of the Cortex-M4F with its FPU.
 TARGET = "thumbv7em-none-eabihf"
 #: The ``qemu`` board's binary in the crate.
 BOARD_BIN = "ddmr-fw-qemu-board"
+
+
+@dataclass(frozen=True)
+class Board:
+    """A board of the crate: its binary, the cargo features that select it,
+    its chip's memories (bytes) and clock (Hz), in words for the summary."""
+
+    bin: str
+    features: tuple[str, ...]
+    flash: int
+    ram: int
+    clock: float
+    chip: str
+
+
+#: The crate's boards by ``--board`` name (memories: memory-qemu.x and
+#: memory-stm32f446.x; clocks: mps2-an386's 25 MHz, the STM32's 180 MHz PLL).
+BOARDS = {
+    "qemu": Board(BOARD_BIN, (), 4 << 20, 4 << 20, 25e6, "mps2-an386, Cortex-M4F"),
+    "stm32f446": Board(
+        "ddmr-fw-stm32f446",
+        ("--no-default-features", "--features", "stm32f446"),
+        512 << 10,
+        128 << 10,
+        180e6,
+        "STM32F446, Cortex-M4F at 180 MHz, bxCAN1 at 250 kbit/s",
+    ),
+}
 #: Where both boards put RAM (SRAM on the STM32, the data SSRAM on mps2-an386).
 RAM_START = 0x2000_0000
 #: A hang guard for cargo, never a performance bound.
@@ -64,10 +101,12 @@ def _build_lock(crate: Path) -> Iterator[None]:
             fcntl.flock(f, fcntl.LOCK_UN)
 
 
-def build_elf(crate: Path, config: Path | None, out: Path, *, quiet: bool = True) -> Path:
-    """``cargo build --release`` of the ``qemu`` board in ``crate`` with the
-    configuration file ``config`` (None: the crate's default); the ELF
-    copied to ``out`` before another build can replace it.
+def build_elf(
+    crate: Path, config: Path | None, out: Path, *, quiet: bool = True, board: str = "qemu"
+) -> Path:
+    """``cargo build --release`` of ``board`` (a key of :data:`BOARDS`) in
+    ``crate`` with the configuration file ``config`` (None: the crate's
+    default); the ELF copied to ``out`` before another build can replace it.
 
     Raises OSError when cargo is not installed, RuntimeError when the build
     fails (cargo's own messages are on stderr).
@@ -75,7 +114,8 @@ def build_elf(crate: Path, config: Path | None, out: Path, *, quiet: bool = True
     cargo = shutil.which("cargo")
     if cargo is None:
         raise OSError("cargo is not installed (https://rustup.rs), nor on PATH")
-    cmd = [cargo, "build", "--release", "--bin", BOARD_BIN]
+    b = BOARDS[board]
+    cmd = [cargo, "build", "--release", *b.features, "--bin", b.bin]
     if quiet:
         cmd.append("--quiet")
     env = dict(os.environ)
@@ -86,7 +126,7 @@ def build_elf(crate: Path, config: Path | None, out: Path, *, quiet: bool = True
         rc = subprocess.run(cmd, cwd=crate, env=env, timeout=BUILD_TIMEOUT).returncode
         if rc != 0:
             raise RuntimeError(f"cargo build failed (exit status {rc}); its messages are above")
-        elf = crate / "target" / TARGET / "release" / BOARD_BIN
+        elf = crate / "target" / TARGET / "release" / b.bin
         with outputs.replacing(out) as tmp:  # a whole ELF or none
             shutil.copyfile(elf, tmp)
     return out
