@@ -6,12 +6,15 @@ would to a board with a CAN transceiver.
 
 In User-Mode Linux (``scripts/socketcan-uml``) the guest's root is the
 host's filesystem, so ``qemu-system-arm``, cargo and the Rust target are
-the host's; where they are missing the test skips with the reason. Timing
+the host's (cargo from rustup's ``~/.cargo/bin``, which the guest's PATH
+leaves out); where they are missing the test skips with the reason. Timing
 under UML is reported, never judged beyond "about the loop's rate".
 """
 
 from __future__ import annotations
 
+import os
+import shutil
 from pathlib import Path
 
 import pytest
@@ -37,12 +40,15 @@ TRACKING_BOUND = 0.03
 
 
 def test_the_firmware_drives_the_emulator_over_vcan_through_can_bridge(
-    tmp_path: Path, channel: str, can_utils: None, report
+    tmp_path: Path, channel: str, can_utils: None, report, monkeypatch
 ) -> None:
     """The run finishes (exit 0) with every tick but the last answered by
     two Set_Input_Vel and the last stopping both axes; candump on vcan0
     sees each of those commands once, at about 100 a second by its own
     timestamps; the robot ends within TRACKING_BOUND of the reference."""
+    rustup_bin = Path.home() / ".cargo" / "bin"
+    if shutil.which("cargo") is None and (rustup_bin / "cargo").exists():
+        monkeypatch.setenv("PATH", f"{rustup_bin}{os.pathsep}{os.environ['PATH']}")
     skip_without_qemu()
     elf = tmp_path / "fw.elf"
     rc = main(["firmware", "build", "--robot", str(GEARED), "--duration", str(DURATION),
