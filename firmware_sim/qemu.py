@@ -104,10 +104,19 @@ class QemuFirmware:
     ``realtime``: QEMU on the host's clock (:func:`qemu_command`).
     ``open_bus=False``: the UART's socket is left for another client (a
     bridge to a real bus, :func:`realtime`'s ``bus``); :attr:`bus` is None.
+    ``bridge`` (``can.Bus`` keywords, e.g. socketcan on vcan0): python-can's
+    ``can.bridge`` joins the UART to that bus, and :attr:`bus` is that bus,
+    so every frame to and from the firmware crosses it, as it would cross a
+    board's CAN transceiver.
     """
 
     def __init__(
-        self, elf: str | os.PathLike[str], *, realtime: bool = False, open_bus: bool = True
+        self,
+        elf: str | os.PathLike[str],
+        *,
+        realtime: bool = False,
+        open_bus: bool = True,
+        bridge: dict[str, Any] | None = None,
     ):
         if shutil.which("qemu-system-arm") is None:
             raise OSError(
@@ -123,6 +132,16 @@ class QemuFirmware:
             stderr=subprocess.STDOUT,
         )
         self.bus: Any = None
+        self.bridge: subprocess.Popen[bytes] | None = None
+        self.bridge_log = tempfile.TemporaryFile()
+        if bridge is not None:
+            try:
+                self.bus = can.Bus(**bridge)
+                self.bridge = _start_bridge(self, bridge, self.bridge_log)
+            except BaseException:
+                self.kill()
+                raise
+            return
         if not open_bus:
             return
         try:
@@ -153,9 +172,15 @@ class QemuFirmware:
                 time.sleep(0.05)
 
     def tail(self) -> str:
-        """The last 3000 characters QEMU and the semihosting printed."""
+        """The last 3000 characters QEMU and the semihosting printed (and
+        the bridge, if there is one)."""
         self.log.seek(0)
-        return self.log.read().decode(errors="replace")[-3000:]
+        text = self.log.read().decode(errors="replace")[-3000:]
+        if self.bridge is not None:
+            self.bridge_log.seek(0)
+            said = self.bridge_log.read().decode(errors="replace")[-1000:]
+            text += f"\ncan.bridge:\n{said}" if said else ""
+        return text
 
     def recv(self) -> can.Message:
         msg = self.bus.recv(timeout=REPLY_TIMEOUT)
@@ -168,15 +193,27 @@ class QemuFirmware:
         if self.bus is not None:
             self.bus.shutdown()
         try:
-            return self.proc.wait(timeout=REPLY_TIMEOUT)
+            rc = self.proc.wait(timeout=REPLY_TIMEOUT)
+            self._stop_bridge()
+            return rc
         except subprocess.TimeoutExpired:
             self.kill()
             raise FirmwareError(f"QEMU did not exit:\n{self.tail()}") from None
+
+    def _stop_bridge(self) -> None:
+        if self.bridge is not None and self.bridge.poll() is None:
+            self.bridge.terminate()
+            try:
+                self.bridge.wait(timeout=REPLY_TIMEOUT)
+            except subprocess.TimeoutExpired:
+                self.bridge.kill()
+                self.bridge.wait()
 
     def kill(self) -> None:
         if self.proc.poll() is None:
             self.proc.kill()
             self.proc.wait()
+        self._stop_bridge()
 
     def __enter__(self) -> QemuFirmware:
         return self
@@ -258,12 +295,16 @@ def lockstep(
     dynamics: bool | None = None,
     inject: Inject = _healthy,
     timeout: float = 600.0,
+    bus: dict[str, Any] | None = None,
 ) -> LockstepRun:
     """The run described in the module's docstring, of ``elf`` built for
     ``rf``, ``trajectory``, ``law`` and ``start`` (the host's twin runs
     these; the firmware its own configuration, which its ``config`` line
     says). ``timeout`` (s of wall clock) bounds the whole run: past it QEMU
-    is killed and :class:`FirmwareError` raised.
+    is killed and :class:`FirmwareError` raised. ``bus`` (``can.Bus``
+    keywords, e.g. socketcan on vcan0): every frame crosses that bus,
+    joined to the firmware's UART by python-can's ``can.bridge``
+    (:class:`QemuFirmware`'s ``bridge``); None: the UART directly.
     """
     deadline = time.monotonic() + timeout
     emu_bus = can.Bus(interface="virtual", channel=f"fw-{os.getpid()}-{time.monotonic_ns()}")
@@ -272,7 +313,7 @@ def lockstep(
     )
     dt = 1.0 / rf.rate
     try:
-        with QemuFirmware(elf) as fw:
+        with QemuFirmware(elf, bridge=bus) as fw:
             sent = 0
 
             def send(msg: can.Message) -> None:
