@@ -258,6 +258,8 @@ def simulate_starts(
     dtype: _DType,
     settle_frac: float = 0.02,
     settle_floor: float = 1e-9,
+    poses: bool = False,
+    workers: int | None = None,
 ) -> dict[str, Any]: ...
 def run_metrics(
     t: _Array,

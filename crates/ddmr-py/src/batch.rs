@@ -9,17 +9,19 @@
 
 use crate::arrays::{dispatch, read_rows, read_vec, same_len, to_array2};
 use crate::dtype::Dtype;
-use crate::guard::{pending_signal, try_vec, SIGNAL_CHECK_STEPS};
+use crate::guard::{count, pending_signal, try_vec, SIGNAL_CHECK_STEPS};
 use crate::runspec::{RunSpec, Spec};
 use ddmr_core::encoder::EncoderFeedback;
 use ddmr_core::metrics::{settling_time, Accumulator, RunMetrics, Sample};
 use ddmr_core::reference::Reference;
-use ddmr_core::sim::{ScoredRun, SharedReference};
-use ddmr_core::{Controller, Pose, Real, Simulation};
-use numpy::PyArray1;
+use ddmr_core::sim::SharedReference;
+use ddmr_core::tracking::tracking_error;
+use ddmr_core::{Controller, Pose, Real, Simulation, TrackingError};
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::time::Duration;
 
 /// Settling-band parameters.
@@ -129,6 +131,62 @@ fn groups(specs: &[&Spec], size: usize) -> Vec<std::ops::Range<usize>> {
     out
 }
 
+/// One scored run of a batch: the core's closed loop, the encoder feedback
+/// that may close it, and the metrics accumulator. The core's `ScoredRun`
+/// does the same three calls in the same order; this one also hands back
+/// the pose each step started from and its tracking error, which a batch
+/// that records poses (or reports final errors) keeps.
+struct Scored<T: Real, R> {
+    sim: Simulation<T, R>,
+    feedback: Option<EncoderFeedback<T>>,
+    acc: Accumulator,
+}
+
+/// What one step of a [`Scored`] run gives back.
+struct Step<T> {
+    sample: Sample,
+    /// The pose the step started from (the row `q[k]` of `ddmr.simulate`).
+    q: Pose<T>,
+    /// The tracking error at that sample, against the true pose.
+    e: TrackingError<T>,
+}
+
+impl<T: Real, R: Reference<T>> Scored<T, R> {
+    fn new(sim: Simulation<T, R>, feedback: Option<EncoderFeedback<T>>) -> Self {
+        let dt = sim.controller().period();
+        Self {
+            sim,
+            feedback,
+            acc: Accumulator::new(dt),
+        }
+    }
+
+    /// One control step and plant step. On error the run is over.
+    #[inline]
+    fn step(&mut self) -> Result<Step<T>, ddmr_core::Error> {
+        let r = match &self.feedback {
+            Some(f) => {
+                let measured = f.pose();
+                self.sim.step_measured(&measured)?
+            }
+            // The true pose: the step shares its heading's sine and cosine.
+            None => self.sim.step()?,
+        };
+        let c = &r.command;
+        let e = match self.feedback {
+            Some(_) => tracking_error(&c.q_ref, &r.q),
+            None => c.e,
+        };
+        let sample = self
+            .acc
+            .push(r.t, &e, &c.q_ref, &r.q, &c.wheel, c.saturated);
+        if let Some(f) = self.feedback.as_mut() {
+            f.advance(&c.wheel, self.sim.controller().period())?;
+        }
+        Ok(Step { sample, q: r.q, e })
+    }
+}
+
 /// One run of a group, as the core builds it: a controller that reads the
 /// group's shared reference.
 fn build_run<'s, T: crate::sampled::Pick>(
@@ -136,7 +194,7 @@ fn build_run<'s, T: crate::sampled::Pick>(
     q0: &[f64; 3],
     shared: &'s SharedReference<T>,
     dt: f64,
-) -> Result<ScoredRun<T, &'s SharedReference<T>>, ddmr_core::Error> {
+) -> Result<Scored<T, &'s SharedReference<T>>, ddmr_core::Error> {
     let robot = s.robot.cast::<T>()?;
     let ctl = Controller::with_period(robot, s.law.cast::<T>()?, shared, dt)?;
     let q0 = Pose::new(T::of_f64(q0[0]), T::of_f64(q0[1]), T::of_f64(q0[2]));
@@ -145,13 +203,32 @@ fn build_run<'s, T: crate::sampled::Pick>(
         None => None,
     };
     let sim = Simulation::with_plant(ctl, s.plant.cast::<T>()?, q0)?;
-    Ok(ScoredRun::new(sim, feedback))
+    Ok(Scored::new(sim, feedback))
+}
+
+/// One run's result: its score (or why it stopped) and its last sample's
+/// pose and tracking error (NaN where it did not get there).
+struct Outcome<T> {
+    score: Result<Score, String>,
+    last: [T; 6],
+}
+
+impl<T: Real> Outcome<T> {
+    fn failed(why: String) -> Self {
+        Outcome {
+            score: Err(why),
+            last: [T::of_f64(f64::NAN); 6],
+        }
+    }
 }
 
 /// Simulates and scores the runs of one group in lockstep: at each sample
 /// the trajectory is sampled once (`sample_clock(k·dt)`, the bits each
 /// run's controller would compute) and every live run takes its step.
-/// Gives up early once `stop` is set. Run `i` starts from `q0s[i]`.
+/// Gives up early once `stop` is set. Run `i` starts from `q0s[i]`; with
+/// `poses`, its pose at sample k goes to `poses[(i·samples + k)·3 ..][..3]`
+/// (NaN from a failed step on).
+#[allow(clippy::too_many_arguments)]
 fn score_group<T: crate::sampled::Pick>(
     specs: &[&Spec],
     q0s: &[[f64; 3]],
@@ -159,42 +236,67 @@ fn score_group<T: crate::sampled::Pick>(
     dt: f64,
     band: Band,
     signals: &mut [Signals],
+    mut poses: Option<&mut [T]>,
     stop: &AtomicBool,
-) -> Vec<Result<Score, String>> {
+) -> Vec<Outcome<T>> {
     let err = |e: ddmr_core::Error| e.to_string();
     let shared = SharedReference::<T>::new();
     let traj = match specs[0].trajectory.prepare_core::<T>() {
         Ok(t) => t,
-        Err(e) => return specs.iter().map(|_| Err(err(e))).collect(),
+        Err(e) => return specs.iter().map(|_| Outcome::failed(err(e))).collect(),
     };
     let source = traj.source();
-    let mut out: Vec<Result<Score, String>> = Vec::with_capacity(specs.len());
+    let mut out: Vec<Outcome<T>> = Vec::with_capacity(specs.len());
     let mut runs = Vec::with_capacity(specs.len());
     for ((s, q0), sig) in specs.iter().zip(q0s).zip(signals.iter_mut()) {
         sig.clear();
         match build_run::<T>(s, q0, &shared, dt) {
             Ok(r) => {
                 runs.push(Some(r));
-                out.push(Ok(Score::default()));
+                out.push(Outcome {
+                    score: Ok(Score::default()),
+                    last: [T::of_f64(f64::NAN); 6],
+                });
             }
             Err(e) => {
                 runs.push(None);
-                out.push(Err(err(e)));
+                out.push(Outcome::failed(err(e)));
             }
         }
     }
+    if let Some(p) = poses.as_deref_mut() {
+        p.fill(T::of_f64(f64::NAN));
+    }
     for k in 0..samples {
         if k % SIGNAL_CHECK_STEPS == 0 && stop.load(Ordering::Relaxed) {
-            return specs.iter().map(|_| Err("interrupted".into())).collect();
+            return specs
+                .iter()
+                .map(|_| Outcome::failed("interrupted".into()))
+                .collect();
         }
         // Controller::clock: t_k = (k as f64)·Ts.
         shared.set(source.sample_clock(k as f64 * dt));
-        for ((run, sig), res) in runs.iter_mut().zip(signals.iter_mut()).zip(out.iter_mut()) {
+        for (i, ((run, sig), res)) in runs
+            .iter_mut()
+            .zip(signals.iter_mut())
+            .zip(out.iter_mut())
+            .enumerate()
+        {
             if let Some(r) = run {
                 match r.step() {
-                    Ok(sample) => sig.push(sample),
+                    Ok(step) => {
+                        sig.push(step.sample);
+                        if let Some(p) = poses.as_deref_mut() {
+                            let at = (i * samples + k) * 3;
+                            p[at..at + 3].copy_from_slice(step.q.as_slice());
+                        }
+                        if k + 1 == samples {
+                            res.last[..3].copy_from_slice(step.q.as_slice());
+                            res.last[3..].copy_from_slice(step.e.as_slice());
+                        }
+                    }
                     Err(e) => {
-                        *res = Err(format!("step {k}: {e}"));
+                        *res = Outcome::failed(format!("step {k}: {e}"));
                         *run = None;
                     }
                 }
@@ -203,18 +305,29 @@ fn score_group<T: crate::sampled::Pick>(
     }
     for ((run, sig), res) in runs.iter().zip(signals.iter()).zip(out.iter_mut()) {
         if let Some(r) = run {
-            *res = Ok(Score::of(r.metrics(), sig, dt, band));
+            res.score = Ok(Score::of(r.acc.finish(), sig, dt, band));
         }
     }
     out
 }
 
-/// Scores every run on all cores. Groups are handed out one at a time from
-/// a shared counter, so that a thread slowed by other work on the machine
-/// takes fewer. The calling (main) thread only waits, and looks at pending
+/// How many of the pool's threads a batch uses when the caller does not
+/// say: all of rayon's global pool (one a core, or `RAYON_NUM_THREADS`).
+fn default_workers() -> usize {
+    rayon_core::current_num_threads()
+}
+
+/// Scores every run in one parallel region on rayon's global pool, whose
+/// threads live as long as the process (no thread is started per call).
+/// `scratch` holds one worker's settling-time signals per entry: that many
+/// workers are spawned, and each takes groups one at a time from a shared
+/// counter, so that a worker slowed by other work on the machine takes
+/// fewer. The calling (main) thread only waits, and looks at pending
 /// signals while it does: Python runs signal handlers on its main thread
 /// alone, so the workers watch a flag that it sets when a handler raised,
-/// and that exception is returned. Run `i` is `specs[i]` from `q0s[i]`.
+/// and that exception is returned. Run `i` is `specs[i]` from `q0s[i]`;
+/// with `poses` (room for every run's samples), its poses go there.
+/// Which worker runs which group changes no bit of any result.
 fn score_all<T: crate::sampled::Pick>(
     specs: &[&Spec],
     q0s: &[[f64; 3]],
@@ -222,34 +335,58 @@ fn score_all<T: crate::sampled::Pick>(
     dt: f64,
     band: Band,
     mut scratch: Vec<Vec<Signals>>,
-) -> Result<Vec<Result<Score, String>>, PyErr> {
+    poses: Option<&mut [T]>,
+) -> Result<Vec<Outcome<T>>, PyErr> {
     let size = scratch.first().map_or(1, Vec::len);
     let parts = groups(specs, size);
+    // Each group's own stretch of `poses`, taken by the one worker that
+    // scores it (the lock is never contended).
+    let mut slots: Vec<Mutex<Option<&mut [T]>>> = Vec::with_capacity(parts.len());
+    match poses {
+        Some(mut rest) => {
+            for r in &parts {
+                let (head, tail) = rest.split_at_mut(r.len() * samples * 3);
+                slots.push(Mutex::new(Some(head)));
+                rest = tail;
+            }
+        }
+        None => slots.extend(parts.iter().map(|_| Mutex::new(None))),
+    }
     let next = AtomicUsize::new(0);
+    let finished = AtomicUsize::new(0);
     let stop = AtomicBool::new(false);
     let main = std::thread::current();
-    let mut scores: Vec<Result<Score, String>> = vec![Ok(Score::default()); specs.len()];
-    let signal = std::thread::scope(|scope| {
-        let handles: Vec<_> = scratch
-            .iter_mut()
-            .map(|signals| {
-                let (stop, main, next, parts) = (&stop, main.clone(), &next, &parts);
-                scope.spawn(move || {
-                    let mut done = Vec::new();
-                    loop {
-                        let g = next.fetch_add(1, Ordering::Relaxed);
-                        let Some(range) = parts.get(g) else { break };
-                        let (part, q0s) = (&specs[range.clone()], &q0s[range.clone()]);
-                        let res = score_group::<T>(part, q0s, samples, dt, band, signals, stop);
-                        done.push((range.start, res));
+    let workers = scratch.len();
+    let done: Mutex<Vec<(usize, Vec<Outcome<T>>)>> = Mutex::new(Vec::new());
+    let mut signal = None;
+    rayon_core::in_place_scope(|scope| {
+        for signals in scratch.iter_mut() {
+            let (stop, main, next, parts, slots) = (&stop, main.clone(), &next, &parts, &slots);
+            let (finished, done) = (&finished, &done);
+            scope.spawn(move |_| {
+                // Unparks the waiting thread even if a run panics.
+                struct Finish<'a>(&'a AtomicUsize, std::thread::Thread);
+                impl Drop for Finish<'_> {
+                    fn drop(&mut self) {
+                        self.0.fetch_add(1, Ordering::Release);
+                        self.1.unpark();
                     }
-                    main.unpark();
-                    done
-                })
-            })
-            .collect();
-        let mut signal = None;
-        while !handles.iter().all(|h| h.is_finished()) {
+                }
+                let _finish = Finish(finished, main);
+                let mut mine = Vec::new();
+                loop {
+                    let g = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(range) = parts.get(g) else { break };
+                    let (part, q0s) = (&specs[range.clone()], &q0s[range.clone()]);
+                    let mut slot = slots[g].lock().expect("pose slot poisoned");
+                    let poses = slot.as_deref_mut();
+                    let res = score_group::<T>(part, q0s, samples, dt, band, signals, poses, stop);
+                    mine.push((range.start, res));
+                }
+                done.lock().expect("results poisoned").extend(mine);
+            });
+        }
+        while finished.load(Ordering::Acquire) < workers {
             // Woken early by a finishing worker; the timeout bounds how long
             // a Ctrl-C waits to be seen.
             std::thread::park_timeout(Duration::from_millis(10));
@@ -260,19 +397,20 @@ fn score_all<T: crate::sampled::Pick>(
                 }
             }
         }
-        for h in handles {
-            for (start, res) in h.join().expect("scoring thread panicked") {
-                for (i, r) in res.into_iter().enumerate() {
-                    scores[start + i] = r;
-                }
-            }
-        }
-        signal
     });
-    match signal {
-        Some(e) => Err(e),
-        None => Ok(scores),
+    if let Some(e) = signal {
+        return Err(e);
     }
+    let mut outcomes: Vec<Option<Outcome<T>>> = (0..specs.len()).map(|_| None).collect();
+    for (start, res) in done.into_inner().expect("results poisoned") {
+        for (i, r) in res.into_iter().enumerate() {
+            outcomes[start + i] = Some(r);
+        }
+    }
+    Ok(outcomes
+        .into_iter()
+        .map(|o| o.expect("every group is scored"))
+        .collect())
 }
 
 /// Scores as a dict of arrays, one row a run; `error` lists a message per
@@ -359,40 +497,97 @@ fn simulate_batch<'py>(
         frac: settle_frac,
         floor: settle_floor,
     };
-    score_dtype(py, &specs, &q0s, samples, dt, dtype, band)
+    let job = Job {
+        specs: &specs,
+        q0s: &q0s,
+        samples,
+        dt,
+        band,
+        poses: false,
+        workers: None,
+    };
+    dispatch!(dtype, score_dtype(py, job, false))
 }
 
-/// Scores `specs[i]` from `q0s[i]` for every i in `dtype`, on all cores.
-fn score_dtype<'py>(
-    py: Python<'py>,
-    specs: &[&Spec],
-    q0s: &[[f64; 3]],
+/// A batch to score: run `i` is `specs[i]` from `q0s[i]`.
+#[derive(Clone, Copy)]
+struct Job<'a> {
+    specs: &'a [&'a Spec],
+    q0s: &'a [[f64; 3]],
     samples: usize,
     dt: f64,
-    dtype: Dtype,
     band: Band,
+    /// Keep every run's pose at every sample.
+    poses: bool,
+    /// Workers on the pool (None: one a pool thread).
+    workers: Option<usize>,
+}
+
+/// Scores a [`Job`] in `T` in one parallel region (the GIL released once)
+/// and returns the dict of arrays; with `finals`, also each run's last pose
+/// and error (`final_pose`, `final_error`), and with `job.poses` every pose
+/// (`q`, (N, samples, 3)).
+fn score_dtype<'py, T: crate::sampled::Pick + numpy::Element>(
+    py: Python<'py>,
+    job: Job<'_>,
+    finals: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let threads = std::thread::available_parallelism()
-        .map_or(1, |n| n.get())
-        .min(specs.len().max(1));
-    let size = group_size(samples).min(specs.len().max(1));
+    let n = job.specs.len();
+    let threads = job
+        .workers
+        .unwrap_or_else(default_workers)
+        .clamp(1, n.max(1));
+    let size = group_size(job.samples).min(n.max(1));
     let scratch = (0..threads)
-        .map(|_| (0..size).map(|_| Signals::try_new(samples)).collect())
+        .map(|_| (0..size).map(|_| Signals::try_new(job.samples)).collect())
         .collect::<PyResult<Vec<Vec<_>>>>()?;
-    let scores = match dtype {
-        Dtype::F64 => py.detach(|| score_all::<f64>(specs, q0s, samples, dt, band, scratch))?,
-        Dtype::F32 => py.detach(|| score_all::<f32>(specs, q0s, samples, dt, band, scratch))?,
-    };
-    scores_dict(py, &scores)
+    let mut poses: Vec<T> = Vec::new();
+    if job.poses {
+        let len = count(count(n, job.samples, "poses")?, 3, "poses")?;
+        poses = try_vec(len, "poses")?;
+        poses.resize(len, T::of_f64(f64::NAN));
+    }
+    let out = py.detach(|| {
+        let poses = job.poses.then_some(poses.as_mut_slice());
+        score_all::<T>(
+            job.specs,
+            job.q0s,
+            job.samples,
+            job.dt,
+            job.band,
+            scratch,
+            poses,
+        )
+    })?;
+    let scores: Vec<Result<Score, String>> = out.iter().map(|o| o.score.clone()).collect();
+    let d = scores_dict(py, &scores)?;
+    if finals {
+        let last = |from: usize| {
+            out.iter()
+                .flat_map(|o| o.last[from..from + 3].to_vec())
+                .collect()
+        };
+        d.set_item("final_pose", to_array2(py, last(0), 3)?)?;
+        d.set_item("final_error", to_array2(py, last(3), 3)?)?;
+    }
+    if job.poses {
+        let q = PyArray1::from_vec(py, poses).reshape([n, job.samples, 3])?;
+        d.set_item("q", q)?;
+    }
+    Ok(d)
 }
 
 /// `simulate_batch` of one run template from each row of `starts`, an
 /// (N, 3) float64 array of finite start poses: one call and one parallel
 /// region for the whole batch, the template converted once (the runs share
 /// it, and one reference sample a step in groups), no `RunSpec` a run.
-/// The template's own `q0` is not used.
+/// The template's own `q0` is not used. Besides the metrics, the dict has
+/// each run's `final_pose` and `final_error` (N, 3) and, with `poses`,
+/// every pose `q` (N, samples, 3), in the run's dtype. `workers` (>= 1)
+/// caps how many of the pool's threads score the batch; the results are
+/// the same bits for any number.
 #[pyfunction]
-#[pyo3(signature = (template, starts, samples, dt, dtype, settle_frac=0.02, settle_floor=1e-9))]
+#[pyo3(signature = (template, starts, samples, dt, dtype, settle_frac=0.02, settle_floor=1e-9, poses=false, workers=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate_starts<'py>(
     py: Python<'py>,
@@ -403,6 +598,8 @@ fn simulate_starts<'py>(
     dtype: Dtype,
     settle_frac: f64,
     settle_floor: f64,
+    poses: bool,
+    workers: Option<usize>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let rows = read_rows::<f64, 3>(starts, "starts")?;
     let mut q0s = Vec::with_capacity(rows.len());
@@ -423,13 +620,30 @@ fn simulate_starts<'py>(
             "starts must hold at least one row",
         ));
     }
+    if workers == Some(0) {
+        return Err(crate::errors::parameter(
+            "workers must be >= 1, got 0".into(),
+            "workers",
+            ">= 1",
+            Some(0.0),
+            None,
+        ));
+    }
     crate::ltv::warn_period(py, &template.0.law, dt, 1)?;
     let specs: Vec<&Spec> = vec![&template.0; q0s.len()];
-    let band = Band {
-        frac: settle_frac,
-        floor: settle_floor,
+    let job = Job {
+        specs: &specs,
+        q0s: &q0s,
+        samples,
+        dt,
+        band: Band {
+            frac: settle_frac,
+            floor: settle_floor,
+        },
+        poses,
+        workers,
     };
-    score_dtype(py, &specs, &q0s, samples, dt, dtype, band)
+    dispatch!(dtype, score_dtype(py, job, true))
 }
 
 fn run_metrics_t<'py, T: Real + numpy::Element>(
