@@ -20,6 +20,7 @@ from ddmr import controllers, errors, kinds, trajectories
 from ddmr._core import Controller, ControlStep, Gains, Law, Robot, Trajectory, WheelPair
 from ddmr._core import __version__ as __version__
 from ddmr.analysis import closed_loop_matrix, closed_loop_poles, desired_poles
+from ddmr.batch import BatchResult, simulate_batch
 from ddmr.errors import ParameterError, SimulationError
 from ddmr.metrics import Metrics
 from ddmr.primitives import (
@@ -32,6 +33,7 @@ from ddmr.primitives import (
 from ddmr.simulation import SimResult, simulate
 
 __all__ = [
+    "BatchResult",
     "ControlStep",
     "Controller",
     "Gains",
@@ -51,6 +53,7 @@ __all__ = [
     "errors",
     "kinds",
     "simulate",
+    "simulate_batch",
     "tracking_error",
     "trajectories",
     "unicycle_rk4",

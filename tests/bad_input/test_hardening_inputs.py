@@ -440,7 +440,52 @@ ENTRIES: dict[str, Entry] = {
         may_overflow=True,
         check=lambda out: batch_rows_finite(out),
     ),
+    "simulate_batch": Entry(
+        ddmr.simulate_batch,
+        {
+            "starts": st.lists(
+                st.lists(floats(-2, 2), min_size=3, max_size=3), min_size=1, max_size=4
+            ),
+            "trajectory": TRAJECTORIES,
+            "law": LAWS,
+            "robot": st.none() | ROBOTS,
+            "duration": floats(0.02, 1.0),
+            "dt": floats(0.005, 0.02),
+            "plant": st.none() | ROBOTS,
+            "dtype": DTYPE,
+            "poses": st.booleans(),
+            "workers": st.none() | st.integers(1, 8),
+            "settle_frac": floats(1e-3, 0.999),
+            "settle_floor": floats(0, 1),
+        },
+        {
+            "starts": bad_rows(3),
+            "trajectory": NOT_A_CLASS,
+            "law": NOT_A_CLASS,
+            "robot": NOT_A_CLASS.filter(lambda v: v is not None),
+            "duration": BAD_SCALAR | below(0.0) | st.just(1e12),
+            "dt": BAD_SCALAR | below(0.0) | st.just(1e-15),
+            "plant": NOT_A_CLASS.filter(lambda v: v is not None),
+            "dtype": BAD_DTYPE,
+            "poses": st.sampled_from([None, 1, "yes"]),
+            "workers": st.sampled_from([0, -1, 1.5, "2", True, 10**30 * -1]),
+            "settle_frac": BAD_SCALAR | below(0.0) | st.just(1.0),
+            "settle_floor": BAD_SCALAR | below(-1e-9),
+        },
+        may_overflow=True,
+        check=lambda out: batch_result_finite(out),
+    ),
 }
+
+
+def batch_result_finite(res: ddmr.BatchResult) -> bool:
+    """:func:`batch_rows_finite` of a ``simulate_batch`` result, its final
+    poses and errors and (when kept) its poses included."""
+    table: dict[str, Any] = {**res.metrics, "error": res.error}
+    table |= {"final_pose": res.final_pose, "final_error": res.final_error}
+    if res.q is not None:
+        table["q"] = res.q
+    return batch_rows_finite(table)
 
 
 def batch_rows_finite(table: dict[str, Any]) -> bool:
@@ -539,7 +584,7 @@ def test_every_public_callable_of_ddmr_is_under_test():
     tested = {n.split(".")[0] for n in ENTRIES} | {"Trajectory", "Law", "SimResult", "Metrics"}
     tested |= {"SimulationError", "trajectories", "controllers", "metrics", "Gains"}
     tested |= {"ParameterError"}  # tests/core/test_errors.py
-    tested |= {"ControlStep", "WheelPair"}  # results, not entry points
+    tested |= {"ControlStep", "WheelPair", "BatchResult"}  # results, not entry points
     assert public <= tested, public - tested
 
 

@@ -12,6 +12,7 @@ import numpy as np
 from ddmr import _core
 from ddmr._args import dtype_name, flag, step_count
 from ddmr._core import Gains, Law, Robot, Trajectory
+from ddmr.batch import start_rows
 from ddmr.experiments import extras
 from ddmr.metrics import METRIC_NAMES, Metrics, settle_band
 from ddmr.simulation import check_runs
@@ -149,25 +150,15 @@ def run_starts(
     bit, at a fraction of its per-run cost: the template is converted once,
     no ``Run`` or ``RunSpec`` is made per start, and the whole batch is one
     call into the core, one parallel region on all cores (no chunks, so no
-    progress bar). Raises ``ValueError`` naming ``starts`` for another shape,
+    progress bar): :func:`ddmr.simulate_batch`'s, which takes the set-up as
+    arguments and can keep the poses. Raises ``ValueError`` naming ``starts`` for another shape,
     no rows, or a NaN or infinite element.
     """
     check_runs([template])
-    try:
-        a = None if isinstance(starts, (str, bytes)) else np.asarray(starts, dtype=np.float64)
-    except (TypeError, ValueError):
-        a = None
-    if a is None or a.ndim != 2 or a.shape[1] != 3 or a.shape[0] < 1:
-        got = f"shape {a.shape}" if a is not None else type(starts).__name__
-        raise ValueError(f"starts must be an (N, 3) array of numbers with N >= 1, got {got}")
-    bad = ~np.isfinite(a).all(axis=1)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise ValueError(f"starts[{i}] must be finite, got {a[i].tolist()}")
+    a = start_rows(starts)
     duration, dt, steps = step_count(duration, dt)
     settle_frac, settle_floor = settle_band(settle_frac, settle_floor)
     d = dtype_name(dtype)
-    a = np.ascontiguousarray(a)
     t = _core.simulate_starts(template.spec(), a, steps + 1, dt, d, settle_frac, settle_floor)
     # run_batch's columns in run_batch's order (a CSV of either reads alike).
     return {name: t[name] for name in (*METRIC_NAMES, "error")}
