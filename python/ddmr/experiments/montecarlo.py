@@ -32,10 +32,11 @@ from typing import Any
 import numpy as np
 
 from ddmr import _core, outputs
-from ddmr._args import real
+from ddmr._args import real, step_count
 from ddmr._core import Gains, Robot, Trajectory
+from ddmr.batch import run_checked, start_rows
 from ddmr.experiments import extras
-from ddmr.experiments.batch import Encoders, Run, run_batch, run_starts
+from ddmr.experiments.batch import Encoders, Run, run_batch
 
 __all__ = [
     "MAX_RUNS",
@@ -250,14 +251,16 @@ def build_runs(
 def score_starts(
     sw: Sweep, d: dict[str, np.ndarray], first_draw: int, start: int, stop: int
 ) -> dict[str, Any] | None:
-    """:func:`run_batch` of :func:`build_runs`'s runs through :func:`run_starts`,
-    one call a gain point, where only the start pose is drawn; else None.
+    """:func:`run_batch` of :func:`build_runs`'s runs through
+    :func:`ddmr.simulate_batch`, one call a gain point, where only the start
+    pose is drawn; else None.
 
     With no radius, separation or encoder spread every run of a gain point
     is the nominal robot and plant (a scale of exactly 1.0) from its own
-    start, which is what ``run_starts`` takes: one template and an array of
-    starts instead of a ``Run`` a draw. The starts are the same IEEE sums as
-    :func:`build_runs`', so the table has its bits.
+    start, which is what ``simulate_batch`` takes: one set-up and an array
+    of starts instead of a ``Run`` a draw, scored in one parallel region.
+    The starts are the same IEEE sums as :func:`build_runs`', so the table
+    has its bits.
     """
     s = sw.spreads
     if s.radius_error != 0.0 or s.separation_error != 0.0 or s.encoder_cpr is not None:
@@ -267,6 +270,8 @@ def score_starts(
     k, g = j // g_count - first_draw, j % g_count
     x0, y0, th0 = sw.q0
     starts = np.column_stack((x0 + d["dx0"][k], y0 + d["dy0"][k], th0 + d["dtheta0"][k]))
+    starts = start_rows(starts)
+    _, dt, steps = step_count(sw.duration, sw.dt)
     r = sw.robot
     plant = Robot(r.wheel_radius * 1.0, r.half_track * 1.0, r.max_wheel_speed)
     out: dict[str, Any] = {}
@@ -275,13 +280,12 @@ def score_starts(
         rows = np.flatnonzero(g == gi)
         if rows.size == 0:
             continue
-        template = Run(sw.trajectory, sw.gains[gi], r, sw.q0, plant)
-        part = run_starts(template, starts[rows], sw.duration, sw.dt)
-        for name, col in part.items():
-            if name == "error":
-                for i, e in zip(rows, col):
-                    errors[i] = e
-                continue
+        part = run_checked(
+            starts[rows], sw.trajectory, sw.gains[gi], r, plant, steps, dt, "float64"
+        )
+        for i, e in zip(rows, part.error):
+            errors[i] = e
+        for name, col in part.metrics.items():
             if name not in out:
                 out[name] = np.empty((len(j), *col.shape[1:]), dtype=col.dtype)
             out[name][rows] = col
