@@ -345,8 +345,8 @@ def test_the_benchmark_still_runs_and_finds_dask_and_local_identical(tmp_path):
     [mc.Spreads(), mc.Spreads(offset_position=0.1, offset_heading=0.3)],
     ids=["nominal", "start offsets"],
 )
-def test_start_only_sweeps_through_run_starts_are_run_batch_bit_for_bit(spreads):
-    """Where only the start pose is drawn, ``score`` goes through ``run_starts``,
+def test_start_only_sweeps_through_simulate_batch_are_run_batch_bit_for_bit(spreads):
+    """Where only the start pose is drawn, ``score`` goes through ``simulate_batch``,
     one call a gain point; its table is ``run_batch``'s over ``build_runs``,
     column for column, bit for bit (rows not starting at a draw's first gain
     point included)."""
@@ -367,7 +367,7 @@ def test_start_only_sweeps_through_run_starts_are_run_batch_bit_for_bit(spreads)
             assert a.tobytes() == b.tobytes(), name
 
 
-def test_sweeps_that_draw_the_plant_or_encoders_do_not_take_run_starts():
+def test_sweeps_that_draw_the_plant_or_encoders_do_not_take_simulate_batch():
     for spreads in (mc.Spreads(radius_error=0.01), mc.Spreads(encoder_cpr=4096.0)):
         sw = _sweep(2, spreads=spreads)
         d = mc.draw(sw.seed, 0, 2, sw.spreads)
