@@ -56,9 +56,11 @@ def start_rows(starts: object) -> np.ndarray:
     A ValueError names ``starts`` (and the first bad row) otherwise.
     """
     try:
-        a = None if isinstance(starts, (str, bytes)) else np.asarray(starts, dtype=np.float64)
-    except (TypeError, ValueError):
+        a = None if isinstance(starts, (str, bytes)) else np.asarray(starts)
+    except (TypeError, ValueError):  # ragged rows
         a = None
+    # Numbers only: NumPy would read "1.5" as 1.5.
+    a = a.astype(np.float64) if a is not None and a.dtype.kind in "iuf" else None
     if a is None or a.ndim != 2 or a.shape[1] != 3 or a.shape[0] < 1:
         got = f"shape {a.shape}" if a is not None else type(starts).__name__
         raise ValueError(f"starts must be an (N, 3) array of numbers with N >= 1, got {got}")
