@@ -15,10 +15,12 @@ saturated), so none is spared the stores ddmr pays for. Contenders:
 - plain Python and NumPy scalars (``benches/alternatives.py``'s loops).
 
 ``--batch N`` adds the batch: N runs × ``--batch-steps`` steps from N
-start poses spread about the figure-eight's start, ``ddmr``'s
-``run_batch`` against a Numba ``prange`` over runs and JAX
-``jit(vmap(scan))``, each writing every run's final pose (the scored
-batch keeps metrics, not columns; the peers keep less, which favours them).
+start poses spread about the figure-eight's start: ``ddmr.simulate_batch``
+(the (N, 3) starts and one set-up, one parallel region on a persistent
+pool; the batch rows' ratios are to it), ``run_batch`` (one ``Run`` a
+start) and ``run_starts``, against a Numba ``prange`` over runs and JAX
+``jit(vmap(scan))``, each writing every run's final pose (ddmr's scored
+batch also keeps the metrics; the peers keep less, which favours them).
 
 Before anything is timed, each contender's poses are compared with
 ``ddmr.simulate``'s (the JIT loops to 1e-12 m, the interpreted ones to
@@ -285,6 +287,18 @@ def ddmr_starts(starts: np.ndarray, steps: int) -> object:
     return batch.run_starts(batch.Run(traj, law, robot, START), starts, duration=steps * DT)
 
 
+def ddmr_simulate_batch(starts: np.ndarray, steps: int) -> np.ndarray:
+    """``ddmr.simulate_batch``: the (N, 3) starts and one set-up; each run's final pose."""
+    res = ddmr.simulate_batch(
+        starts,
+        trajectories.klancar_figure_eight(),
+        Gains.scheduled(ZETA, G),
+        Robot(R, B),
+        duration=steps * DT,
+    )
+    return res.final_pose
+
+
 def once(name: str, steps: int, calls: int) -> int:
     """Compiles and warms ``name`` up, then makes ``calls`` calls of ``steps`` steps:
     what ``benches/step_cost.sh`` counts under callgrind (the difference of two
@@ -389,7 +403,22 @@ def main() -> int:
                 if not float(np.abs(got[:2] - q[:2]).max()) <= 1e-12:
                     print(f"{who}: run {i} differs from ddmr.simulate", file=sys.stderr)
                     return 1
+        if hasattr(ddmr, "simulate_batch"):
+            # ddmr's own batch, bit for bit against ddmr.simulate (the last sample's pose).
+            got = ddmr_simulate_batch(starts[:3], args.batch_steps)
+            for i in range(3):
+                q = ddmr.simulate(
+                    trajectories.klancar_figure_eight(),
+                    Gains.scheduled(ZETA, G),
+                    robot=Robot(R, B),
+                    q0=tuple(starts[i]),
+                    duration=args.batch_steps * DT,
+                ).q[-1]
+                if got[i].tobytes() != q.tobytes():
+                    print(f"simulate_batch: run {i} differs from ddmr.simulate", file=sys.stderr)
+                    return 1
         batch[n] = {
+            "simulate_batch": lambda s=starts: ddmr_simulate_batch(s, args.batch_steps),
             "run_batch": lambda s=starts: ddmr_batch(s, args.batch_steps),
             "run_starts": lambda s=starts: ddmr_starts(s, args.batch_steps),
             "Numba prange": lambda s=starts, f=final: nb_many(s, args.batch_steps, f),
@@ -399,6 +428,8 @@ def main() -> int:
 
         if not hasattr(ddmr_batch_module, "run_starts"):
             del batch[n]["run_starts"]
+        if not hasattr(ddmr, "simulate_batch"):
+            del batch[n]["simulate_batch"]
         for f in batch[n].values():
             f()  # compile and warm up at this size
 
@@ -424,7 +455,9 @@ def main() -> int:
         per = med / (STEPS + 1) * 1e9
         rows.append({"contender": name, "ns_per_step": per, "ratio": med / base})
     for n, contenders in batch.items():
-        base = statistics.median(times[f"run_batch, {n}"])
+        # Against ddmr's array entry point where it exists (run_batch before it).
+        first = "simulate_batch" if "simulate_batch" in contenders else "run_batch"
+        base = statistics.median(times[f"{first}, {n}"])
         for name in contenders:
             med = statistics.median(times[f"{name}, {n}"])
             per = med / (n * args.batch_steps) * 1e9
