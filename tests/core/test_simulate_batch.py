@@ -10,6 +10,8 @@ two worker threads, exactly (as bytes, so that NaN and -0.0 count).
 from __future__ import annotations
 
 import math
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -199,3 +201,27 @@ def test_the_docstring_example_holds():
 
     r = doctest.testmod(ddmr.batch)
     assert r.attempted >= 5 and r.failed == 0
+
+
+FORK_CHILD = """
+import os, numpy as np, ddmr
+args = (ddmr.trajectories.klancar_figure_eight(), ddmr.Gains.scheduled(0.9, 85.0))
+starts = np.array([1.1, 0.8, 0.0]) + np.linspace(-0.2, 0.2, 24)[:, None]
+a = ddmr.simulate_batch(starts, *args, duration=1.0)  # the parent's pool now exists
+pid = os.fork()
+if pid == 0:
+    b = ddmr.simulate_batch(starts, *args, duration=1.0, poses=True)
+    os._exit(0 if b.final_pose.tobytes() == a.final_pose.tobytes() else 3)
+_, status = os.waitpid(pid, 0)
+print(os.waitstatus_to_exitcode(status))
+"""
+
+
+def test_a_forked_child_runs_its_own_batches():
+    # The child inherits the parent's pool but not its threads; were it to
+    # wait on them, this would time out.
+    out = subprocess.run(
+        [sys.executable, "-c", FORK_CHILD], capture_output=True, text=True, timeout=120
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "0", out.stdout + out.stderr

@@ -311,14 +311,37 @@ fn score_group<T: crate::sampled::Pick>(
     out
 }
 
-/// How many of the pool's threads a batch uses when the caller does not
-/// say: all of rayon's global pool (one a core, or `RAYON_NUM_THREADS`).
-fn default_workers() -> usize {
-    rayon_core::current_num_threads()
+/// The batch's thread pool: made by a process's first batch and kept for
+/// the rest of its life, so that no call starts threads. A pool is kept per
+/// process id: a forked child (multiprocessing's default on Linux) inherits
+/// the parent's pool but none of its threads, and would wait forever on
+/// it; the child makes its own (the inherited one is leaked, as it has no
+/// threads to stop). Its size is rayon's default: one thread a core, or
+/// `RAYON_NUM_THREADS`.
+fn pool() -> PyResult<&'static rayon_core::ThreadPool> {
+    static POOL: Mutex<Option<(u32, &'static rayon_core::ThreadPool)>> = Mutex::new(None);
+    let pid = std::process::id();
+    let mut held = POOL.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((owner, pool)) = *held {
+        if owner == pid {
+            return Ok(pool);
+        }
+    }
+    let pool = rayon_core::ThreadPoolBuilder::new()
+        .thread_name(|i| format!("ddmr-batch-{i}"))
+        .build()
+        .map_err(|e| {
+            pyo3::exceptions::PyRuntimeError::new_err(format!(
+                "cannot start the batch's threads: {e}"
+            ))
+        })?;
+    let pool: &'static rayon_core::ThreadPool = Box::leak(Box::new(pool));
+    *held = Some((pid, pool));
+    Ok(pool)
 }
 
-/// Scores every run in one parallel region on rayon's global pool, whose
-/// threads live as long as the process (no thread is started per call).
+/// Scores every run in one parallel region on `pool`, whose threads live
+/// as long as the process (no thread is started per call).
 /// `scratch` holds one worker's settling-time signals per entry: that many
 /// workers are spawned, and each takes groups one at a time from a shared
 /// counter, so that a worker slowed by other work on the machine takes
@@ -328,7 +351,9 @@ fn default_workers() -> usize {
 /// and that exception is returned. Run `i` is `specs[i]` from `q0s[i]`;
 /// with `poses` (room for every run's samples), its poses go there.
 /// Which worker runs which group changes no bit of any result.
+#[allow(clippy::too_many_arguments)]
 fn score_all<T: crate::sampled::Pick>(
+    pool: &rayon_core::ThreadPool,
     specs: &[&Spec],
     q0s: &[[f64; 3]],
     samples: usize,
@@ -359,7 +384,7 @@ fn score_all<T: crate::sampled::Pick>(
     let workers = scratch.len();
     let done: Mutex<Vec<(usize, Vec<Outcome<T>>)>> = Mutex::new(Vec::new());
     let mut signal = None;
-    rayon_core::in_place_scope(|scope| {
+    pool.in_place_scope(|scope| {
         for signals in scratch.iter_mut() {
             let (stop, main, next, parts, slots) = (&stop, main.clone(), &next, &parts, &slots);
             let (finished, done) = (&finished, &done);
@@ -533,9 +558,10 @@ fn score_dtype<'py, T: crate::sampled::Pick + numpy::Element>(
     finals: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let n = job.specs.len();
+    let pool = pool()?;
     let threads = job
         .workers
-        .unwrap_or_else(default_workers)
+        .unwrap_or_else(|| pool.current_num_threads())
         .clamp(1, n.max(1));
     let size = group_size(job.samples).min(n.max(1));
     let scratch = (0..threads)
@@ -550,6 +576,7 @@ fn score_dtype<'py, T: crate::sampled::Pick + numpy::Element>(
     let out = py.detach(|| {
         let poses = job.poses.then_some(poses.as_mut_slice());
         score_all::<T>(
+            pool,
             job.specs,
             job.q0s,
             job.samples,
