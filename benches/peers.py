@@ -299,7 +299,7 @@ def ddmr_simulate_batch(starts: np.ndarray, steps: int) -> np.ndarray:
     return res.final_pose
 
 
-def once(name: str, steps: int, calls: int) -> int:
+def once(name: str, steps: int, calls: int, runs: int = 200) -> int:
     """Compiles and warms ``name`` up, then makes ``calls`` calls of ``steps`` steps:
     what ``benches/step_cost.sh`` counts under callgrind (the difference of two
     step counts cancels the start-up and the compilation)."""
@@ -322,8 +322,21 @@ def once(name: str, steps: int, calls: int) -> int:
                 ctl.step(START)
             return ctl
 
+    elif name in ("batch", "prange"):
+        # A batch of `runs` runs of `steps` steps a call: simulate_batch, or
+        # Numba's prange over runs (its final poses only).
+        starts = batch_starts(runs)
+        if name == "batch":
+            call = lambda: ddmr_simulate_batch(starts, steps)  # noqa: E731
+        else:
+            _, many = make_numba()
+            final = np.empty((runs, 3))
+            call = lambda: many(starts, steps, final)  # noqa: E731
     else:
-        print(f"--once must be one of ddmr, numba, jax, step, got {name!r}", file=sys.stderr)
+        print(
+            f"--once must be one of ddmr, numba, jax, step, batch, prange, got {name!r}",
+            file=sys.stderr,
+        )
         return 2
     call()
     for _ in range(calls):
@@ -334,10 +347,13 @@ def once(name: str, steps: int, calls: int) -> int:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
-        "--once", help="ddmr, numba, jax or step (Controller.step): only run it (for callgrind)"
+        "--once",
+        help="ddmr, numba, jax, step (Controller.step), batch (simulate_batch) or prange"
+        " (Numba's batch): only run it (for callgrind)",
     )
     ap.add_argument("--steps", type=int, default=STEPS, help="steps a call with --once")
     ap.add_argument("--calls", type=int, default=10, help="calls after the warm-up with --once")
+    ap.add_argument("--runs", type=int, default=200, help="runs a call with --once batch/prange")
     ap.add_argument("--repeat", type=int, default=5, help="rounds, >= 5 (default 5); medians")
     ap.add_argument("--batch", type=int, nargs="*", default=[], help="batch sizes (runs)")
     ap.add_argument("--batch-steps", type=int, default=500, help="steps a batch run (500)")
@@ -345,7 +361,7 @@ def main() -> int:
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = ap.parse_args()
     if args.once:
-        return once(args.once, args.steps, args.calls)
+        return once(args.once, args.steps, args.calls, args.runs)
     if args.repeat < 5:
         print("--repeat must be >= 5", file=sys.stderr)
         return 2

@@ -13,7 +13,11 @@
 #               `step`, one Controller.step call with a tuple pose (10 loops
 #               of 10 000 calls less 10 of 1 000); and `fixed`, a one-step
 #               ddmr.simulate call (5 000 calls less 1 000), its fixed
-#               cost. PYTHONHASHSEED=0 keeps
+#               cost; and `batch` and `prange`, a run-step of
+#               ddmr.simulate_batch and of Numba's prange over runs, from
+#               Python (200 runs × 500 steps a call, 10 calls less 2, over
+#               8·200·500 run-steps; every thread's instructions counted,
+#               callgrind running them one at a time). PYTHONHASHSEED=0 keeps
 #               start-up alike between two runs (to a few million
 #               instructions: ±20 a step here).
 set -euo pipefail
@@ -50,6 +54,12 @@ if [ "${1:-}" = --python ]; then
       a=$(count "$py" benches/peers.py --once ddmr --steps 1 --calls 1000)
       b=$(count "$py" benches/peers.py --once ddmr --steps 1 --calls 5000)
       echo "ddmr.simulate, one step (Python call): $(( (b - a) / 4000 )) instructions per call"
+      continue
+    fi
+    if [ "$who" = batch ] || [ "$who" = prange ]; then
+      a=$(count "$py" benches/peers.py --once "$who" --steps 500 --runs 200 --calls 2)
+      b=$(count "$py" benches/peers.py --once "$who" --steps 500 --runs 200 --calls 10)
+      echo "$who (Python call): $(( (b - a) / 800000 )) instructions per run-step"
       continue
     fi
     a=$(count "$py" benches/peers.py --once "$who" --steps 6000 --calls 10)
