@@ -260,6 +260,8 @@ def simulate_starts(
     settle_floor: float = 1e-9,
     poses: bool = False,
     workers: int | None = None,
+    plants: _Array | None = None,
+    encoder_seeds: _Array | None = None,
 ) -> dict[str, Any]: ...
 def run_metrics(
     t: _Array,

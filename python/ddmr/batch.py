@@ -172,14 +172,48 @@ def run_checked(
     workers: int | None = None,
     settle_frac: float = 0.02,
     settle_floor: float = 1e-9,
+    *,
+    plants: np.ndarray | None = None,
+    encoder: tuple[float, float] | None = None,
+    encoder_seeds: np.ndarray | None = None,
 ) -> BatchResult:
     """:func:`simulate_batch` of arguments it has already checked (``starts``
     from :func:`start_rows`, ``steps`` from ``step_count``, ``dtype`` a
     name), without its warning on wound headings: for callers that checked
-    their set-up once for many batches (a Monte-Carlo sweep's chunks)."""
-    template = _core.RunSpec(trajectory, law, robot, (0.0, 0.0, 0.0), plant)
+    their set-up once for many batches (a Monte-Carlo sweep's chunks).
+
+    What a Monte-Carlo draw changes comes as arrays, one row a run:
+    ``plants`` (N, 2), each run's plant wheel radius and half track (the
+    wheel limit of ``plant``); ``encoder`` (counts a turn, noise in counts)
+    closes every loop through encoders, with ``encoder_seeds`` (N,) uint64
+    their noise seeds. Each is converted and checked in the binding (a
+    ``ValueError`` naming it and the row).
+    """
+    if encoder is None:
+        template = _core.RunSpec(trajectory, law, robot, (0.0, 0.0, 0.0), plant)
+    else:
+        cpr, noise = encoder
+        template = _core.RunSpec(
+            trajectory,
+            law,
+            robot,
+            (0.0, 0.0, 0.0),
+            plant,
+            encoder_cpr=cpr,
+            encoder_noise_counts=noise,
+        )
     out: dict[str, Any] = _core.simulate_starts(
-        template, starts, steps + 1, dt, dtype, settle_frac, settle_floor, poses, workers
+        template,
+        starts,
+        steps + 1,
+        dt,
+        dtype,
+        settle_frac,
+        settle_floor,
+        poses,
+        workers,
+        plants,
+        encoder_seeds,
     )
     # Controller::time_of: the f64 clock k·dt, rounded to the run's dtype.
     t = (np.arange(steps + 1, dtype=np.float64) * dt).astype(dtype)

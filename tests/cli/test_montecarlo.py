@@ -342,21 +342,27 @@ def test_the_benchmark_still_runs_and_finds_dask_and_local_identical(tmp_path):
 
 @pytest.mark.parametrize(
     "spreads",
-    [mc.Spreads(), mc.Spreads(offset_position=0.1, offset_heading=0.3)],
-    ids=["nominal", "start offsets"],
+    [
+        mc.Spreads(),
+        mc.Spreads(offset_position=0.1, offset_heading=0.3),
+        mc.Spreads(radius_error=0.02, separation_error=0.03),
+        mc.Spreads(encoder_cpr=4096.0, encoder_noise=1.0),
+        mc.Spreads(0.02, 0.03, 0.1, 0.3, encoder_cpr=2048.0, encoder_noise=0.5),
+    ],
+    ids=["nominal", "start offsets", "plant", "encoders", "all"],
 )
-def test_start_only_sweeps_through_simulate_batch_are_run_batch_bit_for_bit(spreads):
-    """Where only the start pose is drawn, ``score`` goes through ``simulate_batch``,
-    one call a gain point; its table is ``run_batch``'s over ``build_runs``,
-    column for column, bit for bit (rows not starting at a draw's first gain
-    point included)."""
+def test_sweeps_through_simulate_batch_are_run_batch_bit_for_bit(spreads):
+    """``score`` goes through ``simulate_batch``'s path, one call a gain
+    point, the draws' plants and encoder seeds as arrays; its table is
+    ``run_batch``'s over ``build_runs`` (a ``Run`` a draw), column for
+    column, bit for bit (rows not starting at a draw's first gain point
+    included)."""
     sw = _sweep(7, spreads=spreads)
     start, stop = 2, 7 * len(GAINS) - 1
     got = mc.score(sw, start, stop)
     g = len(GAINS)
     first, last = start // g, (stop - 1) // g + 1
     d = mc.draw(sw.seed, first, last, sw.spreads)
-    assert mc.score_starts(sw, d, first, start, stop) is not None
     want = run_batch(mc.build_runs(sw, d, first, start, stop), sw.duration, sw.dt)
     for name in (*METRIC_NAMES, "error"):
         a, b = got[name], want[name]
@@ -365,10 +371,3 @@ def test_start_only_sweeps_through_simulate_batch_are_run_batch_bit_for_bit(spre
         else:
             assert a.dtype == b.dtype and a.shape == b.shape, name
             assert a.tobytes() == b.tobytes(), name
-
-
-def test_sweeps_that_draw_the_plant_or_encoders_do_not_take_simulate_batch():
-    for spreads in (mc.Spreads(radius_error=0.01), mc.Spreads(encoder_cpr=4096.0)):
-        sw = _sweep(2, spreads=spreads)
-        d = mc.draw(sw.seed, 0, 2, sw.spreads)
-        assert mc.score_starts(sw, d, 0, 0, 2 * len(GAINS)) is None

@@ -225,3 +225,18 @@ def test_a_forked_child_runs_its_own_batches():
     )
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "0", out.stdout + out.stderr
+
+
+def test_per_run_plants_and_encoder_seeds_are_checked_naming_them():
+    from ddmr.batch import run_checked
+
+    setup = SETUPS["scheduled, figure-eight"]
+    args = (setup["trajectory"], setup["law"], setup["robot"], None, 100, 0.01, "float64")
+    with pytest.raises(ValueError, match=r"^row 1: wheel_radius must be"):
+        run_checked(GOOD, *args, plants=np.array([[0.033, 0.08], [-0.033, 0.08]]))
+    with pytest.raises(ValueError, match=r"^plants has 3 rows but starts has 2"):
+        run_checked(GOOD, *args, plants=np.full((3, 2), 0.05))
+    with pytest.raises(ValueError, match=r"^encoder_seeds needs a template with encoders"):
+        run_checked(GOOD, *args, encoder_seeds=np.zeros(2, dtype=np.uint64))
+    with pytest.raises(ValueError, match=r"^encoder_seeds has 1 rows but starts has 2"):
+        run_checked(GOOD, *args, encoder=(4096.0, 1.0), encoder_seeds=np.zeros(1, dtype=np.uint64))

@@ -187,22 +187,47 @@ impl<T: Real, R: Reference<T>> Scored<T, R> {
     }
 }
 
+/// Where run `i` of a batch starts, and what it has of its own besides its
+/// spec: a plant and an encoder noise seed (a Monte-Carlo draw's), or the
+/// spec's.
+#[derive(Clone, Copy)]
+struct Start {
+    q0: [f64; 3],
+    plant: Option<ddmr_core::Robot<f64>>,
+    encoder_seed: Option<u64>,
+}
+
+impl Start {
+    fn at(q0: [f64; 3]) -> Self {
+        Start {
+            q0,
+            plant: None,
+            encoder_seed: None,
+        }
+    }
+}
+
 /// One run of a group, as the core builds it: a controller that reads the
 /// group's shared reference.
 fn build_run<'s, T: crate::sampled::Pick>(
     s: &Spec,
-    q0: &[f64; 3],
+    start: &Start,
     shared: &'s SharedReference<T>,
     dt: f64,
 ) -> Result<Scored<T, &'s SharedReference<T>>, ddmr_core::Error> {
     let robot = s.robot.cast::<T>()?;
     let ctl = Controller::with_period(robot, s.law.cast::<T>()?, shared, dt)?;
+    let q0 = start.q0;
     let q0 = Pose::new(T::of_f64(q0[0]), T::of_f64(q0[1]), T::of_f64(q0[2]));
     let feedback = match s.encoders {
-        Some(e) => Some(EncoderFeedback::new(e.encoder, e.seed, robot, q0)?),
+        Some(e) => {
+            let seed = start.encoder_seed.unwrap_or(e.seed);
+            Some(EncoderFeedback::new(e.encoder, seed, robot, q0)?)
+        }
         None => None,
     };
-    let sim = Simulation::with_plant(ctl, s.plant.cast::<T>()?, q0)?;
+    let plant = start.plant.unwrap_or(s.plant);
+    let sim = Simulation::with_plant(ctl, plant.cast::<T>()?, q0)?;
     Ok(Scored::new(sim, feedback))
 }
 
@@ -225,13 +250,13 @@ impl<T: Real> Outcome<T> {
 /// Simulates and scores the runs of one group in lockstep: at each sample
 /// the trajectory is sampled once (`sample_clock(k·dt)`, the bits each
 /// run's controller would compute) and every live run takes its step.
-/// Gives up early once `stop` is set. Run `i` starts from `q0s[i]`; with
+/// Gives up early once `stop` is set. Run `i` starts at `starts[i]`; with
 /// `poses`, its pose at sample k goes to `poses[(i·samples + k)·3 ..][..3]`
 /// (NaN from a failed step on).
 #[allow(clippy::too_many_arguments)]
 fn score_group<T: crate::sampled::Pick>(
     specs: &[&Spec],
-    q0s: &[[f64; 3]],
+    starts: &[Start],
     samples: usize,
     dt: f64,
     band: Band,
@@ -248,9 +273,9 @@ fn score_group<T: crate::sampled::Pick>(
     let source = traj.source();
     let mut out: Vec<Outcome<T>> = Vec::with_capacity(specs.len());
     let mut runs = Vec::with_capacity(specs.len());
-    for ((s, q0), sig) in specs.iter().zip(q0s).zip(signals.iter_mut()) {
+    for ((s, start), sig) in specs.iter().zip(starts).zip(signals.iter_mut()) {
         sig.clear();
-        match build_run::<T>(s, q0, &shared, dt) {
+        match build_run::<T>(s, start, &shared, dt) {
             Ok(r) => {
                 runs.push(Some(r));
                 out.push(Outcome {
@@ -348,14 +373,14 @@ fn pool() -> PyResult<&'static rayon_core::ThreadPool> {
 /// fewer. The calling (main) thread only waits, and looks at pending
 /// signals while it does: Python runs signal handlers on its main thread
 /// alone, so the workers watch a flag that it sets when a handler raised,
-/// and that exception is returned. Run `i` is `specs[i]` from `q0s[i]`;
+/// and that exception is returned. Run `i` is `specs[i]` from `starts[i]`;
 /// with `poses` (room for every run's samples), its poses go there.
 /// Which worker runs which group changes no bit of any result.
 #[allow(clippy::too_many_arguments)]
 fn score_all<T: crate::sampled::Pick>(
     pool: &rayon_core::ThreadPool,
     specs: &[&Spec],
-    q0s: &[[f64; 3]],
+    starts: &[Start],
     samples: usize,
     dt: f64,
     band: Band,
@@ -402,10 +427,11 @@ fn score_all<T: crate::sampled::Pick>(
                 loop {
                     let g = next.fetch_add(1, Ordering::Relaxed);
                     let Some(range) = parts.get(g) else { break };
-                    let (part, q0s) = (&specs[range.clone()], &q0s[range.clone()]);
+                    let (part, starts) = (&specs[range.clone()], &starts[range.clone()]);
                     let mut slot = slots[g].lock().expect("pose slot poisoned");
                     let poses = slot.as_deref_mut();
-                    let res = score_group::<T>(part, q0s, samples, dt, band, signals, poses, stop);
+                    let res =
+                        score_group::<T>(part, starts, samples, dt, band, signals, poses, stop);
                     mine.push((range.start, res));
                 }
                 done.lock().expect("results poisoned").extend(mine);
@@ -514,7 +540,7 @@ fn simulate_batch<'py>(
         held.push(spec);
     }
     let specs: Vec<&Spec> = held.iter().map(|b| &b.get().0).collect();
-    let q0s: Vec<[f64; 3]> = specs.iter().map(|s| s.q0).collect();
+    let starts: Vec<Start> = specs.iter().map(|s| Start::at(s.q0)).collect();
     for s in &specs {
         crate::ltv::warn_period(py, &s.law, dt, 1)?;
     }
@@ -524,7 +550,7 @@ fn simulate_batch<'py>(
     };
     let job = Job {
         specs: &specs,
-        q0s: &q0s,
+        starts: &starts,
         samples,
         dt,
         band,
@@ -534,11 +560,11 @@ fn simulate_batch<'py>(
     dispatch!(dtype, score_dtype(py, job, false))
 }
 
-/// A batch to score: run `i` is `specs[i]` from `q0s[i]`.
+/// A batch to score: run `i` is `specs[i]` from `starts[i]`.
 #[derive(Clone, Copy)]
 struct Job<'a> {
     specs: &'a [&'a Spec],
-    q0s: &'a [[f64; 3]],
+    starts: &'a [Start],
     samples: usize,
     dt: f64,
     band: Band,
@@ -578,7 +604,7 @@ fn score_dtype<'py, T: crate::sampled::Pick + numpy::Element>(
         score_all::<T>(
             pool,
             job.specs,
-            job.q0s,
+            job.starts,
             job.samples,
             job.dt,
             job.band,
@@ -612,9 +638,12 @@ fn score_dtype<'py, T: crate::sampled::Pick + numpy::Element>(
 /// each run's `final_pose` and `final_error` (N, 3) and, with `poses`,
 /// every pose `q` (N, samples, 3), in the run's dtype. `workers` (>= 1)
 /// caps how many of the pool's threads score the batch; the results are
-/// the same bits for any number.
+/// the same bits for any number. `plants` ((N, 2): wheel radius and half
+/// track) and `encoder_seeds` ((N,) uint64) give each run its own plant
+/// (the template plant's wheel limit) and encoder noise seed, as a
+/// Monte-Carlo draw does.
 #[pyfunction]
-#[pyo3(signature = (template, starts, samples, dt, dtype, settle_frac=0.02, settle_floor=1e-9, poses=false, workers=None))]
+#[pyo3(signature = (template, starts, samples, dt, dtype, settle_frac=0.02, settle_floor=1e-9, poses=false, workers=None, plants=None, encoder_seeds=None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate_starts<'py>(
     py: Python<'py>,
@@ -627,9 +656,11 @@ fn simulate_starts<'py>(
     settle_floor: f64,
     poses: bool,
     workers: Option<usize>,
+    plants: Option<&Bound<'py, PyAny>>,
+    encoder_seeds: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let rows = read_rows::<f64, 3>(starts, "starts")?;
-    let mut q0s = Vec::with_capacity(rows.len());
+    let mut runs = Vec::with_capacity(rows.len());
     for (i, r) in rows.iter().enumerate() {
         if !r.iter().all(|x| x.is_finite()) {
             return Err(crate::errors::parameter(
@@ -640,9 +671,9 @@ fn simulate_starts<'py>(
                 Some(i),
             ));
         }
-        q0s.push([r[0], r[1], r[2]]);
+        runs.push(Start::at([r[0], r[1], r[2]]));
     }
-    if q0s.is_empty() {
+    if runs.is_empty() {
         return Err(pyo3::exceptions::PyValueError::new_err(
             "starts must hold at least one row",
         ));
@@ -656,11 +687,36 @@ fn simulate_starts<'py>(
             None,
         ));
     }
-    crate::ltv::warn_period(py, &template.0.law, dt, 1)?;
-    let specs: Vec<&Spec> = vec![&template.0; q0s.len()];
+    let spec = &template.0;
+    if let Some(p) = plants {
+        // Each run's plant: (wheel_radius, half_track), the template
+        // plant's wheel limit.
+        let sizes = read_rows::<f64, 2>(p, "plants")?;
+        same_len(&[("starts", runs.len()), ("plants", sizes.len())])?;
+        let limit = spec.plant.max_wheel_speed();
+        for (i, (run, rb)) in runs.iter_mut().zip(&sizes).enumerate() {
+            let plant = ddmr_core::Robot::new(rb[0], rb[1], limit)
+                .map_err(|e| crate::errors::to_py_at(i, e))?;
+            run.plant = Some(plant);
+        }
+    }
+    if let Some(s) = encoder_seeds {
+        if spec.encoders.is_none() {
+            return Err(pyo3::exceptions::PyValueError::new_err(
+                "encoder_seeds needs a template with encoders",
+            ));
+        }
+        let seeds = read_vec::<u64>(s, "encoder_seeds")?;
+        same_len(&[("starts", runs.len()), ("encoder_seeds", seeds.len())])?;
+        for (run, seed) in runs.iter_mut().zip(seeds) {
+            run.encoder_seed = Some(seed);
+        }
+    }
+    crate::ltv::warn_period(py, &spec.law, dt, 1)?;
+    let specs: Vec<&Spec> = vec![spec; runs.len()];
     let job = Job {
         specs: &specs,
-        q0s: &q0s,
+        starts: &runs,
         samples,
         dt,
         band: Band {

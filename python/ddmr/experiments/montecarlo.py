@@ -36,7 +36,7 @@ from ddmr._args import real, step_count
 from ddmr._core import Gains, Robot, Trajectory
 from ddmr.batch import run_checked, start_rows
 from ddmr.experiments import extras
-from ddmr.experiments.batch import Encoders, Run, run_batch
+from ddmr.experiments.batch import Encoders, Run
 
 __all__ = [
     "MAX_RUNS",
@@ -248,32 +248,33 @@ def build_runs(
     return out
 
 
-def score_starts(
+def score_batch(
     sw: Sweep, d: dict[str, np.ndarray], first_draw: int, start: int, stop: int
-) -> dict[str, Any] | None:
-    """:func:`run_batch` of :func:`build_runs`'s runs through
-    :func:`ddmr.simulate_batch`, one call a gain point, where only the start
-    pose is drawn; else None.
+) -> dict[str, Any]:
+    """:func:`run_batch` of :func:`build_runs`'s runs, bit for bit, through
+    :func:`ddmr.simulate_batch`'s path: one call a gain point.
 
-    With no radius, separation or encoder spread every run of a gain point
-    is the nominal robot and plant (a scale of exactly 1.0) from its own
-    start, which is what ``simulate_batch`` takes: one set-up and an array
-    of starts instead of a ``Run`` a draw, scored in one parallel region.
-    The starts are the same IEEE sums as :func:`build_runs`', so the table
-    has its bits.
+    The runs of a gain point share the trajectory, the law and the nominal
+    robot; what a draw changes (the start, the plant's wheel radius and
+    half track, the encoder noise seed) goes in as arrays, so that no
+    ``Run`` is built a draw and each call is one parallel region. The
+    starts and the plant's sizes are the same IEEE products and sums as
+    :func:`build_runs`', so the table has its bits.
     """
-    s = sw.spreads
-    if s.radius_error != 0.0 or s.separation_error != 0.0 or s.encoder_cpr is not None:
-        return None
     g_count = len(sw.gains)
     j = np.arange(start, stop)
     k, g = j // g_count - first_draw, j % g_count
     x0, y0, th0 = sw.q0
     starts = np.column_stack((x0 + d["dx0"][k], y0 + d["dy0"][k], th0 + d["dtheta0"][k]))
     starts = start_rows(starts)
-    _, dt, steps = step_count(sw.duration, sw.dt)
     r = sw.robot
-    plant = Robot(r.wheel_radius * 1.0, r.half_track * 1.0, r.max_wheel_speed)
+    sizes = np.column_stack(
+        (r.wheel_radius * d["radius_scale"][k], r.half_track * d["separation_scale"][k])
+    )
+    _, dt, steps = step_count(sw.duration, sw.dt)
+    cpr = sw.spreads.encoder_cpr
+    encoder = None if cpr is None else (float(cpr), float(sw.spreads.encoder_noise))
+    seeds = d["encoder_seed"][k]
     out: dict[str, Any] = {}
     errors: list[str | None] = [None] * len(j)
     for gi in range(g_count):
@@ -281,7 +282,17 @@ def score_starts(
         if rows.size == 0:
             continue
         part = run_checked(
-            starts[rows], sw.trajectory, sw.gains[gi], r, plant, steps, dt, "float64"
+            starts[rows],
+            sw.trajectory,
+            sw.gains[gi],
+            r,
+            r,
+            steps,
+            dt,
+            "float64",
+            plants=np.ascontiguousarray(sizes[rows]),
+            encoder=encoder,
+            encoder_seeds=None if encoder is None else np.ascontiguousarray(seeds[rows]),
         )
         for i, e in zip(rows, part.error):
             errors[i] = e
@@ -303,10 +314,7 @@ def score(sw: Sweep, start: int, stop: int) -> dict[str, Any]:
     g_count = len(sw.gains)
     first, last = start // g_count, (stop - 1) // g_count + 1
     d = draw(sw.seed, first, last, sw.spreads)
-    table = score_starts(sw, d, first, start, stop)
-    if table is None:
-        runs = build_runs(sw, d, first, start, stop)
-        table = run_batch(runs, sw.duration, sw.dt, chunk=len(runs))
+    table = score_batch(sw, d, first, start, stop)
     j = np.arange(start, stop)
     out: dict[str, Any] = {"run": j, "gain": j % g_count}
     out.update({k: v[j // g_count - first] for k, v in d.items()})
