@@ -13,7 +13,7 @@ use crate::reference::Reference;
 use crate::robot::Robot;
 use crate::tracking::tracking_error;
 use crate::trajectory::{RefPoint, Trajectory};
-use crate::{BodySpeed, Pose};
+use crate::{BodySpeed, Pose, TrackingError};
 use core::cell::Cell;
 use nalgebra::Vector3;
 
@@ -211,6 +211,17 @@ impl<T: Real> Reference<T> for &SharedReference<T> {
     }
 }
 
+/// What one step of a [`ScoredRun`] gives back besides its sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScoredStep<T> {
+    /// The sample's error values ([`Accumulator::push`]).
+    pub sample: Sample,
+    /// The true pose the step started from (row `k` of a simulation's `q`).
+    pub q: Pose<T>,
+    /// The tracking error at that sample, against the true pose.
+    pub e: TrackingError<T>,
+}
+
 /// A simulated run scored as it goes: the closed loop, optionally fed back
 /// through wheel encoders and odometry, and the metrics accumulator.
 ///
@@ -241,6 +252,14 @@ impl<T: Real, R: Reference<T>> ScoredRun<T, R> {
     /// the run is over (nothing advances).
     #[inline]
     pub fn step(&mut self) -> Result<Sample, Error> {
+        self.step_scored().map(|s| s.sample)
+    }
+
+    /// [`ScoredRun::step`], also handing back the pose the step started
+    /// from and its tracking error against it: what a caller that records
+    /// poses, or reports a run's final error, keeps.
+    #[inline]
+    pub fn step_scored(&mut self) -> Result<ScoredStep<T>, Error> {
         let r = match &self.feedback {
             Some(f) => {
                 let measured = f.pose();
@@ -260,7 +279,7 @@ impl<T: Real, R: Reference<T>> ScoredRun<T, R> {
         if let Some(f) = self.feedback.as_mut() {
             f.advance(&c.wheel, self.sim.controller().period())?;
         }
-        Ok(sample)
+        Ok(ScoredStep { sample, q: r.q, e })
     }
 
     /// The metrics so far.

@@ -14,9 +14,8 @@ use crate::runspec::{RunSpec, Spec};
 use ddmr_core::encoder::EncoderFeedback;
 use ddmr_core::metrics::{settling_time, Accumulator, RunMetrics, Sample};
 use ddmr_core::reference::Reference;
-use ddmr_core::sim::SharedReference;
-use ddmr_core::tracking::tracking_error;
-use ddmr_core::{Controller, Pose, Real, Simulation, TrackingError};
+use ddmr_core::sim::{ScoredRun, SharedReference};
+use ddmr_core::{Controller, Pose, Real, Simulation};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -131,62 +130,6 @@ fn groups(specs: &[&Spec], size: usize) -> Vec<std::ops::Range<usize>> {
     out
 }
 
-/// One scored run of a batch: the core's closed loop, the encoder feedback
-/// that may close it, and the metrics accumulator. The core's `ScoredRun`
-/// does the same three calls in the same order; this one also hands back
-/// the pose each step started from and its tracking error, which a batch
-/// that records poses (or reports final errors) keeps.
-struct Scored<T: Real, R> {
-    sim: Simulation<T, R>,
-    feedback: Option<EncoderFeedback<T>>,
-    acc: Accumulator,
-}
-
-/// What one step of a [`Scored`] run gives back.
-struct Step<T> {
-    sample: Sample,
-    /// The pose the step started from (the row `q[k]` of `ddmr.simulate`).
-    q: Pose<T>,
-    /// The tracking error at that sample, against the true pose.
-    e: TrackingError<T>,
-}
-
-impl<T: Real, R: Reference<T>> Scored<T, R> {
-    fn new(sim: Simulation<T, R>, feedback: Option<EncoderFeedback<T>>) -> Self {
-        let dt = sim.controller().period();
-        Self {
-            sim,
-            feedback,
-            acc: Accumulator::new(dt),
-        }
-    }
-
-    /// One control step and plant step. On error the run is over.
-    #[inline]
-    fn step(&mut self) -> Result<Step<T>, ddmr_core::Error> {
-        let r = match &self.feedback {
-            Some(f) => {
-                let measured = f.pose();
-                self.sim.step_measured(&measured)?
-            }
-            // The true pose: the step shares its heading's sine and cosine.
-            None => self.sim.step()?,
-        };
-        let c = &r.command;
-        let e = match self.feedback {
-            Some(_) => tracking_error(&c.q_ref, &r.q),
-            None => c.e,
-        };
-        let sample = self
-            .acc
-            .push(r.t, &e, &c.q_ref, &r.q, &c.wheel, c.saturated);
-        if let Some(f) = self.feedback.as_mut() {
-            f.advance(&c.wheel, self.sim.controller().period())?;
-        }
-        Ok(Step { sample, q: r.q, e })
-    }
-}
-
 /// Where run `i` of a batch starts, and what it has of its own besides its
 /// spec: a plant and an encoder noise seed (a Monte-Carlo draw's), or the
 /// spec's.
@@ -214,7 +157,7 @@ fn build_run<'s, T: crate::sampled::Pick>(
     start: &Start,
     shared: &'s SharedReference<T>,
     dt: f64,
-) -> Result<Scored<T, &'s SharedReference<T>>, ddmr_core::Error> {
+) -> Result<ScoredRun<T, &'s SharedReference<T>>, ddmr_core::Error> {
     let robot = s.robot.cast::<T>()?;
     let ctl = Controller::with_period(robot, s.law.cast::<T>()?, shared, dt)?;
     let q0 = start.q0;
@@ -228,7 +171,7 @@ fn build_run<'s, T: crate::sampled::Pick>(
     };
     let plant = start.plant.unwrap_or(s.plant);
     let sim = Simulation::with_plant(ctl, plant.cast::<T>()?, q0)?;
-    Ok(Scored::new(sim, feedback))
+    Ok(ScoredRun::new(sim, feedback))
 }
 
 /// One run's result: its score (or why it stopped) and its last sample's
@@ -308,7 +251,7 @@ fn score_group<T: crate::sampled::Pick>(
             .enumerate()
         {
             if let Some(r) = run {
-                match r.step() {
+                match r.step_scored() {
                     Ok(step) => {
                         sig.push(step.sample);
                         if let Some(p) = poses.as_deref_mut() {
@@ -330,7 +273,7 @@ fn score_group<T: crate::sampled::Pick>(
     }
     for ((run, sig), res) in runs.iter().zip(signals.iter()).zip(out.iter_mut()) {
         if let Some(r) = run {
-            res.score = Ok(Score::of(r.acc.finish(), sig, dt, band));
+            res.score = Ok(Score::of(r.metrics(), sig, dt, band));
         }
     }
     out
