@@ -58,6 +58,7 @@ __all__ = [
     "simulate",
     "simulate_batch",
     "simulate_starts",
+    "supervise",
     "tracking_error",
     "tracking_error_one",
     "trajectory_kinds",
@@ -388,6 +389,16 @@ class Odometry:
 def odometry_track(
     robot: Robot, q0: tuple[float, float, float], positions: _Array, dtype: _DType
 ) -> _Array: ...
+def supervise(
+    dt: float,
+    vel_limit: float,
+    stale_ticks: int,
+    follow_tolerance: float,
+    follow_ticks: int,
+    jump_margin: float,
+    heartbeat_ticks: int,
+    ticks: Sequence[tuple[Sequence[tuple[str, int, Any, Any]], tuple[float, float] | None]],
+) -> tuple[int, int, int] | None: ...
 
 @final
 class WheelPair:

@@ -36,6 +36,8 @@
 //! - [`reference`]: what a controller tracks (analytic or sampled).
 //! - [`controller`]: the fixed-rate step a firmware calls every Ts.
 //! - [`sim`]: the closed loop (controller + RK4 plant) for simulation.
+//! - [`supervision`]: the wheel loop's fault checks in ticks (heartbeat, stale,
+//!   plausibility, follow), shared by the host and the firmware.
 //! - [`can`]: the CAN frame (11- or 29-bit ids) and the protocol-neutral codec error.
 //! - [`drivers`]: the motor-driver seam and its drivers ([`drivers::odrive`]:
 //!   ODrive CAN Simple 0.6, every message of its DBC).
@@ -72,6 +74,7 @@ pub mod robot;
 pub mod sampled;
 pub mod saturation;
 pub mod sim;
+pub mod supervision;
 pub mod tracking;
 pub mod trajectory;
 pub mod waypoints;

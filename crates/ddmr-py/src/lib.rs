@@ -35,6 +35,7 @@ mod runspec;
 mod sampled;
 mod simulate;
 mod single;
+mod supervision;
 
 use pyo3::prelude::*;
 
@@ -58,5 +59,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     emulator::register(m)?;
     odometry::register(m)?;
     encoder::register(m)?;
+    supervision::register(m)?;
     Ok(())
 }
