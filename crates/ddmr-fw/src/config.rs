@@ -20,6 +20,7 @@ use ddmr_core::descriptor::matrix_of_rows;
 use ddmr_core::ltv::{Axis, GainTable};
 use ddmr_core::reference::Source;
 use ddmr_core::sampled::Sampled;
+use ddmr_core::supervision::Limits;
 use ddmr_core::{Error, Law, Robot, Trajectory};
 use nalgebra::Matrix2x3;
 
@@ -62,13 +63,6 @@ mod generated {
 
 pub use generated::*;
 
-/// Ticks in a row without a new encoder estimate from an axis that stop the
-/// run (`ddmr run --stale-ticks`' default).
-pub const STALE_TICKS: u32 = 20;
-/// Seconds without a heartbeat from an axis that stop the run
-/// (`ddmr run --heartbeat-timeout`' default).
-pub const HEARTBEAT_TIMEOUT: f64 = 0.5;
-
 /// The loop period (s).
 pub fn period() -> f64 {
     1.0 / RATE
@@ -79,9 +73,22 @@ pub fn steps() -> u64 {
     round(DURATION * RATE)
 }
 
-/// Heartbeat timeout in ticks.
-pub fn heartbeat_ticks() -> u32 {
-    round(HEARTBEAT_TIMEOUT * RATE) as u32
+/// The drives' vel_limit (motor rev/s) the supervision judges against, as
+/// the host's `RunConfig.bus_vel_limit` gives it when no limits are sent
+/// (the firmware sends none): 5 % above the wheel limit through the gearbox,
+/// or 10 for a robot without one.
+pub fn bus_vel_limit() -> f64 {
+    match MAX_WHEEL_SPEED {
+        Some(w) => 1.05 * w / core::f64::consts::TAU * GEAR_RATIO,
+        None => 10.0,
+    }
+}
+
+/// The supervision's limits: `ddmr run`'s defaults (heartbeat timeout
+/// 0.5 s, stale-ticks 20, follow 0.5 s within a quarter of vel_limit, jump
+/// margin 2) at this loop's rate, in ticks.
+pub fn limits() -> Result<Limits, Error> {
+    Limits::defaults(RATE, bus_vel_limit())
 }
 
 fn round(x: f64) -> u64 {

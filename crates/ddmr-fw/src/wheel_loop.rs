@@ -1,4 +1,6 @@
-//! The wheel loop: feedback in, odometry, controller, commands out, supervised.
+//! The wheel loop: feedback in, odometry, controller, commands out,
+//! supervised by the core's [`ddmr_core::supervision`] (the host loop's
+//! checks, counted in ticks). This module only routes frames and ticks.
 
 use crate::config;
 use ddmr_core::can::{CodecError, ExtendedId, Frame, Id};
@@ -6,6 +8,7 @@ use ddmr_core::drivers::odrive::{Message, ODrive};
 use ddmr_core::drivers::Feedback;
 use ddmr_core::kinematics::rad_to_rev;
 use ddmr_core::reference::Source;
+use ddmr_core::supervision::{self, Supervisor};
 use ddmr_core::{Controller, Error, Odometry, Pose};
 
 /// The frame that makes a tick in lockstep: an extended id (ODrive's CAN
@@ -32,23 +35,34 @@ pub enum Fault {
     HeartbeatLost = 4,
     /// No new encoder estimate from an axis for the stale-ticks limit.
     StaleFeedback = 5,
+    /// A wheel's encoder velocity stayed off its command.
+    NotFollowing = 6,
+    /// An encoder estimate no wheel can produce.
+    ImplausibleFeedback = 7,
     /// The controller (or the odometry) refused the feedback.
     Controller = 10,
 }
 
-/// One axis as the loop sees it.
+impl From<supervision::Fault> for Fault {
+    fn from(f: supervision::Fault) -> Self {
+        match f {
+            supervision::Fault::DriveError => Fault::DriveError,
+            supervision::Fault::HeartbeatLost => Fault::HeartbeatLost,
+            supervision::Fault::StaleFeedback => Fault::StaleFeedback,
+            supervision::Fault::NotFollowing => Fault::NotFollowing,
+            supervision::Fault::ImplausibleFeedback => Fault::ImplausibleFeedback,
+        }
+    }
+}
+
+/// One axis as the loop sees it: where it is on the bus and how its motor
+/// turns its wheel; what it reported goes to the supervisor.
 #[derive(Debug, Clone, Copy)]
 struct Axis {
     node: u8,
     direction: i8,
-    /// The newest encoder position (motor rev) not yet used by a tick.
-    fresh: Option<f32>,
-    /// The last position used (motor rev).
+    /// The newest finite encoder position (motor rev).
     pos: Option<f32>,
-    ticks_without_estimate: u32,
-    ticks_without_heartbeat: u32,
-    /// A heartbeat's verdict since the last tick: Some(true) healthy.
-    healthy: Option<bool>,
 }
 
 impl Axis {
@@ -56,11 +70,7 @@ impl Axis {
         Axis {
             node,
             direction,
-            fresh: None,
             pos: None,
-            ticks_without_estimate: 0,
-            ticks_without_heartbeat: 0,
-            healthy: None,
         }
     }
 
@@ -88,6 +98,10 @@ pub struct Counters {
     pub tx: u32,
     /// Frames that did not decode (counted, ignored).
     pub malformed: u32,
+    /// Axis-ticks without a new encoder estimate (both axes summed).
+    pub stale: u64,
+    /// The node of the axis supervision stopped the run for, if it did.
+    pub fault_node: Option<u8>,
 }
 
 /// What a tick decided.
@@ -104,10 +118,10 @@ pub struct WheelLoop {
     controller: Controller<f32, Source<'static, f32>>,
     odometry: Odometry<f64>,
     driver: ODrive,
-    right: Axis,
-    left: Axis,
+    /// Right (the supervisor's axis 0), left (1).
+    axes: [Axis; 2],
+    supervisor: Supervisor,
     steps: u64,
-    heartbeat_ticks: u32,
     /// What the run has counted.
     pub counters: Counters,
 }
@@ -126,20 +140,17 @@ impl WheelLoop {
             controller,
             odometry: Odometry::new(config::robot_f64()?, q0)?,
             driver: ODrive::default(),
-            right: Axis::new(config::RIGHT),
-            left: Axis::new(config::LEFT),
+            axes: [Axis::new(config::RIGHT), Axis::new(config::LEFT)],
+            supervisor: Supervisor::new(config::limits()?),
             steps: config::steps(),
-            heartbeat_ticks: config::heartbeat_ticks(),
             counters: Counters::default(),
         })
     }
 
     /// The frames that arm both axes (right, then left), 3 each.
     pub fn arm(&self) -> Result<[Frame; 6], CodecError> {
-        let (r, l) = (
-            self.driver.arm(self.right.node)?,
-            self.driver.arm(self.left.node)?,
-        );
+        let [r, l] = self.axes.map(|a| self.driver.arm(a.node));
+        let (r, l) = (r?, l?);
         let mut out = [Frame::EMPTY; 6];
         for (o, f) in out.iter_mut().zip(r.frames().iter().chain(l.frames())) {
             *o = *f;
@@ -147,7 +158,9 @@ impl WheelLoop {
         Ok(out)
     }
 
-    /// Takes in one received frame (feedback, or anything else on the bus).
+    /// Takes in one received frame (feedback, or anything else on the bus):
+    /// a heartbeat or an estimate of one of the two axes goes to the
+    /// supervisor; a frame that does not decode is counted and ignored.
     pub fn on_frame(&mut self, frame: &Frame) {
         self.counters.rx += 1;
         let fb = match self.driver.feedback::<f32>(frame) {
@@ -161,34 +174,28 @@ impl WheelLoop {
         let node = match fb {
             Feedback::Wheel { node, .. } | Feedback::Status { node, .. } => node,
         };
-        let axis = if node == self.right.node {
-            &mut self.right
-        } else if node == self.left.node {
-            &mut self.left
-        } else {
+        let Some(i) = self.axes.iter().position(|a| a.node == node) else {
             return;
         };
         match fb {
-            // The driver's seam gives rad; the odometry wants the bus's rev
-            // as sent, so the estimate is decoded once more, by the codec.
+            // The driver's seam gives rad; supervision and the odometry want
+            // the bus's rev as sent, so the estimate is decoded once more.
             Feedback::Wheel { .. } => {
-                if let Ok((_, Message::GetEncoderEstimates { pos, .. })) = Message::decode(frame) {
-                    axis.fresh = Some(pos);
+                if let Ok((_, Message::GetEncoderEstimates { pos, vel })) = Message::decode(frame) {
+                    self.supervisor.estimate(i, pos, vel);
+                    if pos.is_finite() && vel.is_finite() {
+                        self.axes[i].pos = Some(pos);
+                    }
                 }
             }
-            Feedback::Status { armed, faults, .. } => {
-                let ok = armed && faults == 0;
-                axis.healthy = Some(axis.healthy.unwrap_or(true) && ok);
-            }
+            Feedback::Status { armed, faults, .. } => self.supervisor.heartbeat(i, armed, faults),
         }
     }
 
     /// The frames that stop both axes: zero, then IDLE, right then left.
     fn stop(&self, fault: Fault) -> Result<Decision, CodecError> {
-        let (r, l) = (
-            self.driver.disarm(self.right.node)?,
-            self.driver.disarm(self.left.node)?,
-        );
+        let [r, l] = self.axes.map(|a| self.driver.disarm(a.node));
+        let (r, l) = (r?, l?);
         let mut out = [Frame::EMPTY; 4];
         for (o, f) in out.iter_mut().zip(r.frames().iter().chain(l.frames())) {
             *o = *f;
@@ -196,51 +203,28 @@ impl WheelLoop {
         Ok(Decision::Stop(fault, out))
     }
 
-    /// The host `Supervisor`'s checks on what arrived since the last tick:
-    /// a heartbeat with an error or out of closed loop, a heartbeat silent
-    /// for the timeout, an encoder stream silent for the stale limit.
-    fn supervise(&mut self) -> Option<Fault> {
-        let hb_limit = self.heartbeat_ticks;
-        for axis in [&mut self.right, &mut self.left] {
-            match axis.healthy.take() {
-                Some(true) => axis.ticks_without_heartbeat = 0,
-                Some(false) => return Some(Fault::DriveError),
-                None => axis.ticks_without_heartbeat += 1,
-            }
-            if axis.ticks_without_heartbeat >= hb_limit {
-                return Some(Fault::HeartbeatLost);
-            }
-            match axis.fresh.take() {
-                Some(p) => {
-                    axis.pos = Some(p);
-                    axis.ticks_without_estimate = 0;
-                }
-                None => axis.ticks_without_estimate += 1,
-            }
-            if axis.ticks_without_estimate >= config::STALE_TICKS {
-                return Some(Fault::StaleFeedback);
-            }
-        }
-        None
-    }
-
-    /// One period: supervision first (as the host's `Supervisor`), then
-    /// odometry and the controller at t = k·Ts, k the ticks run so far.
+    /// One period: supervision first (`ddmr_core::supervision`, the host's
+    /// checks), then odometry and the controller at t = k·Ts, k the ticks
+    /// run so far.
     pub fn tick(&mut self) -> Result<Decision, CodecError> {
         let k = self.counters.ticks;
         self.counters.ticks += 1;
-        if let Some(fault) = self.supervise() {
-            return self.stop(fault);
+        let trip = self.supervisor.check();
+        self.counters.stale = self.supervisor.stale_ticks();
+        if let Some(t) = trip {
+            self.counters.fault_node = Some(self.axes[t.axis].node);
+            return self.stop(t.fault.into());
         }
         if k >= self.steps {
             return self.stop(Fault::Finished);
         }
-        let (Some(pr), Some(pl)) = (self.right.pos, self.left.pos) else {
+        let [Axis { pos: Some(pr), .. }, Axis { pos: Some(pl), .. }] = self.axes else {
             return self.stop(Fault::StaleFeedback);
         };
+        let [right, left] = self.axes;
         let q = match self
             .odometry
-            .update(self.right.wheel_turns(pr), self.left.wheel_turns(pl))
+            .update(right.wheel_turns(pr), left.wheel_turns(pl))
         {
             Ok(q) => q,
             Err(_) => return self.stop(Fault::Controller),
@@ -250,17 +234,18 @@ impl WheelLoop {
             Ok(c) => c,
             Err(_) => return self.stop(Fault::Controller),
         };
-        let frame = |a: &Axis, w: f32| {
-            Message::SetInputVel {
-                vel: a.motor_vel(w),
+        let mut frames = [Frame::EMPTY; 2];
+        let wheels = [cmd.wheel[0], cmd.wheel[1]];
+        for (i, (a, w)) in self.axes.iter().zip(wheels).enumerate() {
+            let vel = a.motor_vel(w);
+            frames[i] = Message::SetInputVel {
+                vel,
                 torque_ff: 0.0,
             }
-            .encode(a.node)
-        };
-        Ok(Decision::Run([
-            frame(&self.right, cmd.wheel[0])?,
-            frame(&self.left, cmd.wheel[1])?,
-        ]))
+            .encode(a.node)?;
+            self.supervisor.commanded(i, vel as f64);
+        }
+        Ok(Decision::Run(frames))
     }
 
     /// Sends `frames` on `can`, counting them; a refused send is an error.

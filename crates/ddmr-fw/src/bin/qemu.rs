@@ -404,12 +404,14 @@ mod app {
             (ticks_sum, ticks_max) = (t.compute_sum, t.compute_max);
         }
         hprintln!(
-            "ddmr-fw end fault={} ticks={} rx={} tx={} malformed={} stack={} step_systick_sum={} step_systick_max={} systick_hz={} realtime={} overruns={} late_systick_sum={} late_systick_max={} rx_lost={}",
+            "ddmr-fw end fault={} node={} ticks={} rx={} tx={} malformed={} stale={} stack={} step_systick_sum={} step_systick_max={} systick_hz={} realtime={} overruns={} late_systick_sum={} late_systick_max={} rx_lost={}",
             fault as u8,
+            c.fault_node.map_or(-1, i16::from),
             c.ticks,
             c.rx,
             c.tx,
             c.malformed,
+            c.stale,
             stack_high_water(),
             ticks_sum,
             ticks_max,
