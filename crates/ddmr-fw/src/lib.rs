@@ -4,11 +4,12 @@
 //! the microcontroller: at every tick it takes the two axes' encoder
 //! estimates that arrived since the last tick, updates the odometry, runs
 //! `ddmr_core`'s controller and sends the two wheel commands; it supervises
-//! the drives as `ddmr run` does (stale feedback, a heartbeat with an axis
-//! error or out of closed loop, lost heartbeats) and on any of them commands
-//! both axes to zero and IDLE through the core's ODrive driver. Every
-//! number it computes comes from `ddmr-core`; this crate adds only the
-//! scheduling and the I/O.
+//! the drives with the host loop's checks, `ddmr_core::supervision` (stale
+//! feedback, a heartbeat with an axis error or out of closed loop, lost
+//! heartbeats, implausible estimates, a wheel off its command) and on any
+//! of them commands both axes to zero and IDLE through the core's ODrive
+//! driver. Every number it computes and every verdict comes from
+//! `ddmr-core`; this crate adds only the scheduling and the I/O.
 //!
 //! It is generic over [`embedded_can::nb::Can`] and over what makes a tick,
 //! so a board supplies a CAN device and a tick source:
