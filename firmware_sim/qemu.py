@@ -47,9 +47,11 @@ __all__ = [
     "REALTIME_START",
     "TICK",
     "FirmwareError",
+    "Inject",
     "LockstepRun",
     "QemuFirmware",
     "RealtimeRun",
+    "Sends",
     "lockstep",
     "qemu_command",
     "realtime",
@@ -229,11 +231,14 @@ def _fields(line: str) -> dict[str, str]:
 
 #: A fault injection: given the step k and the emulator, what to send this
 #: step (heartbeats, the right axis's estimate, the left's), after doing
-#: what it does to the emulator.
-Inject = Callable[[int, Emulator], tuple[bool, bool, bool]]
+#: what it does to the emulator. Heartbeats: both or neither, or a (right,
+#: left) pair; an estimate: whether to send it, or a frame sent in its place
+#: (which the host's twin does not read).
+Sends = tuple[bool | tuple[bool, bool], bool | can.Message, bool | can.Message]
+Inject = Callable[[int, Emulator], Sends]
 
 
-def _healthy(k: int, emu: Emulator) -> tuple[bool, bool, bool]:
+def _healthy(k: int, emu: Emulator) -> Sends:
     return True, True, True
 
 
@@ -243,8 +248,10 @@ class LockstepRun:
 
     #: the firmware's ``ddmr-fw config`` line (what it runs), as key → text
     config: dict[str, str]
-    #: its ``ddmr-fw end`` line: fault (ddmr run's exit status), ticks,
-    #: rx, tx, malformed, stack, step_systick_sum/max, systick_hz
+    #: its ``ddmr-fw end`` line: fault (ddmr run's exit status), node (the
+    #: axis supervision stopped for, -1 if none), ticks, rx, tx, malformed,
+    #: stale (axis-ticks without an estimate), stack, step_systick_sum/max,
+    #: systick_hz
     end: dict[str, int]
     #: QEMU's exit status: 0 finished, 1 stopped by supervision
     returncode: int
@@ -352,11 +359,14 @@ def lockstep(
                 e_t = math.hypot(x - ref[0], y - ref[1])
                 max_t = e_t if math.isnan(max_t) else max(max_t, e_t)
                 heartbeats, right, left = inject(k, emu)
-                if heartbeats and k % hb_every == 0:
-                    for ax in (emu.right, emu.left):
+                beats = heartbeats if isinstance(heartbeats, tuple) else (heartbeats,) * 2
+                for ax, beat in zip((emu.right, emu.left), beats):
+                    if beat and k % hb_every == 0:
                         send(ax.heartbeat())
                 for i, (ax, go) in enumerate(((emu.right, right), (emu.left, left))):
-                    if go:
+                    if isinstance(go, can.Message):
+                        send(go)
+                    elif go:
                         est = ax.encoder_estimates()
                         last[i] = decode(est).fields["pos"]
                         send(est)

@@ -17,9 +17,11 @@ the tail of its semihosting output.
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Callable
 from pathlib import Path
 
+import can
 import numpy as np
 import pytest
 from firmware_build import check_config, wheel_loop_elf_or_skip
@@ -28,18 +30,22 @@ from robot_bounds import final_error_bound
 from ddmr.can.drivers.odrive.protocol import AxisError, AxisState, decode, encode
 from ddmr.can.presets import START, preset
 from ddmr.can.supervision import Fault
+from ddmr.cli import main
 from ddmr.robotfile import RobotFile, load
 from firmware_sim import Emulator
-from firmware_sim.qemu import Inject, LockstepRun, lockstep
+from firmware_sim.faults import FAULTS, injection, parse_fault
+from firmware_sim.qemu import Inject, LockstepRun, Sends, lockstep
 
 pytestmark = pytest.mark.qemu
 
 ROOT = Path(__file__).resolve().parents[2]
 GEARED = ROOT / "examples" / "geared_robot.toml"
 #: The host loop's defaults, which the firmware's supervision uses too
-#: (docs/fault-matrix.md): stale-ticks 20, heartbeat timeout 0.5 s.
+#: (docs/fault-matrix.md): stale-ticks 20, heartbeat timeout 0.5 s, a wheel
+#: off its command for 0.5 s.
 STALE_TICKS = 20
 HEARTBEAT_TICKS = 50
+FOLLOW_TICKS = 50
 
 
 @pytest.fixture(scope="module")
@@ -182,3 +188,138 @@ def test_dropped_estimates_neither_stop_nor_change_the_loop(elf: Path, geared: R
     steps = int(run.config["steps"])
     assert run.end["fault"] == Fault.FINISHED and run.returncode == 0
     _every_command_is_the_hosts(run, steps)
+
+
+def test_heartbeats_lost_on_one_axis_name_it(elf: Path, geared: RobotFile) -> None:
+    """Only the left axis's heartbeats stop after step 100's: the firmware
+    stops for it, and names its node."""
+    run = run_in_loop(elf, geared, injection(parse_fault("heartbeat-lost:left@1.01"), 100))
+    assert run.end["fault"] == Fault.HEARTBEAT_LOST and run.returncode == 1
+    assert run.end["ticks"] == 101 + HEARTBEAT_TICKS
+    assert run.end["node"] == geared.left.node
+    _stops_both_axes(run, geared)
+
+
+def test_short_encoder_frames_are_counted_and_stop_as_stale(elf: Path, geared: RobotFile) -> None:
+    """From step 100 the right axis's estimates arrive cut to 4 bytes: each
+    is counted as malformed and none is read, so after the stale-ticks limit
+    the run stops, naming the right axis; every command before was the
+    host's, which read none of them either."""
+    run = run_in_loop(elf, geared, injection(parse_fault("short-frames@1"), 100))
+    assert run.end["fault"] == Fault.STALE_FEEDBACK and run.returncode == 1
+    assert run.end["ticks"] == 100 + STALE_TICKS
+    assert run.end["malformed"] == STALE_TICKS  # one a step, steps 100..119
+    assert run.end["stale"] == STALE_TICKS
+    assert run.end["node"] == geared.right.node
+    _every_command_is_the_hosts(run, 100 + STALE_TICKS - 1)
+    _stops_both_axes(run, geared)
+
+
+def _estimate_replaced_at(step: int, **change: float) -> Inject:
+    """The left axis's estimate at ``step`` (and after) with ``change``
+    added to its fields (pos rev, vel rev/s), packed by hand (two
+    little-endian f32, CAN Simple's layout) as the codec refuses NaN."""
+
+    def inject(k: int, emu: Emulator) -> Sends:
+        if k < step:
+            return True, True, True
+        est = emu.left.encoder_estimates()
+        d = decode(est)
+        pos, vel = (d.fields[n] + change.get(n, 0.0) for n in ("pos", "vel"))
+        data = struct.pack("<ff", pos, vel)
+        return (
+            True,
+            True,
+            can.Message(arbitration_id=est.arbitration_id, data=data, is_extended_id=False),
+        )
+
+    return inject
+
+
+@pytest.mark.parametrize(
+    ("change", "fault", "ticks"),
+    [
+        # 2 x vel_limit (20.05 rev/s) x (1 + 20 ticks of slack) is 8.4 rev
+        ({"pos": 9.0}, Fault.IMPLAUSIBLE_FEEDBACK, 101),
+        ({"pos": float("nan")}, Fault.IMPLAUSIBLE_FEEDBACK, 101),
+        ({"vel": 60.0}, Fault.IMPLAUSIBLE_FEEDBACK, 101),  # beyond 40.1 rev/s
+        # a quarter of vel_limit (5 rev/s) off for 0.5 s
+        ({"vel": 12.0}, Fault.NOT_FOLLOWING, 100 + FOLLOW_TICKS),
+    ],
+    ids=["jump", "nan", "too fast", "not following"],
+)
+def test_implausible_or_unfollowed_feedback_stops_both_axes(
+    elf: Path, geared: RobotFile, change: dict[str, float], fault: Fault, ticks: int
+) -> None:
+    """The left axis's estimates altered from step 100: an estimate no wheel
+    can give stops the run at the next tick, before the odometry takes it; a
+    velocity far from the command, after the follow window."""
+    run = run_in_loop(elf, geared, _estimate_replaced_at(100, **change))
+    assert run.end["fault"] == fault and run.returncode == 1
+    assert run.end["ticks"] == ticks
+    assert run.end["node"] == geared.left.node
+    _stops_both_axes(run, geared)
+
+
+#: Each injectable fault: the exit status and the reason `ddmr run` gives.
+CLI_FAULTS = {
+    "stale-encoder": (Fault.STALE_FEEDBACK, "encoder estimate from an axis", "right"),
+    "heartbeat-lost:left": (Fault.HEARTBEAT_LOST, "heartbeat stopped", "left"),
+    "axis-error:left": (Fault.DRIVE_ERROR, "reported an axis error", "left"),
+    "estop": (Fault.DRIVE_ERROR, "reported an axis error", "right"),
+    "short-frames:left": (Fault.STALE_FEEDBACK, "encoder estimate from an axis", "left"),
+}
+
+
+def test_every_fault_of_the_emulator_has_a_cli_case() -> None:
+    assert {spec.split(":")[0] for spec in CLI_FAULTS} == set(FAULTS)
+
+
+def _ddmr(*args: str) -> int:
+    """``ddmr ARGS``' exit status, whether returned or raised (usage errors)."""
+    try:
+        return main(list(args))
+    except SystemExit as e:
+        return int(e.code or 0)
+
+
+@pytest.mark.parametrize("spec", CLI_FAULTS)
+def test_ddmr_run_with_a_fault_exits_with_its_status_and_one_line(
+    elf: Path, spec: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``ddmr run --firmware ELF --emulate --fault ...``: the fault's exit
+    status, one line on stderr naming the reason and the axis, and every
+    command before the stop still the host's."""
+    status, words, side = CLI_FAULTS[spec]
+    rc = _ddmr("run", "--robot", str(GEARED), "--trajectory", "figure-eight",
+               "--interface", "virtual", "--emulate", "--firmware", str(elf),
+               "--fault", f"{spec}@0.5")  # fmt: skip
+    out, err = capsys.readouterr()
+    assert rc == status, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("ddmr run: stopped: ")
+    assert words in lines[0] and f"{side} (node " in lines[0]
+    assert "equal to the host's" in out and "first difference" not in out
+
+
+@pytest.mark.parametrize(
+    ("args", "text"),
+    [
+        (["--fault", "melt@1"], "fault must be KIND"),
+        (["--fault", "estop:middle"], "right or left"),
+        (["--fault", "estop@soon"], "time"),
+    ],
+)
+def test_a_bad_fault_is_one_line_exit_2(
+    elf: Path, args: list[str], text: str, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rc = _ddmr("run", "--robot", str(GEARED), "--interface", "virtual", "--emulate",
+               "--firmware", str(elf), *args)  # fmt: skip
+    err = capsys.readouterr().err
+    assert rc == 2 and text in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_fault_without_firmware_is_one_line_exit_2(capsys: pytest.CaptureFixture[str]) -> None:
+    rc = _ddmr("run", "--interface", "virtual", "--emulate", "--fault", "estop")
+    err = capsys.readouterr().err
+    assert rc == 2 and "--fault applies to --firmware" in err

@@ -37,12 +37,16 @@ class EmulatedODrive:
 
         return start_in_process(bus, start=start, robot=robot, dynamics=dynamics, driver=self.name)
 
-    def lockstep_firmware(self, elf: Any, **kw: Any) -> Any:
+    def lockstep_firmware(self, elf: Any, *, fault: str | None = None, **kw: Any) -> Any:
         """The firmware ``elf`` (its ``qemu`` board) against these drives in
         lockstep: :func:`firmware_sim.qemu.lockstep` (the firmware speaks
-        ODrive's CAN Simple)."""
+        ODrive's CAN Simple), with ``fault`` (:func:`firmware_sim.faults.parse_fault`)
+        injected if given; a bad spec is a ValueError before QEMU starts."""
+        from firmware_sim.faults import injection, parse_fault
         from firmware_sim.qemu import lockstep
 
+        if fault is not None:
+            kw["inject"] = injection(parse_fault(fault), kw["rf"].rate)
         return lockstep(elf, **kw)
 
     def realtime_firmware(self, elf: Any, **kw: Any) -> Any:

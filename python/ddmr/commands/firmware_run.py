@@ -77,9 +77,21 @@ def _differences(run: Any, rf: RobotFile, cfg: RunConfig) -> list[str]:
     return out
 
 
+def _reason(status: int, node: int, rf: RobotFile) -> str:
+    """The firmware's fault in the host's words, with the axis it names."""
+    from ddmr.can.supervision import FAULT_HELP, Fault
+
+    try:
+        words = FAULT_HELP[Fault(status)]
+    except ValueError:
+        words = f"exit status {status}"
+    side = {rf.right.node: "right", rf.left.node: "left"}.get(node)
+    return f"{words}" + (f": {side} (node {node})" if side else "")
+
+
 def run_firmware(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig) -> int:
     """One lockstep run of ``args.firmware``; prints its summary and returns
-    the firmware's exit status (``ddmr run``'s: 0 finished, 3-5 a supervised
+    the firmware's exit status (``ddmr run``'s: 0 finished, 3-7 a supervised
     fault), or 1 when its commands or configuration are not the command's."""
     from ddmr.can.drivers import emulator
     from ddmr.firmware.build import footprint
@@ -102,6 +114,7 @@ def run_firmware(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig) -> int
         law=cfg.law,
         start=cfg.start,
         dynamics=args.drive_dynamics,
+        fault=args.fault,
     )
     e = run.end
     status = int(e["fault"])
@@ -118,12 +131,15 @@ def run_firmware(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig) -> int
     steps = e["ticks"] - 1
     matching = run.matching_steps(steps)
     verdict = "finished" if status == 0 else f"stopped by supervision (exit status {status})"
+    if status != 0:
+        print(f"ddmr run: stopped: {_reason(status, e.get('node', -1), rf)}", file=sys.stderr)
     say(
         f"firmware {args.firmware}: {verdict} after {e['ticks']} ticks "
         f"({(e['ticks'] - 1) / rf.rate:.2f} s at {rf.rate:g} Hz, lockstep under QEMU)"
     )
     say(
         f"frames: firmware received {e['rx']} ({e['malformed']} malformed), sent {e['tx']}; "
+        f"{e.get('stale', 0)} stale encoder ticks; "
         f"the emulator sent {run.sent} ({e['ticks']} of them ticks)"
     )
     say(

@@ -84,6 +84,8 @@ def main(args: argparse.Namespace) -> int:
         max_start_error=MAX_START_ERROR if rf.max_start_error is None else rf.max_start_error,
         **{**field_values(args, RunConfig), "duration": duration},
     )
+    if args.fault is not None and args.firmware is None:
+        raise ValueError("--fault applies to --firmware (injected by the emulator in lockstep)")
     if args.firmware is not None:
         from ddmr.commands.firmware_run import run_firmware
 
@@ -300,6 +302,15 @@ def register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="with --emulate: run the wheel loop as firmware instead, the qemu board's ELF "
         "(`ddmr firmware build`) under qemu-system-arm, in lockstep with the emulator "
         "(with --realtime: on its own timer at the loop rate, the emulator on the wall clock)",
+    )
+    p.add_argument(
+        "--fault",
+        metavar="KIND[:AXIS][@S]",
+        default=None,
+        help="with --firmware: the emulator injects a fault from S s of robot time "
+        "(default 1) on AXIS, right (default) or left; KIND: stale-encoder (its estimates "
+        "stop), heartbeat-lost, axis-error (the drive faults), estop (another node's "
+        "Estop), short-frames (its estimates cut to 4 bytes)",
     )
     add_dynamics_option(p)
     add_realtime_option(p)
