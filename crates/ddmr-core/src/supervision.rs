@@ -275,7 +275,9 @@ impl Supervisor {
             let step = math::abs(pos as f64 - old as f64);
             let spacing = (tick - at) as f64 * lim.dt;
             let slack = lim.stale_ticks as f64 * lim.dt;
-            if !(step <= max_vel * (spacing + slack)) {
+            // Both finite (the estimates are, and the limits), so this is
+            // the host's `not step <= allowed`.
+            if step > max_vel * (spacing + slack) {
                 w.implausible = true;
                 return;
             }

@@ -16,6 +16,9 @@ enum Event {
     Estimate(String, usize, f64, f64),
 }
 
+/// One tick: the reports before it, the (right, left) commands after it.
+type Tick = (Vec<Event>, Option<(f64, f64)>);
+
 /// Runs `ticks`, each `(reports, commands)`: the reports that arrived
 /// before the tick, then the (right, left) commands (rev/s) sent after it,
 /// or None. Returns `(tick, fault, axis)` of the first trip (`fault` as
@@ -31,7 +34,7 @@ fn supervise(
     follow_ticks: u32,
     jump_margin: f64,
     heartbeat_ticks: u32,
-    ticks: Vec<(Vec<Event>, Option<(f64, f64)>)>,
+    ticks: Vec<Tick>,
 ) -> PyResult<Option<(usize, u8, usize)>> {
     let lim = Limits::new(
         dt,
