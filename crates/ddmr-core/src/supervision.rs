@@ -54,7 +54,7 @@
 //! }
 //! ```
 
-use crate::error::Error;
+use crate::error::{positive, Error};
 use crate::math;
 
 /// The axes a differential drive supervises: index 0 right, 1 left (the
@@ -120,13 +120,6 @@ impl Limits {
         jump_margin: f64,
         heartbeat_ticks: u32,
     ) -> Result<Self, Error> {
-        let positive = |name, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(v)
-            } else {
-                Err(Error::invalid(name, "finite and > 0", v))
-            }
-        };
         let count = |name, v: u32| {
             if v >= 1 {
                 Ok(v)
