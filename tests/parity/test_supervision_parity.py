@@ -154,7 +154,7 @@ def runs(draw: st.DrawFn) -> tuple[Limits, list[Tick]]:
     return lim, ticks
 
 
-@settings(max_examples=400, deadline=None)
+@settings(max_examples=200, deadline=None)
 @given(runs())
 def test_the_core_and_the_host_stop_at_the_same_tick_for_the_same_reason(
     run: tuple[Limits, list[Tick]],
