@@ -106,6 +106,8 @@ def run_firmware(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig) -> int
     size = footprint(args.firmware)  # an ELF at all, before QEMU starts
     emulated = emulator(args.driver)
     if getattr(args, "realtime", False):
+        if args.fault is not None:
+            raise ValueError("--fault applies to the lockstep run, not to --realtime")
         return _run_realtime(args, rf, cfg, emulated, size)
     run = emulated.lockstep_firmware(
         args.firmware,
@@ -170,7 +172,7 @@ def run_firmware(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig) -> int
 def _run_realtime(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig, emulated: Any,
                   size: Any) -> int:  # fmt: skip
     """The real-time run and its summary. Exit status: the firmware's (0
-    finished, 3-5 a supervised fault), or 1 when it runs another
+    finished, 3-7 a supervised fault), or 1 when it runs another
     configuration or left a step without its two commands. Timing is
     reported, never judged: QEMU's speed is not the board's."""
     from ddmr.commands.can_options import use_realtime
@@ -199,6 +201,8 @@ def _run_realtime(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig, emula
     pairs = min(len(run.command_times(rf.right.node)), len(run.command_times(rf.left.node)))
     answered = pairs - 1 if status == 0 or pairs > steps else pairs  # the stop's zeros
     verdict = "finished" if status == 0 else f"stopped by supervision (exit status {status})"
+    if status != 0:
+        print(f"ddmr run: stopped: {_reason(status, e.get('node', -1), rf)}", file=sys.stderr)
     print(
         f"firmware {args.firmware}: {verdict} after {e['ticks']} ticks "
         f"({steps / rf.rate:.2f} s at {rf.rate:g} Hz, real time: its SysTick under QEMU, "
