@@ -281,7 +281,7 @@ def test_bad_run_config(kw, match) -> None:
     ("kw", "match"),
     [
         ({"drop": 1.0}, r"drop must be in \[0, 1\)"),
-        ({"tick": 0.1}, r"tick must be in \(0, 0.01\] s"),
+        ({"dt": 0.1}, r"dt must be in \(0, 0.01\] s"),
         ({"left_node": 1}, "left_node and right_node must differ"),
         ({"radius_scale": (1.0, 0.0)}, "radius_scale must be two numbers > 0"),
     ],
