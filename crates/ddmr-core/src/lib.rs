@@ -14,7 +14,8 @@
 //! appear only in [`kinematics::rad_to_rev`] for the motor-driver boundary.
 //!
 //! Layout, one concern a module:
-//! - [`real`], [`math`]: the scalar trait (f32 and f64) and libm routing.
+//! - [`real`], [`math`]: the scalar trait (f32 and f64) and libm routing;
+//!   [`lanes`]: libm's sine and cosine for N arguments at once, bit for bit.
 //! - [`quantities`]: pose, tracking error, body and wheel speeds as distinct
 //!   types, so that a swapped argument does not compile.
 //! - [`robot`]: validated robot parameters.
@@ -60,6 +61,7 @@ pub mod error;
 pub mod gains;
 pub mod integrate;
 pub mod kinematics;
+pub mod lanes;
 pub mod law;
 pub mod linalg;
 pub mod lqr;

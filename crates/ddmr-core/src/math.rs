@@ -26,6 +26,13 @@ pub fn sin_cos<T: Real>(x: T) -> (T, T) {
     x.libm_sincos()
 }
 
+/// [`sin_cos`] of N arguments at once, lane for lane the same bits (for
+/// `f64` the lane-wise port of libm, [`crate::lanes`]).
+#[inline]
+pub fn sin_cos_lanes<T: Real, const N: usize>(x: [T; N]) -> ([T; N], [T; N]) {
+    T::libm_sincos_lanes(x)
+}
+
 /// Four-quadrant arctangent of `y/x`, from the pinned `libm`.
 #[inline]
 pub fn atan2<T: Real>(y: T, x: T) -> T {

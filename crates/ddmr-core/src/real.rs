@@ -40,6 +40,10 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug {
     /// each bit for bit what `libm_sin`/`libm_cos` give (musl's sincos runs
     /// the same reduction and kernels; `sim`'s tests check it).
     fn libm_sincos(self) -> (Self, Self);
+    /// `libm_sincos` of every lane: for `f64` the lane-wise port
+    /// [`crate::lanes::sincos_lanes`] (libm's bits, several arguments per
+    /// SIMD register); for `f32` scalar `sincosf` lane by lane.
+    fn libm_sincos_lanes<const N: usize>(x: [Self; N]) -> ([Self; N], [Self; N]);
     /// libm `atan2`/`atan2f` with `self` as y.
     fn libm_atan2(self, x: Self) -> Self;
     /// libm `sqrt`/`sqrtf` (correctly rounded, like IEEE hardware sqrt).
@@ -53,7 +57,7 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug {
 }
 
 macro_rules! impl_real {
-    ($t:ty, $consts:ident, $sin:ident, $cos:ident, $sincos:ident, $atan2:ident, $sqrt:ident, $floor:ident, $ceil:ident, $fabs:ident) => {
+    ($t:ty, $consts:ident, $sin:ident, $cos:ident, $sincos:ident, $lanes:path, $atan2:ident, $sqrt:ident, $floor:ident, $ceil:ident, $fabs:ident) => {
         impl Real for $t {
             const PI: Self = core::$consts::consts::PI;
             const TAU: Self = core::$consts::consts::TAU;
@@ -91,6 +95,10 @@ macro_rules! impl_real {
                 libm::$sincos(self)
             }
             #[inline]
+            fn libm_sincos_lanes<const N: usize>(x: [Self; N]) -> ([Self; N], [Self; N]) {
+                $lanes(x)
+            }
+            #[inline]
             fn libm_atan2(self, x: Self) -> Self {
                 libm::$atan2(self, x)
             }
@@ -114,5 +122,41 @@ macro_rules! impl_real {
     };
 }
 
-impl_real!(f64, f64, sin, cos, sincos, atan2, sqrt, floor, ceil, fabs);
-impl_real!(f32, f32, sinf, cosf, sincosf, atan2f, sqrtf, floorf, ceilf, fabsf);
+impl_real!(
+    f64,
+    f64,
+    sin,
+    cos,
+    sincos,
+    crate::lanes::sincos_lanes,
+    atan2,
+    sqrt,
+    floor,
+    ceil,
+    fabs
+);
+impl_real!(
+    f32,
+    f32,
+    sinf,
+    cosf,
+    sincosf,
+    sincosf_each,
+    atan2f,
+    sqrtf,
+    floorf,
+    ceilf,
+    fabsf
+);
+
+/// `libm::sincosf` of every lane, one at a time: the `f32` path has no
+/// lane-wise port (a Cortex-M4F has no SIMD unit to put it in).
+#[inline]
+fn sincosf_each<const N: usize>(x: [f32; N]) -> ([f32; N], [f32; N]) {
+    let mut s = [0.0; N];
+    let mut c = [0.0; N];
+    for i in 0..N {
+        (s[i], c[i]) = libm::sincosf(x[i]);
+    }
+    (s, c)
+}
