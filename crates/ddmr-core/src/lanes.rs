@@ -166,7 +166,11 @@ fn lane(x: f64) -> (f64, f64, u64) {
 
 /// `(sin x[i], cos x[i])` for every lane, bit for bit `libm::sincos(x[i])`
 /// (libm 0.2.16; see the module's documentation for what runs where).
-#[inline]
+///
+/// `#[inline(always)]`, as every function between it and a loop that uses
+/// it: a caller compiled for wider vectors (the binding's loop under
+/// `#[target_feature(enable = "avx2")]`) then compiles it for them too.
+#[inline(always)]
 pub fn sincos_lanes<const N: usize>(x: [f64; N]) -> ([f64; N], [f64; N]) {
     let mut s = [0.0; N];
     let mut c = [0.0; N];
@@ -369,7 +373,13 @@ mod tests {
         for x in [0.0, -0.0, 1e-300, 1e-9, 0.5, 2.0, 3.0, 5.0, 7.0, 100.0] {
             assert_eq!(lane(x).2, 0, "{x:e}");
         }
-        for x in [1e7, 1e300, f64::INFINITY, f64::NAN, core::f64::consts::FRAC_PI_2 * 3.0] {
+        for x in [
+            1e7,
+            1e300,
+            f64::INFINITY,
+            f64::NAN,
+            core::f64::consts::FRAC_PI_2 * 3.0,
+        ] {
             assert_ne!(lane(x).2, 0, "{x:e}");
         }
     }

@@ -34,7 +34,8 @@
 //! - [`trajectory`]: analytic reference trajectories.
 //! - [`sampled`]: references from data (borrowed sample buffers).
 //! - [`waypoints`]: a spline and speed profile through waypoints.
-//! - [`reference`]: what a controller tracks (analytic or sampled).
+//! - [`reference`]: what a controller tracks (analytic or sampled);
+//!   [`lookahead`]: a reference sampled N steps ahead, in lanes.
 //! - [`controller`]: the fixed-rate step a firmware calls every Ts.
 //! - [`sim`]: the closed loop (controller + RK4 plant) for simulation.
 //! - [`supervision`]: the wheel loop's fault checks in ticks (heartbeat, stale,
@@ -64,6 +65,7 @@ pub mod kinematics;
 pub mod lanes;
 pub mod law;
 pub mod linalg;
+pub mod lookahead;
 pub mod lqr;
 pub mod ltv;
 pub mod math;

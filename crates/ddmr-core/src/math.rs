@@ -28,7 +28,7 @@ pub fn sin_cos<T: Real>(x: T) -> (T, T) {
 
 /// [`sin_cos`] of N arguments at once, lane for lane the same bits (for
 /// `f64` the lane-wise port of libm, [`crate::lanes`]).
-#[inline]
+#[inline(always)]
 pub fn sin_cos_lanes<T: Real, const N: usize>(x: [T; N]) -> ([T; N], [T; N]) {
     T::libm_sincos_lanes(x)
 }

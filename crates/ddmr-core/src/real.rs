@@ -40,6 +40,11 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug {
     /// each bit for bit what `libm_sin`/`libm_cos` give (musl's sincos runs
     /// the same reduction and kernels; `sim`'s tests check it).
     fn libm_sincos(self) -> (Self, Self);
+    /// Whether [`Real::libm_sincos_lanes`] is the lane-wise port (several
+    /// arguments per SIMD register) rather than scalar calls lane by lane:
+    /// where it is not, sampling ahead in lanes only adds the block's cost.
+    const SINCOS_IN_LANES: bool;
+
     /// `libm_sincos` of every lane: for `f64` the lane-wise port
     /// [`crate::lanes::sincos_lanes`] (libm's bits, several arguments per
     /// SIMD register); for `f32` scalar `sincosf` lane by lane.
@@ -57,7 +62,7 @@ pub trait Real: RealField + Copy + Default + core::fmt::Debug {
 }
 
 macro_rules! impl_real {
-    ($t:ty, $consts:ident, $sin:ident, $cos:ident, $sincos:ident, $lanes:path, $atan2:ident, $sqrt:ident, $floor:ident, $ceil:ident, $fabs:ident) => {
+    ($t:ty, $consts:ident, $sin:ident, $cos:ident, $sincos:ident, $lanes:path, $in_lanes:expr, $atan2:ident, $sqrt:ident, $floor:ident, $ceil:ident, $fabs:ident) => {
         impl Real for $t {
             const PI: Self = core::$consts::consts::PI;
             const TAU: Self = core::$consts::consts::TAU;
@@ -65,6 +70,7 @@ macro_rules! impl_real {
             const ONE: Self = 1.0;
             const TWO: Self = 2.0;
             const HALF: Self = 0.5;
+            const SINCOS_IN_LANES: bool = $in_lanes;
 
             #[inline]
             fn of_f64(x: f64) -> Self {
@@ -94,7 +100,7 @@ macro_rules! impl_real {
             fn libm_sincos(self) -> (Self, Self) {
                 libm::$sincos(self)
             }
-            #[inline]
+            #[inline(always)]
             fn libm_sincos_lanes<const N: usize>(x: [Self; N]) -> ([Self; N], [Self; N]) {
                 $lanes(x)
             }
@@ -129,6 +135,7 @@ impl_real!(
     cos,
     sincos,
     crate::lanes::sincos_lanes,
+    true,
     atan2,
     sqrt,
     floor,
@@ -142,6 +149,7 @@ impl_real!(
     cosf,
     sincosf,
     sincosf_each,
+    false,
     atan2f,
     sqrtf,
     floorf,
@@ -151,7 +159,7 @@ impl_real!(
 
 /// `libm::sincosf` of every lane, one at a time: the `f32` path has no
 /// lane-wise port (a Cortex-M4F has no SIMD unit to put it in).
-#[inline]
+#[inline(always)]
 fn sincosf_each<const N: usize>(x: [f32; N]) -> ([f32; N], [f32; N]) {
     let mut s = [0.0; N];
     let mut c = [0.0; N];

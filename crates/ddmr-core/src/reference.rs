@@ -22,6 +22,14 @@ pub trait Reference<T: Real> {
     fn sample_clock(&self, t: f64) -> RefPoint<T> {
         self.sample(T::of_f64(t))
     }
+
+    /// [`Reference::sample_clock`] at N clock times, lane for lane the same
+    /// bits: an analytic trajectory takes the N phases' sines and cosines
+    /// together; by default each time is sampled on its own.
+    #[inline(always)]
+    fn sample_clock_lanes<const N: usize>(&self, t: [f64; N]) -> [RefPoint<T>; N] {
+        core::array::from_fn(|i| self.sample_clock(t[i]))
+    }
 }
 
 impl<T: Real> Reference<T> for Trajectory<T> {
@@ -32,6 +40,10 @@ impl<T: Real> Reference<T> for Trajectory<T> {
     #[inline]
     fn sample_clock(&self, t: f64) -> RefPoint<T> {
         Trajectory::sample_clock(self, t)
+    }
+    #[inline(always)]
+    fn sample_clock_lanes<const N: usize>(&self, t: [f64; N]) -> [RefPoint<T>; N] {
+        Trajectory::sample_clock_lanes(self, t)
     }
 }
 
@@ -68,6 +80,13 @@ impl<T: Real> Reference<T> for Source<'_, T> {
         match self {
             Source::Analytic(a) => a.sample_clock(t),
             Source::Sampled(s) => Reference::sample_clock(s, t),
+        }
+    }
+    #[inline(always)]
+    fn sample_clock_lanes<const N: usize>(&self, t: [f64; N]) -> [RefPoint<T>; N] {
+        match self {
+            Source::Analytic(a) => a.sample_clock_lanes(t),
+            Source::Sampled(s) => Reference::sample_clock_lanes(s, t),
         }
     }
 }

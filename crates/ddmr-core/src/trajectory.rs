@@ -318,6 +318,93 @@ impl<T: Real> Trajectory<T> {
         self.sample(T::of_f64(t))
     }
 
+    /// [`Trajectory::sample`] at N times, lane for lane the same bits: the
+    /// sines and cosines of the N phases are taken together
+    /// ([`math::sin_cos_lanes`]), every other operation is `sample`'s, in
+    /// its order (a constant-(v, ω) arc is sampled lane by lane).
+    #[inline(always)]
+    pub fn sample_lanes<const N: usize>(&self, t: [T; N]) -> [RefPoint<T>; N] {
+        match *self {
+            Trajectory::Constant { .. } => core::array::from_fn(|i| self.sample(t[i])),
+            Trajectory::Circle {
+                cx,
+                cy,
+                radius,
+                speed,
+                phase,
+                dir,
+            } => {
+                let rate = dir * speed / radius;
+                let phi: [T; N] = core::array::from_fn(|i| phase + rate * t[i]);
+                let (s, c) = math::sin_cos_lanes(phi);
+                core::array::from_fn(|i| RefPoint {
+                    pose: Pose::new(
+                        cx + radius * c[i],
+                        cy + radius * s[i],
+                        phi[i] + dir * (T::PI * T::HALF),
+                    ),
+                    v: speed,
+                    w: rate,
+                })
+            }
+            Trajectory::FigureEight {
+                cx,
+                cy,
+                ax,
+                ay,
+                period,
+            } => {
+                let omega = T::TAU / period;
+                let ph: [T; N] = core::array::from_fn(|i| omega * t[i]);
+                let ph2: [T; N] = core::array::from_fn(|i| ph[i] * T::TWO);
+                let w2 = omega * T::TWO;
+                let (s1, c1) = math::sin_cos_lanes(ph);
+                let (s2, c2) = math::sin_cos_lanes(ph2);
+                core::array::from_fn(|i| {
+                    from_derivatives(
+                        cx + ax * s1[i],
+                        cy + ay * s2[i],
+                        ax * omega * c1[i],
+                        ay * w2 * c2[i],
+                        -(ax * omega * omega * s1[i]),
+                        -(ay * w2 * w2 * s2[i]),
+                    )
+                })
+            }
+            Trajectory::Lemniscate { cx, cy, a, period } => {
+                let omega = T::TAU / period;
+                let ph: [T; N] = core::array::from_fn(|i| omega * t[i]);
+                let (s, c) = math::sin_cos_lanes(ph);
+                let aw = a * omega;
+                let aww = aw * omega;
+                core::array::from_fn(|i| {
+                    let (s, c) = (s[i], c[i]);
+                    from_derivatives(
+                        cx + a * c,
+                        cy + a * s * c,
+                        -(aw * s),
+                        aw * (c * c - s * s),
+                        -(aww * c),
+                        -(aww * T::of_f64(4.0) * (s * c)),
+                    )
+                })
+            }
+        }
+    }
+
+    /// [`Trajectory::sample_clock`] at N clock times, lane for lane the same
+    /// bits ([`Trajectory::sample_lanes`] of the reduced times).
+    #[inline(always)]
+    pub fn sample_clock_lanes<const N: usize>(&self, t: [f64; N]) -> [RefPoint<T>; N] {
+        let cycle = self.cycle();
+        self.sample_lanes(core::array::from_fn(|i| {
+            T::of_f64(match cycle {
+                Some(p) => reduce_clock(t[i], p),
+                None => t[i],
+            })
+        }))
+    }
+
     /// Converts to another scalar type, validating again.
     pub fn cast<U: Real>(&self) -> Result<Trajectory<U>, Error> {
         let c = |x: T| U::of_f64(x.widen());
