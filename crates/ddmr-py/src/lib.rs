@@ -16,6 +16,7 @@
 
 mod args;
 mod arrays;
+mod avx2;
 mod batch;
 mod can;
 mod classes;

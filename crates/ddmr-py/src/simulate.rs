@@ -9,6 +9,8 @@ use crate::classes::{extract_law, Robot, Trajectory};
 use crate::errors::{to_py_value, IntoPy, SimulationError};
 use crate::guard::{pending_signal, SIGNAL_CHECK_STEPS};
 use crate::records::Columns;
+use ddmr_core::lookahead::Lookahead;
+use ddmr_core::reference::Reference;
 use ddmr_core::{Controller, Law, Pose, Real, Simulation};
 use numpy::Element;
 use pyo3::prelude::*;
@@ -23,7 +25,7 @@ enum Stop {
 
 /// Runs up to `samples` steps into columns with room for them; on a core
 /// error or a signal keeps what was recorded and says why it stopped.
-fn run<T: Real + Element, R: ddmr_core::reference::Reference<T>>(
+fn run<T: Real + Element, R: Reference<T>>(
     b: &mut Columns<T>,
     mut sim: Simulation<T, R>,
     samples: usize,
@@ -43,6 +45,30 @@ fn run<T: Real + Element, R: ddmr_core::reference::Reference<T>>(
     None
 }
 
+/// The run, its checks in the order the caller's arguments are checked.
+fn start<T: Real, R: Reference<T>>(
+    robot: ddmr_core::Robot<T>,
+    law: Law<T>,
+    r: R,
+    dt: f64,
+    plant: ddmr_core::Robot<T>,
+    q0: Pose<T>,
+) -> PyResult<Simulation<T, R>> {
+    let ctl = Controller::with_period(robot, law, r, dt).py()?;
+    Simulation::with_plant(ctl, plant, q0).py()
+}
+
+/// The columns reserved, then the loop with the GIL released.
+fn go<T: Real + Element, R: Reference<T> + Send>(
+    py: Python<'_>,
+    sim: Simulation<T, R>,
+    samples: usize,
+) -> PyResult<(Option<Stop>, Columns<T>)> {
+    let mut b = Columns::<T>::try_with_capacity(samples, true)?;
+    let stop = py.detach(|| run(&mut b, sim, samples));
+    Ok((stop, b))
+}
+
 #[allow(clippy::too_many_arguments)]
 fn simulate_t<'py, T: crate::sampled::Pick + Element>(
     py: Python<'py>,
@@ -60,11 +86,19 @@ fn simulate_t<'py, T: crate::sampled::Pick + Element>(
         None => robot_t,
     };
     let traj = trajectory.0.prepare::<T>()?;
-    let ctl = Controller::with_period(robot_t, law.cast::<T>().py()?, traj.source(), dt).py()?;
+    let law_t = law.cast::<T>().py()?;
     let q0 = Pose::new(T::of_f64(q0.0), T::of_f64(q0.1), T::of_f64(q0.2));
-    let sim = Simulation::with_plant(ctl, plant_t, q0).py()?;
-    let mut b = Columns::<T>::try_with_capacity(samples, true)?;
-    let stop = py.detach(|| run(&mut b, sim, samples));
+    let source = traj.source();
+    let (robot, plant) = (robot_t, plant_t);
+    // The reference sampled 8 steps ahead in lanes where that pays (the
+    // same bits either way: ddmr_core::lookahead).
+    let (stop, b) = match crate::avx2::sampler(&source) {
+        Some(sampler) => {
+            let r = Lookahead::with_sampler(source, dt, sampler);
+            go(py, start(robot, law_t, r, dt, plant, q0)?, samples)?
+        }
+        None => go(py, start(robot, law_t, source, dt, plant, q0)?, samples)?,
+    };
     let d = b.into_dict(py)?;
     d.set_item("dt", dt)?;
     // The result type is Python's (a frozen dataclass with derived
