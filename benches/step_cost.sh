@@ -1,7 +1,11 @@
 #!/usr/bin/env bash
 # Instructions per step, counted by callgrind (repeatable, unlike time).
 #   step_cost:  one control step + RK4 plant step of the core (ddmr.simulate's
-#               loop): the difference between 2000 and 1000 steps, over 1000
+#               loop): the difference between 2000 and 1000 steps, over 1000;
+#               plain, and with the reference sampled 8 steps ahead in lanes
+#               (ddmr_core::lookahead, the lookahead_cost example), baseline
+#               x86-64 (SSE2) and compiled for AVX2 (what ddmr.simulate runs
+#               on a CPU with AVX2)
 #   batch_cost: one run-step of a batch group (run_batch's loop, scored),
 #               over the group's 16 runs too
 #   --python [ddmr numba jax step fixed]: also, from Python, the whole
@@ -22,7 +26,7 @@
 #               instructions: ±20 a step here).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q -p ddmr-core --example step_cost --example batch_cost
+cargo build --release -q -p ddmr-core --example step_cost --example lookahead_cost --example batch_cost
 count() {
   valgrind --tool=callgrind --callgrind-out-file=/dev/null "$@" 2>&1 \
     | sed -n 's/.*Collected : \([0-9]*\).*/\1/p'
@@ -31,6 +35,12 @@ for t in f64 f32; do
   a=$(count target/release/examples/step_cost "$t" 1000)
   b=$(count target/release/examples/step_cost "$t" 2000)
   echo "$t: $(( (b - a) / 1000 )) instructions per step"
+  for how in baseline avx2; do
+    if [ "$how" = avx2 ] && ! grep -qw avx2 /proc/cpuinfo; then continue; fi
+    a=$(count target/release/examples/lookahead_cost "$t" 1000 "$how")
+    b=$(count target/release/examples/lookahead_cost "$t" 2000 "$how")
+    echo "$t: $(( (b - a) / 1000 )) instructions per step, reference sampled 8 ahead ($how)"
+  done
 done
 for t in f64 f32; do
   a=$(count target/release/examples/batch_cost "$t" 1000)
