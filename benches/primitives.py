@@ -19,7 +19,7 @@ import json
 import subprocess
 import sys
 import timeit
-from typing import Callable
+from collections.abc import Callable
 
 import numpy as np
 
