@@ -121,14 +121,7 @@ def run_firmware(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig) -> int
     e = run.end
     status = int(e["fault"])
     say = print
-    diffs = _differences(run, rf, cfg)
-    if diffs:
-        print(
-            "ddmr run: the firmware runs another configuration than this command: "
-            + "; ".join(diffs)
-            + " (build it with the same words: ddmr firmware build)",
-            file=sys.stderr,
-        )
+    diffs = _said_differences(run, rf, cfg)
     # Every tick but the last answered with two commands; the last stopped.
     steps = e["ticks"] - 1
     matching = run.matching_steps(steps)
@@ -169,6 +162,19 @@ def run_firmware(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig) -> int
     return status
 
 
+def _said_differences(run: Any, rf: RobotFile, cfg: RunConfig) -> list[str]:
+    """:func:`_differences`, said on stderr in one line when there are any."""
+    diffs = _differences(run, rf, cfg)
+    if diffs:
+        print(
+            "ddmr run: the firmware runs another configuration than this command: "
+            + "; ".join(diffs)
+            + " (build it with the same words: ddmr firmware build)",
+            file=sys.stderr,
+        )
+    return diffs
+
+
 def _run_realtime(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig, emulated: Any,
                   size: Any) -> int:  # fmt: skip
     """The real-time run and its summary. Exit status: the firmware's (0
@@ -188,14 +194,7 @@ def _run_realtime(args: argparse.Namespace, rf: RobotFile, cfg: RunConfig, emula
     )
     e = run.end
     status = int(e["fault"])
-    diffs = _differences(run, rf, cfg)
-    if diffs:
-        print(
-            "ddmr run: the firmware runs another configuration than this command: "
-            + "; ".join(diffs)
-            + " (build it with the same words: ddmr firmware build)",
-            file=sys.stderr,
-        )
+    diffs = _said_differences(run, rf, cfg)
     period = 1.0 / rf.rate
     steps = e["ticks"] - 1  # every tick but the last answers with two commands
     pairs = min(len(run.command_times(rf.right.node)), len(run.command_times(rf.left.node)))
