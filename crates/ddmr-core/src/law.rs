@@ -117,16 +117,16 @@ pub enum Law<T> {
 }
 
 impl<T: Real> Law<T> {
-    /// Kanayama's law; each gain finite and > 0. Checked by the
-    /// descriptor alone, as a kind whose numbers need only their stated
-    /// ranges is: this is [`Describe::from_params`].
+    /// Kanayama's law; each gain finite and > 0, as its descriptor states.
+    /// Built by [`Describe::from_params`], which checks each number against
+    /// its stated range: the kind has no checks of its own.
     pub fn kanayama(kx: T, ky: T, kth: T) -> Result<Self, Error> {
         let s = |x| Some(Value::Scalar(x));
         Self::from_params(LawKind::Kanayama, &[s(kx), s(ky), s(kth)])
     }
 
     /// RAMSETE with b > 0 and ζ in (0, 1] (checked in that order, the
-    /// descriptor's), as [`Law::kanayama`] by the descriptor alone.
+    /// descriptor's), built as [`Law::kanayama`] is.
     pub fn ramsete(b: T, zeta: T) -> Result<Self, Error> {
         let s = |x| Some(Value::Scalar(x));
         Self::from_params(LawKind::Ramsete, &[s(b), s(zeta)])
