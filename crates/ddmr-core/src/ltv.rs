@@ -162,7 +162,7 @@ impl<T: Real> GainTable<T> {
     /// the nearest edge's gains outside the grid.
     ///
     /// Operation order: along v_r first, at ω nodes j and j+1
-    /// (K_j = lerp(K[i][j], K[i+1][j], f_v)), then along ω_r
+    /// (K_j = lerp(K\[i\]\[j\], K\[i+1\]\[j\], f_v)), then along ω_r
     /// (lerp(K_j, K_j+1, f_w)), with lerp(a, b, f) = a + (b − a)·f.
     #[inline]
     pub fn at(&self, v_r: T, w_r: T) -> Matrix2x3<T> {
