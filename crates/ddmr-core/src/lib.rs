@@ -34,7 +34,7 @@
 //! - [`trajectory`]: analytic reference trajectories.
 //! - [`sampled`]: references from data (borrowed sample buffers).
 //! - [`waypoints`]: a spline and speed profile through waypoints.
-//! - [`reference`]: what a controller tracks (analytic or sampled);
+//! - [`reference`](mod@reference): what a controller tracks (analytic or sampled);
 //!   [`lookahead`]: a reference sampled N steps ahead, in lanes.
 //! - [`controller`]: the fixed-rate step a firmware calls every Ts.
 //! - [`sim`]: the closed loop (controller + RK4 plant) for simulation.

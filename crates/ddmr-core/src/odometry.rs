@@ -23,7 +23,7 @@ use crate::Pose;
 ///
 /// Operation order (mirrored by a reference): Δs_R = r·Δφ_R, Δs_L = r·Δφ_L,
 /// Δs = (Δs_R + Δs_L)·½, Δθ = (Δs_R − Δs_L)/(b·2), then
-/// [`exact_arc`](crate::trajectory::exact_arc)(q, Δs, Δθ).
+/// [`exact_arc`]\(q, Δs, Δθ).
 #[inline]
 pub fn arc_step<T: Real>(robot: &Robot<T>, q: &Pose<T>, d_right: T, d_left: T) -> Pose<T> {
     let r = robot.wheel_radius();

@@ -3,7 +3,7 @@
 //!
 //! The core never owns the samples: [`Sampled`] borrows the caller's
 //! buffers (a firmware's static arrays, the Python binding's vectors), so
-//! nothing allocates. [`derive`] fills in the heading and the feed-forward
+//! nothing allocates. [`derive`](fn@derive) fills in the heading and the feed-forward
 //! speeds when the data has only positions.
 //!
 //! The rule at the ends: before the first sample the reference waits at the
