@@ -5,7 +5,7 @@
 //! `--trajectory` words `ddmr run` takes, and `build.rs` includes that file
 //! (the path in `DDMR_FW_CONFIG`) or, without it, `src/default_config.rs`
 //! (the same generator's output for `examples/geared_robot.toml` and the
-//! figure-eight, which `tests/test_firmware_config.py` keeps up to date).
+//! figure-eight, which `tests/parity/test_firmware_build.py` keeps up to date).
 //! So the firmware and `ddmr run` read one robot file the same way.
 //!
 //! The law and the analytic trajectories come as the core's descriptors (a
