@@ -117,6 +117,89 @@ impl<T: Real, R: Reference<T>> Simulation<T, R> {
         self.k += 1;
         Ok(record)
     }
+
+    /// The first half of a step split where its sines and cosines are
+    /// taken, so that [`step_lanes`] can take them for several runs at
+    /// once: the command from `measured` (None: the true pose, whose sine
+    /// and cosine the plant's first RK4 stage then shares), given `heading`
+    /// = [`math::sin_cos`] of the heading the controller sees, written
+    /// into `half` in place (a batch keeps its runs' halves in one array
+    /// rather than moving them). Nothing advances; on error the step is
+    /// refused as [`Simulation::step`] and [`Simulation::step_measured`]
+    /// refuse it.
+    #[inline(always)]
+    fn begin_into(
+        &self,
+        measured: Option<&Pose<T>>,
+        heading: (T, T),
+        half: &mut HalfStep<T>,
+    ) -> Result<(), Error> {
+        let seen = measured.unwrap_or(&self.q);
+        let r = &mut half.record;
+        r.command = self.controller.step_at_with(seen, self.k, heading)?;
+        r.t = self.controller.time_of(self.k);
+        r.q = self.q;
+        r.u = wheels_to_body(&self.plant, &r.command.wheel);
+        half.k1 = match measured {
+            Some(_) => None,
+            None => Some(heading),
+        };
+        half.headings = unicycle_rk4_headings(&self.q, &r.u, self.controller.ts());
+        Ok(())
+    }
+
+    /// The second half of a step begun by `begin_into`, given
+    /// [`math::sin_cos`] of `half.headings` (`sc2` of the first, `sc4` of
+    /// the second): the plant's RK4 step with the command held, in
+    /// [`unicycle_rk4`]'s operation order.
+    #[inline(always)]
+    fn finish(&mut self, half: &HalfStep<T>, sc2: (T, T), sc4: (T, T)) {
+        let q = &half.record.q;
+        let sc1 = match half.k1 {
+            Some(sc) => sc,
+            None => math::sin_cos(q[2]),
+        };
+        self.q = unicycle_rk4_of(q, [sc1, sc2, sc4], &half.record.u, self.controller.ts());
+        self.k += 1;
+    }
+}
+
+/// A step decided but not yet integrated ([`step_lanes`]): its record,
+/// and what the plant's RK4 needs the sines and cosines of.
+#[derive(Debug, Clone, Copy)]
+struct HalfStep<T> {
+    record: StepRecord<T>,
+    /// (sin θ, cos θ) of the start pose, when the controller saw it too.
+    k1: Option<(T, T)>,
+    /// RK4's second- and fourth-stage headings, θ + ω·h/2 and θ + ω·h
+    /// ([`unicycle_rk4_headings`]).
+    headings: [T; 2],
+}
+
+impl<T: Real> HalfStep<T> {
+    /// A slot for `begin_into` to fill.
+    fn vacant() -> Self {
+        let z = T::ZERO;
+        let two = BodySpeed::new(z, z);
+        let three = Pose::new(z, z, z);
+        HalfStep {
+            record: StepRecord {
+                t: z,
+                q: three,
+                command: Command {
+                    q_ref: three,
+                    u_ref: two,
+                    e: TrackingError::new(z, z, z),
+                    u_cmd: two,
+                    wheel: crate::WheelSpeeds::new(z, z),
+                    saturated: false,
+                },
+                u: two,
+            },
+            k1: None,
+            headings: [z; 2],
+        }
+    }
 }
 
 /// One RK4 step of the unicycle, eq. (9), with `u` held: bit for bit
@@ -141,24 +224,39 @@ pub fn unicycle_rk4<T: Real>(q: &Pose<T>, u: &BodySpeed<T>, h: T) -> Pose<T> {
 /// as [`math::sin_cos`] returns them (k1's), in the same operation order:
 /// a closed-loop step has just computed them for the tracking error.
 #[inline]
-pub fn unicycle_rk4_with<T: Real>(
+pub fn unicycle_rk4_with<T: Real>(q: &Pose<T>, sc1: (T, T), u: &BodySpeed<T>, h: T) -> Pose<T> {
+    let [a2, a4] = unicycle_rk4_headings(q, u, h);
+    unicycle_rk4_of(q, [sc1, math::sin_cos(a2), math::sin_cos(a4)], u, h)
+}
+
+/// The headings of [`unicycle_rk4`]'s second (and third) and fourth
+/// stages, θ + ω·(h·½) and θ + ω·h, as it computes them.
+#[inline(always)]
+pub fn unicycle_rk4_headings<T: Real>(q: &Pose<T>, u: &BodySpeed<T>, h: T) -> [T; 2] {
+    let half = h * T::HALF;
+    let w = u[1];
+    // x + k1·half and x + k2·half have the same heading, since k1[2] = k2[2] = ω;
+    // k4's is x + k3·h with k3[2] = ω.
+    [q[2] + w * half, q[2] + w * h]
+}
+
+/// [`unicycle_rk4`] given [`math::sin_cos`] of its three headings: θ
+/// (k1's) and the two of [`unicycle_rk4_headings`], in the same operation
+/// order, so that a caller may take those sines and cosines elsewhere (in
+/// lanes, for several runs at once).
+#[inline(always)]
+pub fn unicycle_rk4_of<T: Real>(
     q: &Pose<T>,
-    (s1, c1): (T, T),
+    [(s1, c1), (s2, c2), (s4, c4)]: [(T, T); 3],
     u: &BodySpeed<T>,
     h: T,
 ) -> Pose<T> {
-    let half = h * T::HALF;
     let sixth = h / T::of_f64(6.0);
     let (v, w) = (u[0], u[1]);
-    let f = |theta: T| {
-        let (s, c) = math::sin_cos(theta);
-        Vector3::new(v * c, v * s, w)
-    };
     let k1 = Vector3::new(v * c1, v * s1, w);
-    // x + k1·half and x + k2·half have the same heading, since k1[2] = k2[2] = ω.
-    let k2 = f(q[2] + w * half);
+    let k2 = Vector3::new(v * c2, v * s2, w);
     let k3 = k2;
-    let k4 = f(q[2] + k3[2] * h);
+    let k4 = Vector3::new(v * c4, v * s4, w);
     let q: Vector3<T> = (*q).into();
     Pose::from(q + (k1 + k2 * T::TWO + k3 * T::TWO + k4) * sixth)
 }
@@ -268,6 +366,13 @@ impl<T: Real, R: Reference<T>> ScoredRun<T, R> {
             // The true pose: the step shares its heading's sine and cosine.
             None => self.sim.step()?,
         };
+        self.score(&r)
+    }
+
+    /// The rest of a step once the plant has moved: the sample scored
+    /// against the true pose, the encoders advanced.
+    #[inline(always)]
+    fn score(&mut self, r: &StepRecord<T>) -> Result<ScoredStep<T>, Error> {
         let c = &r.command;
         let e = match self.feedback {
             Some(_) => tracking_error(&c.q_ref, &r.q),
@@ -282,9 +387,108 @@ impl<T: Real, R: Reference<T>> ScoredRun<T, R> {
         Ok(ScoredStep { sample, q: r.q, e })
     }
 
+    /// The heading the controller sees this step: the true pose's, or with
+    /// encoders the odometry's ([`step_lanes`] takes its sine and cosine).
+    #[inline]
+    pub fn seen_heading(&self) -> T {
+        match &self.feedback {
+            Some(f) => f.pose()[2],
+            None => self.sim.pose()[2],
+        }
+    }
+
+    /// [`Simulation::begin_into`] for this run, given `heading` =
+    /// [`math::sin_cos`] of [`ScoredRun::seen_heading`]. On error the run
+    /// is over.
+    #[inline(always)]
+    fn begin_into(&self, heading: (T, T), half: &mut HalfStep<T>) -> Result<(), Error> {
+        match &self.feedback {
+            Some(f) => self.sim.begin_into(Some(&f.pose()), heading, half),
+            None => self.sim.begin_into(None, heading, half),
+        }
+    }
+
+    /// The second half of a step begun by `begin_into` on this run: the
+    /// plant's step, the sample scored, the encoders advanced. On error
+    /// (the encoders' odometry) the run is over.
+    #[inline(always)]
+    fn finish(
+        &mut self,
+        half: &HalfStep<T>,
+        sc2: (T, T),
+        sc4: (T, T),
+    ) -> Result<ScoredStep<T>, Error> {
+        self.sim.finish(half, sc2, sc4);
+        self.score(&half.record)
+    }
+
     /// The metrics so far.
     pub fn metrics(&self) -> crate::metrics::RunMetrics {
         self.acc.finish()
+    }
+}
+
+/// One step of every run in `runs` (`None`: a run that is over), each
+/// bit for bit its [`ScoredRun::step_scored`], with the step's sines and
+/// cosines taken N runs at a time by `sincos` (the controller's heading,
+/// then RK4's two others): `sincos` must give [`math::sin_cos`] of every
+/// lane, as [`math::sin_cos_lanes`] does, and a caller passes that
+/// function compiled for the widest vectors the CPU has.
+///
+/// Each run's own operations and their order are those of `step_scored`;
+/// only the runs' steps interleave, and runs share nothing but a
+/// [`SharedReference`] set before the call, so no run's bits depend on
+/// another's, nor on which runs are over. `done(i, result)` gets run `i`'s
+/// step; a run whose step fails is set to `None` after its `done`. Lanes
+/// without a live run take the argument zero.
+#[inline]
+pub fn step_lanes<T, R, const N: usize>(
+    runs: &mut [Option<ScoredRun<T, R>>],
+    sincos: impl Fn([T; N]) -> ([T; N], [T; N]),
+    mut done: impl FnMut(usize, Result<ScoredStep<T>, Error>),
+) where
+    T: Real,
+    R: Reference<T>,
+{
+    // Filled in place by each chunk's live runs (what a slot held before
+    // is never read).
+    let mut halves = [HalfStep::vacant(); N];
+    for (chunk, runs) in runs.chunks_mut(N).enumerate() {
+        let mut x = [T::ZERO; N];
+        for (x, run) in x.iter_mut().zip(runs.iter()) {
+            if let Some(r) = run {
+                *x = r.seen_heading();
+            }
+        }
+        let (s, c) = sincos(x);
+        // A refused command ends its run here; `done` hears of it below, in
+        // the one loop that calls it (so that it is inlined once).
+        let mut refused = [None; N];
+        let (mut a2, mut a4) = ([T::ZERO; N], [T::ZERO; N]);
+        for (j, run) in runs.iter_mut().enumerate() {
+            let Some(r) = run else { continue };
+            match r.begin_into((s[j], c[j]), &mut halves[j]) {
+                Ok(()) => [a2[j], a4[j]] = halves[j].headings,
+                Err(e) => {
+                    refused[j] = Some(e);
+                    *run = None;
+                }
+            }
+        }
+        let (s2, c2) = sincos(a2);
+        let (s4, c4) = sincos(a4);
+        for (j, (run, half)) in runs.iter_mut().zip(&halves).enumerate() {
+            let res = match (run.as_mut(), refused[j]) {
+                (_, Some(e)) => Err(e),
+                (Some(r), None) => r.finish(half, (s2[j], c2[j]), (s4[j], c4[j])),
+                (None, None) => continue,
+            };
+            let failed = res.is_err();
+            done(chunk * N + j, res);
+            if failed {
+                *run = None;
+            }
+        }
     }
 }
 
@@ -437,6 +641,96 @@ mod tests {
         }
         run::<f64>();
         run::<f32>();
+    }
+
+    /// `step_lanes` gives every run the bits of its own `step_scored`, step
+    /// for step: groups that fill the lanes and groups that do not, runs
+    /// with and without encoders, three laws, a run that is over from the
+    /// start, and a run whose command overflows at its first step (it stops
+    /// alone). In f64 (the lane-wise sincos) and f32 (scalar lane by lane).
+    #[test]
+    fn step_lanes_is_each_runs_step_scored_bit_for_bit() {
+        use crate::encoder::Encoder;
+        use crate::{Controller, Gains, Law, Robot};
+        fn run<T: Real, const N: usize>() {
+            let c = T::of_f64;
+            let laws: [Law<T>; 3] = [
+                Gains::scheduled(c(0.9), c(85.0)).unwrap().into(),
+                Law::kanayama(c(2.0), c(30.0), c(5.0)).unwrap(),
+                Law::ramsete(c(2.0), c(0.7)).unwrap(),
+            ];
+            let traj = Trajectory::<T>::klancar_figure_eight();
+            let shared = SharedReference::<T>::new();
+            let robot = Robot::turtlebot3_burger();
+            let encoder = Encoder::new(1024.0, 0.5).unwrap();
+            let make = |i: usize| {
+                // Near the type's largest float: the law's command overflows.
+                let big = if c(1.7e308).finite() { 1.7e308 } else { 3.0e38 };
+                let x = if i == 5 { big } else { 1.1 + 0.01 * i as f64 };
+                let q0 = Pose::new(c(x), c(0.8), c(0.3 * i as f64 - 1.0));
+                let ctl = Controller::with_period(robot, laws[i % 3], &shared, 0.01).unwrap();
+                let feedback = (i % 4 == 1)
+                    .then(|| EncoderFeedback::new(encoder, i as u64, robot, q0).unwrap());
+                ScoredRun::new(Simulation::new(ctl, q0).unwrap(), feedback)
+            };
+            for size in [N - 1, N, 2 * N + 1, 11] {
+                let mut lanes: std::vec::Vec<_> = (0..size).map(|i| Some(make(i))).collect();
+                let mut alone: std::vec::Vec<_> = (0..size).map(|i| Some(make(i))).collect();
+                lanes[2] = None;
+                alone[2] = None;
+                for k in 0..3_000u64 {
+                    shared.set(traj.sample_clock(k as f64 * 0.01));
+                    let mut got = std::vec![None; size];
+                    step_lanes::<T, _, N>(&mut lanes, math::sin_cos_lanes, |i, r| {
+                        assert!(got[i].is_none());
+                        got[i] = Some(r);
+                    });
+                    for (i, run) in alone.iter_mut().enumerate() {
+                        let Some(r) = run else {
+                            assert!(got[i].is_none() && lanes[i].is_none(), "{i} at {k}");
+                            continue;
+                        };
+                        let want = r.step_scored();
+                        let have = got[i].take().expect("a live run steps");
+                        assert_eq!(want.is_err(), have.is_err(), "{i} at {k}");
+                        match (want, have) {
+                            (Ok(a), Ok(b)) => {
+                                let bits = |s: &ScoredStep<T>| {
+                                    let mut v: std::vec::Vec<u64> =
+                                        s.q.iter()
+                                            .chain(s.e.iter())
+                                            .map(|x| x.widen().to_bits())
+                                            .collect();
+                                    v.extend([
+                                        s.sample.position.to_bits(),
+                                        s.sample.heading.to_bits(),
+                                    ]);
+                                    v
+                                };
+                                assert_eq!(bits(&a), bits(&b), "{i} at {k}");
+                            }
+                            _ => {
+                                assert!(i == 5 && k == 0, "{i} at {k}");
+                                *run = None;
+                                assert!(lanes[i].is_none());
+                            }
+                        }
+                    }
+                }
+                if size > 5 {
+                    assert!(lanes[5].is_none() && alone[5].is_none(), "run 5 stops");
+                }
+                for (a, b) in alone.iter().zip(&lanes) {
+                    match (a, b) {
+                        (Some(a), Some(b)) => assert_eq!(a.metrics(), b.metrics()),
+                        (a, b) => assert!(a.is_none() && b.is_none()),
+                    }
+                }
+            }
+        }
+        run::<f64, 4>();
+        run::<f64, 8>();
+        run::<f32, 4>();
     }
 
     #[test]
