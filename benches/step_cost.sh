@@ -7,7 +7,11 @@
 #               x86-64 (SSE2) and compiled for AVX2 (what ddmr.simulate runs
 #               on a CPU with AVX2)
 #   batch_cost: one run-step of a batch group (run_batch's loop, scored),
-#               over the group's 16 runs too
+#               over the group's 16 runs too; plain, and stepped with the
+#               runs' sines and cosines 8 at a time (ddmr_core::sim::
+#               step_lanes, the batch_lanes_cost example), baseline
+#               x86-64 and compiled for AVX2 (what ddmr.simulate_batch runs
+#               on a CPU with AVX2)
 #   --python [ddmr numba jax step fixed]: also, from Python, the whole
 #               ddmr.simulate call and the Numba and JAX loops of
 #               benches/peers.py (needs the bench extra), per step of its
@@ -26,7 +30,7 @@
 #               instructions: ±20 a step here).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-cargo build --release -q -p ddmr-core --example step_cost --example lookahead_cost --example batch_cost
+cargo build --release -q -p ddmr-core --example step_cost --example lookahead_cost --example batch_cost --example batch_lanes_cost
 count() {
   valgrind --tool=callgrind --callgrind-out-file=/dev/null "$@" 2>&1 \
     | sed -n 's/.*Collected : \([0-9]*\).*/\1/p'
@@ -46,6 +50,12 @@ for t in f64 f32; do
   a=$(count target/release/examples/batch_cost "$t" 1000)
   b=$(count target/release/examples/batch_cost "$t" 2000)
   echo "$t: $(( (b - a) / 16000 )) instructions per batch run-step"
+  for how in lanes avx2; do
+    if [ "$how" = avx2 ] && ! grep -qw avx2 /proc/cpuinfo; then continue; fi
+    a=$(count target/release/examples/batch_lanes_cost "$t" 1000 "$how")
+    b=$(count target/release/examples/batch_lanes_cost "$t" 2000 "$how")
+    echo "$t: $(( (b - a) / 16000 )) instructions per batch run-step, the runs' sines and cosines 8 at a time ($how)"
+  done
 done
 if [ "${1:-}" = --python ]; then
   shift
