@@ -1,4 +1,6 @@
-//! The reference's look-ahead block compiled for AVX2, chosen at run time.
+//! The lane-wise sines and cosines compiled for AVX2, chosen at run time:
+//! the reference's look-ahead block (`ddmr.simulate`) and a batch group's
+//! headings across its runs (`ddmr_core::sim::step_lanes`).
 //!
 //! Why here: the core is `no_std` and free of `unsafe`, so it can neither
 //! detect the CPU nor call a `#[target_feature]` function; its lane-wise
@@ -44,4 +46,34 @@ fn sample<T: Real>(r: &Source<'_, T>, t: [f64; LANES]) -> [RefPoint<T>; LANES] {
     }
     // SAFETY: `sampler` hands this out only where the CPU has AVX2.
     unsafe { avx2(r, t) }
+}
+
+/// A batch group's sine and cosine of [`LANES`] headings at once, if that
+/// pays on this CPU: `ddmr_core::math::sin_cos_lanes` compiled for AVX2,
+/// for a scalar type whose sine and cosine run in lanes. Without it the
+/// group steps its runs one at a time (the same bits either way).
+pub fn sincos<T: Real>() -> Option<SinCos<T>> {
+    if !T::SINCOS_IN_LANES {
+        return None;
+    }
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        return Some(sincos_avx2::<T>);
+    }
+    None
+}
+
+/// (sin, cos) of [`LANES`] arguments, lane for lane `ddmr_core::math::sin_cos`.
+pub type SinCos<T> = fn([T; LANES]) -> ([T; LANES], [T; LANES]);
+
+/// `sin_cos_lanes` compiled for AVX2; only ever returned by [`sincos`]
+/// after the CPU was found to have it.
+#[cfg(target_arch = "x86_64")]
+fn sincos_avx2<T: Real>(x: [T; LANES]) -> ([T; LANES], [T; LANES]) {
+    #[target_feature(enable = "avx2")]
+    unsafe fn avx2<T: Real>(x: [T; LANES]) -> ([T; LANES], [T; LANES]) {
+        ddmr_core::math::sin_cos_lanes(x)
+    }
+    // SAFETY: `sincos` hands this out only where the CPU has AVX2.
+    unsafe { avx2(x) }
 }

@@ -8,13 +8,14 @@
 //! the cores and hands back arrays.
 
 use crate::arrays::{dispatch, read_rows, read_vec, same_len, to_array2};
+use crate::avx2::LANES;
 use crate::dtype::Dtype;
 use crate::guard::{count, pending_signal, try_vec, SIGNAL_CHECK_STEPS};
 use crate::runspec::{RunSpec, Spec};
 use ddmr_core::encoder::EncoderFeedback;
 use ddmr_core::metrics::{settling_time, Accumulator, RunMetrics, Sample};
 use ddmr_core::reference::Reference;
-use ddmr_core::sim::{ScoredRun, SharedReference};
+use ddmr_core::sim::{step_lanes, ScoredRun, ScoredStep, SharedReference};
 use ddmr_core::{Controller, Pose, Real, Simulation};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
@@ -190,6 +191,46 @@ impl<T: Real> Outcome<T> {
     }
 }
 
+/// Where a group's step at sample `k` goes: each run's sample into its
+/// settling-time signals, its pose into `poses`, its last pose and error
+/// into its outcome, or why it stopped.
+struct Keep<'a, T> {
+    k: usize,
+    samples: usize,
+    signals: &'a mut [Signals],
+    poses: Option<&'a mut [T]>,
+    out: &'a mut [Outcome<T>],
+}
+
+impl<T: Real> Keep<'_, T> {
+    /// Run `i`'s step. Inlined into both of the group's loops: it runs once
+    /// a run-step.
+    #[inline(always)]
+    fn step(&mut self, i: usize, step: Result<ScoredStep<T>, ddmr_core::Error>) {
+        let k = self.k;
+        match step {
+            Ok(step) => {
+                self.signals[i].push(step.sample);
+                if let Some(p) = self.poses.as_deref_mut() {
+                    let at = (i * self.samples + k) * 3;
+                    p[at..at + 3].copy_from_slice(step.q.as_slice());
+                }
+                if k + 1 == self.samples {
+                    self.out[i].last[..3].copy_from_slice(step.q.as_slice());
+                    self.out[i].last[3..].copy_from_slice(step.e.as_slice());
+                }
+            }
+            Err(e) => self.out[i] = stopped(k, e),
+        }
+    }
+}
+
+/// A run the core stopped at step `k`.
+#[cold]
+fn stopped<T: Real>(k: usize, e: ddmr_core::Error) -> Outcome<T> {
+    Outcome::failed(format!("step {k}: {e}"))
+}
+
 /// Simulates and scores the runs of one group in lockstep: at each sample
 /// the trajectory is sampled once (`sample_clock(k·dt)`, the bits each
 /// run's controller would compute) and every live run takes its step.
@@ -214,6 +255,7 @@ fn score_group<T: crate::sampled::Pick>(
         Err(e) => return specs.iter().map(|_| Outcome::failed(err(e))).collect(),
     };
     let source = traj.source();
+    let lanes = crate::avx2::sincos::<T>();
     let mut out: Vec<Outcome<T>> = Vec::with_capacity(specs.len());
     let mut runs = Vec::with_capacity(specs.len());
     for ((s, start), sig) in specs.iter().zip(starts).zip(signals.iter_mut()) {
@@ -244,28 +286,26 @@ fn score_group<T: crate::sampled::Pick>(
         }
         // Controller::clock: t_k = (k as f64)·Ts.
         shared.set(source.sample_clock(k as f64 * dt));
-        for (i, ((run, sig), res)) in runs
-            .iter_mut()
-            .zip(signals.iter_mut())
-            .zip(out.iter_mut())
-            .enumerate()
-        {
-            if let Some(r) = run {
-                match r.step_scored() {
-                    Ok(step) => {
-                        sig.push(step.sample);
-                        if let Some(p) = poses.as_deref_mut() {
-                            let at = (i * samples + k) * 3;
-                            p[at..at + 3].copy_from_slice(step.q.as_slice());
+        let mut keep = Keep {
+            k,
+            samples,
+            signals: &mut *signals,
+            poses: poses.as_deref_mut(),
+            out: &mut out,
+        };
+        match lanes {
+            // The runs' sines and cosines LANES at a time (every run's bits
+            // those of its own step_scored); a failed run is set to None.
+            Some(sincos) => step_lanes::<T, _, LANES>(&mut runs, sincos, |i, s| keep.step(i, s)),
+            None => {
+                for (i, run) in runs.iter_mut().enumerate() {
+                    if let Some(r) = run {
+                        let step = r.step_scored();
+                        let failed = step.is_err();
+                        keep.step(i, step);
+                        if failed {
+                            *run = None;
                         }
-                        if k + 1 == samples {
-                            res.last[..3].copy_from_slice(step.q.as_slice());
-                            res.last[3..].copy_from_slice(step.e.as_slice());
-                        }
-                    }
-                    Err(e) => {
-                        *res = Outcome::failed(format!("step {k}: {e}"));
-                        *run = None;
                     }
                 }
             }
