@@ -35,8 +35,7 @@ def _kib(n: int) -> str:
 
 def _build(args: argparse.Namespace) -> int:
     from ddmr import outputs
-    from ddmr.can.runner import MAX_START_ERROR, RunConfig
-    from ddmr.commands.run import law, reference
+    from ddmr.commands.run import run_config
     from ddmr.firmware.build import BOARDS, build_elf, find_crate, footprint
     from ddmr.firmware.config import rust_config
 
@@ -48,21 +47,8 @@ def _build(args: argparse.Namespace) -> int:
             "--estimate-load needs qemu-system-arm (Debian: apt-get install qemu-system-arm)"
         )
     rf = load_robot(args, run=True)
-    traj, duration = reference(args, rf)
-    cfg = RunConfig(  # the checks `ddmr run` makes before it arms anything
-        trajectory=traj,
-        law=law(args, rf),
-        robot=rf.robot,
-        rate=rf.rate,
-        left_node=rf.left.node,
-        right_node=rf.right.node,
-        gear_ratio=rf.gear_ratio,
-        directions=rf.directions,
-        max_start_error=MAX_START_ERROR if rf.max_start_error is None else rf.max_start_error,
-        duration=duration,
-        start=args.start,
-        dtype="float32",  # the firmware's controller
-    )
+    # the checks `ddmr run` makes before it arms anything; f32, the firmware's
+    cfg = run_config(args, rf, start=args.start, dtype="float32")
     words = shlex.join(
         ["--robot", str(args.robot or rf.name), "--trajectory", str(args.trajectory)]
         + (["--law", args.law] if args.law else [])

@@ -63,26 +63,18 @@ def main(args: argparse.Namespace) -> int:
     from ddmr.can.bus import VIRTUAL_IS_ONE_PROCESS, bus_config
     from ddmr.can.drivers import emulator, get_driver
     from ddmr.can.logs import LogSpec
-    from ddmr.can.runner import LOG_COLUMNS, MAX_START_ERROR, RunConfig, RunError, run
+    from ddmr.can.runner import LOG_COLUMNS, RunConfig, RunError, run
     from ddmr.can.signals import stop_signals
     from ddmr.can.supervision import Fault
     from ddmr.can.trace import TracedBus, check_trace_path
 
     rf = load_robot(args, run=True)
-    traj, duration = reference(args, rf)
-    cfg = RunConfig(
-        trajectory=traj,
-        law=law(args, rf),
-        robot=rf.robot,
-        rate=rf.rate,
-        left_node=rf.left.node,
-        right_node=rf.right.node,
+    cfg = run_config(
+        args,
+        rf,
         vel_limit=rf.vel_limit,
         current_limit=rf.current_limit,
-        gear_ratio=rf.gear_ratio,
-        directions=rf.directions,
-        max_start_error=MAX_START_ERROR if rf.max_start_error is None else rf.max_start_error,
-        **{**field_values(args, RunConfig), "duration": duration},
+        **field_values(args, RunConfig),
     )
     if args.fault is not None and args.firmware is None:
         raise ValueError("--fault applies to --firmware (injected by the emulator in lockstep)")
@@ -178,6 +170,33 @@ def reference(args: argparse.Namespace, rf: RobotFile) -> tuple[Any, float]:
         period = cast("float | None", traj.params.get("period"))
     duration = args.duration if args.duration is not None else (period or 30.0)
     return traj, duration
+
+
+def run_config(args: argparse.Namespace, rf: RobotFile, **fields: Any) -> Any:
+    """The ``RunConfig`` of robot file ``rf`` and the command's words
+    (:func:`reference`, :func:`law`), ``fields`` over the rest; its checks
+    are the ones ``ddmr run`` makes before it arms anything, which ``ddmr
+    firmware build`` makes too."""
+    from ddmr.can.runner import MAX_START_ERROR, RunConfig
+
+    traj, duration = reference(args, rf)
+    return RunConfig(
+        **{
+            "trajectory": traj,
+            "law": law(args, rf),
+            "robot": rf.robot,
+            "rate": rf.rate,
+            "left_node": rf.left.node,
+            "right_node": rf.right.node,
+            "gear_ratio": rf.gear_ratio,
+            "directions": rf.directions,
+            "max_start_error": (
+                MAX_START_ERROR if rf.max_start_error is None else rf.max_start_error
+            ),
+            **fields,
+            "duration": duration,
+        }
+    )
 
 
 def law(args: argparse.Namespace, rf: RobotFile) -> Any:
