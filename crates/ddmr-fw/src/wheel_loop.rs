@@ -43,6 +43,25 @@ pub enum Fault {
     Controller = 10,
 }
 
+impl Fault {
+    /// Every fault, for [`Fault::from_status`].
+    pub const ALL: [Fault; 7] = [
+        Fault::Finished,
+        Fault::DriveError,
+        Fault::HeartbeatLost,
+        Fault::StaleFeedback,
+        Fault::NotFollowing,
+        Fault::ImplausibleFeedback,
+        Fault::Controller,
+    ];
+
+    /// The fault whose exit status is `status` (`fault as u8`), if any: how a
+    /// fault stored as a number (an atomic between two tasks) reads back.
+    pub fn from_status(status: u8) -> Option<Fault> {
+        Fault::ALL.into_iter().find(|f| *f as u8 == status)
+    }
+}
+
 impl From<supervision::Fault> for Fault {
     fn from(f: supervision::Fault) -> Self {
         match f {

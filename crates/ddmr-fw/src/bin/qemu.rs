@@ -471,11 +471,7 @@ mod app {
         let fault = loop {
             match DONE.load(Ordering::Acquire) {
                 NOT_DONE => cortex_m::asm::wfi(),
-                0 => break Fault::Finished,
-                3 => break Fault::DriveError,
-                4 => break Fault::HeartbeatLost,
-                5 => break Fault::StaleFeedback,
-                _ => break Fault::Controller,
+                status => break Fault::from_status(status).unwrap_or(Fault::Controller),
             }
         };
         // SysTick still wraps every period, its exception off.
