@@ -154,7 +154,7 @@ mod tests {
     extern crate std;
 
     use super::*;
-    use crate::{Controller, Gains, Law, Pose, Robot, Simulation, StepRecord, Trajectory};
+    use crate::{Controller, Gains, Law, Pose, Robot, Simulation, Trajectory};
     use proptest::prelude::*;
     use std::vec::Vec;
 
@@ -205,15 +205,6 @@ mod tests {
     /// a jump back, a time off the clock), which samples them on the spot.
     #[test]
     fn a_simulation_looking_ahead_is_the_plain_one_bit_for_bit() {
-        fn record<T: Real>(r: &StepRecord<T>) -> Vec<u64> {
-            let c = &r.command;
-            let mut v = std::vec![r.t];
-            v.extend(r.q.iter().chain(c.q_ref.iter()));
-            v.extend([c.u_ref[0], c.u_ref[1]]);
-            v.extend(c.e.iter().chain(c.u_cmd.iter()));
-            v.extend(c.wheel.iter().chain(r.u.iter()));
-            v.iter().map(|x| x.widen().to_bits()).collect()
-        }
         fn reference<T: Real>(c: &crate::Command<T>) -> Vec<u64> {
             c.q_ref
                 .iter()
@@ -239,8 +230,8 @@ mod tests {
                 let mut b = Simulation::new(ahead.clone(), q0).unwrap();
                 for _ in 0..10_000 {
                     assert_eq!(
-                        record(&a.step().unwrap()),
-                        record(&b.step().unwrap()),
+                        a.step().unwrap().bits(),
+                        b.step().unwrap().bits(),
                         "{traj:?}"
                     );
                 }

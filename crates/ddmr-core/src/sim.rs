@@ -31,6 +31,27 @@ pub struct StepRecord<T> {
     pub u: BodySpeed<T>,
 }
 
+#[cfg(test)]
+mod record_bits {
+    extern crate std;
+    use super::StepRecord;
+    use crate::real::Real;
+
+    impl<T: Real> StepRecord<T> {
+        /// Every number of the record as bits (t, q, q_ref, u_ref, e, u_cmd,
+        /// wheel, u), for the tests that compare two runs bit for bit.
+        pub(crate) fn bits(&self) -> std::vec::Vec<u64> {
+            let c = &self.command;
+            let mut v = std::vec![self.t];
+            v.extend(self.q.iter().chain(c.q_ref.iter()));
+            v.extend([c.u_ref[0], c.u_ref[1]]);
+            v.extend(c.e.iter().chain(c.u_cmd.iter()));
+            v.extend(c.wheel.iter().chain(self.u.iter()));
+            v.iter().map(|x| x.widen().to_bits()).collect()
+        }
+    }
+}
+
 /// A controller closing the loop around an RK4-integrated unicycle.
 ///
 /// The plant has its own [`Robot`] so that a wheel-radius mismatch between
@@ -621,18 +642,7 @@ mod tests {
                         let ra = a.step().unwrap();
                         let q = b.pose();
                         let rb = b.step_measured(&q).unwrap();
-                        let bits = |r: &StepRecord<T>| {
-                            let c = &r.command;
-                            let mut v = std::vec![r.t];
-                            v.extend(r.q.iter().chain(c.q_ref.iter()));
-                            v.extend([c.u_ref[0], c.u_ref[1]]);
-                            v.extend(c.e.iter().chain(c.u_cmd.iter()));
-                            v.extend(c.wheel.iter().chain(r.u.iter()));
-                            v.iter()
-                                .map(|x| x.widen().to_bits())
-                                .collect::<std::vec::Vec<_>>()
-                        };
-                        assert_eq!(bits(&ra), bits(&rb));
+                        assert_eq!(ra.bits(), rb.bits());
                         assert_eq!(ra.command.saturated, rb.command.saturated);
                     }
                     assert_eq!(a.pose()[2].widen().to_bits(), b.pose()[2].widen().to_bits());
